@@ -1,0 +1,87 @@
+"""The ``symbio`` command. Each subcommand is a thin layer over the Python API."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from symbio import __version__
+from symbio.model import ModelError, load_model
+from symbio.model.summary import summary
+
+EXIT_MODEL_ERROR = 2
+
+
+def _posture(items: list[str] | None) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"symbio: --posture expects JOINT=DEGREES, got {item!r}")
+        try:
+            out[name.strip()] = math.radians(float(value))
+        except ValueError:
+            raise SystemExit(f"symbio: --posture {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    model = load_model(args.file)
+    posture = _posture(args.posture)
+    unknown = [j for j in posture if j not in {j.name for j in model.joints}]
+    if unknown:
+        raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
+    print(summary(model, posture))
+    print(f"\nOK: {args.file} is a valid model.")
+    return 0
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"check": cmd_check}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="symbio",
+        description="Symbolic model generation and kernels for planar musculoskeletal models.",
+    )
+    parser.add_argument("--version", action="version", version=f"symbio {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("check", help="validate a model file and print a summary")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument(
+        "--posture",
+        action="append",
+        metavar="JOINT=DEG",
+        help="relative joint angle for the moment-arm report (repeatable); "
+        "default: the model's reference_posture",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except ModelError as exc:
+        print(f"symbio: error: {exc}", file=sys.stderr)
+        return EXIT_MODEL_ERROR
+    except KeyboardInterrupt:
+        print("symbio: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # never show a user a traceback unless asked to
+        if os.environ.get("SYMBIO_DEBUG"):
+            raise
+        print(
+            f"symbio: internal error: {type(exc).__name__}: {exc} "
+            "(set SYMBIO_DEBUG=1 for a traceback, and please report it)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,91 @@
+"""The one error a model file can raise: :class:`ModelError`, naming file, key and line."""
+
+from __future__ import annotations
+
+import difflib
+import re
+from pathlib import Path
+
+
+class ModelError(Exception):
+    """A malformed or inconsistent model file.
+
+    ``str(err)`` reads ``FILE: KEY (line N): MESSAGE`` — the file, the dotted key path
+    in the document, the line where it stands when it can be found, and what was
+    expected. The command line prints it and exits with status 2.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | Path | None = None,
+        key: str = "",
+        line: int | None = None,
+    ) -> None:
+        self.message = message
+        self.file = str(file) if file is not None else None
+        self.key = key
+        self.line = line
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = self.file or "<model>"
+        if self.key:
+            where += f": {self.key}"
+        if self.line is not None:
+            where += f" (line {self.line})"
+        return f"{where}: {self.message}"
+
+    def located(self, file: str | Path | None, text: str | None) -> ModelError:
+        """A copy with the file filled in and the line looked up in ``text``."""
+        line = self.line
+        if line is None and text is not None and self.key:
+            line = find_line(text, self.key)
+        return ModelError(self.message, file=self.file or file, key=self.key, line=line)
+
+
+def did_you_mean(word: str, choices: list[str] | tuple[str, ...]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices``, or ``''``."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+_HEADER = re.compile(r"^\s*(\[\[?)\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
+_KEYLINE = re.compile(r"^\s*([A-Za-z0-9_\-\.\"' ]+?)\s*=")
+
+
+def _split_key(key: str) -> list[str]:
+    parts = [p.strip().strip("\"'") for p in key.split(".")]
+    return [p for p in parts if p]
+
+
+def find_line(text: str, key: str) -> int | None:
+    """Best-effort line number (1-based) of dotted ``key`` in TOML ``text``.
+
+    Tracks ``[table]`` headers and ``key =`` lines; list indices (``points[1]``) and
+    keys inside inline tables fall back to the nearest enclosing key that is found.
+    """
+    want = _split_key(re.sub(r"\[\d+\]", "", key))
+    table: list[str] = []
+    best: tuple[int, int] | None = None  # (matched depth, line)
+    for number, raw in enumerate(text.splitlines(), start=1):
+        h = _HEADER.match(raw)
+        if h:
+            table = _split_key(h.group(2))
+            full = table
+        else:
+            k = _KEYLINE.match(raw)
+            if not k or raw.lstrip().startswith("#"):
+                continue
+            full = table + _split_key(k.group(1))
+        depth = 0
+        for a, b in zip(full, want, strict=False):
+            if a != b:
+                break
+            depth += 1
+        if depth == len(full) and depth > 0 and (best is None or depth > best[0]):
+            best = (depth, number)
+            if depth == len(want):
+                return number
+    return best[1] if best else None

@@ -1,0 +1,83 @@
+"""A plain-text summary of a model, as printed by ``symbio check``."""
+
+from __future__ import annotations
+
+import math
+
+from symbio.model.document import content_hash
+from symbio.model.kinematics import moment_arm
+from symbio.model.types import ConstantMomentArm, EffectivePath, Model
+
+
+def _mm(x: float) -> str:
+    return f"{x * 1e3:g}"
+
+
+def summary(model: Model, posture: dict[str, float] | None = None) -> str:
+    """Segments, joints, degrees of freedom and muscles with the joints each crosses and
+    its signed moment arm at the reference posture (or ``posture``, relative angles)."""
+    theta = dict(model.reference_posture)
+    theta.update(posture or {})
+    lines = [f"model {model.name}" + (f": {model.title}" if model.title else "")]
+    if model.source:
+        lines.append(f"  file {model.source}")
+    lines.append(f"  content hash {content_hash(model)[:16]}")
+    lines.append(
+        f"  support {model.support.name} ({model.support.motion}), gravity {model.gravity:g} m/s^2"
+    )
+    lines.append(f"  degrees of freedom: {model.dof}")
+    lines.append("")
+    lines.append(f"segments ({len(model.segments)})")
+    lines.append(
+        f"  {'name':<8}{'mass kg':>9}{'length m':>10}{'xi_C m':>9}{'eta_C m':>9}{'J_C kg m^2':>12}"
+    )
+    for s in model.segments:
+        lines.append(
+            f"  {s.name:<8}{s.mass:>9.4g}{s.length:>10.4g}{s.com[0]:>9.4g}{s.com[1]:>9.4g}"
+            f"{s.inertia:>12.4g}"
+        )
+    for pm in model.point_masses:
+        lines.append(
+            f"  + point mass {pm.mass:g} kg on {pm.body} at ({pm.at[0]:g}, {pm.at[1]:g}) m"
+        )
+    for ld in model.loads:
+        lines.append(
+            f"  + load ({ld.force[0]:g}, {ld.force[1]:g}) N on {ld.body}"
+            f" at ({ld.at[0]:g}, {ld.at[1]:g}) m"
+        )
+    lines.append("")
+    lines.append(f"joints ({len(model.joints)}, hinges)")
+    for j in model.joints:
+        ref = math.degrees(theta.get(j.name, 0.0))
+        lines.append(
+            f"  {j.name:<8}{j.parent} -> {j.child}, at ({j.at[0]:g}, {j.at[1]:g}) m on {j.parent}; "
+            f"reference theta = {ref:g} deg (included {180 - ref:g} deg)"
+        )
+    lines.append("")
+    lines.append(
+        f"muscles ({len(model.muscles)}); moment arms in mm at the reference posture, "
+        "+ flexor, - extensor"
+    )
+    lines.append(
+        f"  {'name':<6}{'path':<11}{'PCSA mm^2':>10}{'F_max N':>9}  {'sigma MPa':<12}crosses"
+    )
+    for m in model.muscles:
+        arms = []
+        for jn in model.crossed_joints(m):
+            r = moment_arm(model, theta, m, jn)
+            tag = ""
+            if isinstance(m.path, EffectivePath):
+                c = m.path.crossing(jn)
+                kind = "const" if isinstance(c.moment_arm, ConstantMomentArm) else "poly"
+                tag = f" {c.action}, {kind}"
+            arms.append(f"{jn}: {r * 1e3 + 0.0:+.2f}{tag}")
+        lines.append(
+            f"  {m.name:<6}{m.path.type:<11}{m.pcsa * 1e6:>10.5g}{m.force_max:>9.5g}  "
+            f"{m.stress_min / 1e6:g}..{m.stress_max / 1e6:g}{'':<4}{'; '.join(arms)}"
+            + (f"   [{m.full_name}]" if m.full_name else "")
+        )
+    if model.assumptions:
+        lines.append("")
+        lines.append("assumptions")
+        lines.extend(f"  - {a}" for a in model.assumptions)
+    return "\n".join(lines)

@@ -1,0 +1,338 @@
+"""Typed, validated description of a planar musculoskeletal tree model.
+
+Everything here is plain data in SI units (kg, m, s, rad, Pa); nothing here knows about
+SymPy, templates or solvers. A :class:`Model` is built from a TOML file by
+:func:`symbio.model.load_model` and written back by :meth:`Model.to_document`.
+
+Sign conventions (seed 004, eq. 3; ../shared/DESIGN.md)::
+
+        y ▲                       A local point (ξ, η) of segment i, whose proximal
+          │   S (proximal joint)   joint is P, sits at
+          │   ●                       x = x_P + ξ sin φᵢ + η cos φᵢ
+          │   │ ╲ φᵢ                  y = y_P − ξ cos φᵢ + η sin φᵢ
+          │   │  ╲ ξ (along the segment, towards its distal end)
+          │   ▼   ●  distal end (ξ = l, η = 0)
+          └────────────▶ x (anterior)
+
+- φᵢ is *absolute*: the deviation of segment i from the vertical downward direction,
+  positive counter-clockwise (towards +x, i.e. flexion for a limb facing +x).
+- The *relative* angle of joint J is θ_J = φ_child − φ_parent (the support does not rotate,
+  so φ_support = 0). The *included* angle is α_J = π − θ_J (π at full extension).
+- A flexor at joint J has a positive moment arm (it shortens when θ_J grows); an extensor
+  a negative one. Effective moment-arm polynomials give the magnitude r(·) ≥ 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Literal
+
+Vec2 = tuple[float, float]
+
+Action = Literal["flexor", "extensor"]
+AngleVariable = Literal["included_angle", "relative_angle"]
+ANGLE_VARIABLES: tuple[str, ...] = ("included_angle", "relative_angle")
+ACTIONS: tuple[str, ...] = ("flexor", "extensor")
+
+
+@dataclass(frozen=True)
+class Point:
+    """A point fixed on a body: local coordinates ``at = (ξ, η)`` in metres.
+
+    On a segment, (ξ, η) is measured in the segment frame (origin at its proximal joint,
+    ξ towards the distal end). On the support, it is measured in the support's
+    non-rotating frame, parallel to the global axes, from the support origin.
+    """
+
+    body: str
+    at: Vec2
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A rigid segment: ``mass`` [kg], ``length`` [m] (proximal to distal joint),
+    centre of mass ``com = (ξ_C, η_C)`` [m] and moment of inertia ``inertia`` about the
+    centre of mass [kg m²] (seed 004, Table 2)."""
+
+    name: str
+    mass: float
+    length: float
+    com: Vec2
+    inertia: float
+
+
+@dataclass(frozen=True)
+class Support:
+    """The base body S0: ``fixed`` at ``position``, or following a ``prescribed`` motion
+    r_Sd(t) of its origin (rheonomic; the trajectory comes with the motion data and
+    ``position`` is its nominal value). The support translates but never rotates."""
+
+    name: str
+    motion: Literal["fixed", "prescribed"]
+    position: Vec2 = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """An ideal hinge between ``parent`` (a segment or the support) and ``child``
+    (a segment). ``at`` locates the hinge in the parent's frame; on a segment it defaults
+    to the distal end (length, 0), on the support to its origin (0, 0)."""
+
+    name: str
+    parent: str
+    child: str
+    at: Vec2
+
+
+@dataclass(frozen=True)
+class ConstantMomentArm:
+    """A moment arm of constant magnitude ``value`` [m], e.g. r_S = 25 mm (seed 004, §2)."""
+
+    value: float
+
+    def magnitude(self, theta: float) -> float:
+        """r at relative joint angle ``theta`` [rad]."""
+        return self.value
+
+
+@dataclass(frozen=True)
+class PolynomialMomentArm:
+    """A moment-arm magnitude r(v) = Σ cₖ vᵏ, coefficients highest power first as in
+    seed 004 eq. (1) (r = aα³ + bα² + cα + d), stored in SI: cₖ in m/radᵏ, so ``v`` is in
+    rad. ``variable`` names the joint variable: the included angle α = π − θ or the
+    relative angle θ."""
+
+    coefficients: tuple[float, ...]
+    variable: AngleVariable = "included_angle"
+
+    @property
+    def degree(self) -> int:
+        return len(self.coefficients) - 1
+
+    def variable_value(self, theta: float) -> float:
+        """The polynomial variable [rad] at relative joint angle ``theta`` [rad]."""
+        return math.pi - theta if self.variable == "included_angle" else theta
+
+    def magnitude(self, theta: float) -> float:
+        """r at relative joint angle ``theta`` [rad] (Horner's scheme)."""
+        v = self.variable_value(theta)
+        r = 0.0
+        for c in self.coefficients:
+            r = r * v + c
+        return r
+
+
+MomentArm = ConstantMomentArm | PolynomialMomentArm
+
+
+@dataclass(frozen=True)
+class JointCrossing:
+    """How an effective path crosses one joint: the side it acts on and the magnitude
+    of its moment arm. The signed moment arm is +r for a flexor, −r for an extensor."""
+
+    joint: str
+    action: Action
+    moment_arm: MomentArm
+
+    def signed_moment_arm(self, theta: float) -> float:
+        """Signed moment arm −∂l/∂θ [m] at relative angle ``theta`` of this joint [rad]."""
+        r = self.moment_arm.magnitude(theta)
+        return r if self.action == "flexor" else -r
+
+
+@dataclass(frozen=True)
+class PointsPath:
+    """Origin–insertion path (seed 004, Fig. 2; OpenSim PathPoint): straight lines
+    through ``points`` = (origin, *via points, insertion), each fixed on a body."""
+
+    points: tuple[Point, ...]
+    type: Literal["points"] = "points"
+
+    @property
+    def origin(self) -> Point:
+        return self.points[0]
+
+    @property
+    def insertion(self) -> Point:
+        return self.points[-1]
+
+    @property
+    def origin_body(self) -> str:
+        return self.points[0].body
+
+    @property
+    def insertion_body(self) -> str:
+        return self.points[-1].body
+
+
+@dataclass(frozen=True)
+class EffectivePath:
+    """Effective path (seed 004, Figs. 3–5): from an effective ``origin`` on one body to
+    ``insertion_body``, keeping at each crossed joint the prescribed moment arm."""
+
+    origin: Point
+    insertion_body: str
+    crossings: tuple[JointCrossing, ...]
+    type: Literal["effective"] = "effective"
+
+    @property
+    def origin_body(self) -> str:
+        return self.origin.body
+
+    def crossing(self, joint: str) -> JointCrossing:
+        for c in self.crossings:
+            if c.joint == joint:
+                return c
+        raise KeyError(joint)
+
+
+MusclePath = PointsPath | EffectivePath
+
+
+@dataclass(frozen=True)
+class Muscle:
+    """A massless cable actuator with physiological cross-sectional area ``pcsa`` [m²];
+    its control is the stress σ [Pa], its force F = A σ, bounded by
+    ``stress_min`` ≤ σ ≤ ``stress_max``."""
+
+    name: str
+    pcsa: float
+    path: MusclePath
+    stress_min: float
+    stress_max: float
+    full_name: str = ""
+
+    @property
+    def force_min(self) -> float:
+        return self.pcsa * self.stress_min
+
+    @property
+    def force_max(self) -> float:
+        return self.pcsa * self.stress_max
+
+
+@dataclass(frozen=True)
+class PointMass:
+    """A point mass [kg] fixed on a segment at ``at`` (local coordinates, m)."""
+
+    body: str
+    mass: float
+    at: Vec2
+
+
+@dataclass(frozen=True)
+class Load:
+    """A constant external force ``force`` = (Fx, Fy) [N] in the global frame, applied at
+    point ``at`` of segment ``body``."""
+
+    body: str
+    at: Vec2
+    force: Vec2
+
+
+@dataclass(frozen=True)
+class Model:
+    """A planar musculoskeletal tree: a support, segments connected by hinge joints, and
+    muscles. Segments are stored in topological order (every parent before its children);
+    that order defines the order of the coordinates in every later stage."""
+
+    name: str
+    support: Support
+    segments: tuple[Segment, ...]
+    joints: tuple[Joint, ...]
+    muscles: tuple[Muscle, ...]
+    gravity: float = 9.81
+    point_masses: tuple[PointMass, ...] = ()
+    loads: tuple[Load, ...] = ()
+    reference_posture: dict[str, float] = field(default_factory=dict, compare=False)
+    title: str = ""
+    stress_min: float = 0.0
+    stress_max: float = math.inf
+    source: str | None = field(default=None, compare=False)
+    assumptions: tuple[str, ...] = field(default=(), compare=False)
+
+    # -- look-ups -------------------------------------------------------------------------
+    def segment(self, name: str) -> Segment:
+        for s in self.segments:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def joint(self, name: str) -> Joint:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise KeyError(name)
+
+    def muscle(self, name: str) -> Muscle:
+        for m in self.muscles:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        return (self.support.name, *(s.name for s in self.segments))
+
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom: one rotation per segment (the support is driven)."""
+        return len(self.segments)
+
+    def parent_joint(self, segment: str) -> Joint:
+        """The joint whose child is ``segment``."""
+        for j in self.joints:
+            if j.child == segment:
+                return j
+        raise KeyError(segment)
+
+    def ancestors(self, body: str) -> list[str]:
+        """Bodies from ``body`` up to the support, ``body`` first."""
+        chain = [body]
+        while chain[-1] != self.support.name:
+            chain.append(self.parent_joint(chain[-1]).parent)
+        return chain
+
+    def joints_between(self, body_a: str, body_b: str) -> list[str]:
+        """Names of the joints on the tree path between two bodies, ordered from the
+        body nearer the support outwards."""
+        up_a, up_b = self.ancestors(body_a), self.ancestors(body_b)
+        common = next(b for b in up_a if b in up_b)
+        path_a = [self.parent_joint(b).name for b in up_a[: up_a.index(common)]]
+        path_b = [self.parent_joint(b).name for b in up_b[: up_b.index(common)]]
+        return list(reversed(path_a)) + list(reversed(path_b))
+
+    def crossed_joints(self, muscle: str | Muscle) -> list[str]:
+        """Joints a muscle spans (for a points path, the union over its straight pieces)."""
+        m = self.muscle(muscle) if isinstance(muscle, str) else muscle
+        if isinstance(m.path, EffectivePath):
+            return [c.joint for c in m.path.crossings]
+        crossed: list[str] = []
+        pts = m.path.points
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            for j in self.joints_between(a.body, b.body):
+                if j not in crossed:
+                    crossed.append(j)
+        order = [j.name for j in self.joints]
+        return sorted(crossed, key=order.index)
+
+    def iter_bodies_points(self) -> Iterator[Point]:
+        """Every point the model fixes on a body (muscle points, masses, loads)."""
+        for m in self.muscles:
+            if isinstance(m.path, PointsPath):
+                yield from m.path.points
+            else:
+                yield m.path.origin
+        for pm in self.point_masses:
+            yield Point(pm.body, pm.at)
+        for ld in self.loads:
+            yield Point(ld.body, ld.at)
+
+    def to_document(self) -> dict:
+        """The model as a TOML-ready document in plain SI numbers; loading it gives back
+        an equal model."""
+        from symbio.model.document import model_to_document
+
+        return model_to_document(self)

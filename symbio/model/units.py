@@ -1,0 +1,87 @@
+"""Quantities with units, converted to SI with pint (never by hand-written factors)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import pint
+
+#: dimension name used in messages → (pint dimensionality string, SI unit)
+DIMENSIONS: dict[str, tuple[str, str]] = {
+    "mass": ("[mass]", "kg"),
+    "length": ("[length]", "m"),
+    "area": ("[length] ** 2", "m ** 2"),
+    "stress": ("[mass] / [length] / [time] ** 2", "Pa"),
+    "inertia": ("[mass] * [length] ** 2", "kg * m ** 2"),
+    "acceleration": ("[length] / [time] ** 2", "m / s ** 2"),
+    "force": ("[mass] * [length] / [time] ** 2", "N"),
+    "angle": ("", "rad"),
+}
+
+
+@lru_cache(maxsize=1)
+def registry() -> pint.UnitRegistry:
+    """The shared unit registry."""
+    return pint.UnitRegistry()
+
+
+class UnitError(ValueError):
+    """A value that is not a quantity of the expected dimension."""
+
+
+def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
+    """Convert ``value`` (a number meaning SI, or a string like ``"150 mm^2"``) to a float
+    in the SI unit of ``dimension`` (a key of :data:`DIMENSIONS`).
+
+    ``per_angle_power = k`` asks for a quantity per angleᵏ (a polynomial coefficient in
+    mm/degᵏ), returned in SI/radᵏ.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise UnitError(f"expected a {dimension} (a number in SI or a string with units)")
+    if not isinstance(value, str):
+        return float(value)
+    ureg = registry()
+    try:
+        q = ureg.Quantity(value)
+    except Exception as exc:  # pint raises many types for unparsable input
+        raise UnitError(f"cannot read {value!r} as a quantity: {exc}") from None
+    if not isinstance(q, pint.Quantity):
+        return float(q)
+    dim, si = DIMENSIONS[dimension]
+    target = ureg.Unit(si)
+    if per_angle_power:
+        target = target / ureg.radian**per_angle_power
+    expected = ureg.Quantity(1, si).dimensionality
+    if q.dimensionality != expected:
+        what = f"{dimension} per angle^{per_angle_power}" if per_angle_power else dimension
+        raise UnitError(
+            f"expected a {what} (e.g. {_example(dimension, per_angle_power)}), "
+            f"got {value!r} with dimension {q.dimensionality or 'dimensionless'}"
+        )
+    try:
+        out = float(q.to(target).magnitude)
+    except Exception as exc:
+        raise UnitError(f"cannot convert {value!r} to {target}: {exc}") from None
+    return out
+
+
+def _example(dimension: str, per_angle_power: int) -> str:
+    examples = {
+        "mass": "'3.2 kg'",
+        "length": "'25 mm'",
+        "area": "'150 mm^2'",
+        "stress": "'0.75 MPa'",
+        "inertia": "'0.035 kg m^2'",
+        "acceleration": "'9.81 m/s^2'",
+        "force": "'24.5 N'",
+        "angle": "'90 deg'",
+    }
+    if per_angle_power:
+        return f"'1.0 mm/deg^{per_angle_power}'"
+    return examples[dimension]
+
+
+def unit_scale(unit: str, dimension: str, *, per_angle_power: int = 0) -> float:
+    """The factor that turns a number in ``unit`` into SI (for tables of plain numbers
+    whose unit is declared once, like seed 004's Table 1 columns)."""
+    return to_si(f"1 {unit}", dimension, per_angle_power=per_angle_power)
