@@ -176,8 +176,8 @@ def natural_points(model: Model, symbols: ModelSymbols, layout: NaturalLayout, f
     """The natural coordinates x as expressions in another set's frames (e.g. joint
     angles): positions of the basic points P (proximal joints) and Q (distal ends)."""
     rows: list[sp.Expr] = []
-    for k, name in enumerate(layout.point_names):
-        seg = next(s.name for s in model.segments if layout.Q[s.name] == k or layout.P[s.name] == k)
+    for k in range(len(layout.point_names)):
+        seg = next(s.name for s in model.segments if k in (layout.Q[s.name], layout.P[s.name]))
         if layout.Q[seg] == k:
             pt = frames.point(seg, symbols.segments[seg].l, 0)
         else:

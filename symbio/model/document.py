@@ -209,6 +209,7 @@ def _topological(
 ) -> list[Segment]:
     """Segments ordered parents first; rejects unconnected segments and cycles."""
     parent_of = {j.child: j.parent for j in joints}
+    joint_of = {j.child: j.name for j in joints}
     for s in segments:
         if s.name not in parent_of:
             raise ModelError(
@@ -225,7 +226,7 @@ def _topological(
                 raise ModelError(
                     f"the joints form a cycle ({cycle}); segment '{s.name}' never reaches "
                     f"the support '{support.name}'",
-                    key=key,
+                    key=f"{key}.{joint_of[b]}.parent",
                 )
             seen.append(b)
             b = parent_of[b]
@@ -272,7 +273,10 @@ def _moment_arm(value: Any, key: str) -> MomentArm:
         else:
             unit = f"{value_unit} / ({variable_unit})**{power}" if power else value_unit
             scale = check_quantity(f"1 {unit}", "length", t.key("unit"), per_angle_power=power)
-            si.append(check_quantity(c, "length", ck) * scale)
+            x = check_quantity(c, "length", ck) * scale
+            if not math.isfinite(x):
+                raise ModelError(f"expected a finite coefficient, got {c!r}", key=ck)
+            si.append(x)
     t.finish()
     return PolynomialMomentArm(coefficients=tuple(si), variable=variable)  # type: ignore[arg-type]
 
@@ -480,5 +484,9 @@ def content_hash(model: Model) -> str:
             return [canon(v) for v in x]
         return x
 
-    blob = json.dumps(canon(model_to_document(model)), sort_keys=True, ensure_ascii=True)
+    doc = model_to_document(model)
+    # what Model equality ignores (report posture, assumptions) does not change the hash
+    for k in ("reference_posture", "assumptions"):
+        doc["model"].pop(k, None)
+    blob = json.dumps(canon(doc), sort_keys=True, ensure_ascii=True)
     return hashlib.sha256(blob.encode()).hexdigest()

@@ -40,7 +40,8 @@ class ModelError(Exception):
     def located(self, file: str | Path | None, text: str | None) -> ModelError:
         """A copy with the file filled in and the line looked up in ``text``."""
         line = self.line
-        if line is None and text is not None and self.key:
+        same_file = self.file is None or file is None or str(file) == self.file
+        if line is None and text is not None and self.key and same_file:
             line = find_line(text, self.key)
         return ModelError(self.message, file=self.file or file, key=self.key, line=line)
 
@@ -60,19 +61,44 @@ def _split_key(key: str) -> list[str]:
     return [p for p in parts if p]
 
 
+def _key_steps(key: str) -> list[str]:
+    """``a.b[1].c`` → ``['a', 'b', '[1]', 'c']`` (indices kept as their own steps)."""
+    steps: list[str] = []
+    for part in _split_key(key):
+        name, *indices = part.split("[")
+        if name.strip():
+            steps.append(name.strip())
+        steps.extend(f"[{i.rstrip(']').strip()}]" for i in indices)
+    return steps
+
+
 def find_line(text: str, key: str) -> int | None:
     """Best-effort line number (1-based) of dotted ``key`` in TOML ``text``.
 
-    Tracks ``[table]`` headers and ``key =`` lines; list indices (``points[1]``) and
-    keys inside inline tables fall back to the nearest enclosing key that is found.
+    Tracks ``[table]`` and ``[[array of tables]]`` headers (``changes[1].muscle`` is looked
+    up in the second ``[[changes]]``) and ``key =`` lines; indices into inline arrays
+    (``points[1]``) and keys inside inline tables fall back to the nearest enclosing key
+    that is found; a key that is only a prefix of what the file writes (``joints`` when
+    the file has ``[joints.S]``) goes to its first line.
     """
-    want = _split_key(re.sub(r"\[\d+\]", "", key))
+    want = _key_steps(key)
     table: list[str] = []
+    counts: dict[tuple[str, ...], int] = {}  # array-of-tables path → entries so far
     best: tuple[int, int] | None = None  # (matched depth, line)
+    first_inside: int | None = None
     for number, raw in enumerate(text.splitlines(), start=1):
         h = _HEADER.match(raw)
         if h:
-            table = _split_key(h.group(2))
+            parts = _split_key(h.group(2))
+            table = []
+            for i, part in enumerate(parts):
+                table.append(part)
+                if h.group(1) == "[[" and i == len(parts) - 1:
+                    n = counts.get(tuple(table), 0)
+                    counts[tuple(table)] = n + 1
+                    table.append(f"[{n}]")
+                elif tuple(table) in counts:
+                    table.append(f"[{counts[tuple(table)] - 1}]")
             full = table
         else:
             k = _KEYLINE.match(raw)
@@ -84,8 +110,12 @@ def find_line(text: str, key: str) -> int | None:
             if a != b:
                 break
             depth += 1
+        if depth == len(want) and depth < len(full) and first_inside is None:
+            first_inside = number
         if depth == len(full) and depth > 0 and (best is None or depth > best[0]):
             best = (depth, number)
             if depth == len(want):
                 return number
+    if first_inside is not None:
+        return first_inside
     return best[1] if best else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -55,7 +56,12 @@ def parse_toml(text: str, file: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         line = getattr(exc, "lineno", None)
         msg = getattr(exc, "msg", None) or str(exc)
+        if line is None:  # Python < 3.14 gives the position only in the message
+            found = re.search(r"\(at line (\d+), column \d+\)", msg)
+            line = int(found.group(1)) if found else None
         raise ModelError(f"invalid TOML: {msg}", file=file, line=line) from None
+    except RecursionError:
+        raise ModelError("invalid TOML: the document is nested too deeply", file=file) from None
 
 
 def _load_text(text: str, file: str, base_dir: Path, chain: tuple[Path, ...]) -> Model:
@@ -79,8 +85,11 @@ def _variant(doc: dict[str, Any], file: str, base_dir: Path, chain: tuple[Path, 
     try:
         model = _load(base_dir / base, chain)
     except ModelError as exc:
-        if exc.file and Path(exc.file).resolve() == base_path and exc.message == "no such file":
-            raise root.error("base", f"base model file '{base}' does not exist") from None
+        if exc.file and Path(exc.file).resolve() == base_path and not exc.key:
+            if exc.message == "no such file":
+                raise root.error("base", f"base model file '{base}' does not exist") from None
+            if exc.line is None:  # not readable at all (a directory, bad encoding, …)
+                raise root.error("base", f"base model file '{base}': {exc.message}") from None
         raise
     meta = root.table("model", {})
     changes = root.array("changes", [])

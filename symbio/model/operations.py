@@ -99,7 +99,12 @@ def split_muscle(
             names = [f"{muscle}_{i + 1}" for i in range(into)]
         else:
             names = [f"{muscle}{chr(ord('a') + i)}" for i in range(into)]
-    if len(names) != into or len(set(names)) != into:
+    if (
+        not isinstance(names, list)
+        or not all(isinstance(n, str) and n.strip() for n in names)
+        or len(names) != into
+        or len(set(names)) != into
+    ):
         raise ModelError(f"expected {into} distinct names, got {names!r}", key="names")
     if isinstance(pcsa, str):
         if pcsa not in ("divide", "copy"):
@@ -110,6 +115,13 @@ def split_muscle(
             )
         fractions = [1.0 / into] * into if pcsa == "divide" else [1.0] * into
     else:
+        if not isinstance(pcsa, (list, tuple)) or any(
+            isinstance(f, bool) or not isinstance(f, (int, float)) for f in pcsa
+        ):
+            raise ModelError(
+                f"expected 'divide', 'copy' or a list of {into} fractions, got {pcsa!r}",
+                key="pcsa",
+            )
         fractions = [float(f) for f in pcsa]
         if (
             len(fractions) != into
@@ -244,7 +256,13 @@ def scale_model(
 
     def chi_i(body: str) -> float:
         if inertia is None:
-            return chi_m(body) * chi_l(body) ** 2
+            f = chi_m(body) * chi_l(body) * chi_l(body)  # `**` raises on overflow
+            if not math.isfinite(f) or f <= 0:
+                raise ModelError(
+                    f"the inertia factor χ_m·χ_L² of '{body}' is {f!r}; give it explicitly",
+                    key="inertia",
+                )
+            return f
         return factor(inertia, body, "inertia")
 
     for name in segs:  # validate every factor once, even for unused keys

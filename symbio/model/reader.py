@@ -50,7 +50,16 @@ class Table:
         self._used.add(name)
         if name not in self.data:
             if default is _MISSING:
-                raise ModelError("missing required key", key=self.key(name))
+                # a misspelt key ('mas' for 'mass') is the likelier mistake: name it
+                unread = [k for k in self.data if isinstance(k, str) and k not in self._used]
+                for k in unread:
+                    if did_you_mean(name, [k]):
+                        raise ModelError(
+                            f"unknown key '{k}' (did you mean '{name}'?); "
+                            f"'{name}' is required here",
+                            key=self.key(k),
+                        )
+                raise ModelError(f"missing required key '{name}'", key=self.key(name))
             return default
         return self.data[name]
 

@@ -39,14 +39,20 @@ def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise UnitError(f"expected a {dimension} (a number in SI or a string with units)")
     if not isinstance(value, str):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise UnitError(f"expected a finite {dimension}, got {value!r}") from None
     ureg = registry()
     try:
         q = ureg.Quantity(value)
     except Exception as exc:  # pint raises many types for unparsable input
         raise UnitError(f"cannot read {value!r} as a quantity: {exc}") from None
     if not isinstance(q, pint.Quantity):
-        return float(q)
+        try:
+            return float(q)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise UnitError(f"cannot read {value!r} as a quantity: {exc}") from None
     dim, si = DIMENSIONS[dimension]
     target = ureg.Unit(si)
     if per_angle_power:
