@@ -39,7 +39,25 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"check": cmd_check}
+def cmd_equations(args: argparse.Namespace) -> int:
+    from symbio.mechanics import derive
+    from symbio.mechanics.printing import format_equations
+
+    model = load_model(args.file)
+    eq = derive(model, args.coords)
+    try:
+        text = format_equations(eq, latex=args.latex, only=args.matrix)
+    except ValueError as exc:
+        print(f"symbio: error: --matrix: {exc}", file=sys.stderr)
+        return EXIT_MODEL_ERROR
+    print(text)
+    return 0
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "check": cmd_check,
+    "equations": cmd_equations,
+}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,6 +75,23 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="JOINT=DEG",
         help="relative joint angle for the moment-arm report (repeatable); "
         "default: the model's reference_posture",
+    )
+    p = sub.add_parser("equations", help="derive and print the equations of motion")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument(
+        "--coords",
+        choices=("joint", "relative", "natural", "absolute"),
+        default="joint",
+        help="coordinate set: joint (absolute angles, the paper's), relative angles, "
+        "natural coordinates, absolute coordinates (default: joint)",
+    )
+    p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
+    p.add_argument(
+        "--matrix",
+        action="append",
+        metavar="NAME",
+        help="print only this matrix (repeatable): mass_matrix, velocity_terms, gravity, B, "
+        "constraints, constraint_jacobian, constraint_rhs, D, gamma, E_star",
     )
     return parser
 

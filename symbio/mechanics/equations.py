@@ -132,10 +132,9 @@ def _gravity_and_loads(model: Model, symbols: ModelSymbols, frames: Frames) -> s
     f = sp.zeros(len(frames.coordinates), 1)
     for seg in model.segments:
         m, xi, eta, _ = lumped_inertia(symbols, seg.name)
-        at = frames.point(seg.name, xi, eta)
-        f += frames.generalized_force(seg.name, at, sp.Matrix([0, -m * symbols.g]))
+        f += frames.generalized_force_local(seg.name, xi, eta, sp.Matrix([0, -m * symbols.g]))
     for body, xi, eta, fx, fy in symbols.loads:
-        f += frames.generalized_force(body, frames.point(body, xi, eta), sp.Matrix([fx, fy]))
+        f += frames.generalized_force_local(body, xi, eta, sp.Matrix([fx, fy]))
     return f
 
 
@@ -186,6 +185,9 @@ def _absolute_core(model: Model, symbols: ModelSymbols, p, support: SupportMotio
         return out
 
     frames.generalized_force = wrench  # type: ignore[method-assign]
+    frames.generalized_force_local = (  # type: ignore[method-assign]
+        lambda body, xi, eta, force: wrench(body, frames.point(body, xi, eta), force)
+    )
     fg = _gravity_and_loads(model, symbols, frames)
     muscles = all_muscles(model, symbols, frames)
     B = _distribution(model, symbols, frames, muscles)
@@ -433,14 +435,10 @@ def derive_natural(model: Model, symbols: ModelSymbols | None = None) -> Equatio
         own = [x[i] for i in idx]
         sub = Frames(frames.bodies, own, frames.fixed)
         m, xi, eta, J = lumped_inertia(symbols, seg.name)
-        f_own = sub.generalized_force(
-            seg.name, frames.point(seg.name, xi, eta), sp.Matrix([0, -m * symbols.g])
-        )
+        f_own = sub.generalized_force_local(seg.name, xi, eta, sp.Matrix([0, -m * symbols.g]))
         for body, lxi, leta, fx, fy in symbols.loads:
             if body == seg.name:
-                f_own += sub.generalized_force(
-                    body, frames.point(body, lxi, leta), sp.Matrix([fx, fy])
-                )
+                f_own += sub.generalized_force_local(body, lxi, leta, sp.Matrix([fx, fy]))
         for mus, geo, s in zip(model.muscles, muscles, sigma, strict=True):
             A = symbols.muscles[mus.name].A
             for f in geo.forces:

@@ -83,11 +83,19 @@ class Frames:
         """Generalized force (a column over ``coordinates``) of ``force`` applied at the
         global point ``at`` of ``body``: Jᵀ f, J the Jacobian of the body-fixed point that
         coincides with ``at`` (its local coordinates held constant)."""
+        if body in self.fixed:
+            return sp.zeros(len(self.coordinates), 1)
+        xi, eta = self.bodies[body].local(at)
+        return self.generalized_force_local(body, xi, eta, force)
+
+    def generalized_force_local(
+        self, body: str, xi: sp.Expr, eta: sp.Expr, force: sp.Matrix
+    ) -> sp.Matrix:
+        """Generalized force of ``force`` applied at the local point (ξ, η) of ``body``."""
         n = len(self.coordinates)
         if body in self.fixed:
             return sp.zeros(n, 1)
         fr = self.bodies[body]
-        xi, eta = fr.local(at)
         J_o = fr.origin.jacobian(self.coordinates)
         J_u = fr.u.jacobian(self.coordinates)
         J = J_o + xi * J_u + eta * (R90 * J_u)

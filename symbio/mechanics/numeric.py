@@ -40,7 +40,7 @@ class Evaluator:
         }
         self.param_symbols = eq.symbols.parameters.symbols
         self.defaults = np.array(eq.symbols.parameters.values, dtype=float)
-        self._cache: dict[int, object] = {}
+        self._cache: dict[sp.ImmutableMatrix, object] = {}
 
     def args(self) -> list[sp.Symbol]:
         out: list[sp.Symbol] = []
@@ -49,10 +49,11 @@ class Evaluator:
         return out + self.param_symbols
 
     def compile(self, expr: sp.Matrix):
-        key = id(expr)
+        """A NumPy function of (state..., parameters...), cached per expression."""
+        key = sp.ImmutableMatrix(expr)
         if key not in self._cache:
-            self._cache[key] = (expr, sp.lambdify(self.args(), expr, modules="numpy", cse=True))
-        return self._cache[key][1]
+            self._cache[key] = sp.lambdify(self.args(), key, modules="numpy", cse=True)
+        return self._cache[key]
 
     def values(self, params: Mapping[str, float] | None = None, **state: Sequence[float]):
         vals: list[float] = []

@@ -197,8 +197,13 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
         else:
             default = [next(s.length for s in segments if s.name == parent), 0.0]
         at = j.vector("at", "length", default)
+        rng = j.vector("range", "angle", [-math.pi, math.pi])
+        if not rng[0] < rng[1]:
+            raise j.error("range", f"expected [lower, upper] with lower < upper, got {rng}")
+        if rng[0] < -2 * math.pi or rng[1] > 2 * math.pi:
+            raise j.error("range", "expected angles within ±360 deg")
         j.finish()
-        out.append(Joint(name=name, parent=parent, child=child, at=at))
+        out.append(Joint(name=name, parent=parent, child=child, at=at, range=rng))
     if not out:
         raise ModelError("expected at least one joint", key=t.path)
     return out
@@ -445,7 +450,13 @@ def model_to_document(model: Model) -> dict[str, Any]:
             for s in model.segments
         },
         "joints": {
-            j.name: {"parent": j.parent, "child": j.child, "at": _vec(j.at)} for j in model.joints
+            j.name: {
+                "parent": j.parent,
+                "child": j.child,
+                "at": _vec(j.at),
+                "range": _vec(j.range),
+            }
+            for j in model.joints
         },
         "muscles": {},
     }

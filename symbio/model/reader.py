@@ -154,7 +154,7 @@ def check_vector(value: Any, dimension: str, key: str) -> tuple[float, float]:
     """A pair of quantities ``[a, b]``."""
     if not isinstance(value, list) or len(value) != 2:
         got = f"{len(value)} items" if isinstance(value, list) else _type_name(value)
-        raise ModelError(f"expected a pair [ξ, η] of {dimension}s, got {got}", key=key)
+        raise ModelError(f"expected a pair [a, b] of {dimension}s, got {got}", key=key)
     a = check_quantity(value[0], dimension, f"{key}[0]")
     b = check_quantity(value[1], dimension, f"{key}[1]")
     return (a, b)

@@ -51,6 +51,7 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
         ref = math.degrees(theta.get(j.name, 0.0))
         lines.append(
             f"  {j.name:<8}{j.parent} -> {j.child}, at ({j.at[0]:g}, {j.at[1]:g}) m on {j.parent}; "
+            f"range {math.degrees(j.range[0]):g}..{math.degrees(j.range[1]):g} deg; "
             f"reference theta = {ref:g} deg (included {180 - ref:g} deg)"
         )
     lines.append("")

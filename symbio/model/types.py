@@ -78,12 +78,15 @@ class Support:
 class Joint:
     """An ideal hinge between ``parent`` (a segment or the support) and ``child``
     (a segment). ``at`` locates the hinge in the parent's frame; on a segment it defaults
-    to the distal end (length, 0), on the support to its origin (0, 0)."""
+    to the distal end (length, 0), on the support to its origin (0, 0). ``range`` is the
+    physiological range of the relative angle θ [rad] (where moment-arm polynomials
+    hold; used for sampling, fitting and checks), default (−π, π)."""
 
     name: str
     parent: str
     child: str
     at: Vec2
+    range: Vec2 = (-math.pi, math.pi)
 
 
 @dataclass(frozen=True)
