@@ -64,7 +64,7 @@ def lumped_inertia(
 
 
 def _support_frame(support: SupportMotion) -> BodyFrame:
-    return BodyFrame(support.r, sp.Matrix([0, -1]), sp.Integer(0))
+    return BodyFrame(support.r, sp.Matrix([0, -1]), sp.Integer(0), global_offsets=True)
 
 
 def angle_frames(

@@ -36,19 +36,28 @@ def axis(phi: sp.Expr) -> sp.Matrix:
 
 @dataclass
 class BodyFrame:
-    """Origin (proximal joint) and unit ξ axis of a body; the support has u = (0, −1)."""
+    """Origin (proximal joint) and unit ξ axis of a body.
+
+    The support has u = (0, −1) (φ = 0, for relative angles) but its points are given
+    as global offsets (x, y) from its origin (``global_offsets``), as in model files.
+    """
 
     origin: sp.Matrix
     u: sp.Matrix
     angle: sp.Expr  # absolute angle φ (an expression of the coordinates)
+    global_offsets: bool = False
 
     def point(self, xi: sp.Expr, eta: sp.Expr) -> sp.Matrix:
         """Global position of local point (ξ, η) — seed 004, eq. (3)."""
+        if self.global_offsets:
+            return self.origin + sp.Matrix([xi, eta])
         return self.origin + xi * self.u + eta * (R90 * self.u)
 
     def local(self, r: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
         """Local coordinates (ξ, η) of global point ``r`` in this frame."""
         d = r - self.origin
+        if self.global_offsets:
+            return d[0], d[1]
         return d.dot(self.u), d.dot(R90 * self.u)
 
 

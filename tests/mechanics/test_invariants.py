@@ -1,0 +1,173 @@
+"""The four muscle invariants of DESIGN.md, for every muscle of the upper limb, its
+variants and a generated chain, in joint and natural coordinates:
+
+1. the moment of the muscle's forces about each crossed joint (on the distal side)
+   equals moment arm × F, and is zero about joints it does not cross;
+2. its forces on all bodies sum to zero force and zero moment;
+3. B̄ in relative angles has column A × moment arms (B̄ = DᵀB is checked against B̂ and B
+   in test_consistency);
+4. v = −dl/dt equals Σₖ rₖ θ̇ₖ.
+
+Moment arms are also compared with symbio.model.kinematics, an independent NumPy
+implementation (finite-free, from the path geometry)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from symbio.mechanics import derive
+from symbio.mechanics.frames import cross2
+from symbio.mechanics.numeric import Evaluator
+from symbio.model import load_model
+from symbio.model.kinematics import moment_arm as numeric_moment_arm
+from tests.mechanics._states import random_angles
+
+MODELS = {
+    "upper_limb": "models/upper_limb.toml",
+    "upper_limb_oi": "models/upper_limb_oi.toml",
+    "upper_limb_m4split": "models/upper_limb_m4split.toml",
+}
+
+
+def _load(name):
+    if name == "chain3":
+        from symbio.model.library import planar_chain
+
+        return planar_chain(3, seed=3)
+    return load_model(MODELS[name])
+
+
+def _symbolic_checks(model, eq):
+    """Per muscle: (per-joint moment − arm) expressions, net force, net moment."""
+    out = []
+    for geo in eq.muscles:
+        net_f = sp.zeros(2, 1)
+        net_m = sp.Integer(0)
+        for f in geo.forces:
+            net_f += f.force
+            net_m += cross2(f.at, f.force)
+        per_joint = []
+        for j in model.joints:
+            centre = eq.frames[j.child].origin
+            moment = sp.Integer(0)
+            for f in geo.forces:
+                if j.child in model.ancestors(f.body):
+                    moment += cross2(f.at - centre, f.force)
+            per_joint.append(moment - geo.moment_arms.get(j.name, 0))
+        out.append(sp.Matrix([*per_joint, net_f[0], net_f[1], net_m]))
+    return out
+
+
+@pytest.mark.parametrize("name", [*MODELS, "chain3"])
+@pytest.mark.parametrize("coords", ["joint", "natural"])
+def test_moments_and_internal_forces(name, coords):
+    model = _load(name)
+    J = derive(model, "joint")
+    eq = J if coords == "joint" else derive(model, coords)
+    ev = Evaluator(eq)
+    jev = Evaluator(J)
+    checks = _symbolic_checks(model, eq)
+    if coords == "natural":
+        from symbio.mechanics.coordinates import natural_points
+
+        x_of_phi = natural_points(model, J.symbols, eq.layout, J.frames)
+    rng = np.random.default_rng(3)
+    sup = {"r": rng.normal(0, 0.1, 2)} if eq.support.inputs else {}
+    worst = 0.0
+    for _ in range(30):
+        phi = random_angles(model, rng)
+        q = phi if coords == "joint" else jev(x_of_phi, q=phi, **sup).ravel()
+        for mus, expr in zip(model.muscles, checks, strict=True):
+            val = ev(expr, q=q, **sup).ravel()
+            assert np.isfinite(val).all(), mus.name
+            worst = max(worst, float(np.abs(val).max()))
+    assert worst < 1e-12, worst
+
+
+@pytest.mark.parametrize("name", [*MODELS, "chain3"])
+def test_moment_arms_match_independent_kinematics_and_B(name):
+    model = _load(name)
+    R = derive(model, "relative")
+    ev = Evaluator(R)
+    arms = sp.Matrix([[g.moment_arms.get(j.name, 0) for g in R.muscles] for j in model.joints])
+    rng = np.random.default_rng(5)
+    sup = {"r": rng.normal(0, 0.1, 2)} if R.support.inputs else {}
+    A = np.array([m.pcsa for m in model.muscles])
+    for _ in range(20):
+        phi = random_angles(model, rng)
+        theta = {}
+        for i, s in enumerate(model.segments):
+            j = model.parent_joint(s.name)
+            parent = (
+                [x.name for x in model.segments].index(j.parent)
+                if j.parent in [x.name for x in model.segments]
+                else None
+            )
+            theta[j.name] = phi[i] - (phi[parent] if parent is not None else 0.0)
+        q = [theta[model.parent_joint(s.name).name] for s in model.segments]
+        got = ev(arms, q=q, **sup)
+        expect = np.array(
+            [
+                [
+                    numeric_moment_arm(model, theta, m, j.name)
+                    if j.name in model.crossed_joints(m)
+                    else 0.0
+                    for m in model.muscles
+                ]
+                for j in model.joints
+            ]
+        )
+        np.testing.assert_allclose(got, expect, rtol=1e-10, atol=1e-13)
+        # invariant 3 in relative angles: column j of B̄ is A_j × moment arms
+        np.testing.assert_allclose(ev(R.B, q=q, **sup), expect * A, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", [*MODELS, "chain3"])
+def test_shortening_velocity(name):
+    """Invariant 4: v = −dl/dt = Σₖ rₖ θ̇ₖ (relative angles, so θ̇ₖ are the velocities)."""
+    model = _load(name)
+    R = derive(model, "relative")
+    ev = Evaluator(R)
+    v = R.muscle_velocities()
+    expect = sp.Matrix(
+        [
+            sum(
+                (
+                    g.moment_arms.get(model.parent_joint(s.name).name, 0) * qd
+                    for s, qd in zip(model.segments, R.qd, strict=True)
+                ),
+                sp.Integer(0),
+            )
+            for g in R.muscles
+        ]
+    )
+    rng = np.random.default_rng(11)
+    sup = {"r": rng.normal(0, 0.1, 2), "rd": rng.normal(0, 1, 2)} if R.support.inputs else {}
+    for _ in range(20):
+        phi = random_angles(model, rng)
+        T = np.eye(model.dof)
+        names = [s.name for s in model.segments]
+        for i, s in enumerate(model.segments):
+            p = model.parent_joint(s.name).parent
+            if p in names:
+                T[i, names.index(p)] = -1
+        q, qd = T @ phi, rng.normal(0, 2, model.dof)
+        np.testing.assert_allclose(
+            ev(v, q=q, qd=qd, **sup), ev(expect, q=q, qd=qd, **sup), rtol=1e-10, atol=1e-13
+        )
+
+
+def test_paper_moment_arm_values():
+    """DESIGN.md check: BBC (m4) has ~47 mm at α = 90° and ~20 mm at α = 180°, derived."""
+    model = load_model("models/upper_limb.toml")
+    R = derive(model, "relative")
+    ev = Evaluator(R)
+    m4 = next(g for g in R.muscles if g.name == "m4")
+    arm = sp.Matrix([m4.moment_arms["E"]])
+    assert ev(arm, q=[0.3, math.pi / 2])[0, 0] == pytest.approx(0.04687, abs=2e-5)
+    assert ev(arm, q=[0.3, 0.0])[0, 0] == pytest.approx(0.02004, abs=2e-5)
+    assert ev(sp.Matrix([m4.moment_arms["S"]]), q=[0.3, 1.0])[0, 0] == pytest.approx(0.025)
