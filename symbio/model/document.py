@@ -12,6 +12,8 @@ The file format (see models/upper_limb.toml for a commented example)::
                                                    joints.J = {action, moment_arm}
     [[point_masses]]           body, mass, at
     [[loads]]                  body, at, force = [Fx, Fy]
+    [markers]                  NAME = {body, at}  (default: one per joint centre, named
+                               after the joint, and one per leaf segment end, "<seg>_end")
 
 A variant file instead holds ``base = "other.toml"``, an optional ``[model]`` table
 (name, title, assumptions) and ``[[changes]]`` (see :mod:`symbio.model.operations`).
@@ -36,6 +38,7 @@ from symbio.model.types import (
     Joint,
     JointCrossing,
     Load,
+    Marker,
     Model,
     MomentArm,
     Muscle,
@@ -93,6 +96,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     muscles = _muscles(root.table("muscles", {}), shell, stress_min, stress_max)
     point_masses = _point_masses(root, "point_masses", seg_names)
     loads = _loads(root, "loads", seg_names)
+    markers = _markers(root.table("markers", {}), shell)
 
     posture: dict[str, float] = {}
     joint_names = [j.name for j in joints]
@@ -122,6 +126,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
         reference_posture=posture,
         stress_min=stress_min,
         stress_max=stress_max,
+        markers=markers,
         source=source,
         assumptions=assumptions,
     )
@@ -360,6 +365,29 @@ def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:
     return out
 
 
+def default_markers(model: Model) -> tuple[Marker, ...]:
+    """One marker per joint centre (named after the joint) and one per leaf segment's
+    distal end (``<segment>_end``), in model order."""
+    out = [Marker(j.name, j.child, (0.0, 0.0)) for j in model.joints]
+    parents = {j.parent for j in model.joints}
+    for s in model.segments:
+        if s.name not in parents:
+            out.append(Marker(f"{s.name}_end", s.name, (s.length, 0.0)))
+    return tuple(out)
+
+
+def _markers(t: Table, model: Model) -> tuple[Marker, ...]:
+    if not t.data:
+        return default_markers(model)
+    bodies = list(model.body_names)
+    out = []
+    for name in list(t.data):
+        p = _point(t.raw(name), t.key(name), bodies)
+        out.append(Marker(name, p.body, p.at))
+    t.finish()
+    return tuple(out)
+
+
 def _point_masses(root: Table, name: str, segs: list[str]) -> list[PointMass]:
     out = []
     for i, v in enumerate(root.array(name, [])):
@@ -475,6 +503,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
         doc["point_masses"] = [
             {"body": p.body, "mass": p.mass, "at": _vec(p.at)} for p in model.point_masses
         ]
+    if model.markers:
+        doc["markers"] = {mk.name: {"body": mk.body, "at": _vec(mk.at)} for mk in model.markers}
     if model.loads:
         doc["loads"] = [
             {"body": ld.body, "at": _vec(ld.at), "force": _vec(ld.force)} for ld in model.loads

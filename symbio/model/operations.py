@@ -302,6 +302,8 @@ def scale_model(
         p["mass"] *= chi_m(p["body"])
     for ld in doc.get("loads", []):
         ld["at"] = sc(ld["at"], chi_l(ld["body"]))
+    for mk in doc.get("markers", {}).values():
+        mk["at"] = sc(mk["at"], chi_l(mk["body"]))
     return _rebuild(model, doc)
 
 

@@ -77,6 +77,14 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
             f"{m.stress_min / 1e6:g}..{m.stress_max / 1e6:g}{'':<4}{'; '.join(arms)}"
             + (f"   [{m.full_name}]" if m.full_name else "")
         )
+    if model.markers:
+        lines.append("")
+        lines.append(
+            "markers: "
+            + ", ".join(
+                f"{mk.name} on {mk.body} at ({mk.at[0]:g}, {mk.at[1]:g}) m" for mk in model.markers
+            )
+        )
     if model.assumptions:
         lines.append("")
         lines.append("assumptions")

@@ -236,6 +236,15 @@ class Load:
 
 
 @dataclass(frozen=True)
+class Marker:
+    """A named motion-capture marker fixed on a body (seed 004 §4: S, E, W)."""
+
+    name: str
+    body: str
+    at: Vec2
+
+
+@dataclass(frozen=True)
 class Model:
     """A planar musculoskeletal tree: a support, segments connected by hinge joints, and
     muscles. Segments are stored in topological order (every parent before its children);
@@ -253,6 +262,7 @@ class Model:
     title: str = ""
     stress_min: float = 0.0
     stress_max: float = math.inf
+    markers: tuple[Marker, ...] = ()
     source: str | None = field(default=None, compare=False)
     assumptions: tuple[str, ...] = field(default=(), compare=False)
 
