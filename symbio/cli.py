@@ -54,9 +54,59 @@ def cmd_equations(args: argparse.Namespace) -> int:
     return 0
 
 
+def _csv_list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
+    items = [v.strip() for v in value.split(",") if v.strip()]
+    bad = [v for v in items if v not in allowed]
+    if bad or not items:
+        raise SystemExit(
+            f"symbio: error: {flag} {value!r}: expected a comma-separated list of "
+            f"{', '.join(allowed)}"
+        )
+    return items
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from symbio.codegen import TARGETS, compile_model
+    from symbio.codegen.emit import identifier
+    from symbio.mechanics import COORDINATE_SETS
+
+    model = load_model(args.file)
+    coords = _csv_list(args.coords, COORDINATE_SETS, "--coords")
+    targets = _csv_list(args.targets, TARGETS, "--targets")
+    out = Path(args.output) if args.output else Path("generated") / identifier(model.name)
+    t0 = time.perf_counter()
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(f"[{time.perf_counter() - t0:7.2f} s] {msg}", file=sys.stderr, flush=True)
+
+    report = compile_model(
+        model, out, coords, targets, bake=args.bake, build_c=not args.no_build, progress=progress
+    )
+    print(report.table())
+    print()
+    for c, sec in report.derive_seconds.items():
+        print(f"derivation ({c}): {sec:.2f} s")
+    print(f"CSE and emission: {report.emit_seconds:.2f} s")
+    if report.c_build_seconds is not None:
+        print(f"C compile (-O2): {report.c_build_seconds:.2f} s -> {report.c_library}")
+    if report.c_error:
+        print(
+            f"symbio: warning: C library not built ({report.c_error}); "
+            "the NumPy kernels work without it",
+            file=sys.stderr,
+        )
+    print(f"wrote {len(report.files)} files to {out}/")
+    return 0
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
+    "compile": cmd_compile,
 }
 
 
@@ -93,6 +143,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="print only this matrix (repeatable): mass_matrix, velocity_terms, gravity, B, "
         "constraints, constraint_jacobian, constraint_rhs, D, gamma, E_star",
     )
+    p = sub.add_parser("compile", help="derive the equations and emit C, NumPy and CasADi kernels")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument("-o", "--output", help="output package directory (default generated/<model>)")
+    p.add_argument(
+        "--coords",
+        default="joint,relative,natural,absolute",
+        help="comma-separated coordinate sets (default: all four)",
+    )
+    p.add_argument(
+        "--targets", default="c,python,casadi", help="comma-separated targets (default: all)"
+    )
+    p.add_argument(
+        "--bake", action="store_true", help="bake the parameter values into the code (faster)"
+    )
+    p.add_argument("--no-build", action="store_true", help="do not compile the C library now")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
     return parser
 
 

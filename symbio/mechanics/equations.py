@@ -75,6 +75,9 @@ class Equations:
     gamma: sp.Matrix | None = None
     E_star: sp.Matrix | None = None
     lambda_star: sp.Matrix | None = None
+    #: joint coordinates only: B̄ = DᵀB computed as in eq. (10) (``B`` is the same matrix
+    #: from the moment arms, cheaper to evaluate)
+    B_projected: sp.Matrix | None = None
     reaction_joints: list[str] = field(default_factory=list)
     #: natural coordinates only
     layout: NaturalLayout | None = None
@@ -306,10 +309,14 @@ def derive_joint(
     Mbar = D.T * M * D
     dbar = D.T * M * gamma
     fgbar = D.T * fg_p
-    Bbar = D.T * B_p  # eq. (10)
+    B_projected = D.T * B_p  # eq. (10): B̄ = DᵀB
 
     # muscle geometry directly in q (lengths, moment arms, velocities)
     muscles = all_muscles(model, symbols, frames)
+    # The same B̄ from the moment arms (invariant 1: the generalized force of a muscle on
+    # the relative angle of joint J is r_J·F), far cheaper to evaluate than DᵀB; the
+    # tests check B̄ == DᵀB (invariant 3). In absolute angles, θ = Tφ ⇒ B̄_φ = Tᵀ B̄_θ.
+    Bbar = _moment_arm_distribution(model, symbols, muscles, kind)
 
     # augmented coordinates z*: opening joint J translates its child's whole subtree
     reaction_joints = (
@@ -354,10 +361,33 @@ def derive_joint(
         gamma=gamma,
         E_star=E_star,
         lambda_star=lambda_star,
+        B_projected=B_projected,
         reaction_joints=reaction_joints,
         reactions=reactions,
         derivation_seconds=time.perf_counter() - t0,
     )
+
+
+def _moment_arm_distribution(model: Model, symbols: ModelSymbols, muscles, kind: str):
+    """B̄ with column j = A_j × (signed moment arms of muscle j about each segment's
+    parent joint); for absolute angles, pre-multiplied by Tᵀ (θ = Tφ)."""
+    names = [s.name for s in model.segments]
+    n, m = len(names), len(model.muscles)
+    B_rel = sp.zeros(n, m)
+    for i, seg in enumerate(model.segments):
+        joint = model.parent_joint(seg.name).name
+        for j, (mus, geo) in enumerate(zip(model.muscles, muscles, strict=True)):
+            if joint in geo.moment_arms:
+                B_rel[i, j] = symbols.muscles[mus.name].A * geo.moment_arms[joint]
+    if kind == "relative":
+        return B_rel
+    T = sp.zeros(n, n)
+    for i, seg in enumerate(model.segments):
+        T[i, i] = 1
+        parent = model.parent_joint(seg.name).parent
+        if parent in names:
+            T[i, names.index(parent)] = -1
+    return T.T * B_rel
 
 
 # ---------------------------------------------------------------------------------------

@@ -171,3 +171,26 @@ def test_paper_moment_arm_values():
     assert ev(arm, q=[0.3, math.pi / 2])[0, 0] == pytest.approx(0.04687, abs=2e-5)
     assert ev(arm, q=[0.3, 0.0])[0, 0] == pytest.approx(0.02004, abs=2e-5)
     assert ev(sp.Matrix([m4.moment_arms["S"]]), q=[0.3, 1.0])[0, 0] == pytest.approx(0.025)
+
+
+@pytest.mark.parametrize("name", [*MODELS, "chain3"])
+@pytest.mark.parametrize("coords", ["joint", "relative"])
+def test_B_from_moment_arms_equals_DtB(name, coords):
+    """Invariant 3, eq. (10): the emitted B̄ (from moment arms) equals DᵀB."""
+    model = _load(name)
+    eq = derive(model, coords)
+    ev = Evaluator(eq)
+    rng = np.random.default_rng(13)
+    sup = {"r": rng.normal(0, 0.1, 2)} if eq.support.inputs else {}
+    for _ in range(20):
+        phi = random_angles(model, rng)
+        if coords == "relative":
+            names = [s.name for s in model.segments]
+            T = np.eye(model.dof)
+            for i, s in enumerate(model.segments):
+                p = model.parent_joint(s.name).parent
+                if p in names:
+                    T[i, names.index(p)] = -1
+            phi = T @ phi
+        a, b = ev(eq.B, q=phi, **sup), ev(eq.B_projected, q=phi, **sup)
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12 * np.abs(b).max())

@@ -1,0 +1,242 @@
+"""Language printers: common-subexpression elimination, then straight-line code in C,
+NumPy and CasADi — the second codegen layer. ``doprint``-style functions return source
+text, so emission is testable without compiling.
+
+Arguments are unpacked into locals named ``<vector>_<index>`` (``q_0``, ``p_12``) and
+CSE temporaries are ``t0, t1, …``, identically in every target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.pycode import PythonCodePrinter
+
+from symbio.codegen.functions import Kernel
+
+
+@dataclass
+class StraightLine:
+    """A kernel after CSE: temporaries in order, then the flattened outputs."""
+
+    kernel: Kernel
+    temporaries: list[tuple[sp.Symbol, sp.Expr]]
+    outputs: list[list[sp.Expr]]  # per output, row-major entries
+    local_names: dict[sp.Symbol, str]
+
+
+def op_count(exprs) -> int:
+    """Number of operations (SymPy's count_ops) in a list of expressions."""
+    return int(sum(sp.count_ops(e) for e in exprs))
+
+
+def straight_line(kernel: Kernel, substitutions: dict | None = None) -> StraightLine:
+    """CSE over all outputs of ``kernel`` jointly; records op counts on the kernel.
+
+    ``substitutions`` bakes values in (e.g. parameter defaults) before the CSE.
+    """
+    flat: list[sp.Expr] = []
+    sizes = []
+    for out in kernel.outputs:
+        entries = list(out.matrix)
+        if substitutions:
+            entries = [sp.sympify(e).xreplace(substitutions) for e in entries]
+        flat += entries
+        sizes.append(len(entries))
+    kernel.op_count = op_count(flat)
+    temps_gen = sp.numbered_symbols("t")
+    replacements, reduced = sp.cse(flat, symbols=temps_gen, order="canonical")
+    kernel.op_count_cse = op_count([e for _, e in replacements]) + op_count(reduced)
+    outputs, k = [], 0
+    for n in sizes:
+        outputs.append(reduced[k : k + n])
+        k += n
+    names: dict[sp.Symbol, str] = {}
+    for vec, syms in kernel.args.items():
+        for i, s in enumerate(syms):
+            names[s] = f"{vec}_{i}"
+    for t, _ in replacements:
+        names[t] = t.name
+    return StraightLine(kernel, replacements, outputs, names)
+
+
+def used_locals(sl: StraightLine) -> dict[str, list[tuple[int, str]]]:
+    """Per argument vector, the (index, local name) pairs the code actually uses."""
+    free: set[sp.Symbol] = set()
+    for _, e in sl.temporaries:
+        free |= e.free_symbols
+    for out in sl.outputs:
+        for e in out:
+            free |= sp.sympify(e).free_symbols
+    used: dict[str, list[tuple[int, str]]] = {}
+    for vec, syms in sl.kernel.args.items():
+        used[vec] = [(i, f"{vec}_{i}") for i, s in enumerate(syms) if s in free]
+    return used
+
+
+# ---------------------------------------------------------------------------------------
+# C
+# ---------------------------------------------------------------------------------------
+class KernelCPrinter(C99CodePrinter):
+    """C99 with locals for symbols and small integer powers as products."""
+
+    def __init__(self, names: dict[sp.Symbol, str]) -> None:
+        super().__init__()
+        self._names = names
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy's naming)
+        return self._names.get(expr, expr.name)
+
+    def _print_Pow(self, expr: sp.Pow) -> str:  # noqa: N802
+        base, e = expr.base, expr.exp
+        if e.is_Integer and 1 < int(e) <= 4:
+            b = self.parenthesize(base, 100)
+            return "*".join([b] * int(e))
+        if e.is_Integer and -4 <= int(e) <= -1:
+            b = self.parenthesize(base, 100)
+            return f"(1.0/({'*'.join([b] * -int(e))}))"
+        if e == sp.Rational(1, 2):
+            return f"sqrt({self._print(base)})"
+        if e == sp.Rational(-1, 2):
+            return f"(1.0/sqrt({self._print(base)}))"
+        return super()._print_Pow(expr)
+
+    def _print_Float(self, expr: sp.Float) -> str:  # noqa: N802
+        return repr(float(expr))
+
+    def _print_Rational(self, expr: sp.Rational) -> str:  # noqa: N802
+        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+
+    def _print_Integer(self, expr: sp.Integer) -> str:  # noqa: N802
+        return f"{float(expr)!r}"
+
+
+def c_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+    """Statements of a C kernel body: unpacking, temporaries, output stores."""
+    pr = KernelCPrinter(sl.local_names)
+    lines = []
+    for vec, pairs in used_locals(sl).items():
+        for i, name in pairs:
+            lines.append(f"{indent}const double {name} = {vec}[{i}];")
+    for t, e in sl.temporaries:
+        lines.append(f"{indent}const double {t.name} = {pr.doprint(e)};")
+    for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
+        for k, e in enumerate(entries):
+            lines.append(f"{indent}{out.name}[{k}] = {pr.doprint(sp.sympify(e))};")
+    return lines
+
+
+# ---------------------------------------------------------------------------------------
+# NumPy
+# ---------------------------------------------------------------------------------------
+class KernelNumPyPrinter(NumPyPrinter):
+    """NumPy expressions over frame-vectorized locals."""
+
+    def __init__(self, names: dict[sp.Symbol, str]) -> None:
+        super().__init__({"fully_qualified_modules": True})
+        self._names = names
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802
+        return self._names.get(expr, expr.name)
+
+    def _print_Float(self, expr: sp.Float) -> str:  # noqa: N802
+        return repr(float(expr))
+
+
+def numpy_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+    """Statements of a vectorized NumPy kernel: inputs are (N, k) arrays."""
+    pr = KernelNumPyPrinter(sl.local_names)
+    lines = []
+    for vec, pairs in used_locals(sl).items():
+        for i, name in pairs:
+            lines.append(f"{indent}{name} = {vec}[:, {i}]")
+    for t, e in sl.temporaries:
+        lines.append(f"{indent}{t.name} = {pr.doprint(e)}")
+    for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
+        r, c = out.shape
+        lines.append(f"{indent}{out.name} = numpy.zeros((n, {r}, {c}))")
+        for k, e in enumerate(entries):
+            e = sp.sympify(e)
+            if e == 0:
+                continue
+            lines.append(f"{indent}{out.name}[:, {k // c}, {k % c}] = {pr.doprint(e)}")
+    return lines
+
+
+# ---------------------------------------------------------------------------------------
+# CasADi
+# ---------------------------------------------------------------------------------------
+class KernelCasadiPrinter(PythonCodePrinter):
+    """Python expressions over CasADi SX locals."""
+
+    _kf = {
+        "sin": "ca.sin",
+        "cos": "ca.cos",
+        "tan": "ca.tan",
+        "atan2": "ca.atan2",
+        "sqrt": "ca.sqrt",
+        "exp": "ca.exp",
+        "log": "ca.log",
+        "Abs": "ca.fabs",
+    }
+
+    def __init__(self, names: dict[sp.Symbol, str]) -> None:
+        super().__init__()
+        self._names = names
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802
+        return self._names.get(expr, expr.name)
+
+    def _print_Float(self, expr: sp.Float) -> str:  # noqa: N802
+        return repr(float(expr))
+
+    def _print_Function(self, expr) -> str:  # noqa: N802
+        name = type(expr).__name__
+        if name in self._kf:
+            return f"{self._kf[name]}({', '.join(self._print(a) for a in expr.args)})"
+        return super()._print_Function(expr)
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:  # noqa: N802
+        if expr.exp == sp.Rational(1, 2):
+            return f"ca.sqrt({self._print(expr.base)})"
+        if expr.exp == sp.Rational(-1, 2):
+            return f"(1/ca.sqrt({self._print(expr.base)}))"
+        return f"{self.parenthesize(expr.base, 100)}**{self.parenthesize(expr.exp, 100)}"
+
+    def _print_Pi(self, expr) -> str:  # noqa: N802
+        return "math.pi"
+
+    def _print_Abs(self, expr) -> str:  # noqa: N802
+        return f"ca.fabs({self._print(expr.args[0])})"
+
+    def _print_atan2(self, expr) -> str:
+        return f"ca.atan2({self._print(expr.args[0])}, {self._print(expr.args[1])})"
+
+    def _print_sin(self, expr) -> str:
+        return f"ca.sin({self._print(expr.args[0])})"
+
+    def _print_cos(self, expr) -> str:
+        return f"ca.cos({self._print(expr.args[0])})"
+
+
+def casadi_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+    """Statements building SX outputs from SX argument vectors."""
+    pr = KernelCasadiPrinter(sl.local_names)
+    lines = []
+    for vec, pairs in used_locals(sl).items():
+        for i, name in pairs:
+            lines.append(f"{indent}{name} = {vec}[{i}]")
+    for t, e in sl.temporaries:
+        lines.append(f"{indent}{t.name} = {pr.doprint(e)}")
+    for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
+        r, c = out.shape
+        lines.append(f"{indent}{out.name} = ca.SX.zeros({r}, {c})")
+        for k, e in enumerate(entries):
+            e = sp.sympify(e)
+            if e == 0:
+                continue
+            lines.append(f"{indent}{out.name}[{k // c}, {k % c}] = {pr.doprint(e)}")
+    return lines
