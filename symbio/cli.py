@@ -15,16 +15,20 @@ from symbio.model.summary import summary
 EXIT_MODEL_ERROR = 2
 
 
+class UsageError(Exception):
+    """A bad command-line value (exit status 2, like argparse)."""
+
+
 def _posture(items: list[str] | None) -> dict[str, float]:
     out: dict[str, float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         if not sep:
-            raise SystemExit(f"symbio: --posture expects JOINT=DEGREES, got {item!r}")
+            raise UsageError(f"--posture expects JOINT=DEGREES, got {item!r}")
         try:
             out[name.strip()] = math.radians(float(value))
         except ValueError:
-            raise SystemExit(f"symbio: --posture {item!r}: {value!r} is not a number") from None
+            raise UsageError(f"--posture {item!r}: {value!r} is not a number") from None
     return out
 
 
@@ -58,9 +62,8 @@ def _csv_list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
     items = [v.strip() for v in value.split(",") if v.strip()]
     bad = [v for v in items if v not in allowed]
     if bad or not items:
-        raise SystemExit(
-            f"symbio: error: {flag} {value!r}: expected a comma-separated list of "
-            f"{', '.join(allowed)}"
+        raise UsageError(
+            f"{flag} {value!r}: expected a comma-separated list of {', '.join(allowed)}"
         )
     return items
 
@@ -167,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except ModelError as exc:
+    except (ModelError, UsageError) as exc:
         print(f"symbio: error: {exc}", file=sys.stderr)
         return EXIT_MODEL_ERROR
     except KeyboardInterrupt:

@@ -25,8 +25,9 @@ class Evaluator:
     (2, 2)
     """
 
-    def __init__(self, eq: Equations) -> None:
+    def __init__(self, eq: Equations, cse: bool = True) -> None:
         self.eq = eq
+        self.cse = cse
         s = eq.support
         self.groups: dict[str, list[sp.Symbol]] = {
             "q": list(eq.q),
@@ -52,8 +53,34 @@ class Evaluator:
         """A NumPy function of (state..., parameters...), cached per expression."""
         key = sp.ImmutableMatrix(expr)
         if key not in self._cache:
-            self._cache[key] = sp.lambdify(self.args(), key, modules="numpy", cse=True)
+            self._cache[key] = sp.lambdify(self.args(), key, modules="numpy", cse=self.cse)
         return self._cache[key]
+
+    def batch(self, expr: sp.Matrix, params=None, **state) -> np.ndarray:
+        """Evaluate at N states at once: each state entry is an (N, k) array; returns
+        (N, rows, cols). Parameters are shared (``params`` overrides by name)."""
+        flat = sp.ImmutableMatrix(expr).reshape(1, expr.shape[0] * expr.shape[1])
+        key = ("batch", flat)
+        if key not in self._cache:
+            self._cache[key] = sp.lambdify(self.args(), list(flat), modules="numpy", cse=self.cse)
+        n = max(np.asarray(v).shape[0] for v in state.values() if v is not None)
+        cols: list = []
+        for name, syms in self.groups.items():
+            v = state.get(name)
+            arr = np.zeros((n, len(syms))) if v is None else np.asarray(v, float)
+            if arr.shape != (n, len(syms)):
+                raise ValueError(f"{name}: expected shape {(n, len(syms))}, got {arr.shape}")
+            cols += list(arr.T)
+        p = self.defaults.copy()
+        if params:
+            names = [s.name for s in self.param_symbols]
+            for k, v in params.items():
+                p[names.index(k)] = v
+        entries = self._cache[key](*cols, *p)
+        out = np.empty((n, len(entries)))
+        for i, e in enumerate(entries):
+            out[:, i] = np.broadcast_to(np.asarray(e, dtype=float), (n,))
+        return out.reshape(n, expr.shape[0], expr.shape[1])
 
     def values(self, params: Mapping[str, float] | None = None, **state: Sequence[float]):
         vals: list[float] = []

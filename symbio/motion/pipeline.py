@@ -1,0 +1,142 @@
+"""From a motion file (or the synthetic task) to a :class:`Trajectory`:
+read → angles (from markers) → smoothing (seed 004 §4) → trajectory in every coordinate set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from symbio.model import Model
+from symbio.motion.data import AngleData, MarkerData
+from symbio.motion.errors import MotionError
+from symbio.motion.io import (
+    ANGLE_SUFFIXES,
+    MARKER_SUFFIXES,
+    Axes,
+    PathLike,
+    csv_holds_markers,
+    read_angles,
+    read_markers,
+)
+from symbio.motion.markers import angles_from_markers
+from symbio.motion.smoothing import Output, Smoothing
+from symbio.motion.synthetic import synthetic_task
+from symbio.motion.trajectory import Trajectory, trajectory_from_angles
+
+SYNTHETIC_OPTIONS = ("duration", "rate", "frames", "noise_std", "seed", "profiles")
+
+
+def trajectory_from_data(
+    model: Model,
+    data: MarkerData | AngleData,
+    smoothing: Smoothing | None = None,
+    *,
+    support_from: Literal["marker", "fit"] = "marker",
+    max_residual: float = 0.05,
+) -> Trajectory:
+    """Angles from markers (if ``data`` are markers), then smoothing and the trajectory."""
+    if isinstance(data, MarkerData):
+        data = angles_from_markers(
+            model, data, support_from=support_from, max_residual=max_residual
+        )
+    phi = data.absolute(model)
+    r_S = data.support  # None: held at the nominal position (checked if the support is fixed)
+    return trajectory_from_angles(
+        model,
+        data.t,
+        phi,
+        r_S=r_S,
+        smoothing=smoothing,
+        synthetic=data.synthetic,
+        source=data.source,
+        notes=data.notes,
+    )
+
+
+def load_motion(
+    model: Model,
+    source: PathLike | Literal["synthetic"],
+    *,
+    resample: int | None = 4,
+    lowpass: float | None = None,
+    order: int = 4,
+    bc_type: str = "not-a-knot",
+    output: Output | np.ndarray = "resampled",
+    units: str | None = None,
+    axes: Axes = ("X", "Y"),
+    in_degrees: bool | None = None,
+    kind: Literal["relative", "absolute"] | None = None,
+    ignore: Iterable[str] = (),
+    support_from: Literal["marker", "fit"] = "marker",
+    max_residual: float = 0.05,
+    **synthetic_options,
+) -> Trajectory:
+    """The motion of ``model`` from ``source``: a marker file (.csv, .trc, .c3d), an angle
+    file (.csv, .sto, .mot) or ``"synthetic"`` (:func:`symbio.motion.synthetic_task`, which
+    takes ``duration``, ``rate``, ``frames``, ``noise_std``, ``seed``, ``profiles``).
+
+    Markers give the absolute angles per segment (and the support motion); angles and
+    support motion are smoothed with cubic splines refit on ``resample``·K points
+    (optionally after a zero-lag Butterworth ``lowpass`` [Hz] of ``order``) and evaluated
+    at ``output`` (default: the K′ = resample·K points); θ and x follow exactly.
+    """
+    smoothing = Smoothing(
+        resample=resample, lowpass=lowpass, order=order, bc_type=bc_type, output=output
+    )
+    unknown = sorted(set(synthetic_options) - set(SYNTHETIC_OPTIONS))
+    if unknown:
+        raise TypeError(f"load_motion() got unexpected keyword argument(s) {unknown}")
+    if isinstance(source, str) and source == "synthetic":
+        data: MarkerData | AngleData = synthetic_task(model, **synthetic_options)
+    else:
+        if synthetic_options:
+            raise TypeError(
+                f"{sorted(synthetic_options)} apply to source='synthetic' only, not a file"
+            )
+        path = Path(source)
+        suffix = path.suffix.lower()
+        if suffix in (".trc", ".c3d") or (suffix == ".csv" and csv_holds_markers(path, model)):
+            data = read_markers(path, units=units, axes=axes)
+        elif suffix in ANGLE_SUFFIXES:
+            data = read_angles(path, model, in_degrees=in_degrees, kind=kind, ignore=ignore)
+        else:
+            raise MotionError(
+                f"unknown motion file type {suffix!r}: expected markers "
+                f"{MARKER_SUFFIXES} or angles {ANGLE_SUFFIXES}, or source='synthetic'",
+                file=path,
+            )
+    return trajectory_from_data(
+        model, data, smoothing, support_from=support_from, max_residual=max_residual
+    )
+
+
+def save_trajectory(path: PathLike, trajectory: Trajectory, *, in_degrees: bool = True) -> Path:
+    """Write a trajectory's relative angles θ (one column per joint) and support origin
+    (``<support>_x``, ``<support>_y`` [m]) to a .sto/.mot or .csv file, with its synthetic
+    flag, source and notes in the header; :func:`load_motion` reads it back (smoothing
+    it again)."""
+    from symbio.motion.io import write_csv, write_sto
+
+    path = Path(path)
+    sup = trajectory.support_name or "S0"
+    columns = {n: trajectory.theta[:, i] for i, n in enumerate(trajectory.joint_names)}
+    linear = (f"{sup}_x", f"{sup}_y")
+    columns[linear[0]], columns[linear[1]] = trajectory.r_S[:, 0], trajectory.r_S[:, 1]
+    meta = dict(
+        linear=linear,
+        notes=trajectory.notes,
+        synthetic=trajectory.synthetic,
+        source=trajectory.source,
+    )
+    if path.suffix.lower() in (".sto", ".mot"):
+        name = trajectory.model_name or "symbio"
+        return write_sto(path, trajectory.t, columns, in_degrees, name, **meta)
+    if path.suffix.lower() == ".csv":
+        return write_csv(path, trajectory.t, columns, in_degrees, **meta)
+    raise MotionError(
+        f"unknown trajectory file type {path.suffix!r} (expected .sto, .mot, .csv)", file=path
+    )

@@ -1,0 +1,145 @@
+"""Smoothing and differentiation of sampled coordinates (seed 004, §4).
+
+The paper fits cubic splines through the K = 90 samples (50 Hz), samples that first fit
+on K′ = 360 points over the same interval ("200 Hz") and fits cubic splines again; q, q̇
+and q̈ come from the second spline (q̈ is piecewise linear between its knots).
+:func:`smooth` does exactly that (``resample = K′/K = 4``), optionally after a zero-lag
+low-pass Butterworth filter (forward–backward, so the effective order is doubled and there
+is no phase lag).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.signal import butter, sosfiltfilt
+
+from symbio.motion.data import check_time
+from symbio.motion.errors import MotionError
+
+Output = Literal["resampled", "samples"]
+
+
+@dataclass(frozen=True)
+class Smoothing:
+    """Options of :func:`smooth`.
+
+    - ``resample``: K′/K, the refinement of the second spline fit (seed 004: 4, i.e.
+      90 → 360 points); 1 or None fits once.
+    - ``lowpass``: cut-off [Hz] of a zero-lag Butterworth low-pass applied to the samples
+      before the splines (None: no filter); ``order``: its order (per pass).
+    - ``bc_type``: boundary condition of the cubic splines (scipy ``CubicSpline``).
+    - ``output``: where q, q̇, q̈ are evaluated: ``"resampled"`` (the K′ points of the
+      second fit, np.linspace(t₁, t_K, K′)), ``"samples"`` (the original times) or an
+      array of times inside [t₁, t_K].
+    """
+
+    resample: int | None = 4
+    lowpass: float | None = None
+    order: int = 4
+    bc_type: str = "not-a-knot"
+    output: Output | np.ndarray = "resampled"
+
+    def with_(self, **changes) -> Smoothing:
+        return replace(self, **changes)
+
+    def describe(self) -> str:
+        parts = []
+        if self.lowpass is not None:
+            parts.append(f"zero-lag Butterworth low-pass, order {self.order}, {self.lowpass:g} Hz")
+        parts.append("cubic splines")
+        if self.resample and self.resample > 1:
+            parts.append(f"refit on {self.resample}x the samples (seed 004 sec. 4)")
+        return ", ".join(parts)
+
+
+def butterworth(
+    t: np.ndarray, y: np.ndarray, cutoff: float, order: int = 4, *, source: str = ""
+) -> np.ndarray:
+    """Zero-lag low-pass: Butterworth of ``order`` and ``cutoff`` [Hz], run forward and
+    backward (``scipy.signal.sosfiltfilt``, the second-order-sections form of filtfilt)
+    along axis 0. Needs uniform sampling."""
+    t = check_time(t, source)
+    dt = np.diff(t)
+    if np.max(np.abs(dt - dt.mean())) > 1e-6 * dt.mean():
+        raise MotionError(
+            "the low-pass filter needs uniformly sampled data "
+            f"(time steps range {dt.min():g}..{dt.max():g} s)",
+            file=source,
+            column="time",
+        )
+    fs = 1.0 / dt.mean()
+    if not (0.0 < cutoff < fs / 2):
+        raise MotionError(
+            f"low-pass cut-off must lie in (0, {fs / 2:g}) Hz (the Nyquist frequency of "
+            f"{fs:g} Hz sampling), got {cutoff!r}",
+            file=source,
+        )
+    if int(order) != order or order < 1:
+        raise MotionError(f"filter order must be a positive integer, got {order!r}", file=source)
+    sos = butter(int(order), cutoff, btype="low", fs=fs, output="sos")
+    try:
+        return sosfiltfilt(sos, np.asarray(y, float), axis=0)
+    except ValueError as exc:  # too few samples for the padding
+        raise MotionError(f"cannot filter {t.size} samples: {exc}", file=source) from None
+
+
+def spline_fit(
+    t: np.ndarray, y: np.ndarray, resample: int | None = 4, bc_type: str = "not-a-knot"
+) -> CubicSpline:
+    """Cubic spline through (t, y), refit on ``resample``·K points of itself
+    (np.linspace over the same interval) when ``resample`` > 1 (seed 004, §4)."""
+    first = CubicSpline(t, y, axis=0, bc_type=bc_type)
+    if not resample or resample <= 1:
+        return first
+    t2 = np.linspace(t[0], t[-1], int(resample) * t.size)
+    return CubicSpline(t2, first(t2), axis=0, bc_type=bc_type)
+
+
+def smooth(
+    t: np.ndarray, y: np.ndarray, smoothing: Smoothing | None = None, *, source: str = ""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Smooth and differentiate samples ``y`` (K,) or (K, m) taken at times ``t`` (K,).
+
+    Returns ``(t_out, q, q̇, q̈)`` evaluated at ``smoothing.output`` (default: the K′ points
+    of the second spline fit). Errors (:class:`MotionError`) for non-increasing time, NaN,
+    fewer than 4 samples, shapes that do not match.
+    """
+    s = smoothing or Smoothing()
+    t = check_time(t, source)
+    y = np.asarray(y, float)
+    if y.shape[:1] != t.shape:
+        raise MotionError(f"{t.size} time samples but values of shape {y.shape}", file=source)
+    if t.size < 4:
+        raise MotionError(f"need at least 4 samples for cubic splines, got {t.size}", file=source)
+    if not np.all(np.isfinite(y)):
+        k = int(np.argwhere(~np.isfinite(y))[0][0])
+        raise MotionError(f"missing value (NaN) at sample {k} (t = {t[k]!r})", file=source)
+    if s.resample is not None and (int(s.resample) != s.resample or s.resample < 1):
+        raise MotionError(f"resample must be a positive integer, got {s.resample!r}", file=source)
+    if s.lowpass is not None:
+        y = butterworth(t, y, s.lowpass, s.order, source=source)
+    spline = spline_fit(t, y, s.resample, s.bc_type)
+    if isinstance(s.output, str):
+        if s.output == "resampled":
+            k2 = int(s.resample or 1) * t.size
+            t_out = np.linspace(t[0], t[-1], k2) if k2 != t.size else t.copy()
+        elif s.output == "samples":
+            t_out = t.copy()
+        else:
+            raise MotionError(
+                f"output must be 'resampled', 'samples' or an array of times, got {s.output!r}",
+                file=source,
+            )
+    else:
+        t_out = check_time(np.asarray(s.output, float), source)
+        if t_out[0] < t[0] - 1e-12 or t_out[-1] > t[-1] + 1e-12:
+            raise MotionError(
+                f"output times {t_out[0]:g}..{t_out[-1]:g} s leave the data's interval "
+                f"{t[0]:g}..{t[-1]:g} s (no extrapolation)",
+                file=source,
+            )
+    return t_out, spline(t_out), spline(t_out, 1), spline(t_out, 2)
