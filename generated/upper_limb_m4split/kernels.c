@@ -194,7 +194,7 @@ void upper_limb_m4split_joint_muscle_matrix_batch(long n, const double *q, const
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 222 before CSE, 86 after */
+ * operations: 85 before CSE, 72 after */
 void upper_limb_m4split_joint_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau)
 {
     const double q_0 = q[0];
@@ -215,29 +215,37 @@ void upper_limb_m4split_joint_inverse_dynamics(const double *q, const double *qd
     const double p_8 = p[8];
     const double p_9 = p[9];
     const double p_10 = p[10];
-    const double t0 = sin(q_0);
-    const double t1 = p_2*t0;
-    const double t2 = p_6*t1;
-    const double t3 = cos(q_0);
-    const double t4 = p_4*t3 + p_3*t0;
-    const double t5 = p_1*t4;
-    const double t6 = qd_0*qd_0;
-    const double t7 = -p_4*t0 + p_3*t3;
-    const double t8 = p_2*t6;
-    const double t9 = qd_1*qd_1;
-    const double t10 = sin(q_1);
-    const double t11 = cos(q_1);
-    const double t12 = -p_9*t10 + p_8*t11;
-    const double t13 = t12*t9 + t3*t8 + s_5;
-    const double t14 = p_9*t11 + p_8*t10;
-    const double t15 = -t0*t8 - t14*t9 + s_4;
-    const double t16 = p_2*t3;
-    const double t17 = p_6*t14;
-    const double t18 = p_6*t12;
-    const double t19 = t1*t17 + t16*t18;
-    const double t20 = p_2*p_2*p_6;
-    tau[0] = p_1*t7*(-t4*t6 + s_4) + p_6*t15*t16 + p_0*t2 + p_0*t5 + qdd_0*(p_5 + p_1*t4*t4 + p_1*t7*t7 + t0*t0*t20 + t20*t3*t3) + qdd_1*t19 + t13*t2 + t5*(t6*t7 + s_5);
-    tau[1] = p_0*t17 + qdd_0*t19 + qdd_1*(p_10 + p_6*t12*t12 + p_6*t14*t14) + t13*t17 + t15*t18;
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
+    const double t4 = cos(q_1);
+    const double t5 = sin(q_1);
+    const double t6 = qd_1*qd_1;
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
+    const double t9 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
+    const double t10 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
+    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t4 + p_8*t5;
+    const double rne_dC_S2_y = p_9*t5 - p_8*t4;
+    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
+    const double t7 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
+    const double t8 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t7;
+    const double rne_F_S2_y = t8;
+    const double rne_tau_S2 = p_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
+    const double rne_F_S1_x = rne_F_S2_x + t9;
+    const double rne_F_S1_y = rne_F_S2_y + t10;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    tau[0] = rne_tau_S1 - rne_tau_S2;
+    tau[1] = rne_tau_S2;
 }
 
 void upper_limb_m4split_joint_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *p, long p_stride, double *tau)
@@ -248,7 +256,7 @@ void upper_limb_m4split_joint_inverse_dynamics_batch(long n, const double *q, co
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 422 before CSE, 153 after */
+ * operations: 285 before CSE, 139 after */
 void upper_limb_m4split_joint_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -311,53 +319,61 @@ void upper_limb_m4split_joint_static_terms(const double *q, const double *qd, co
     const double p_89 = p[89];
     const double p_91 = p[91];
     const double p_96 = p[96];
-    const double t0 = sin(q_0);
-    const double t1 = p_2*t0;
-    const double t2 = p_6*t1;
-    const double t3 = cos(q_0);
-    const double t4 = p_4*t3 + p_3*t0;
-    const double t5 = p_1*t4;
-    const double t6 = qd_0*qd_0;
-    const double t7 = -p_4*t0 + p_3*t3;
-    const double t8 = p_2*t6;
-    const double t9 = qd_1*qd_1;
-    const double t10 = sin(q_1);
-    const double t11 = cos(q_1);
-    const double t12 = -p_9*t10 + p_8*t11;
-    const double t13 = t12*t9 + t3*t8 + s_5;
-    const double t14 = p_9*t11 + p_8*t10;
-    const double t15 = -t0*t8 - t14*t9 + s_4;
-    const double t16 = p_2*t3;
-    const double t17 = p_6*t14;
-    const double t18 = p_6*t12;
-    const double t19 = t1*t17 + t16*t18;
-    const double t20 = p_2*p_2*p_6;
-    const double t21 = q_0 - q_1 + M_PI;
-    const double t22 = p_11*(p_19 + t21*(p_18 + t21*(p_17 + p_16*t21)));
-    const double t23 = p_21*(p_29 + t21*(p_28 + t21*(p_27 + p_26*t21)));
-    const double t24 = p_31*(p_39 + t21*(p_38 + t21*(p_37 + p_36*t21)));
-    const double t25 = p_41*(p_50 + t21*(p_49 + t21*(p_48 + p_47*t21)));
-    const double t26 = p_52*(p_61 + t21*(p_60 + t21*(p_59 + p_58*t21)));
-    const double t27 = p_63*(-p_72 - t21*(p_71 + t21*(p_70 + p_69*t21)));
-    const double t28 = p_74*(-p_82 - t21*(p_81 + t21*(p_80 + p_79*t21)));
-    tau[0] = p_1*t7*(-t4*t6 + s_4) + p_6*t15*t16 + p_0*t2 + p_0*t5 + qdd_0*(p_5 + p_1*t4*t4 + p_1*t7*t7 + t0*t0*t20 + t20*t3*t3) + qdd_1*t19 + t13*t2 + t5*(t6*t7 + s_5);
-    tau[1] = p_0*t17 + qdd_0*t19 + qdd_1*(p_10 + p_6*t12*t12 + p_6*t14*t14) + t13*t17 + t15*t18;
-    B[0] = -t22;
-    B[1] = -t23;
-    B[2] = -t24;
-    B[3] = p_41*p_46 - t25;
-    B[4] = p_52*p_57 - t26;
-    B[5] = -p_63*p_68 - t27;
-    B[6] = -t28;
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
+    const double t4 = cos(q_1);
+    const double t5 = sin(q_1);
+    const double t6 = qd_1*qd_1;
+    const double t11 = q_0 - q_1 + M_PI;
+    const double t12 = p_11*(p_19 + t11*(p_18 + t11*(p_17 + p_16*t11)));
+    const double t13 = p_21*(p_29 + t11*(p_28 + t11*(p_27 + p_26*t11)));
+    const double t14 = p_31*(p_39 + t11*(p_38 + t11*(p_37 + p_36*t11)));
+    const double t15 = p_41*(p_50 + t11*(p_49 + t11*(p_48 + p_47*t11)));
+    const double t16 = p_52*(p_61 + t11*(p_60 + t11*(p_59 + p_58*t11)));
+    const double t17 = p_63*(-p_72 - t11*(p_71 + t11*(p_70 + p_69*t11)));
+    const double t18 = p_74*(-p_82 - t11*(p_81 + t11*(p_80 + p_79*t11)));
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
+    const double t9 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
+    const double t10 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
+    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t4 + p_8*t5;
+    const double rne_dC_S2_y = p_9*t5 - p_8*t4;
+    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
+    const double t7 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
+    const double t8 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t7;
+    const double rne_F_S2_y = t8;
+    const double rne_tau_S2 = p_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
+    const double rne_F_S1_x = rne_F_S2_x + t9;
+    const double rne_F_S1_y = rne_F_S2_y + t10;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    tau[0] = rne_tau_S1 - rne_tau_S2;
+    tau[1] = rne_tau_S2;
+    B[0] = -t12;
+    B[1] = -t13;
+    B[2] = -t14;
+    B[3] = p_41*p_46 - t15;
+    B[4] = p_52*p_57 - t16;
+    B[5] = -p_63*p_68 - t17;
+    B[6] = -t18;
     B[7] = -p_84*p_89;
     B[8] = p_91*p_96;
-    B[9] = t22;
-    B[10] = t23;
-    B[11] = t24;
-    B[12] = t25;
-    B[13] = t26;
-    B[14] = t27;
-    B[15] = t28;
+    B[9] = t12;
+    B[10] = t13;
+    B[11] = t14;
+    B[12] = t15;
+    B[13] = t16;
+    B[14] = t17;
+    B[15] = t18;
     B[16] = 0.0;
     B[17] = 0.0;
 }
@@ -992,7 +1008,7 @@ void upper_limb_m4split_relative_muscle_matrix_batch(long n, const double *q, co
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 431 before CSE, 100 after */
+ * operations: 90 before CSE, 74 after */
 void upper_limb_m4split_relative_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau)
 {
     const double q_0 = q[0];
@@ -1015,29 +1031,38 @@ void upper_limb_m4split_relative_inverse_dynamics(const double *q, const double 
     const double p_10 = p[10];
     const double t0 = cos(q_0);
     const double t1 = sin(q_0);
-    const double t2 = p_4*t0 + p_3*t1;
-    const double t3 = p_1*t2;
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
     const double t4 = q_1 + q_0;
     const double t5 = cos(t4);
     const double t6 = sin(t4);
-    const double t7 = p_9*t5 + p_8*t6;
-    const double t8 = p_2*t1 + t7;
-    const double t9 = p_6*t8;
-    const double t10 = qd_0*qd_0;
-    const double t11 = -p_4*t1 + p_3*t0;
-    const double t12 = p_9*t6;
-    const double t13 = p_8*t5 - t12;
-    const double t14 = p_2*t0 + p_8*t5 - t12;
-    const double t15 = p_6*t14;
-    const double t16 = p_10 + t13*t15 + t7*t9;
-    const double t17 = t13*qd_1;
-    const double t18 = qd_1*(t13*qd_0 + t17) + qd_0*(t14*qd_0 + t17) + s_5;
-    const double t19 = -t7;
-    const double t20 = t19*qd_1;
-    const double t21 = qd_1*(t19*qd_0 + t20) + qd_0*(t20 - t8*qd_0) + s_4;
-    const double t22 = p_6*t7;
-    tau[0] = p_1*t11*(-t10*t2 + s_4) + p_0*t3 + p_0*t9 + t15*t21 + t16*qdd_1 + t18*t9 + t3*(t10*t11 + s_5) + qdd_0*(p_5 + p_1*t11*t11 + p_1*t2*t2 + p_10 + p_6*t14*t14 + p_6*t8*t8);
-    tau[1] = p_6*t13*t21 + p_0*t22 + t16*qdd_0 + t18*t22 + qdd_1*(p_10 + p_6*t13*t13 + p_6*t7*t7);
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
+    const double t10 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
+    const double t11 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t7 = rne_w_S2*rne_w_S2;
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
+    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t5 + p_8*t6;
+    const double rne_dC_S2_y = p_9*t6 - p_8*t5;
+    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
+    const double t8 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
+    const double t9 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t8;
+    const double rne_F_S2_y = t9;
+    const double rne_tau_S2 = p_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
+    const double rne_F_S1_x = rne_F_S2_x + t10;
+    const double rne_F_S1_y = rne_F_S2_y + t11;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    tau[0] = rne_tau_S1;
+    tau[1] = rne_tau_S2;
 }
 
 void upper_limb_m4split_relative_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *p, long p_stride, double *tau)
@@ -1048,7 +1073,7 @@ void upper_limb_m4split_relative_inverse_dynamics_batch(long n, const double *q,
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 510 before CSE, 159 after */
+ * operations: 169 before CSE, 133 after */
 void upper_limb_m4split_relative_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -1113,30 +1138,39 @@ void upper_limb_m4split_relative_static_terms(const double *q, const double *qd,
     const double p_96 = p[96];
     const double t0 = cos(q_0);
     const double t1 = sin(q_0);
-    const double t2 = p_4*t0 + p_3*t1;
-    const double t3 = p_1*t2;
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
     const double t4 = q_1 + q_0;
     const double t5 = cos(t4);
     const double t6 = sin(t4);
-    const double t7 = p_9*t5 + p_8*t6;
-    const double t8 = p_2*t1 + t7;
-    const double t9 = p_6*t8;
-    const double t10 = qd_0*qd_0;
-    const double t11 = -p_4*t1 + p_3*t0;
-    const double t12 = p_9*t6;
-    const double t13 = p_8*t5 - t12;
-    const double t14 = p_2*t0 + p_8*t5 - t12;
-    const double t15 = p_6*t14;
-    const double t16 = p_10 + t13*t15 + t7*t9;
-    const double t17 = t13*qd_1;
-    const double t18 = qd_1*(t13*qd_0 + t17) + qd_0*(t14*qd_0 + t17) + s_5;
-    const double t19 = -t7;
-    const double t20 = t19*qd_1;
-    const double t21 = qd_1*(t19*qd_0 + t20) + qd_0*(t20 - t8*qd_0) + s_4;
-    const double t22 = p_6*t7;
-    const double t23 = M_PI - q_1;
-    tau[0] = p_1*t11*(-t10*t2 + s_4) + p_0*t3 + p_0*t9 + t15*t21 + t16*qdd_1 + t18*t9 + t3*(t10*t11 + s_5) + qdd_0*(p_5 + p_1*t11*t11 + p_1*t2*t2 + p_10 + p_6*t14*t14 + p_6*t8*t8);
-    tau[1] = p_6*t13*t21 + p_0*t22 + t16*qdd_0 + t18*t22 + qdd_1*(p_10 + p_6*t13*t13 + p_6*t7*t7);
+    const double t12 = M_PI - q_1;
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
+    const double t10 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
+    const double t11 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t7 = rne_w_S2*rne_w_S2;
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
+    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t5 + p_8*t6;
+    const double rne_dC_S2_y = p_9*t6 - p_8*t5;
+    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
+    const double t8 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
+    const double t9 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t8;
+    const double rne_F_S2_y = t9;
+    const double rne_tau_S2 = p_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
+    const double rne_F_S1_x = rne_F_S2_x + t10;
+    const double rne_F_S1_y = rne_F_S2_y + t11;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    tau[0] = rne_tau_S1;
+    tau[1] = rne_tau_S2;
     B[0] = 0.0;
     B[1] = 0.0;
     B[2] = 0.0;
@@ -1146,13 +1180,13 @@ void upper_limb_m4split_relative_static_terms(const double *q, const double *qd,
     B[6] = 0.0;
     B[7] = -p_84*p_89;
     B[8] = p_91*p_96;
-    B[9] = p_11*(p_19 + t23*(p_18 + t23*(p_17 + p_16*t23)));
-    B[10] = p_21*(p_29 + t23*(p_28 + t23*(p_27 + p_26*t23)));
-    B[11] = p_31*(p_39 + t23*(p_38 + t23*(p_37 + p_36*t23)));
-    B[12] = p_41*(p_50 + t23*(p_49 + t23*(p_48 + p_47*t23)));
-    B[13] = p_52*(p_61 + t23*(p_60 + t23*(p_59 + p_58*t23)));
-    B[14] = p_63*(-p_72 - t23*(p_71 + t23*(p_70 + p_69*t23)));
-    B[15] = p_74*(-p_82 - t23*(p_81 + t23*(p_80 + p_79*t23)));
+    B[9] = p_11*(p_19 + t12*(p_18 + t12*(p_17 + p_16*t12)));
+    B[10] = p_21*(p_29 + t12*(p_28 + t12*(p_27 + p_26*t12)));
+    B[11] = p_31*(p_39 + t12*(p_38 + t12*(p_37 + p_36*t12)));
+    B[12] = p_41*(p_50 + t12*(p_49 + t12*(p_48 + p_47*t12)));
+    B[13] = p_52*(p_61 + t12*(p_60 + t12*(p_59 + p_58*t12)));
+    B[14] = p_63*(-p_72 - t12*(p_71 + t12*(p_70 + p_69*t12)));
+    B[15] = p_74*(-p_82 - t12*(p_81 + t12*(p_80 + p_79*t12)));
     B[16] = 0.0;
     B[17] = 0.0;
 }

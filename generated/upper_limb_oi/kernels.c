@@ -207,7 +207,7 @@ void upper_limb_oi_joint_muscle_matrix_batch(long n, const double *q, const doub
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 222 before CSE, 86 after */
+ * operations: 85 before CSE, 72 after */
 void upper_limb_oi_joint_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau)
 {
     const double q_0 = q[0];
@@ -228,29 +228,37 @@ void upper_limb_oi_joint_inverse_dynamics(const double *q, const double *qd, con
     const double p_8 = p[8];
     const double p_9 = p[9];
     const double p_10 = p[10];
-    const double t0 = sin(q_0);
-    const double t1 = p_2*t0;
-    const double t2 = p_6*t1;
-    const double t3 = cos(q_0);
-    const double t4 = p_4*t3 + p_3*t0;
-    const double t5 = p_1*t4;
-    const double t6 = qd_0*qd_0;
-    const double t7 = -p_4*t0 + p_3*t3;
-    const double t8 = p_2*t6;
-    const double t9 = qd_1*qd_1;
-    const double t10 = sin(q_1);
-    const double t11 = cos(q_1);
-    const double t12 = -p_9*t10 + p_8*t11;
-    const double t13 = t12*t9 + t3*t8 + s_5;
-    const double t14 = p_9*t11 + p_8*t10;
-    const double t15 = -t0*t8 - t14*t9 + s_4;
-    const double t16 = p_2*t3;
-    const double t17 = p_6*t14;
-    const double t18 = p_6*t12;
-    const double t19 = t1*t17 + t16*t18;
-    const double t20 = p_2*p_2*p_6;
-    tau[0] = p_1*t7*(-t4*t6 + s_4) + p_6*t15*t16 + p_0*t2 + p_0*t5 + qdd_0*(p_5 + p_1*t4*t4 + p_1*t7*t7 + t0*t0*t20 + t20*t3*t3) + qdd_1*t19 + t13*t2 + t5*(t6*t7 + s_5);
-    tau[1] = p_0*t17 + qdd_0*t19 + qdd_1*(p_10 + p_6*t12*t12 + p_6*t14*t14) + t13*t17 + t15*t18;
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
+    const double t4 = cos(q_1);
+    const double t5 = sin(q_1);
+    const double t6 = qd_1*qd_1;
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
+    const double t9 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
+    const double t10 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
+    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t4 + p_8*t5;
+    const double rne_dC_S2_y = p_9*t5 - p_8*t4;
+    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
+    const double t7 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
+    const double t8 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t7;
+    const double rne_F_S2_y = t8;
+    const double rne_tau_S2 = p_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
+    const double rne_F_S1_x = rne_F_S2_x + t9;
+    const double rne_F_S1_y = rne_F_S2_y + t10;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    tau[0] = rne_tau_S1 - rne_tau_S2;
+    tau[1] = rne_tau_S2;
 }
 
 void upper_limb_oi_joint_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *p, long p_stride, double *tau)
@@ -261,7 +269,7 @@ void upper_limb_oi_joint_inverse_dynamics_batch(long n, const double *q, const d
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 807 before CSE, 185 after */
+ * operations: 670 before CSE, 172 after */
 void upper_limb_oi_joint_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -317,65 +325,76 @@ void upper_limb_oi_joint_static_terms(const double *q, const double *qd, const d
     const double p_71 = p[71];
     const double p_73 = p[73];
     const double p_78 = p[78];
-    const double t0 = sin(q_0);
-    const double t1 = p_2*t0;
-    const double t2 = p_6*t1;
-    const double t3 = cos(q_0);
-    const double t4 = p_4*t3 + p_3*t0;
-    const double t5 = p_1*t4;
-    const double t6 = qd_0*qd_0;
-    const double t7 = -p_4*t0 + p_3*t3;
-    const double t8 = p_2*t3;
-    const double t9 = qd_1*qd_1;
-    const double t10 = sin(q_1);
-    const double t11 = cos(q_1);
-    const double t12 = -p_9*t10 + p_8*t11;
-    const double t13 = t12*t9 + t6*t8 + s_5;
-    const double t14 = p_9*t11 + p_8*t10;
-    const double t15 = -t1*t6 - t14*t9 + s_4;
-    const double t16 = p_6*t14;
-    const double t17 = p_6*t12;
-    const double t18 = t1*t16 + t17*t8;
-    const double t19 = p_2*p_2*p_6;
-    const double t20 = q_0 - q_1 + M_PI;
-    const double t21 = p_11*(p_19 + t20*(p_18 + t20*(p_17 + p_16*t20)));
-    const double t22 = p_21*(p_29 + t20*(p_28 + t20*(p_27 + p_26*t20)));
-    const double t23 = p_31*(p_39 + t20*(p_38 + t20*(p_37 + p_36*t20)));
-    const double t24 = p_41*(p_50 + t20*(p_49 + t20*(p_48 + p_47*t20)));
-    const double t25 = p_58*t10;
-    const double t26 = p_57*t11;
-    const double t27 = p_58*t11 + p_57*t10;
-    const double t28 = t1 + t27;
-    const double t29 = -p_55 + t28;
-    const double t30 = -t25 + t26 + t8;
-    const double t31 = -p_56 - t30;
-    const double t32 = (1.0/sqrt(t29*t29 + t31*t31));
-    const double t33 = t29*t32;
-    const double t34 = t31*t32;
-    const double t35 = p_52*(-t27*t34 - t33*(-t25 + t26));
-    const double t36 = p_65*t10;
-    const double t37 = p_64*t11;
-    const double t38 = p_65*t11 + p_64*t10;
-    const double t39 = -p_63*t3 - p_62*t0 + t1 + t38;
-    const double t40 = -p_63*t0 + p_62*t3 + t36 - t37 - t8;
-    const double t41 = (1.0/sqrt(t39*t39 + t40*t40));
-    const double t42 = p_59*(-t38*t40*t41 - t39*t41*(-t36 + t37));
-    tau[0] = p_1*t7*(-t4*t6 + s_4) + p_6*t15*t8 + p_0*t2 + p_0*t5 + qdd_0*(p_5 + p_1*t4*t4 + p_1*t7*t7 + t0*t0*t19 + t19*t3*t3) + qdd_1*t18 + t13*t2 + t5*(t6*t7 + s_5);
-    tau[1] = p_0*t16 + qdd_0*t18 + qdd_1*(p_10 + p_6*t12*t12 + p_6*t14*t14) + t13*t16 + t15*t17;
-    B[0] = -t21;
-    B[1] = -t22;
-    B[2] = -t23;
-    B[3] = p_41*p_46 - t24;
-    B[4] = p_52*(-t28*t34 - t30*t33) - t35;
-    B[5] = -t42;
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
+    const double t4 = p_2*t1;
+    const double t5 = p_2*t0;
+    const double t6 = cos(q_1);
+    const double t7 = sin(q_1);
+    const double t8 = qd_1*qd_1;
+    const double t13 = q_0 - q_1 + M_PI;
+    const double t14 = p_11*(p_19 + t13*(p_18 + t13*(p_17 + p_16*t13)));
+    const double t15 = p_21*(p_29 + t13*(p_28 + t13*(p_27 + p_26*t13)));
+    const double t16 = p_31*(p_39 + t13*(p_38 + t13*(p_37 + p_36*t13)));
+    const double t17 = p_41*(p_50 + t13*(p_49 + t13*(p_48 + p_47*t13)));
+    const double t18 = p_58*t7;
+    const double t19 = p_57*t6;
+    const double t20 = p_58*t6 + p_57*t7;
+    const double t21 = t20 + t4;
+    const double t22 = -p_55 + t21;
+    const double t23 = -t18 + t19 + t5;
+    const double t24 = -p_56 - t23;
+    const double t25 = (1.0/sqrt(t22*t22 + t24*t24));
+    const double t26 = t22*t25;
+    const double t27 = t24*t25;
+    const double t28 = p_52*(-t20*t27 - t26*(-t18 + t19));
+    const double t29 = p_65*t7;
+    const double t30 = p_64*t6;
+    const double t31 = p_65*t6 + p_64*t7;
+    const double t32 = -p_63*t0 - p_62*t1 + t31 + t4;
+    const double t33 = -p_63*t1 + p_62*t0 + t29 - t30 - t5;
+    const double t34 = (1.0/sqrt(t32*t32 + t33*t33));
+    const double t35 = p_59*(-t31*t33*t34 - t32*t34*(-t29 + t30));
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
+    const double t11 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
+    const double t12 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = t4;
+    const double rne_dj_S2_y = -t5;
+    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
+    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t6 + p_8*t7;
+    const double rne_dC_S2_y = p_9*t7 - p_8*t6;
+    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t8;
+    const double t9 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t8;
+    const double t10 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t9;
+    const double rne_F_S2_y = t10;
+    const double rne_tau_S2 = p_10*qdd_1 + rne_dC_S2_x*t10 - rne_dC_S2_y*t9;
+    const double rne_F_S1_x = rne_F_S2_x + t11;
+    const double rne_F_S1_y = rne_F_S2_y + t12;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t12 - rne_dC_S1_y*t11 + rne_tau_S2;
+    tau[0] = rne_tau_S1 - rne_tau_S2;
+    tau[1] = rne_tau_S2;
+    B[0] = -t14;
+    B[1] = -t15;
+    B[2] = -t16;
+    B[3] = p_41*p_46 - t17;
+    B[4] = p_52*(-t21*t27 - t23*t26) - t28;
+    B[5] = -t35;
     B[6] = -p_66*p_71;
     B[7] = p_73*p_78;
-    B[8] = t21;
-    B[9] = t22;
-    B[10] = t23;
-    B[11] = t24;
-    B[12] = t35;
-    B[13] = t42;
+    B[8] = t14;
+    B[9] = t15;
+    B[10] = t16;
+    B[11] = t17;
+    B[12] = t28;
+    B[13] = t35;
     B[14] = 0.0;
     B[15] = 0.0;
 }
@@ -1007,7 +1026,7 @@ void upper_limb_oi_relative_muscle_matrix_batch(long n, const double *q, const d
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 431 before CSE, 100 after */
+ * operations: 90 before CSE, 74 after */
 void upper_limb_oi_relative_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau)
 {
     const double q_0 = q[0];
@@ -1030,29 +1049,38 @@ void upper_limb_oi_relative_inverse_dynamics(const double *q, const double *qd, 
     const double p_10 = p[10];
     const double t0 = cos(q_0);
     const double t1 = sin(q_0);
-    const double t2 = p_4*t0 + p_3*t1;
-    const double t3 = p_1*t2;
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
     const double t4 = q_1 + q_0;
     const double t5 = cos(t4);
     const double t6 = sin(t4);
-    const double t7 = p_9*t5 + p_8*t6;
-    const double t8 = p_2*t1 + t7;
-    const double t9 = p_6*t8;
-    const double t10 = qd_0*qd_0;
-    const double t11 = -p_4*t1 + p_3*t0;
-    const double t12 = p_9*t6;
-    const double t13 = p_8*t5 - t12;
-    const double t14 = p_2*t0 + p_8*t5 - t12;
-    const double t15 = p_6*t14;
-    const double t16 = p_10 + t13*t15 + t7*t9;
-    const double t17 = t13*qd_1;
-    const double t18 = qd_1*(t13*qd_0 + t17) + qd_0*(t14*qd_0 + t17) + s_5;
-    const double t19 = -t7;
-    const double t20 = t19*qd_1;
-    const double t21 = qd_1*(t19*qd_0 + t20) + qd_0*(t20 - t8*qd_0) + s_4;
-    const double t22 = p_6*t7;
-    tau[0] = p_1*t11*(-t10*t2 + s_4) + p_0*t3 + p_0*t9 + t15*t21 + t16*qdd_1 + t18*t9 + t3*(t10*t11 + s_5) + qdd_0*(p_5 + p_1*t11*t11 + p_1*t2*t2 + p_10 + p_6*t14*t14 + p_6*t8*t8);
-    tau[1] = p_6*t13*t21 + p_0*t22 + t16*qdd_0 + t18*t22 + qdd_1*(p_10 + p_6*t13*t13 + p_6*t7*t7);
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
+    const double t10 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
+    const double t11 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t7 = rne_w_S2*rne_w_S2;
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = p_2*t1;
+    const double rne_dj_S2_y = -p_2*t0;
+    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
+    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t5 + p_8*t6;
+    const double rne_dC_S2_y = p_9*t6 - p_8*t5;
+    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
+    const double t8 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
+    const double t9 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t8;
+    const double rne_F_S2_y = t9;
+    const double rne_tau_S2 = p_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
+    const double rne_F_S1_x = rne_F_S2_x + t10;
+    const double rne_F_S1_y = rne_F_S2_y + t11;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    tau[0] = rne_tau_S1;
+    tau[1] = rne_tau_S2;
 }
 
 void upper_limb_oi_relative_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *p, long p_stride, double *tau)
@@ -1063,7 +1091,7 @@ void upper_limb_oi_relative_inverse_dynamics_batch(long n, const double *q, cons
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 802 before CSE, 193 after */
+ * operations: 461 before CSE, 167 after */
 void upper_limb_oi_relative_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *p, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -1121,62 +1149,71 @@ void upper_limb_oi_relative_static_terms(const double *q, const double *qd, cons
     const double p_78 = p[78];
     const double t0 = cos(q_0);
     const double t1 = sin(q_0);
-    const double t2 = p_4*t0 + p_3*t1;
-    const double t3 = p_1*t2;
+    const double t2 = -s_4;
+    const double t3 = qd_0*qd_0;
     const double t4 = p_2*t1;
-    const double t5 = q_1 + q_0;
-    const double t6 = cos(t5);
-    const double t7 = sin(t5);
-    const double t8 = p_9*t6 + p_8*t7;
-    const double t9 = t4 + t8;
-    const double t10 = p_6*t9;
-    const double t11 = qd_0*qd_0;
-    const double t12 = -p_4*t1 + p_3*t0;
-    const double t13 = p_9*t7;
-    const double t14 = p_8*t6 - t13;
-    const double t15 = p_2*t0;
-    const double t16 = p_8*t6 - t13 + t15;
-    const double t17 = p_6*t16;
-    const double t18 = p_10 + t10*t8 + t14*t17;
-    const double t19 = t14*qd_1;
-    const double t20 = qd_1*(t14*qd_0 + t19) + qd_0*(t16*qd_0 + t19) + s_5;
-    const double t21 = -t8;
-    const double t22 = t21*qd_1;
-    const double t23 = qd_1*(t21*qd_0 + t22) + qd_0*(t22 - t9*qd_0) + s_4;
-    const double t24 = p_6*t8;
-    const double t25 = p_57*t6;
-    const double t26 = p_58*t7;
-    const double t27 = t15 + t25 - t26;
-    const double t28 = p_58*t6 + p_57*t7;
-    const double t29 = t28 + t4;
-    const double t30 = -p_55 + t29;
-    const double t31 = -p_56 - t27;
-    const double t32 = (1.0/sqrt(t30*t30 + t31*t31));
-    const double t33 = t30*t32;
-    const double t34 = t31*t32;
-    const double t35 = M_PI - q_1;
-    const double t36 = p_65*t7;
-    const double t37 = p_64*t6;
-    const double t38 = p_65*t6 + p_64*t7;
-    const double t39 = -p_63*t0 - p_62*t1 + t38 + t4;
-    const double t40 = -p_63*t1 + p_62*t0 - t15 + t36 - t37;
-    const double t41 = (1.0/sqrt(t39*t39 + t40*t40));
-    tau[0] = p_1*t12*(-t11*t2 + s_4) + p_0*t10 + p_0*t3 + t10*t20 + t17*t23 + t18*qdd_1 + t3*(t11*t12 + s_5) + qdd_0*(p_5 + p_1*t12*t12 + p_1*t2*t2 + p_10 + p_6*t16*t16 + p_6*t9*t9);
-    tau[1] = p_6*t14*t23 + p_0*t24 + t18*qdd_0 + t20*t24 + qdd_1*(p_10 + p_6*t14*t14 + p_6*t8*t8);
+    const double t5 = p_2*t0;
+    const double t6 = q_1 + q_0;
+    const double t7 = cos(t6);
+    const double t8 = sin(t6);
+    const double t14 = p_57*t7;
+    const double t15 = p_58*t8;
+    const double t16 = t14 - t15 + t5;
+    const double t17 = p_58*t7 + p_57*t8;
+    const double t18 = t17 + t4;
+    const double t19 = -p_55 + t18;
+    const double t20 = -p_56 - t16;
+    const double t21 = (1.0/sqrt(t19*t19 + t20*t20));
+    const double t22 = t19*t21;
+    const double t23 = t20*t21;
+    const double t24 = M_PI - q_1;
+    const double t25 = p_65*t8;
+    const double t26 = p_64*t7;
+    const double t27 = p_65*t7 + p_64*t8;
+    const double t28 = -p_63*t0 - p_62*t1 + t27 + t4;
+    const double t29 = -p_63*t1 + p_62*t0 + t25 - t26 - t5;
+    const double t30 = (1.0/sqrt(t28*t28 + t29*t29));
+    const double rne_dC_S1_x = p_4*t0 + p_3*t1;
+    const double rne_dC_S1_y = p_4*t1 - p_3*t0;
+    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
+    const double t12 = p_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
+    const double t13 = p_1*(p_0 + rne_aC_S1_y);
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t9 = rne_w_S2*rne_w_S2;
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = t4;
+    const double rne_dj_S2_y = -t5;
+    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
+    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
+    const double rne_dC_S2_x = p_9*t7 + p_8*t8;
+    const double rne_dC_S2_y = p_9*t8 - p_8*t7;
+    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t9;
+    const double t10 = p_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t9;
+    const double t11 = p_6*(p_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t10;
+    const double rne_F_S2_y = t11;
+    const double rne_tau_S2 = p_10*rne_al_S2 + rne_dC_S2_x*t11 - rne_dC_S2_y*t10;
+    const double rne_F_S1_x = rne_F_S2_x + t12;
+    const double rne_F_S1_y = rne_F_S2_y + t13;
+    const double rne_tau_S1 = p_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t13 - rne_dC_S1_y*t12 + rne_tau_S2;
+    tau[0] = rne_tau_S1;
+    tau[1] = rne_tau_S2;
     B[0] = 0.0;
     B[1] = 0.0;
     B[2] = 0.0;
     B[3] = p_41*p_46;
-    B[4] = p_52*(-t27*t33 - t29*t34);
+    B[4] = p_52*(-t16*t22 - t18*t23);
     B[5] = 0.0;
     B[6] = -p_66*p_71;
     B[7] = p_73*p_78;
-    B[8] = p_11*(p_19 + t35*(p_18 + t35*(p_17 + p_16*t35)));
-    B[9] = p_21*(p_29 + t35*(p_28 + t35*(p_27 + p_26*t35)));
-    B[10] = p_31*(p_39 + t35*(p_38 + t35*(p_37 + p_36*t35)));
-    B[11] = p_41*(p_50 + t35*(p_49 + t35*(p_48 + p_47*t35)));
-    B[12] = p_52*(-t28*t34 - t33*(t25 - t26));
-    B[13] = p_59*(-t38*t40*t41 - t39*t41*(-t36 + t37));
+    B[8] = p_11*(p_19 + t24*(p_18 + t24*(p_17 + p_16*t24)));
+    B[9] = p_21*(p_29 + t24*(p_28 + t24*(p_27 + p_26*t24)));
+    B[10] = p_31*(p_39 + t24*(p_38 + t24*(p_37 + p_36*t24)));
+    B[11] = p_41*(p_50 + t24*(p_49 + t24*(p_48 + p_47*t24)));
+    B[12] = p_52*(-t17*t23 - t22*(t14 - t15));
+    B[13] = p_59*(-t27*t29*t30 - t28*t30*(-t25 + t26));
     B[14] = 0.0;
     B[15] = 0.0;
 }

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from symbio.mechanics import Equations
+from symbio.mechanics.recursive import recursive_inverse_dynamics
 
 #: argument order of every kernel
 ARGUMENT_ORDER = ("q", "qd", "qdd", "s", "sigma", "lam", "p")
@@ -43,6 +44,8 @@ class Kernel:
     args: dict[str, list[sp.Symbol]]
     outputs: list[Output]
     coords: str = ""
+    #: assignments to intermediate symbols evaluated before the outputs (structured forms)
+    intermediates: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     op_count: int = 0
     op_count_cse: int = 0
     meta: dict = field(default_factory=dict)
@@ -67,9 +70,18 @@ def argument_vectors(eq: Equations, params: list[sp.Symbol]) -> dict[str, list[s
     }
 
 
-def _kernel(name: str, doc: str, vectors, uses: tuple[str, ...], outputs, coords) -> Kernel:
+def _kernel(
+    name: str, doc: str, vectors, uses: tuple[str, ...], outputs, coords, steps=None
+) -> Kernel:
     args = {a: vectors[a] for a in ARGUMENT_ORDER if a in uses}
-    return Kernel(name=name, doc=doc, args=args, outputs=outputs, coords=coords)
+    return Kernel(
+        name=name,
+        doc=doc,
+        args=args,
+        outputs=outputs,
+        coords=coords,
+        intermediates=list(steps or []),
+    )
 
 
 def kernels_for(eq: Equations, params: list[sp.Symbol] | None = None) -> list[Kernel]:
@@ -79,10 +91,15 @@ def kernels_for(eq: Equations, params: list[sp.Symbol] | None = None) -> list[Ke
     c = eq.coords
     out: list[Kernel] = []
 
-    def add(name, doc, uses, outputs):
-        out.append(_kernel(f"{c}_{name}", doc, v, uses, outputs, c))
+    def add(name, doc, uses, outputs, steps=None):
+        out.append(_kernel(f"{c}_{name}", doc, v, uses, outputs, c, steps))
 
-    tau = eq.inverse_dynamics()
+    steps: list = []
+    if c in ("joint", "relative"):
+        # O(n) Newton–Euler form; equal to M̄q̈ + d̄ − f̄_g (tested)
+        steps, tau = recursive_inverse_dynamics(eq)
+    else:
+        tau = eq.inverse_dynamics()
     add("mass_matrix", "mass matrix (M̄ = DᵀMD, M̂ or M)", ("q", "p"), [Output("M", eq.mass_matrix)])
     add(
         "velocity_terms",
@@ -108,6 +125,7 @@ def kernels_for(eq: Equations, params: list[sp.Symbol] | None = None) -> list[Ke
         "the DAE forms, the constraints) must provide",
         ("q", "qd", "qdd", "s", "p"),
         [Output("tau", tau)],
+        steps,
     )
     outs = [Output("tau", tau), Output("B", eq.B)]
     if eq.constraints.shape[0]:
@@ -118,6 +136,7 @@ def kernels_for(eq: Equations, params: list[sp.Symbol] | None = None) -> list[Ke
         "tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)",
         ("q", "qd", "qdd", "s", "p"),
         outs,
+        steps,
     )
     lengths = eq.muscle_lengths()
     add("muscle_lengths", "muscle lengths l", ("q", "s", "p"), [Output("l", lengths)])

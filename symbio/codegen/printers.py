@@ -46,10 +46,17 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
             entries = [sp.sympify(e).xreplace(substitutions) for e in entries]
         flat += entries
         sizes.append(len(entries))
-    kernel.op_count = op_count(flat)
+    inter = kernel.intermediates
+    inter_exprs = [e.xreplace(substitutions) if substitutions else e for _, e in inter]
+    kernel.op_count = op_count(flat) + op_count(inter_exprs)
     temps_gen = sp.numbered_symbols("t")
-    replacements, reduced = sp.cse(flat, symbols=temps_gen, order="canonical")
-    kernel.op_count_cse = op_count([e for _, e in replacements]) + op_count(reduced)
+    replacements, reduced_all = sp.cse(inter_exprs + flat, symbols=temps_gen, order="canonical")
+    reduced = reduced_all[len(inter) :]
+    assignments = _topological(
+        list(replacements) + [(s, e) for (s, _), e in zip(inter, reduced_all, strict=False)]
+    )
+    kernel.op_count_cse = op_count([e for _, e in assignments]) + op_count(reduced)
+    replacements = assignments
     outputs, k = [], 0
     for n in sizes:
         outputs.append(reduced[k : k + n])
@@ -61,6 +68,32 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     for t, _ in replacements:
         names[t] = t.name
     return StraightLine(kernel, replacements, outputs, names)
+
+
+def _topological(assignments: list[tuple[sp.Symbol, sp.Expr]]):
+    """Order assignments so that each follows those it uses (stable; Kahn's algorithm)."""
+    import heapq
+
+    index = {s: i for i, (s, _) in enumerate(assignments)}
+    deps = [{index[f] for f in e.free_symbols if f in index} for _, e in assignments]
+    users: list[list[int]] = [[] for _ in assignments]
+    for i, d in enumerate(deps):
+        for j in d:
+            users[j].append(i)
+    missing = [len(d) for d in deps]
+    ready = [i for i, m in enumerate(missing) if m == 0]
+    heapq.heapify(ready)
+    order = []
+    while ready:
+        i = heapq.heappop(ready)
+        order.append(assignments[i])
+        for u in users[i]:
+            missing[u] -= 1
+            if missing[u] == 0:
+                heapq.heappush(ready, u)
+    if len(order) != len(assignments):
+        raise ValueError("cyclic assignments")
+    return order
 
 
 def used_locals(sl: StraightLine) -> dict[str, list[tuple[int, str]]]:

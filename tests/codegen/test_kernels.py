@@ -93,7 +93,13 @@ def test_all_targets_agree_with_sympy(setup, coords):
             kin["q"] = inp["q"] + rng.normal(0, 1e-2, inp["q"].shape)
         args = [kin[a["name"]] for a in spec["args"] if a["name"] != "p"]
         state = {n: kin[n] for n in ("q", "qd", "qdd", "sigma", "lam")}
-        expect = [ref.batch(o.matrix, **state, **sup) for o in k.outputs]
+        # structured kernels (recursive inverse dynamics) are checked against the
+        # projected form M̄q̈ + d̄ − f̄_g of the equations, an independent derivation
+        refs = [
+            eq.inverse_dynamics() if k.intermediates and o.name == "tau" else o.matrix
+            for o in k.outputs
+        ]
+        expect = [ref.batch(m, **state, **sup) for m in refs]
         for target, kern in (("c", c), ("numpy", npk)):
             got = getattr(kern, k.name)(*args)
             got = got if isinstance(got, tuple) else (got,)
