@@ -106,10 +106,43 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_solve(args: argparse.Namespace) -> int:
+    from symbio.motion import MotionError
+    from symbio.solve import solve_motion
+
+    model = load_model(args.file)
+    options = {}
+    if args.motion == "synthetic":
+        options["noise_std"] = args.noise
+        options["seed"] = args.seed
+    if args.lowpass:
+        options["lowpass"] = args.lowpass
+    try:
+        res = solve_motion(
+            model,
+            args.motion,
+            cost=args.cost,
+            p=args.p,
+            coords=args.coords,
+            form=args.form,
+            reserve=args.reserve,
+            progress=not args.quiet,
+            **options,
+        )
+    except MotionError as exc:
+        raise UsageError(str(exc)) from None
+    print(res.summary())
+    if args.output:
+        res.save(args.output)
+        print(f"wrote {args.output}")
+    return 0 if (res.status == "optimal").all() or args.allow_infeasible else 3
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
     "compile": cmd_compile,
+    "solve": cmd_solve,
 }
 
 
@@ -162,6 +195,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-build", action="store_true", help="do not compile the C library now")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+
+    p = sub.add_parser("solve", help="muscle forces from motion by static optimization")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument(
+        "--motion",
+        default="synthetic",
+        help="marker file (CSV, TRC, C3D), angle file (CSV, .mot, .sto) or 'synthetic' "
+        "(the stand-in flexion-extension task; default)",
+    )
+    p.add_argument(
+        "--cost",
+        default="stress",
+        choices=("stress", "force", "power", "relative", "minmax", "pseudoinverse"),
+        help="stress (eq. 22), force (23), power (24), relative F/F_max, minmax, or the "
+        "pseudoinverse (25); default stress",
+    )
+    p.add_argument("--p", type=float, default=2.0, help="power of the cost (default 2)")
+    p.add_argument("--coords", default="joint", choices=("joint", "relative", "natural"))
+    p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
+    p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")
+    p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic noise")
+    p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
+    p.add_argument("-o", "--output", help="results file: .csv or OpenSim .sto")
+    p.add_argument(
+        "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     return parser
 
 

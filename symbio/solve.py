@@ -1,0 +1,241 @@
+"""Muscle forces from motion: the pipeline behind ``symbio solve``.
+
+model → kernels (generated, C or NumPy) → motion (markers/angles → q, q̇, q̈ and x, ẋ, ẍ)
+→ per-frame problem (20) or (21) → static optimization → σ, F and joint reactions.
+
+>>> from symbio.model import load_model
+>>> res = solve_motion(load_model("models/upper_limb.toml"), "synthetic", cost="stress", p=2)
+>>> res.force.shape[1], res.synthetic
+(8, True)
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from symbio.kernels import kernels_for_model
+from symbio.model import Model
+from symbio.motion import Trajectory, load_motion
+from symbio.optimize import (
+    Cost,
+    JointProblem,
+    NaturalProblem,
+    PseudoInverse,
+    Solution,
+    StaticOptimization,
+)
+
+SOLVE_COORDS = ("joint", "relative", "natural")
+COSTS = ("stress", "force", "power", "relative", "minmax", "pseudoinverse")
+
+
+@dataclass
+class MotionSolution:
+    """Muscle stresses, forces and joint reactions for every frame of a motion."""
+
+    model: str
+    coords: str
+    cost: str
+    p: float
+    time: np.ndarray
+    muscle_names: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    sigma: np.ndarray  # (K, m) Pa, NaN where no solution
+    force: np.ndarray  # (K, m) N
+    reactions: dict[str, np.ndarray]  # joint → (K, 2) force on the child from the parent [N]
+    status: np.ndarray  # (K,) "optimal" | "infeasible" | "failed"
+    residual: np.ndarray  # (K,) ‖Bσ − τ‖∞ of the equations of motion
+    solution: Solution
+    synthetic: bool
+    notes: str = ""
+    problem: JointProblem | NaturalProblem | None = field(default=None, repr=False)
+
+    def summary(self) -> str:
+        n_ok = int(np.sum(self.status == "optimal"))
+        lines = [
+            f"{self.model}: {len(self.time)} frames, cost {self.cost} (p = {self.p:g}), "
+            f"{self.coords} coordinates, solver {self.solution.solver}",
+            f"  optimal {n_ok}, infeasible {int(np.sum(self.status == 'infeasible'))}, "
+            f"failed {int(np.sum(self.status == 'failed'))}",
+        ]
+        if self.synthetic:
+            lines.append("  motion: SYNTHETIC (stands in for the paper's unavailable recording)")
+        if n_ok:
+            peak = np.nanmax(self.force, axis=0)
+            lines.append(
+                "  peak forces [N]: "
+                + ", ".join(f"{m} {f:.1f}" for m, f in zip(self.muscle_names, peak, strict=True))
+            )
+            for j, r in self.reactions.items():
+                mag = np.hypot(r[:, 0], r[:, 1])
+                lines.append(f"  peak reaction at {j}: {np.nanmax(mag):.1f} N")
+        bad = np.flatnonzero(self.status != "optimal")
+        if len(bad):
+            lines.append(
+                f"  frames without a solution: {', '.join(map(str, bad[:20]))}"
+                + (" …" if len(bad) > 20 else "")
+                + f" (max residual {np.nanmax(self.residual[bad]):.3g})"
+            )
+        return "\n".join(lines)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        cols: dict[str, np.ndarray] = {}
+        for i, m in enumerate(self.muscle_names):
+            cols[f"sigma_{m}"] = self.sigma[:, i]
+        for i, m in enumerate(self.muscle_names):
+            cols[f"F_{m}"] = self.force[:, i]
+        for j, r in self.reactions.items():
+            cols[f"R_{j}_x"] = r[:, 0]
+            cols[f"R_{j}_y"] = r[:, 1]
+        cols["residual"] = self.residual
+        return cols
+
+    def header(self) -> list[str]:
+        return [
+            f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
+            f"coordinates {self.coords}, solver {self.solution.solver}",
+            "units: time s, sigma Pa, F N, R N (force on the child from the parent, global "
+            "x, y), residual of the equations of motion",
+            *(
+                [
+                    "SYNTHETIC motion: stands in for the recorded motion of seed 004, which is "
+                    "not available"
+                ]
+                if self.synthetic
+                else []
+            ),
+            *([self.notes] if self.notes else []),
+        ]
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write time, status, σ and F per muscle, reactions and residual (SI) as CSV,
+        with '#' comment lines describing the run."""
+        cols = self.columns()
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            for line in self.header():
+                fh.write(f"# {line}\n")
+            w = csv.writer(fh)
+            w.writerow(["time", "status", *cols])
+            for k in range(len(self.time)):
+                w.writerow(
+                    [f"{self.time[k]:.6f}", self.status[k]]
+                    + [repr(float(c[k])) for c in cols.values()]
+                )
+
+    def to_sto(self, path: str | Path) -> None:
+        """Write the same columns as an OpenSim storage file (status as a number:
+        0 optimal, 1 infeasible, 2 failed)."""
+        from symbio.motion import write_sto
+
+        code = {"optimal": 0.0, "infeasible": 1.0, "failed": 2.0}
+        cols = {"status": np.array([code.get(s, 2.0) for s in self.status]), **self.columns()}
+        write_sto(
+            path,
+            self.time,
+            cols,
+            in_degrees=False,
+            name=f"{self.model}_static_optimization",
+            linear=tuple(cols),
+            notes="; ".join(self.header()),
+            synthetic=self.synthetic,
+            source="symbio solve",
+        )
+
+    def save(self, path: str | Path) -> None:
+        """CSV or .sto by extension."""
+        if str(path).lower().endswith((".sto", ".mot")):
+            self.to_sto(path)
+        else:
+            self.to_csv(path)
+
+
+def build_problem(model: Model, traj: Trajectory, coords: str, kernels):
+    """The per-frame problem (20) or (21) from the kernels and the trajectory."""
+    q, qd, qdd = traj.coordinates(coords)
+    s = traj.support_inputs()
+    pcsa = np.array([m.pcsa for m in model.muscles])
+    smin = np.array([m.stress_min for m in model.muscles])
+    smax = np.array([m.stress_max for m in model.muscles])
+    names = tuple(m.name for m in model.muscles)
+    v = getattr(kernels, f"{coords}_muscle_velocities")(q, qd, s)[:, :, 0]
+    terms = getattr(kernels, f"{coords}_static_terms")(q, qd, qdd, s)
+    if coords == "natural":
+        b, B, C = terms
+        return NaturalProblem(
+            B, C, b[:, :, 0], pcsa, smin, smax, velocity=v, muscle_names=names, time=traj.t
+        )
+    tau, B = terms
+    return JointProblem(
+        B, tau[:, :, 0], pcsa, smin, smax, velocity=v, muscle_names=names, time=traj.t
+    )
+
+
+def solve_motion(
+    model: Model,
+    motion: str | Path | Trajectory = "synthetic",
+    *,
+    cost: str = "stress",
+    p: float = 2.0,
+    coords: str = "joint",
+    form: str = "per_frame",
+    reserve: float | None = None,
+    progress: bool = False,
+    backend: str = "auto",
+    **motion_options,
+) -> MotionSolution:
+    """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
+    :class:`~symbio.motion.Trajectory`) with the given cost (eqs. 22–24, relative,
+    min–max, or the pseudoinverse of eq. 25)."""
+    if coords not in SOLVE_COORDS:
+        raise ValueError(f"coords must be one of {', '.join(SOLVE_COORDS)}, got {coords!r}")
+    if cost not in COSTS:
+        raise ValueError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    traj = (
+        motion if isinstance(motion, Trajectory) else load_motion(model, motion, **motion_options)
+    )
+    kernels = kernels_for_model(model, coords=(coords,), backend=backend)
+    problem = build_problem(model, traj, coords, kernels)
+    if cost == "pseudoinverse":
+        if coords == "natural":
+            raise ValueError("the pseudoinverse method (eq. 25) is defined in joint coordinates")
+        sol = PseudoInverse().solve(problem)
+    else:
+        sol = StaticOptimization(
+            Cost(cost, p), form=form, reserve=reserve, progress=progress
+        ).solve(problem)
+    sigma = sol.sigma
+    q, qd, qdd = traj.coordinates(coords)
+    s = traj.support_inputs()
+    rfun = getattr(kernels, f"{coords}_reactions")
+    sig0 = np.nan_to_num(sigma)
+    if coords == "natural":
+        R = rfun(q, qd, qdd, s, sig0, np.nan_to_num(sol.lambda_hat))
+    else:
+        R = rfun(q, qd, qdd, s, sig0)
+    bad = sol.status != "optimal"
+    R = np.where(bad[:, None, None], np.nan, R)
+    reactions = {}
+    for i, seg in enumerate(model.segments):
+        reactions[model.parent_joint(seg.name).name] = R[:, 2 * i : 2 * i + 2, 0]
+    return MotionSolution(
+        model=model.name,
+        coords=coords,
+        cost=cost,
+        p=float(p),
+        time=traj.t,
+        muscle_names=tuple(m.name for m in model.muscles),
+        joint_names=tuple(j.name for j in model.joints),
+        sigma=sigma,
+        force=sol.force,
+        reactions=reactions,
+        status=sol.status,
+        residual=sol.residual,
+        solution=sol,
+        synthetic=bool(traj.synthetic),
+        notes=getattr(traj, "notes", "") or "",
+        problem=problem,
+    )
