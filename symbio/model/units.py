@@ -64,11 +64,26 @@ def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
             f"expected a {what} (e.g. {_example(dimension, per_angle_power)}), "
             f"got {value!r} with dimension {q.dimensionality or 'dimensionless'}"
         )
+    if per_angle_power and _angle_power(q) != -per_angle_power:
+        # pint treats angles as dimensionless: check the power of the angle units here
+        raise UnitError(
+            f"expected a {dimension} per angle^{per_angle_power} "
+            f"(e.g. {_example(dimension, per_angle_power)}), got {value!r}"
+        )
     try:
         out = float(q.to(target).magnitude)
     except Exception as exc:
         raise UnitError(f"cannot convert {value!r} to {target}: {exc}") from None
     return out
+
+
+def _angle_power(q: pint.Quantity) -> float:
+    """The total power of angle units (rad, deg, …) in ``q``'s unit: −3 for mm/deg³."""
+    total = 0.0
+    for name, exponent in q.unit_items():
+        root = registry().Quantity(1, name).to_root_units()
+        total += exponent * dict(root.unit_items()).get("radian", 0)
+    return total
 
 
 def _example(dimension: str, per_angle_power: int) -> str:

@@ -1,0 +1,124 @@
+"""Result of a static optimization over K frames."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Solution", "STATUSES"]
+
+#: Per-frame statuses. Only "optimal" frames carry a solution in ``sigma``.
+STATUSES = ("optimal", "infeasible", "failed")
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """Muscle stresses and diagnostics per frame.
+
+    Frames whose status is not ``"optimal"`` have NaN in ``sigma``, ``force`` and
+    ``lambda_hat``: they are never returned as if they were solutions. For an
+    ``"infeasible"`` frame, ``sigma_least_violation`` holds the point within the bounds that
+    minimises ‖residual‖∞ (what the muscles can do at best), ``residual`` is that minimum
+    and ``at_lower`` / ``at_upper`` describe that point; for a ``"failed"`` frame they
+    describe the solver's last point (also in ``sigma_least_violation``).
+
+    Attributes
+    ----------
+    sigma, force : (K, m)
+        Stresses [Pa] and forces F = A σ [N]; NaN where status != "optimal".
+    lambda_hat : (K, L) or None
+        Multipliers of the natural form; None for the joint form.
+    status : (K,) str array
+        "optimal" | "infeasible" | "failed".
+    residual : (K,)
+        ‖B σ (− Ĉᵀ λ̂) (+ R) − rhs‖∞ in the units of the rhs (N·m / N).
+    at_lower, at_upper : (K, m) bool
+        Muscles within ``active_tol`` · scale of σ_min / σ_max.
+    objective : (K,)
+        J(σ) of the muscles in physical units (NaN for non-optimal frames); the reserve
+        penalty is not included.
+    reserve : (K, rows) or None
+        Reserve actuator generalized forces R (one per equation row; N·m or N).
+    reserve_share : (K, rows) or None
+        |R_i| / (|(B σ)_i| + |R_i|): the fraction of row i carried by its reserve (0 if both
+        vanish).
+    iterations : (K,) int
+        Solver iterations per frame; -1 where the solver does not report them (batched
+        calls, one trajectory solve: see ``info``).
+    solver : str
+        CasADi plugin(s) used, fallbacks included.
+    wall_time : float
+        Seconds spent in ``solve`` (building cached solvers included on the first call).
+    info : dict
+        Details: form, cost label, tolerances, fallback frames, trajectory iteration count,
+        objective normalisation, reserve weight.
+    """
+
+    sigma: np.ndarray
+    force: np.ndarray
+    lambda_hat: np.ndarray | None
+    status: np.ndarray
+    residual: np.ndarray
+    at_lower: np.ndarray
+    at_upper: np.ndarray
+    objective: np.ndarray
+    sigma_least_violation: np.ndarray
+    reserve: np.ndarray | None
+    reserve_share: np.ndarray | None
+    iterations: np.ndarray
+    solver: str
+    wall_time: float
+    muscle_names: tuple[str, ...] = ()
+    time: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        return self.sigma.shape[0]
+
+    @property
+    def optimal(self) -> np.ndarray:
+        """(K,) bool: frames with a solution."""
+        return self.status == "optimal"
+
+    @property
+    def ok(self) -> bool:
+        """True when every frame is optimal."""
+        return bool(np.all(self.optimal))
+
+    @property
+    def infeasible_frames(self) -> np.ndarray:
+        return np.flatnonzero(self.status == "infeasible")
+
+    @property
+    def failed_frames(self) -> np.ndarray:
+        return np.flatnonzero(self.status == "failed")
+
+    def activation(self, sigma_max) -> np.ndarray:
+        """σ / σ_max (the min–max and relative criteria's variable)."""
+        return self.sigma / np.asarray(sigma_max, dtype=float)
+
+    def summary(self) -> str:
+        K = self.n_frames
+        n_opt = int(np.sum(self.optimal))
+        lines = [
+            f"{self.info.get('cost', '?')} ({self.info.get('form', '?')}, {self.solver}): "
+            f"{n_opt}/{K} optimal, {len(self.infeasible_frames)} infeasible, "
+            f"{len(self.failed_frames)} failed, {self.wall_time * 1e3:.1f} ms",
+        ]
+        if n_opt:
+            worst = np.max(self.residual[self.optimal])
+            lines.append(f"  max residual (optimal frames): {worst:.3g}")
+        if len(self.infeasible_frames):
+            k = self.infeasible_frames
+            lines.append(
+                f"  infeasible frames {k.tolist()[:10]}{' …' if len(k) > 10 else ''}: "
+                f"least residual up to {np.max(self.residual[k]):.3g}"
+            )
+        if self.reserve is not None and n_opt:
+            lines.append(
+                f"  reserve: max |R| {np.max(np.abs(self.reserve[self.optimal])):.3g}, "
+                f"max share {np.max(self.reserve_share[self.optimal]):.3g}"
+            )
+        return "\n".join(lines)

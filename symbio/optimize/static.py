@@ -1,0 +1,346 @@
+"""Static optimization driver: choose the solver by structure, solve, verify every frame.
+
+>>> import numpy as np
+>>> from symbio.optimize import JointProblem, Cost, StaticOptimization
+>>> pb = JointProblem(B=[[[0.02e-4, 0.04e-4]]], tau=[[3.0]], pcsa=[1e-4, 1e-4],
+...                   sigma_min=0.0, sigma_max=1e6)
+>>> sol = StaticOptimization(Cost("stress", 2)).solve(pb)
+>>> sol.status.tolist(), np.round(sol.sigma / 1e5, 6).tolist()
+(['optimal'], [[3.0, 6.0]])
+"""
+
+from __future__ import annotations
+
+import sys
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+
+from symbio.optimize import _backends as bk
+from symbio.optimize._standard import StandardForm, standardize
+from symbio.optimize.cost import Cost
+from symbio.optimize.solution import Solution
+
+__all__ = ["StaticOptimization", "ACTIVE_TOL"]
+
+#: A muscle is reported at a bound when within ACTIVE_TOL · s_j of it (s_j = its σ_max).
+ACTIVE_TOL = 1e-7
+
+FORMS = ("per_frame", "trajectory")
+SOLVERS = ("auto",) + bk.QP_PLUGINS + bk.NLP_PLUGINS
+
+
+@dataclass
+class StaticOptimization:
+    """Solve eq. (20) or (21) frame by frame for a given cost.
+
+    Parameters
+    ----------
+    cost : Cost
+        The criterion; ``Cost("stress", 2)`` is Crowninshield–Brand (eq. 22).
+    form : "per_frame" | "trajectory"
+        ``per_frame``: K independent problems (one CasADi solver built once; LP/QP frames in
+        one mapped call, NLP frames in a loop warm-started from the previous frame).
+        ``trajectory``: one sparse block-diagonal problem over all frames. Both have the same
+        minimisers (frames are independent).
+    solver : "auto" or a plugin
+        ``auto``: LP → HiGHS; QP → per frame DAQP (joint form: H ≻ 0) or qpOASES (natural
+        form: H ⪰ 0), trajectory CasADi ``ipqp`` + exact active-set polish (joint) or PROXQP
+        (natural); other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases",
+        "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod" (CasADi SQP with
+        qpOASES subproblems; non-LP costs, per frame only).
+    tol : float
+        Solver tolerance: IPOPT ``tol`` and ``constr_viol_tol`` = 0.01·tol (1e-12 by default);
+        HiGHS feasibility tolerances = tol, floored at HiGHS's minimum 1e-10; PROXQP
+        ``eps_abs`` = min(tol, 1e-10); DAQP primal/dual tolerances = tol; SQP tol_pr/tol_du.
+    feasibility_tol : float
+        A frame is accepted when ‖residual‖∞ ≤ feasibility_tol · max(‖rhs‖∞, max_i ρ_i)
+        (ρ_i: the largest muscle contribution σ_max |B_ij| to row i) and every bound holds to
+        feasibility_tol · s_j. Otherwise it is re-examined: a phase-1 LP computes the least
+        achievable residual; above the tolerance the frame is "infeasible", else a fallback
+        solver is tried and the frame is "failed" if that does not verify either.
+    warm_start : bool
+        Start every NLP frame from the previous frame's solution (per-frame form). The
+        batched LP/QP solvers of CasADi (HiGHS, DAQP) take no initial guess; qpOASES keeps
+        its working set between consecutive calls.
+    reserve : None or float
+        Weight w of reserve actuators, one per equation row (OpenSim's residual/reserve
+        idea): the objective becomes J(σ)/J̄ + w Σ_i |R_i|^q with q = 2 (QP, NLP) or 1 (LP
+        costs), R in the units of the rows (N·m / N) and J̄ the mean cost of one muscle at
+        σ_max. A large w (1e2–1e6) keeps reserves near zero unless the muscles cannot cope.
+    progress : bool
+        Print progress to stderr.
+    """
+
+    cost: Cost = None  # type: ignore[assignment]
+    form: str = "per_frame"
+    solver: str = "auto"
+    tol: float = 1e-10
+    warm_start: bool = True
+    reserve: float | None = None
+    progress: bool = False
+    feasibility_tol: float = 1e-8
+
+    def __post_init__(self) -> None:
+        if self.cost is None:
+            self.cost = Cost()
+        if not isinstance(self.cost, Cost):
+            raise TypeError("cost must be a Cost")
+        if self.form not in FORMS:
+            raise ValueError(f"form must be one of {FORMS}, got {self.form!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.reserve is not None and not (np.isfinite(self.reserve) and self.reserve > 0):
+            raise ValueError("reserve must be None or a positive weight")
+        if not (self.tol > 0 and self.feasibility_tol > 0):
+            raise ValueError("tolerances must be positive")
+
+    # ------------------------------------------------------------------ solver choice
+    def _problem_class(self) -> str:
+        if self.cost.is_linear:
+            return "lp"
+        return "qp" if self.cost.is_quadratic else "nlp"
+
+    def choose_solver(self, std: StandardForm) -> str:
+        cls = self._problem_class()
+        s = self.solver
+        if s == "auto":
+            if cls == "lp":
+                return "highs"
+            if cls == "qp":
+                pd = std.L == 0 and bool(np.all(std.coef > 0))
+                if self.form == "trajectory":
+                    return "ipqp" if pd else "proxqp"
+                return "daqp" if pd else "qpoases"
+            return "ipopt"
+        if cls == "lp" and s not in ("highs", "ipopt"):
+            raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
+        if cls == "nlp" and s not in bk.NLP_PLUGINS:
+            raise ValueError(f"{self.cost.label()} is an NLP: use 'ipopt' or 'sqpmethod'")
+        if s == "sqpmethod" and self.form == "trajectory":
+            raise ValueError("sqpmethod is available for form='per_frame' only")
+        if s in ("daqp", "ipqp") and not (std.L == 0 and np.all(std.coef > 0)):
+            raise ValueError(f"{s} needs a positive definite Hessian (joint form)")
+        if s == "ipqp" and self.form != "trajectory":
+            raise ValueError("ipqp (+ polish) is used for form='trajectory' only")
+        return s
+
+    # ------------------------------------------------------------------------ solve
+    def solve(self, problem) -> Solution:
+        t0 = _time.perf_counter()
+        std = standardize(problem, self.cost, self.reserve)
+        plugin = self.choose_solver(std)
+        K = std.K
+        info: dict = {"form": self.form, "cost": self.cost.label(), "tol": self.tol,
+                      "feasibility_tol": self.feasibility_tol, "objective_scale": std.cbar,
+                      "reserve_weight": self.reserve}
+        self._say(f"static optimization: {K} frames, {self.cost.label()}, {self.form}, {plugin}")
+
+        z, solver_ok, its, traj_iter = self._primary(plugin, std, np.arange(K))
+        info["trajectory_iterations"] = traj_iter
+        good = solver_ok & self._verify(problem, std, z)
+
+        status = np.where(good, "optimal", "").astype(object)
+        z_least = np.full((K, std.m + std.L), np.nan)
+        fallback_used: dict[str, int] = {}
+        flagged = np.flatnonzero(~good)
+        if flagged.size:
+            self._say(f"  {flagged.size} frame(s) did not verify; examining")
+            if plugin == "qpoases":
+                bk.discard(plugin)
+            if std.nres == 0:
+                infeasible, zl = self._least_violation(problem, std, flagged)
+                inf_idx = flagged[infeasible]
+                status[inf_idx] = "infeasible"
+                z_least[inf_idx] = zl[infeasible]
+                flagged = flagged[~infeasible]
+                if self.form == "trajectory" and inf_idx.size and flagged.size:
+                    # infeasible frames spoil the whole trajectory problem: solve the rest again
+                    zr, okr, itr, ti = self._primary(plugin, std.subset(flagged), flagged)
+                    info["trajectory_iterations_resolve"] = ti
+                    okr = okr & self._verify(problem, std, zr, flagged)
+                    z[flagged[okr]] = zr[okr]
+                    status[flagged[okr]] = "optimal"
+                    flagged = flagged[~okr]
+            for k in flagged:
+                zk, name, itk = self._fallback(problem, std, plugin, int(k))
+                if zk is not None:
+                    z[k] = zk
+                    its[k] = itk
+                    status[k] = "optimal"
+                    fallback_used[name] = fallback_used.get(name, 0) + 1
+                else:
+                    status[k] = "failed"
+        info["fallback_frames"] = fallback_used
+        solver_name = plugin + "".join(f" + {n} fallback on {c} frame(s)"
+                                       for n, c in fallback_used.items())
+        sol = self._assemble(problem, std, z, z_least, status.astype(str), its, solver_name,
+                             info, t0)
+        self._say("  " + sol.summary().replace("\n", "\n  "))
+        return sol
+
+    # ------------------------------------------------------------------ internals
+    def _say(self, msg: str) -> None:
+        if self.progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    def _progress_cb(self):
+        if not self.progress:
+            return None
+        last = [0.0]
+
+        def cb(i: int, K: int) -> None:
+            now = _time.perf_counter()
+            if i == K or now - last[0] > 0.5:
+                last[0] = now
+                print(f"  frame {i}/{K}", file=sys.stderr, flush=True)
+
+        return cb
+
+    def _primary(self, plugin: str, std: StandardForm, frames: np.ndarray):
+        """Solve ``std`` (whose frames are ``frames`` of the problem) with the chosen solver.
+        Returns z (K, nz), solver success (K,) bool, iterations (K,), trajectory iterations."""
+        K = std.K
+        its = np.full(K, -1, int)
+        cls = self._problem_class()
+        if plugin in ("ipopt", "sqpmethod"):
+            data, unpack = bk.nlp_data(std)
+            if self.form == "trajectory":
+                x, ok, it = bk.nlp_trajectory(data, self.tol)
+                z = bk.lp_unpack(std, x) if unpack else x
+                return z, np.full(K, ok), its, it
+            x, ok, its = bk.nlp_frames(plugin, data, self.tol, self.warm_start,
+                                       self._progress_cb())
+            z = bk.lp_unpack(std, x) if unpack else x
+            return z, ok, its, None
+        data = bk.lp_data(std) if cls == "lp" else bk.qp_data(std)
+        if plugin == "ipqp":
+            z, ok, it = bk.ipqp_polished_trajectory(data, self.tol)
+            if not ok.all() and ok.any():  # polish rejected some frames: PROXQP on those
+                bad = np.flatnonzero(~ok)
+                zb, okb, _ = bk.conic_trajectory("proxqp", data.subset(bad), self.tol)
+                z[bad] = zb
+                ok[bad] = okb
+            return z, ok, its, it
+        if self.form == "trajectory":
+            x, ok, it = bk.conic_trajectory(plugin, data, self.tol)
+            z = bk.lp_unpack(std, x) if cls == "lp" else x
+            return z, np.full(K, ok), its, it
+        x, ok = bk.conic_frames(plugin, data, self.tol)
+        z = bk.lp_unpack(std, x) if cls == "lp" else x
+        return z, (np.ones(K, bool) if ok is None else ok), its, None
+
+    def _verify(self, problem, std: StandardForm, z: np.ndarray, frames=None) -> np.ndarray:
+        """Per frame: finite, bounds within tolerance, residual within tolerance (on the
+        original data, after clipping σ onto its bounds)."""
+        idx = np.arange(problem.n_frames) if frames is None else np.asarray(frames)
+        sig, lam, res = std.subset(idx).unscale(z) if frames is not None else std.unscale(z)
+        lo, hi = problem.sigma_min[idx], problem.sigma_max[idx]
+        btol = self.feasibility_tol * std.s
+        finite = np.all(np.isfinite(z), axis=1)
+        with np.errstate(invalid="ignore"):
+            in_bounds = np.all((sig >= lo - btol) & (sig <= hi + btol), axis=1)
+        sig_c = np.clip(np.nan_to_num(sig), lo, hi)
+        r = self._residual(problem, idx, sig_c, lam, res)
+        with np.errstate(invalid="ignore"):
+            ok_r = r <= self.feasibility_tol * std.frame_scale[idx]
+        return finite & in_bounds & ok_r
+
+    @staticmethod
+    def _residual(problem, idx, sigma, lam, res) -> np.ndarray:
+        sub = problem if len(idx) == problem.n_frames and np.all(
+            idx == np.arange(problem.n_frames)) else problem.subset(idx)
+        lam_ = None if lam is None else np.nan_to_num(lam)
+        res_ = None if res is None else np.nan_to_num(res)
+        return np.abs(sub.residual(sigma, lam_, res_)).max(axis=1)
+
+    def _least_violation(self, problem, std: StandardForm, frames: np.ndarray):
+        """Phase-1 LP on ``frames``: (infeasible mask, z_least (len, m + L))."""
+        sub = std.subset(frames)
+        data = bk.phase1_data(sub)
+        x, _ = bk.conic_frames("highs", data, self.tol)
+        zl = x[:, :std.m + std.L].copy()
+        # re-solve individually where the batched call gave nothing usable
+        for i in np.flatnonzero(~np.all(np.isfinite(x), axis=1)):
+            xi, _, _ = bk.conic_one("highs", data, int(i), self.tol)
+            zl[i] = xi[:std.m + std.L]
+        sig = np.clip(zl[:, :std.m] * sub.s, problem.sigma_min[frames], problem.sigma_max[frames])
+        lam = zl[:, std.m:] / sub.gam if std.L else None
+        r = self._residual(problem, frames, sig, lam, None)
+        zl[:, :std.m] = sig / sub.s
+        infeasible = ~(r <= self.feasibility_tol * sub.frame_scale)
+        return infeasible, zl
+
+    def _fallback(self, problem, std: StandardForm, plugin: str, k: int):
+        """Try other solvers on frame k; (z, name, iterations) or (None, '', -1)."""
+        cls = self._problem_class()
+        chain: list[str] = []
+        if cls == "lp":
+            chain = ["highs", "ipopt"]
+        elif cls == "qp":
+            chain = ["qpoases", "ipopt"]
+        else:
+            chain = ["ipopt-monotone", "ipopt"]
+        one = std.subset(np.array([k]))
+        for name in chain:
+            if name in ("ipopt", "ipopt-monotone"):
+                data, unpack = bk.nlp_data(one)
+                x, ok, its = bk.nlp_frames(name, data, self.tol, False)
+                x, ok, it = x[0], bool(ok[0]), int(its[0])
+            else:
+                data = bk.lp_data(one) if cls == "lp" else bk.qp_data(one)
+                x, ok, it = bk.conic_one(name, data, 0, self.tol, fresh=name == "qpoases")
+                unpack = cls == "lp"
+            z = bk.lp_unpack(one, x[None]) if unpack else x[None]
+            if ok and self._verify(problem, std, z, np.array([k]))[0]:
+                return z[0], name.replace("-monotone", ""), it
+        return None, "", -1
+
+    def _assemble(self, problem, std, z, z_least, status, its, solver_name, info, t0):
+        m, L = std.m, std.L
+        opt = status == "optimal"
+        sig, lam, res = std.unscale(np.where(opt[:, None], z, np.nan))
+        sig = np.clip(sig, problem.sigma_min, problem.sigma_max)  # NaN stays NaN
+        # point describing each frame: solution, least-violation point, or last iterate
+        sig_pt = np.where(opt[:, None], sig, np.nan)
+        infeas = status == "infeasible"
+        sig_pt[infeas] = z_least[infeas, :m] * std.s
+        failed = status == "failed"
+        if failed.any():
+            s_f, _, _ = std.unscale(z)
+            sig_pt[failed] = s_f[failed]
+        lam_pt = None
+        if L:
+            lam_pt = np.where(opt[:, None], lam, np.nan)
+            lam_pt[infeas] = z_least[infeas, m:] / std.gam[infeas]
+            if failed.any():
+                lam_pt[failed] = (z[:, m:m + L] / std.gam)[failed]
+        res_pt = None if res is None else np.where(opt[:, None], res, 0.0)
+        with np.errstate(invalid="ignore"):
+            residual = np.abs(problem.residual(
+                np.nan_to_num(sig_pt, nan=0.0),
+                None if lam_pt is None else np.nan_to_num(lam_pt),
+                res_pt)).max(axis=1)
+            residual[~np.all(np.isfinite(sig_pt), axis=1)] = np.nan
+            tol_b = ACTIVE_TOL * std.s
+            at_lower = (sig_pt - problem.sigma_min) <= tol_b
+            at_upper = (problem.sigma_max - sig_pt) <= tol_b
+        force = problem.pcsa * sig
+        objective = np.where(opt, self.cost.value(problem, np.nan_to_num(sig)), np.nan)
+        reserve = share = None
+        if res is not None:
+            reserve = res
+            with np.errstate(invalid="ignore", divide="ignore"):
+                contrib = np.abs(np.einsum("kim,km->ki", problem.muscle_matrix, sig))
+                denom = contrib + np.abs(res)
+                share = np.where(denom > 0, np.abs(res) / denom, 0.0)
+                share[~opt] = np.nan
+        sig_least = np.where(opt[:, None], np.nan, sig_pt)
+        return Solution(
+            sigma=sig, force=force, lambda_hat=(lam if L else None), status=status,
+            residual=residual, at_lower=at_lower, at_upper=at_upper, objective=objective,
+            sigma_least_violation=sig_least, reserve=reserve, reserve_share=share,
+            iterations=its, solver=solver_name, wall_time=_time.perf_counter() - t0,
+            muscle_names=tuple(problem.muscle_names), time=problem.time, info=info,
+        )

@@ -1,0 +1,179 @@
+"""`symbio check`: summary of a valid model (exit 0), one clean message and exit 2 otherwise."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from symbio.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+UPPER = ROOT / "models" / "upper_limb.toml"
+UPPER_OI = ROOT / "models" / "upper_limb_oi.toml"
+
+# seed 004 Table 1 (a, b, c, d) in mm/deg^k, and which joints each muscle crosses
+TABLE1 = {
+    "m1": (5.864e-05, -2.500e-02, 2.831e00, -2.760e01),
+    "m2": (1.852e-05, -7.460e-03, 8.405e-01, -8.600e00),
+    "m3": (4.321e-05, -1.587e-02, 1.671e00, -2.020e01),
+    "m4": (4.321e-05, -1.976e-02, 2.587e00, -5.740e01),
+    "m5": (-6.173e-06, 2.698e-03, -2.754e-01, 2.920e01),
+    "m6": (-6.173e-06, 2.698e-03, -2.754e-01, 2.920e01),
+}
+SIGN = {  # + flexor, − extensor; shoulder arms are 25 mm (§2)
+    "m1": {"E": 1},
+    "m2": {"E": 1},
+    "m3": {"E": 1},
+    "m4": {"S": 1, "E": 1},
+    "m5": {"S": -1, "E": -1},
+    "m6": {"E": -1},
+    "m7": {"S": -1},
+    "m8": {"S": 1},
+}
+
+
+def expected_mm(muscle: str, joint: str, alpha_deg: float) -> float:
+    if joint == "S":
+        return SIGN[muscle]["S"] * 25.0
+    a, b, c, d = TABLE1[muscle]
+    return SIGN[muscle]["E"] * (a * alpha_deg**3 + b * alpha_deg**2 + c * alpha_deg + d)
+
+
+def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "symbio.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+
+
+def muscle_arms(stdout: str) -> dict[str, dict[str, float]]:
+    """{muscle: {joint: moment arm in mm}} from the muscles table of the summary."""
+    out: dict[str, dict[str, float]] = {}
+    for line in stdout.splitlines():
+        m = re.match(r"\s+(m\d\w*)\s+(effective|points)\s", line)
+        if m:
+            arms = re.findall(r"\b([SE]): ([+-]\d+\.\d+)", line)
+            out[m.group(1)] = {j: float(v) for j, v in arms}
+    return out
+
+
+@pytest.fixture(scope="module")
+def upper_check():
+    return run("check", "models/upper_limb.toml")
+
+
+def test_check_valid_model(upper_check):
+    r = upper_check
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""
+    out = r.stdout
+    assert "degrees of freedom: 2" in out
+    assert re.search(r"^segments \(2\)", out, re.M)
+    assert re.search(r"^joints \(2", out, re.M)
+    assert re.search(r"^\s+S1\s+3\.2\s+0\.311\s+0\.184\s+-0\.016\s+0\.035\s*$", out, re.M)
+    assert re.search(r"^\s+S2\s+5\.2\s+0\.295\s+0\.256\s+-0\.005\s+0\.022\s*$", out, re.M)
+    assert re.search(r"^\s+S\s+S0 -> S1", out, re.M)
+    assert re.search(r"^\s+E\s+S1 -> S2", out, re.M)
+    assert "valid model" in out
+
+
+def test_check_lists_every_muscle_with_its_joints_and_moment_arms(upper_check):
+    arms = muscle_arms(upper_check.stdout)
+    assert sorted(arms) == [f"m{i}" for i in range(1, 9)]
+    # reference posture θ_S = 30°, θ_E = 90°: included elbow angle α = 90°
+    for muscle, joints in SIGN.items():
+        assert set(arms[muscle]) == set(joints), muscle
+        for joint in joints:
+            assert arms[muscle][joint] == pytest.approx(
+                expected_mm(muscle, joint, 90.0), abs=0.006
+            ), (muscle, joint)
+    assert arms["m4"]["E"] == pytest.approx(47, abs=0.5)  # DESIGN.md check
+
+
+def test_check_pcsa_and_force_columns(upper_check):
+    line = next(x for x in upper_check.stdout.splitlines() if re.match(r"\s+m7\s", x))
+    assert "1500" in line and "1125" in line  # 1500 mm², F_max = 1500 mm² × 0.75 MPa
+
+
+def test_check_posture_option():
+    r = run("check", UPPER, "--posture", "E=0", "--posture", "S=10")
+    assert r.returncode == 0, r.stderr
+    arms = muscle_arms(r.stdout)
+    assert arms["m4"]["E"] == pytest.approx(20.04, abs=0.01)  # α = 180°: ~20 mm
+    for muscle in TABLE1:
+        assert arms[muscle]["E"] == pytest.approx(expected_mm(muscle, "E", 180.0), abs=0.006)
+    assert "reference theta = 0 deg (included 180 deg)" in r.stdout
+    assert "reference theta = 10 deg" in r.stdout
+
+
+def test_check_points_paths_report_geometric_moment_arms(capsys):
+    """For the oi variant, m5 and m6 report −∂l/∂θ (here by finite differences)."""
+    from symbio.model import load_model
+    from symbio.model.kinematics import path_length
+
+    assert main(["check", str(UPPER_OI)]) == 0
+    arms = muscle_arms(capsys.readouterr().out)
+    model = load_model(UPPER_OI)
+    theta = {"S": math.radians(30), "E": math.radians(90)}
+    h = 1e-6
+    for muscle, joints in (("m5", "SE"), ("m6", "E")):
+        path = model.muscle(muscle).path
+        for j in joints:
+            lp = path_length(model, dict(theta, **{j: theta[j] + h}), path)
+            lm = path_length(model, dict(theta, **{j: theta[j] - h}), path)
+            assert arms[muscle][j] == pytest.approx(-(lp - lm) / (2 * h) * 1e3, abs=0.006)
+    assert set(arms["m6"]) == {"E"}
+
+
+def test_check_unknown_posture_joint(capsys):
+    assert main(["check", str(UPPER), "--posture", "W=10"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("symbio: error: ") and "unknown joint" in err and "W" in err
+
+
+def test_check_bad_posture_value():
+    r = run("check", UPPER, "--posture", "E=ninety")
+    assert r.returncode != 0
+    assert "not a number" in r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+
+
+def test_check_missing_file():
+    r = run("check", "models/no_such_model.toml")
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert r.stderr.strip() == "symbio: error: models/no_such_model.toml: no such file"
+    assert "Traceback" not in r.stderr
+
+
+def test_check_invalid_model(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(UPPER.read_text(encoding="utf-8").replace('"3.2 kg"', '"3.2 m"'))
+    r = run("check", bad)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert f"{bad}: segments.S1.mass (line " in r.stderr
+    assert "expected a mass" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1  # one clear message
+    assert "Traceback" not in r.stderr
+
+
+def test_main_returns_two_in_process(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[model\n")
+    assert main(["check", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad} (line 1): invalid TOML" in err
+
+
+def test_usage_error_exits_with_argparse_status():
+    r = run("check")
+    assert r.returncode == 2 and "usage" in r.stderr
