@@ -108,7 +108,7 @@ class MotionSolution:
                 if self.synthetic
                 else []
             ),
-            *([self.notes] if self.notes else []),
+            *(self.notes.splitlines() if self.notes else []),
         ]
 
     def to_csv(self, path: str | Path) -> None:
