@@ -6,7 +6,7 @@ Three problem classes, each in a per-frame and a trajectory (block-diagonal) var
   Function evaluated over all frames in a single call. Trajectory: one sparse LP.
 * QP   (p = 2): per frame, DAQP (dual active set, dense, needs H ≻ 0) or qpOASES (H ⪰ 0:
   natural form), mapped over frames; trajectory: CasADi's sparse interior-point ``ipqp``
-  followed by an exact active-set polish (H ≻ 0, joint form), else PROXQP (sparse backend).
+  followed by an exact active-set polish (PROXQP, sparse, for frames the polish rejects).
 * NLP  (other p): IPOPT (exact Hessian, bound_relax_factor = 0); per frame in a Python loop
   warm-started from the previous frame; trajectory: one sparse NLP.
 
@@ -22,10 +22,24 @@ import sys
 from dataclasses import dataclass
 from functools import lru_cache
 
-import casadi as ca
 import numpy as np
 
 from symbio.optimize._standard import StandardForm
+
+
+class _LazyCasadi:
+    """``casadi`` imported on first use: importing symbio.optimize (problems, costs, the
+    pseudoinverse) must not load CasADi, which cannot share a process with ``opensim``
+    (DESIGN.md)."""
+
+    def __getattr__(self, name):
+        import casadi
+
+        globals()["ca"] = casadi
+        return getattr(casadi, name)
+
+
+ca = _LazyCasadi()
 
 QP_PLUGINS = ("daqp", "qpoases", "proxqp", "osqp", "highs", "ipqp")
 LP_PLUGINS = ("highs",)
@@ -276,7 +290,7 @@ def conic_frames(plugin: str, data: ConicData, tol: float) -> np.ndarray:
         X = np.full((K, nz), np.nan)
         ok = np.zeros(K, bool)
         for k in range(K):
-            for attempt in range(2):
+            for _attempt in range(2):
                 try:
                     X[k], ok[k], _ = conic_one(plugin, data, k, tol)
                 except RuntimeError:
@@ -293,6 +307,8 @@ def discard(plugin: str) -> None:
     and, once a QP has failed, keeps failing: its instances are rebuilt after a failure."""
     _conic_single.cache_clear()
     _conic_mapped.cache_clear()
+    if plugin == "sqpmethod":  # its qpOASES subproblem solver behaves the same way
+        _nlp_single.cache_clear()
 
 
 def conic_one(plugin: str, data: ConicData, k: int, tol: float, fresh: bool = False):
@@ -389,14 +405,22 @@ def polish(data: ConicData, x: np.ndarray, lam_x: np.ndarray, tol: float):
     return np.clip(z, lo, hi), ok
 
 
+#: Proximal weight put on zero-cost variables (the natural form's λ̃) for the interior-point
+#: stage only: ipqp does not converge with a singular H; the polish uses the true H.
+IPQP_PROX = 1e-6
+
+
 def ipqp_polished_trajectory(data: ConicData, tol: float):
-    """Trajectory QP by CasADi's sparse interior-point QP (ipqp) + :func:`polish`. Needs
-    H ≻ 0 (ipqp does not converge with the natural form's zero-cost λ̂). Returns
-    x (K, nz), per-frame success, iterations (-1: not reported)."""
+    """Trajectory QP by CasADi's sparse interior-point QP (ipqp) + :func:`polish`.
+
+    The interior-point stage sees H + IPQP_PROX on zero diagonal entries (only to identify the
+    active set); the polish then solves the exact KKT system of the true problem and certifies
+    each frame. Returns x (K, nz), per-frame success, iterations (-1: not reported)."""
     K, rows, nz = data.K, data.rows, data.nz
     F = _conic_trajectory("ipqp", K, rows, nz, True, tol)
+    h_ip = np.where(data.h > 0, data.h, IPQP_PROX)
     args = {
-        "g": data.g.ravel(), "h": ca.DM(F.sparsity_in("h"), ca.DM(data.h.ravel())),
+        "g": data.g.ravel(), "h": ca.DM(F.sparsity_in("h"), ca.DM(h_ip.ravel())),
         "a": ca.DM(F.sparsity_in("a"), ca.DM(_blockdiag_values(data.A))),
         "lba": data.lba.ravel(), "uba": data.uba.ravel(),
         "lbx": data.lbx.ravel(), "ubx": data.ubx.ravel(),

@@ -13,10 +13,11 @@ row i (rows divided by ρ) and γ_kl the column scale of λ̂. Then
 
 where J̄ is the mean cost of one muscle at its stress scale (so J_int = J(σ)/J̄ + w_res Σ|R|^q,
 whose minimiser in σ equals that of J). Without reserves each frame's weights are further
-divided by their largest value (frames are independent, the minimiser does not change). In the QP/NLP, muscles of zero weight (power cost at
-v = 0) get the tie-breaking weight TIE_BREAK × the frame's largest weight, which selects one of
-the (then non-unique) optima and changes the objective by at most that fraction. Everything
-about solutions is checked afterwards on the original, unscaled data.
+divided by their largest value (frames are independent, the minimiser does not change). In
+the QP/NLP, muscles of (almost) zero weight (power cost at v ≈ 0) get the tie-breaking weight
+TIE_BREAK × the frame's largest weight, which selects one of the (then non-unique) optima and
+changes the objective by at most that fraction. Everything about solutions is checked
+afterwards on the original, unscaled data.
 """
 
 from __future__ import annotations

@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linprog, lsq_linear
 
 from symbio.optimize.cost import Cost
 from symbio.optimize.solution import Solution
@@ -80,6 +79,8 @@ def check_kkt(problem, cost: Cost, solution: Solution, tol: float = 1e-6,
     which muscles count as at a bound. The reserve weight and objective normalisation are
     read from ``solution.info``.
     """
+    from scipy.optimize import lsq_linear
+
     K, m = problem.n_frames, problem.n_muscles
     Bm = problem.muscle_matrix
     nr = Bm.shape[1]
@@ -212,7 +213,9 @@ def check_kkt(problem, cost: Cost, solution: Solution, tol: float = 1e-6,
 
 
 def _lp_gap(problem, cost: Cost, solution: Solution, k: int, s, w_res, jbar) -> float:
-    """|J_solution − J_linprog| / max(|J_linprog|, 1) with J = J(σ) + J̄ w Σ|R|."""
+    """|J_solution − J_linprog| / max(|J_linprog|, 1e-9 J_ref) with J = J(σ) + J̄ w Σ|R|."""
+    from scipy.optimize import linprog
+
     Bm = problem.muscle_matrix[k] * s  # columns in u = σ / s
     nr, m = Bm.shape
     Cm = problem.multiplier_matrix()

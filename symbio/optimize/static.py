@@ -46,10 +46,10 @@ class StaticOptimization:
         minimisers (frames are independent).
     solver : "auto" or a plugin
         ``auto``: LP → HiGHS; QP → per frame DAQP (joint form: H ≻ 0) or qpOASES (natural
-        form: H ⪰ 0), trajectory CasADi ``ipqp`` + exact active-set polish (joint) or PROXQP
-        (natural); other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases",
-        "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod" (CasADi SQP with
-        qpOASES subproblems; non-LP costs, per frame only).
+        form: H ⪰ 0), trajectory CasADi ``ipqp`` + exact active-set polish (PROXQP for frames
+        the polish cannot certify); other p → IPOPT. Explicit choices: "highs" (LP, QP),
+        "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod"
+        (CasADi SQP with qpOASES subproblems; non-LP costs, per frame only).
     tol : float
         Solver tolerance: IPOPT ``tol`` and ``constr_viol_tol`` = 0.01·tol (1e-12 by default);
         HiGHS feasibility tolerances = tol, floored at HiGHS's minimum 1e-10; PROXQP
@@ -109,9 +109,9 @@ class StaticOptimization:
             if cls == "lp":
                 return "highs"
             if cls == "qp":
-                pd = std.L == 0 and bool(np.all(std.coef > 0))
                 if self.form == "trajectory":
-                    return "ipqp" if pd else "proxqp"
+                    return "ipqp"
+                pd = std.L == 0 and bool(np.all(std.coef > 0))
                 return "daqp" if pd else "qpoases"
             return "ipopt"
         if cls == "lp" and s not in ("highs", "ipopt"):
@@ -120,8 +120,8 @@ class StaticOptimization:
             raise ValueError(f"{self.cost.label()} is an NLP: use 'ipopt' or 'sqpmethod'")
         if s == "sqpmethod" and self.form == "trajectory":
             raise ValueError("sqpmethod is available for form='per_frame' only")
-        if s in ("daqp", "ipqp") and not (std.L == 0 and np.all(std.coef > 0)):
-            raise ValueError(f"{s} needs a positive definite Hessian (joint form)")
+        if s == "daqp" and not (std.L == 0 and np.all(std.coef > 0)):
+            raise ValueError("daqp needs a positive definite Hessian (joint form)")
         if s == "ipqp" and self.form != "trajectory":
             raise ValueError("ipqp (+ polish) is used for form='trajectory' only")
         return s
@@ -137,7 +137,7 @@ class StaticOptimization:
                       "reserve_weight": self.reserve}
         self._say(f"static optimization: {K} frames, {self.cost.label()}, {self.form}, {plugin}")
 
-        z, solver_ok, its, traj_iter = self._primary(plugin, std, np.arange(K))
+        z, solver_ok, its, traj_iter = self._primary(plugin, std)
         info["trajectory_iterations"] = traj_iter
         good = solver_ok & self._verify(problem, std, z)
 
@@ -147,7 +147,7 @@ class StaticOptimization:
         flagged = np.flatnonzero(~good)
         if flagged.size:
             self._say(f"  {flagged.size} frame(s) did not verify; examining")
-            if plugin == "qpoases":
+            if plugin in ("qpoases", "sqpmethod"):
                 bk.discard(plugin)
             if std.nres == 0:
                 infeasible, zl = self._least_violation(problem, std, flagged)
@@ -157,7 +157,7 @@ class StaticOptimization:
                 flagged = flagged[~infeasible]
                 if self.form == "trajectory" and inf_idx.size and flagged.size:
                     # infeasible frames spoil the whole trajectory problem: solve the rest again
-                    zr, okr, itr, ti = self._primary(plugin, std.subset(flagged), flagged)
+                    zr, okr, _, ti = self._primary(plugin, std.subset(flagged))
                     info["trajectory_iterations_resolve"] = ti
                     okr = okr & self._verify(problem, std, zr, flagged)
                     z[flagged[okr]] = zr[okr]
@@ -198,9 +198,9 @@ class StaticOptimization:
 
         return cb
 
-    def _primary(self, plugin: str, std: StandardForm, frames: np.ndarray):
-        """Solve ``std`` (whose frames are ``frames`` of the problem) with the chosen solver.
-        Returns z (K, nz), solver success (K,) bool, iterations (K,), trajectory iterations."""
+    def _primary(self, plugin: str, std: StandardForm):
+        """Solve ``std`` with the chosen solver. Returns z (K, nz), solver success (K,) bool,
+        iterations (K,) and the trajectory solve's iteration count."""
         K = std.K
         its = np.full(K, -1, int)
         cls = self._problem_class()
@@ -217,7 +217,7 @@ class StaticOptimization:
         data = bk.lp_data(std) if cls == "lp" else bk.qp_data(std)
         if plugin == "ipqp":
             z, ok, it = bk.ipqp_polished_trajectory(data, self.tol)
-            if not ok.all() and ok.any():  # polish rejected some frames: PROXQP on those
+            if not ok.all():  # polish rejected some frames (or ipqp failed): PROXQP on those
                 bad = np.flatnonzero(~ok)
                 zb, okb, _ = bk.conic_trajectory("proxqp", data.subset(bad), self.tol)
                 z[bad] = zb

@@ -80,10 +80,11 @@ def test_reserve_lp_carries_exactly_the_deficit(form):
     assert check_kkt(pb, cost, sol, tol=1e-7).all_ok
 
 
+@pytest.mark.parametrize("form", ["per_frame", "trajectory"])
 @pytest.mark.parametrize("cost", [Cost("stress", 2), Cost("stress", 3)], ids=str)
-def test_reserve_quadratic(cost):
+def test_reserve_quadratic(cost, form):
     pb = one_dof([10.0, CAP + 5.0, 20.0])
-    sol = StaticOptimization(cost, reserve=1e4).solve(pb)
+    sol = StaticOptimization(cost, form=form, reserve=1e4).solve(pb)
     assert sol.ok
     # frame 1: the muscles saturate and the reserve takes the rest
     assert sol.reserve[1, 0] == pytest.approx(5.0, rel=1e-6)
@@ -92,7 +93,7 @@ def test_reserve_quadratic(cost):
     assert np.all(sol.residual < 1e-9 * CAP)
     assert check_kkt(pb, cost, sol, tol=1e-6).all_ok
     # a smaller weight lets the reserve carry more
-    loose = StaticOptimization(cost, reserve=1.0).solve(pb)
+    loose = StaticOptimization(cost, form=form, reserve=1.0).solve(pb)
     assert np.all(np.abs(loose.reserve[[0, 2]]) > np.abs(sol.reserve[[0, 2]]))
 
 
