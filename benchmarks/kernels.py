@@ -13,12 +13,10 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import importlib.util
 import platform
 import sys
 import tempfile
 import time
-import uuid
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from symbio.codegen import compile_model  # noqa: E402
+from symbio.kernels import import_package as _import  # noqa: E402
 from symbio.mechanics import derive  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
@@ -36,14 +35,7 @@ P = ctypes.POINTER(ctypes.c_double)
 
 
 def import_package(path: Path):
-    name = f"bench_{path.name}_{uuid.uuid4().hex[:6]}"
-    spec = importlib.util.spec_from_file_location(
-        name, path / "__init__.py", submodule_search_locations=[str(path)]
-    )
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return _import(path, fresh=True)
 
 
 def best_of(fn, reps: int) -> float:

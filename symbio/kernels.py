@@ -13,6 +13,7 @@ import importlib.util
 import json
 import os
 import sys
+import uuid
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import ModuleType
@@ -45,10 +46,13 @@ def _matches(pkg: Path, model: Model, coords: Iterable[str]) -> bool:
     )
 
 
-def import_package(path: Path) -> ModuleType:
-    """Import a generated package from its directory."""
+def import_package(path: Path, fresh: bool = False) -> ModuleType:
+    """Import a generated package from its directory (``fresh``: under a new module name,
+    running its import-time checks again)."""
     name = f"symbio_kernels_{path.name}_{content_hash_short(path)}"
-    if name in sys.modules:
+    if fresh:
+        name += f"_{uuid.uuid4().hex[:8]}"
+    elif name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(
         name, path / "__init__.py", submodule_search_locations=[str(path)]

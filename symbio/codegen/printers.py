@@ -179,24 +179,35 @@ class KernelNumPyPrinter(NumPyPrinter):
         return repr(float(expr))
 
 
-def numpy_body(sl: StraightLine, indent: str = "    ") -> list[str]:
-    """Statements of a vectorized NumPy kernel: inputs are (N, k) arrays."""
-    pr = KernelNumPyPrinter(sl.local_names)
+def _python_body(
+    sl: StraightLine, pr, unpack: str, zeros: str, store: str, indent: str
+) -> list[str]:
+    """Python statements shared by the NumPy and CasADi targets: ``unpack`` formats an
+    argument entry ({vec}, {i}), ``zeros`` an output allocation ({r}, {c}) and ``store``
+    an output entry ({i}, {j})."""
     lines = []
     for vec, pairs in used_locals(sl).items():
         for i, name in pairs:
-            lines.append(f"{indent}{name} = {vec}[:, {i}]")
+            lines.append(f"{indent}{name} = {unpack.format(vec=vec, i=i)}")
     for t, e in sl.temporaries:
         lines.append(f"{indent}{t.name} = {pr.doprint(e)}")
     for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
         r, c = out.shape
-        lines.append(f"{indent}{out.name} = numpy.zeros((n, {r}, {c}))")
+        lines.append(f"{indent}{out.name} = {zeros.format(r=r, c=c)}")
         for k, e in enumerate(entries):
             e = sp.sympify(e)
             if e == 0:
                 continue
-            lines.append(f"{indent}{out.name}[:, {k // c}, {k % c}] = {pr.doprint(e)}")
+            lines.append(f"{indent}{out.name}{store.format(i=k // c, j=k % c)} = {pr.doprint(e)}")
     return lines
+
+
+def numpy_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+    """Statements of a vectorized NumPy kernel: inputs are (N, k) arrays."""
+    pr = KernelNumPyPrinter(sl.local_names)
+    return _python_body(
+        sl, pr, "{vec}[:, {i}]", "numpy.zeros((n, {r}, {c}))", "[:, {i}, {j}]", indent
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -258,18 +269,4 @@ class KernelCasadiPrinter(PythonCodePrinter):
 def casadi_body(sl: StraightLine, indent: str = "    ") -> list[str]:
     """Statements building SX outputs from SX argument vectors."""
     pr = KernelCasadiPrinter(sl.local_names)
-    lines = []
-    for vec, pairs in used_locals(sl).items():
-        for i, name in pairs:
-            lines.append(f"{indent}{name} = {vec}[{i}]")
-    for t, e in sl.temporaries:
-        lines.append(f"{indent}{t.name} = {pr.doprint(e)}")
-    for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
-        r, c = out.shape
-        lines.append(f"{indent}{out.name} = ca.SX.zeros({r}, {c})")
-        for k, e in enumerate(entries):
-            e = sp.sympify(e)
-            if e == 0:
-                continue
-            lines.append(f"{indent}{out.name}[{k // c}, {k % c}] = {pr.doprint(e)}")
-    return lines
+    return _python_body(sl, pr, "{vec}[{i}]", "ca.SX.zeros({r}, {c})", "[{i}, {j}]", indent)

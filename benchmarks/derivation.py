@@ -1,0 +1,46 @@
+"""Derivation time (SymPy, no emission) per coordinate set, for the upper limb and planar
+chains: the expression-swell check of DESIGN.md. Prints a Markdown table.
+
+    python benchmarks/derivation.py [--chains 2,5,10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import sympy as sp
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from symbio.mechanics import COORDINATE_SETS, derive  # noqa: E402
+from symbio.model import load_model  # noqa: E402
+from symbio.model.library import planar_chain  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--chains", default="2,5,10")
+    args = ap.parse_args()
+    models = [("upper_limb", load_model(ROOT / "models/upper_limb.toml"))]
+    models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
+    print("| model | " + " | ".join(f"{c} s (ops M, B)" for c in COORDINATE_SETS) + " | total s |")
+    print("|---" * (len(COORDINATE_SETS) + 2) + "|")
+    for name, model in models:
+        cells, total = [], 0.0
+        for c in COORDINATE_SETS:
+            t0 = time.perf_counter()
+            eq = derive(model, c)
+            dt = time.perf_counter() - t0
+            total += dt
+            ops_m = sum(sp.count_ops(e) for e in eq.mass_matrix)
+            ops_b = sum(sp.count_ops(e) for e in eq.B)
+            cells.append(f"{dt:.2f} ({ops_m}, {ops_b})")
+        print(f"| {name} | " + " | ".join(cells) + f" | {total:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
