@@ -46,8 +46,10 @@ class StaticOptimization:
         minimisers (frames are independent).
     solver : "auto" or a plugin
         ``auto``: LP → HiGHS; QP → per frame DAQP (joint form: H ≻ 0) or qpOASES (natural
-        form: H ⪰ 0), trajectory CasADi ``ipqp`` + exact active-set polish (PROXQP for frames
-        the polish cannot certify); other p → IPOPT. Explicit choices: "highs" (LP, QP),
+        form: H ⪰ 0), trajectory a primal–dual active-set method over all frames at once
+        (batched KKT solves, exact certificate per frame; reported as "active-set"), CasADi
+        ``ipqp`` + exact active-set polish for frames it leaves, PROXQP for frames the polish
+        cannot certify; other p → IPOPT. Explicit choices: "highs" (LP, QP),
         "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod"
         (CasADi SQP with qpOASES subproblems; non-LP costs, per frame only).
     tol : float
@@ -110,7 +112,7 @@ class StaticOptimization:
                 return "highs"
             if cls == "qp":
                 if self.form == "trajectory":
-                    return "ipqp"
+                    return "active-set"
                 pd = std.L == 0 and bool(np.all(std.coef > 0))
                 return "daqp" if pd else "qpoases"
             return "ipopt"
@@ -215,8 +217,16 @@ class StaticOptimization:
             z = bk.lp_unpack(std, x) if unpack else x
             return z, ok, its, None
         data = bk.lp_data(std) if cls == "lp" else bk.qp_data(std)
-        if plugin == "ipqp":
-            z, ok, it = bk.ipqp_polished_trajectory(data, self.tol)
+        if plugin in ("active-set", "ipqp"):
+            if plugin == "active-set":
+                z, ok, it = bk.active_set_trajectory(data, self.tol)
+                if not ok.all():  # not certified by the active-set method: ipqp + polish
+                    bad = np.flatnonzero(~ok)
+                    zb, okb, _ = bk.ipqp_polished_trajectory(data.subset(bad), self.tol)
+                    z[bad] = zb
+                    ok[bad] = okb
+            else:
+                z, ok, it = bk.ipqp_polished_trajectory(data, self.tol)
             if not ok.all():  # polish rejected some frames (or ipqp failed): PROXQP on those
                 bad = np.flatnonzero(~ok)
                 zb, okb, _ = bk.conic_trajectory("proxqp", data.subset(bad), self.tol)
