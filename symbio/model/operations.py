@@ -69,6 +69,9 @@ def replace_path(model: Model, muscle: str, path: dict[str, Any]) -> Model:
 
 PcsaSharing = Literal["divide", "copy"]
 
+#: the most sub-muscles one muscle may be split into (a guard against typos like 2000000)
+MAX_SPLIT = 1000
+
 
 def split_muscle(
     model: Model,
@@ -92,8 +95,10 @@ def split_muscle(
     take the original's place in the muscle order.
     """
     _require_muscle(model, muscle)
-    if isinstance(into, bool) or not isinstance(into, int) or into < 2:
-        raise ModelError(f"expected an integer ≥ 2 sub-muscles, got {into!r}", key="into")
+    if isinstance(into, bool) or not isinstance(into, int) or not 2 <= into <= MAX_SPLIT:
+        raise ModelError(
+            f"expected an integer ≥ 2 (and ≤ {MAX_SPLIT}) sub-muscles, got {into!r}", key="into"
+        )
     if names is None:
         if into > 26:
             names = [f"{muscle}_{i + 1}" for i in range(into)]
