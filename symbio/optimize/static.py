@@ -196,7 +196,12 @@ class StaticOptimization:
             now = _time.perf_counter()
             if i == K or now - last[0] > 0.5:
                 last[0] = now
-                print(f"  frame {i}/{K}", file=sys.stderr, flush=True)
+                if sys.stderr.isatty():  # a one-line bar on a terminal
+                    bar = "#" * int(30 * i / max(K, 1))
+                    end = "\n" if i == K else ""
+                    print(f"\r  [{bar:<30}] frame {i}/{K}", end=end, file=sys.stderr, flush=True)
+                else:
+                    print(f"  frame {i}/{K}", file=sys.stderr, flush=True)
 
         return cb
 
