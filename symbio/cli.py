@@ -138,11 +138,79 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0 if (res.status == "optimal").all() or args.allow_infeasible else 3
 
 
+STUDIES = ("coordinates", "paths", "decomposition", "costs", "all")
+
+
+def _print_conclusions(report: str) -> None:
+    from pathlib import Path
+
+    for line in Path(report).read_text(encoding="utf-8").splitlines():
+        if line.startswith("| §"):
+            cells = [c.strip().replace("\\|", "|") for c in line.strip("|").split(" | ")]
+            print(f"  {cells[0]} {cells[-1].strip('*')}: {cells[1]} ({cells[2]})")
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from symbio.motion import load_motion
+    from symbio.studies import (
+        coordinates_study,
+        costs_study,
+        decomposition_study,
+        oi_variant_path,
+        paths_study,
+        write_report,
+    )
+
+    model = load_model(args.file)
+    traj = load_motion(model, "synthetic")
+    which = (
+        ("coordinates", "paths", "decomposition", "costs") if args.study == "all" else (args.study,)
+    )
+    results = []
+    for name in which:
+        if name == "coordinates":
+            results.append(coordinates_study(model, traj))
+        elif name == "paths":
+            oi_file = args.oi or oi_variant_path(args.file)
+            if not os.path.exists(oi_file):
+                raise UsageError(
+                    f"the paths study needs an origin-insertion variant: {oi_file} does not "
+                    "exist (give one with --oi FILE)"
+                )
+            results.append(paths_study(model, load_model(oi_file), traj))
+        elif name == "decomposition":
+            if args.muscle not in {m.name for m in model.muscles}:
+                raise UsageError(f"--muscle {args.muscle!r}: the model has no such muscle")
+            results.append(
+                decomposition_study(model, traj, muscle=args.muscle, into=args.into, pcsa=args.pcsa)
+            )
+        else:
+            results.append(costs_study(model, traj, P=args.P))
+    report = write_report(results, args.output, traj=traj if args.study == "all" else None)
+    print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
+    _print_conclusions(report)
+    print(f"wrote {report} and its CSV and PNG files to {args.output}/")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from symbio.studies import reproduce
+
+    reproduce(args.output, args.model, oi_path=args.oi)
+    report = os.path.join(args.output, "report.md")
+    print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
+    _print_conclusions(report)
+    print(f"wrote {report} and its CSV and PNG files to {args.output}/")
+    return 0
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
     "compile": cmd_compile,
     "solve": cmd_solve,
+    "study": cmd_study,
+    "reproduce": cmd_reproduce,
 }
 
 
@@ -223,6 +291,31 @@ def build_parser() -> argparse.ArgumentParser:
         "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+    p = sub.add_parser(
+        "study", help="a sensitivity study of seed 004 §6 on the synthetic task, with a report"
+    )
+    p.add_argument("study", choices=STUDIES, help="which comparison (all: the four and Fig. 9)")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
+    p.add_argument(
+        "--oi", help="origin-insertion variant for the paths study (default <stem>_oi.toml)"
+    )
+    p.add_argument("--muscle", default="m4", help="muscle to decompose (default m4)")
+    p.add_argument("--into", type=int, default=2, help="number of sub-muscles (default 2)")
+    p.add_argument(
+        "--pcsa", default="divide", choices=("divide", "copy"), help="PCSA sharing (default divide)"
+    )
+    p.add_argument("--P", type=int, default=3, help="highest power of the stress cost (default 3)")
+
+    p = sub.add_parser("reproduce", help="run all four studies of seed 004 §6 and write a report")
+    p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
+    p.add_argument(
+        "--model",
+        default="models/upper_limb.toml",
+        help="model file (default models/upper_limb.toml)",
+    )
+    p.add_argument("--oi", help="origin-insertion variant (default <stem>_oi.toml)")
     return parser
 
 

@@ -1,0 +1,1 @@
+"""Tests of the sensitivity studies (seed 004 §6)."""
