@@ -126,8 +126,9 @@ class KernelCPrinter(C99CodePrinter):
     def _print_Pow(self, expr: sp.Pow) -> str:  # noqa: N802
         base, e = expr.base, expr.exp
         if e.is_Integer and 1 < int(e) <= 4:
+            # parenthesized: SymPy prints a/b**2 as "a/" + this, so a bare b*b would be wrong
             b = self.parenthesize(base, 100)
-            return "*".join([b] * int(e))
+            return "(" + "*".join([b] * int(e)) + ")"
         if e.is_Integer and -4 <= int(e) <= -1:
             b = self.parenthesize(base, 100)
             return f"(1.0/({'*'.join([b] * -int(e))}))"

@@ -478,6 +478,14 @@ def derive_natural(model: Model, symbols: ModelSymbols | None = None) -> Equatio
         acc = sp.Matrix([xdd[i] for i in idx])
         C_own = sp.Matrix([rows[k]]).jacobian(own)
         resid = block * acc - f_own + C_own.T * lam[k]
+        # a child tied at an interior point of this segment pulls on it through its tie
+        # multipliers: that force is known from λ̂ and must not be taken for the reaction
+        n_len = len(model.segments)
+        for t, jn in enumerate(layout.tied):
+            if model.joint(jn).parent == seg.name:
+                tie = sp.Matrix(rows[n_len + 2 * t : n_len + 2 * t + 2])
+                lam_tie = sp.Matrix(lam[n_len + 2 * t : n_len + 2 * t + 2])
+                resid += tie.jacobian(own).T * lam_tie
         reactions[seg.name] = resid[0:2, 0]
     return Equations(
         model=model,

@@ -8,6 +8,7 @@ import ctypes
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from symbio.codegen.functions import kernels_for
 from symbio.mechanics.numeric import Evaluator
@@ -42,6 +43,8 @@ def _inputs(sets: AllSets, coords: str, st: dict, rng) -> dict[str, np.ndarray]:
     """Argument arrays of a coordinate set, consistent with the joint-angle states."""
     s = st["s"]
     sup = {"r": s[:, 0:2], "rd": s[:, 2:4], "rdd": s[:, 4:6]}
+    if not sets.eqs["joint"].support.inputs:  # a fixed support has no inputs
+        sup = {}
     if coords == "joint":
         q, qd, qdd = st["phi"], st["phid"], st["phidd"]
     elif coords == "relative":
@@ -228,3 +231,56 @@ def test_changed_parameter_equals_recompiled_model(setup, tmp_path):
     mixed = c1.joint_static_terms(*args, p=P)[1]
     np.testing.assert_allclose(mixed[::2], c1.joint_static_terms(*args, p=p)[1][::2])
     np.testing.assert_allclose(mixed[1::2], default[1][1::2])
+
+
+def test_c_printer_keeps_powers_in_denominators():
+    """a/b**2 must print as a/(b*b), not a/b*b (which C reads as (a/b)*b)."""
+    from symbio.codegen.printers import KernelCPrinter
+
+    a, b, c = sp.symbols("a b c")
+    pr = KernelCPrinter({})
+    vals = {"a": 1.7, "b": 0.3, "c": -2.2}
+    for e in [a / b**2, a / b**3, a * b**2 / c, (a + b) ** 2 / c, a / (b**2 * c), -a / b**4,
+              a / b ** sp.Rational(1, 2), a * b**-2]:
+        text = pr.doprint(e)
+        got = eval(text.replace("sqrt", "__import__('math').sqrt"), {}, dict(vals))
+        assert got == pytest.approx(float(e.subs(vals)), rel=1e-14), (e, text)
+
+
+def test_kernels_with_point_masses_loads_and_an_off_distal_joint(tmp_path):
+    """Every target on a model with point masses (lumped masses divide by m²), loads, a
+    fixed support and a joint off its parent's distal end."""
+    from tests.mechanics.test_consistency import _off_distal
+
+    model = _off_distal()
+    _, pkg = compiled(model, tmp_path / "odd", coords=["joint", "natural"],
+                      targets=["c", "python"])
+    sets = AllSets.of(model)
+    rng = np.random.default_rng(3)
+    n = 2000
+    st = {
+        "phi": np.array([random_angles(model, rng) for _ in range(n)]),
+        "phid": rng.normal(0, 2, (n, model.dof)),
+        "phidd": rng.normal(0, 5, (n, model.dof)),
+        "s": np.zeros((n, 6)),
+        "sigma": rng.uniform(0, 7.5e5, (n, len(model.muscles))),
+    }
+    c, npk = pkg.load("c"), pkg.load("numpy")
+    for coords in ("joint", "natural"):
+        eq = sets.eqs[coords]
+        ref = Evaluator(eq, cse=False)
+        inp = _inputs(sets, coords, st, rng)
+        for k in kernels_for(eq):
+            spec = next(f for f in pkg.MANIFEST["functions"] if f["name"] == k.name)
+            if k.name.endswith("_constraints"):
+                continue
+            args = [inp[a["name"]] for a in spec["args"] if a["name"] != "p"]
+            refs = [eq.inverse_dynamics() if k.intermediates and o.name == "tau" else o.matrix
+                    for o in k.outputs]
+            state = {nm: inp[nm] for nm in ("q", "qd", "qdd", "sigma", "lam")}
+            expect = [ref.batch(mat, **state) for mat in refs]
+            for kern in (c, npk):
+                got = getattr(kern, k.name)(*args)
+                got = got if isinstance(got, tuple) else (got,)
+                for g, e in zip(got, expect, strict=True):
+                    assert _relerr(g, e) < TOL, (kern.backend, k.name)

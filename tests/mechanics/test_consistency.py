@@ -26,8 +26,19 @@ def _chain(n: int):
     return planar_chain(n, muscles_per_segment=3, moving_support=True, seed=n)
 
 
+def _off_distal():
+    """Point masses, loads, a fixed support and a joint off its parent's distal end (its
+    child point is then tied to the parent by linear constraints in natural coordinates)."""
+    from symbio.model import set_parameter
+    from symbio.model.library import planar_chain
+
+    m = planar_chain(3, muscles_per_segment=3, moving_support=False, seed=11, extras=True)
+    return set_parameter(m, "joints.J2.at", [0.93 * m.segment("S1").length, 0.01])
+
+
 MODELS["chain3"] = lambda: _chain(3)
 MODELS["chain6"] = lambda: _chain(6)
+MODELS["chain3_off_distal"] = _off_distal
 
 _CACHE: dict[str, AllSets] = {}
 
