@@ -86,9 +86,13 @@ def cmd_compile(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{time.perf_counter() - t0:7.2f} s] {msg}", file=sys.stderr, flush=True)
 
-    report = compile_model(
-        model, out, coords, targets, bake=args.bake, build_c=not args.no_build, progress=progress
-    )
+    try:
+        report = compile_model(
+            model, out, coords, targets, bake=args.bake, build_c=not args.no_build,
+            progress=progress,
+        )
+    except OSError as exc:
+        raise UsageError(f"cannot write the kernels to {out}: {exc}") from None
     print(report.table())
     print()
     for c, sec in report.derive_seconds.items():
@@ -110,6 +114,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
     from symbio.solve import solve_motion
 
+    if not (math.isfinite(args.p) and args.p >= 1):
+        raise UsageError(f"--p {args.p:g}: expected a power p >= 1")
+    if args.cost == "pseudoinverse" and args.coords == "natural":
+        raise UsageError(
+            "--cost pseudoinverse is the joint-coordinate method of eq. (25); "
+            "use --coords joint or relative"
+        )
+    if args.noise < 0 or (args.lowpass is not None and not args.lowpass > 0):
+        raise UsageError("--noise must be >= 0 and --lowpass > 0")
     model = load_model(args.file)
     options = {}
     if args.motion == "synthetic":
@@ -133,12 +146,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     print(res.summary())
     if args.output:
-        res.save(args.output)
+        try:
+            res.save(args.output)
+        except OSError as exc:
+            raise UsageError(f"cannot write {args.output}: {exc}") from None
         print(f"wrote {args.output}")
     return 0 if (res.status == "optimal").all() or args.allow_infeasible else 3
 
 
-STUDIES = ("coordinates", "paths", "decomposition", "costs", "all")
+STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
 
 
 def _print_conclusions(report: str) -> None:
@@ -184,6 +200,21 @@ def cmd_study(args: argparse.Namespace) -> int:
             results.append(
                 decomposition_study(model, traj, muscle=args.muscle, into=args.into, pcsa=args.pcsa)
             )
+        elif name == "montecarlo":
+            from symbio.studies.montecarlo import montecarlo_study, parse_perturbation
+
+            try:
+                perts = [parse_perturbation(x) for x in args.perturb] if args.perturb else None
+                res = montecarlo_study(
+                    model, "synthetic", perts, n_samples=args.samples, seed=args.seed,
+                    workers=args.workers, scheduler=args.scheduler,
+                )
+            except ValueError as exc:
+                raise UsageError(str(exc)) from exc
+            results.append(res)
+            print("parameter ranking (|Spearman rho| with time-averaged force):")
+            for pname, score in res.ranking[:10]:
+                print(f"  {pname:<12} {score:.3f}")
         else:
             results.append(costs_study(model, traj, P=args.P))
     report = write_report(results, args.output, traj=traj if args.study == "all" else None)
@@ -295,7 +326,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "study", help="a sensitivity study of seed 004 §6 on the synthetic task, with a report"
     )
-    p.add_argument("study", choices=STUDIES, help="which comparison (all: the four and Fig. 9)")
+    p.add_argument(
+        "study",
+        choices=STUDIES,
+        help="which comparison (all: the four of §6 and Fig. 9; montecarlo is not part of all)",
+    )
     p.add_argument("file", help="model file (TOML)")
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
     p.add_argument(
@@ -307,6 +342,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--pcsa", default="divide", choices=("divide", "copy"), help="PCSA sharing (default divide)"
     )
     p.add_argument("--P", type=int, default=3, help="highest power of the stress cost (default 3)")
+    p.add_argument("--samples", type=int, default=1000, help="Monte Carlo samples (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
+    p.add_argument(
+        "--perturb",
+        action="append",
+        metavar="NAME=SPEC",
+        help="Monte Carlo perturbation (repeatable): NAME is a kernel parameter (m4_A, S1_m, "
+        "patterns like '*_A') or key (segments.S1.mass) or marker_noise; SPEC is SCALE or "
+        "DIST:SCALE[:abs], DIST normal|uniform|lognormal, relative unless :abs (marker_noise: "
+        "std in m). Default: normal 10 %% on every PCSA and segment mass",
+    )
+    p.add_argument(
+        "--workers", type=int, help="Monte Carlo local processes (default min(CPUs, 4); 1 serial)"
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="Dask scheduler address, or 'local' (LocalCluster)"
+    )
 
     p = sub.add_parser("reproduce", help="run all four studies of seed 004 §6 and write a report")
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")

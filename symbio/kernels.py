@@ -39,8 +39,11 @@ def _matches(pkg: Path, model: Model, coords: Iterable[str]) -> bool:
     except (OSError, ValueError):
         return False
     have = {c["name"] for c in manifest.get("coordinate_sets", [])}
+    from symbio import __version__
+
     return (
         manifest.get("model_hash") == content_hash(model)
+        and manifest.get("generator") == f"symbio {__version__}"
         and set(coords) <= have
         and not manifest.get("baked_parameters", False)
     )

@@ -177,3 +177,20 @@ def test_main_returns_two_in_process(tmp_path, capsys):
 def test_usage_error_exits_with_argparse_status():
     r = run("check")
     assert r.returncode == 2 and "usage" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["solve", "models/upper_limb.toml", "--p", "0"],
+        ["solve", "models/upper_limb.toml", "--cost", "pseudoinverse", "--coords", "natural"],
+        ["solve", "models/upper_limb.toml", "-o", "/proc/no/such/dir/r.csv"],
+        ["compile", "models/upper_limb.toml", "-o", "/proc/no/such/dir", "--no-build"],
+    ],
+)
+def test_bad_command_line_values_exit_2(args):
+    done = subprocess.run(
+        [sys.executable, "-m", "symbio.cli", *args, "-q"], capture_output=True, text=True
+    )
+    assert done.returncode == 2, done.stderr
+    assert "symbio: error:" in done.stderr and "Traceback" not in done.stderr

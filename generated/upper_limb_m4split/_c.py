@@ -102,9 +102,19 @@ class CKernels:
             arrays.append(arr)
         prepared = []
         for arr, spec_a in zip(arrays, inputs):
+            if arr.shape[-1] != spec_a["size"] or arr.ndim not in (1, 2):
+                raise ValueError(
+                    f"{spec['name']}: {spec_a['name']} must have {spec_a['size']} columns, "
+                    f"got shape {arr.shape}"
+                )
             arr = numpy.ascontiguousarray(numpy.broadcast_to(arr, (n, spec_a["size"])))
             prepared.append(arr)
         pv = self._defaults if p is None else numpy.asarray(p, dtype=float)
+        if pv.ndim not in (1, 2) or pv.shape[-1] != len(self._defaults):
+            raise ValueError(
+                f"p: expected {len(self._defaults)} parameters (or (N, {len(self._defaults)})), "
+                f"got shape {pv.shape}"
+            )
         p_stride = 0
         if pv.ndim == 2:
             pv = numpy.ascontiguousarray(numpy.broadcast_to(pv, (n, pv.shape[1])))

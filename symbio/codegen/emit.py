@@ -259,6 +259,9 @@ def compile_model(
         ],
     }
     files["manifest.json"] = json.dumps(manifest, indent=2, ensure_ascii=False) + "\n"
+    for stale in ("kernels.h", "kernels.c", "_c.py", "casadi_kernels.py"):
+        if stale not in files and (out / stale).exists():  # from a compile with more targets
+            (out / stale).unlink()
     for name, text in files.items():
         path = out / name
         path.write_text(text, encoding="utf-8")

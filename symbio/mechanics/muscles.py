@@ -71,17 +71,6 @@ def _insertion_side(model: Model, joint: str, outward: bool) -> str:
     return j.child if outward else j.parent
 
 
-def _crossing_directions(model: Model, bodies: list[str]) -> list[tuple[str, bool]]:
-    """Joints crossed walking from bodies[0] to bodies[-1], with ``outward`` flags."""
-    a, b = bodies[0], bodies[-1]
-    up_a = model.ancestors(a)
-    up_b = model.ancestors(b)
-    common = next(x for x in up_a if x in up_b)
-    inward = [(model.parent_joint(x).name, False) for x in up_a[: up_a.index(common)]]
-    outward = [(model.parent_joint(x).name, True) for x in reversed(up_b[: up_b.index(common)])]
-    return inward + outward
-
-
 def moment_arm_magnitude(coeffs: list[sp.Symbol], variable: str, theta: sp.Expr) -> sp.Expr:
     """r(θ): a constant (one coefficient) or the polynomial of seed 004 eq. (1) in the
     included angle α = π − θ or in θ, coefficients highest power first (Horner)."""
@@ -121,7 +110,7 @@ def muscle_geometry(
         assert isinstance(muscle.path, EffectivePath)
         body, xi, eta = ms.points[0]
         nodes.append(_Node(body, frames.point(body, xi, eta), sp.Integer(0)))
-        walk = _crossing_directions(model, [muscle.path.origin_body, muscle.path.insertion_body])
+        walk = model.walk(muscle.path.origin_body, muscle.path.insertion_body)
         length = ms.l0
         for joint, outward in walk:
             sign, variable = _arm_spec(muscle, joint)

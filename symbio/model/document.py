@@ -344,7 +344,60 @@ def _path(t: Table, model: Model) -> PointsPath | EffectivePath:
         )
     t.finish()
     crossings.sort(key=lambda c: spanned.index(c.joint))
-    return EffectivePath(origin=origin, insertion_body=insertion.body, crossings=tuple(crossings))
+    path = EffectivePath(origin=origin, insertion_body=insertion.body, crossings=tuple(crossings))
+    _check_effective_geometry(model, path, t.path)
+    return path
+
+
+def _check_effective_geometry(model: Model, path: EffectivePath, key: str) -> None:
+    """The wrapping construction of an effective path exists over the joints' ranges: each
+    moment arm is non-negative, the effective origin lies outside the first joint's circle,
+    and consecutive circles have a common tangent (their centres, fixed on the body
+    between them, are farther apart than the difference of signed radii)."""
+    walk = model.walk(path.origin_body, path.insertion_body)
+    radii: list[tuple[float, float]] = []  # (r_min, r_max) over the joint's range
+    for jname, _ in walk:
+        c = path.crossing(jname)
+        lo, hi = model.joint(jname).range
+        rs = [c.moment_arm.magnitude(lo + (hi - lo) * i / 180) for i in range(181)]
+        if min(rs) < 0:
+            raise ModelError(
+                f"the moment arm about {jname} is negative ({min(rs) * 1e3:.3g} mm) within the "
+                f"joint's range {math.degrees(lo):g}..{math.degrees(hi):g} deg; narrow the "
+                f"joint's range or correct the polynomial",
+                key=f"{key}.joints.{jname}.moment_arm",
+            )
+        radii.append((min(rs), max(rs)))
+
+    def centre(jname: str, body: str) -> tuple[float, float]:
+        j = model.joint(jname)
+        return j.at if j.parent == body else (0.0, 0.0)
+
+    j0 = walk[0][0]
+    c0 = centre(j0, path.origin_body)
+    d = math.dist(path.origin.at, c0)
+    if not d > radii[0][1]:
+        raise ModelError(
+            f"the effective origin is {d * 1e3:.3g} mm from joint {j0}, inside its largest "
+            f"moment arm ({radii[0][1] * 1e3:.3g} mm over the joint's range): no line through it "
+            f"keeps that moment arm; move the origin farther from the joint",
+            key=f"{key}.origin",
+        )
+    for k in range(len(walk) - 1):
+        (ja, out_a), (jb, out_b) = walk[k], walk[k + 1]
+        body = model.joint(ja).child if out_a else model.joint(ja).parent
+        dist = math.dist(centre(ja, body), centre(jb, body))
+        sa = 1 if path.crossing(ja).action == "flexor" else -1
+        sb = 1 if path.crossing(jb).action == "flexor" else -1
+        ea, eb = (-sa if out_a else sa), (-sb if out_b else sb)
+        worst = max(abs(eb * rb - ea * ra) for ra in radii[k] for rb in radii[k + 1])
+        if not dist > worst:
+            raise ModelError(
+                f"joints {ja} and {jb} are {dist * 1e3:.3g} mm apart, too close for their "
+                f"moment arms (up to {worst * 1e3:.3g} mm combined): the path has no common "
+                "tangent",
+                key=f"{key}.joints",
+            )
 
 
 def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:

@@ -226,7 +226,8 @@ def scale_model(
     segments keep 1). χ_L of a body scales its length, centre of mass, joint locations,
     muscle points and point-mass/load positions on it, and the moment arms of the joints
     where it is the child; χ_m scales its mass and point masses on it. The support keeps
-    its geometry unless ``length`` is a single number. PCSA is not changed.
+    its geometry unless ``length`` is a single number. PCSA is not changed. Factors that
+    leave an effective origin inside its (scaled) moment arm are rejected like a model file.
     """
 
     segs = [s.name for s in model.segments]

@@ -317,6 +317,17 @@ class Model:
         path_b = [self.parent_joint(b).name for b in up_b[: up_b.index(common)]]
         return list(reversed(path_a)) + list(reversed(path_b))
 
+    def walk(self, body_a: str, body_b: str) -> list[tuple[str, bool]]:
+        """Joints crossed walking along the tree from ``body_a`` to ``body_b``, in walking
+        order, each with ``outward`` = True when crossed from parent to child."""
+        up_a, up_b = self.ancestors(body_a), self.ancestors(body_b)
+        common = next(b for b in up_a if b in up_b)
+        inward = [(self.parent_joint(x).name, False) for x in up_a[: up_a.index(common)]]
+        outward = [
+            (self.parent_joint(x).name, True) for x in reversed(up_b[: up_b.index(common)])
+        ]
+        return inward + outward
+
     def crossed_joints(self, muscle: str | Muscle) -> list[str]:
         """Joints a muscle spans (for a points path, the union over its straight pieces)."""
         m = self.muscle(muscle) if isinstance(muscle, str) else muscle

@@ -9,16 +9,19 @@ from symbio.studies._common import Conclusion, StudyResult
 from symbio.studies.coordinates import coordinates_study
 from symbio.studies.costs import costs_study
 from symbio.studies.decomposition import decomposition_study
+from symbio.studies.montecarlo import Perturbation, montecarlo_study
 from symbio.studies.motion import motion_figure
 from symbio.studies.paths import paths_study
 from symbio.studies.report import oi_variant_path, reproduce, write_report
 
 __all__ = [
     "Conclusion",
+    "Perturbation",
     "StudyResult",
     "coordinates_study",
     "costs_study",
     "decomposition_study",
+    "montecarlo_study",
     "motion_figure",
     "oi_variant_path",
     "paths_study",

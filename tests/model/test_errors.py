@@ -453,7 +453,8 @@ def test_polynomial_degree_disagrees_with_coefficients(tmp_path):
 
 
 def test_polynomial_with_explicit_degree_is_valid(tmp_path):
-    text = edit(BASE, M1_COEFFS, "degree = 2, coefficients = [-2.500e-02, 2.831e+00, -2.760e+01]")
+    # a quadratic that stays positive over the elbow range (30°..180° included angle)
+    text = edit(BASE, M1_COEFFS, "degree = 2, coefficients = [-2.0e-03, 0.4, 10.0]")
     m = load_model(write(tmp_path, text))
     assert m.muscle("m1").path.crossing("E").moment_arm.degree == 2
 

@@ -334,9 +334,11 @@ def test_scale_per_segment(upper):
 
 def test_scale_points_paths():
     oi = load_model(UPPER_OI)
-    s = scale_model(oi, length={"S1": 2.0, "S2": 0.5})
-    assert s.muscle("m6").path.points[0].at == pytest.approx((0.24, 0.0))
-    assert s.muscle("m6").path.points[1].at == pytest.approx((-0.0125, 0.0))
+    # (factors that keep every effective path constructible: χ_L(S1) scales the shoulder
+    # moment arms of m4, m5 while their origins on the support keep their place)
+    s = scale_model(oi, length={"S1": 1.2, "S2": 0.8})
+    assert s.muscle("m6").path.points[0].at == pytest.approx((0.144, 0.0))
+    assert s.muscle("m6").path.points[1].at == pytest.approx((-0.02, 0.0))
     assert s.muscle("m5").path.points[0].at == pytest.approx((0.0, -0.03))
 
 
