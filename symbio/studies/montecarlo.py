@@ -380,7 +380,12 @@ def _result(model, traj, names, resolved, pkg, samples, force, status, cost, see
         cols = [j for j, _ in params]
         rho[cols] = _spearman(samples[:, cols], mean_force)
     rho[[j for j, nme in enumerate(names) if nme == MARKER_NOISE]] = np.nan
-    score = np.nanmax(np.abs(rho), axis=1, initial=0.0)
+    # effect in newtons: |ρ| × the spread (std over samples) of each muscle's mean force, so
+    # a muscle pinned at its lower bound (force ∝ its own PCSA, ρ = 1 for a fraction of a
+    # newton) does not outrank a parameter that moves the loaded muscles by tens of newtons
+    spread = np.nanstd(mean_force, axis=0)
+    effect = np.abs(rho) * spread[None, :]
+    score = np.nanmax(effect, axis=1, initial=0.0)
     score = np.where(np.array(names) == MARKER_NOISE, np.nan, score)
     order = sorted(range(len(names)), key=lambda j: (np.isnan(score[j]), -np.nan_to_num(score[j])))
     entries = {e["name"]: e for e in pkg.MANIFEST["parameters"]}
@@ -400,6 +405,7 @@ def _result(model, traj, names, resolved, pkg, samples, force, status, cost, see
             "dist",
             "scale",
             "relative",
+            "max_effect_N",
             "max_abs_spearman",
             "most_affected_muscle",
         )
@@ -417,8 +423,9 @@ def _result(model, traj, names, resolved, pkg, samples, force, status, cost, see
         summary["dist"].append(pert.dist if i >= 0 else "normal (per marker)")
         summary["scale"].append(float(pert.scale))
         summary["relative"].append(pert.relative if i >= 0 else False)
-        summary["max_abs_spearman"].append(float(score[j]))
-        top = "-" if not np.isfinite(score[j]) else muscles[int(np.argmax(np.abs(rho[j])))]
+        summary["max_effect_N"].append(float(score[j]))
+        summary["max_abs_spearman"].append(float(np.nanmax(np.abs(rho[j]), initial=0.0)))
+        top = "-" if not np.isfinite(score[j]) else muscles[int(np.nanargmax(effect[j]))]
         summary["most_affected_muscle"].append(top)
         for k, mu in enumerate(muscles):
             summary[f"spearman_{mu}"].append(float(rho[j, k]))
@@ -431,11 +438,12 @@ def _result(model, traj, names, resolved, pkg, samples, force, status, cost, see
         "widest 5–95 % band": (float(np.nanmax(bands[4] - bands[0])), "N"),
     }
     if ranking:
-        metrics[f"largest |Spearman ρ| ({ranking[0][0]})"] = (ranking[0][1], "")
+        metrics[f"largest effect ({ranking[0][0]})"] = (ranking[0][1], "N")
     notes = [
         f"{N} samples x {K} frames, seed {seed}, cost {cost.kind} p {cost.p:g}, run {how}; "
-        "sensitivity = |Spearman rank correlation| between a parameter and the time-averaged "
-        "force of a muscle (score: largest over muscles); marker_noise is not ranked",
+        "sensitivity of muscle j to a parameter = |Spearman rank correlation| between them "
+        "(time-averaged force) x the spread (std) of that force over the samples, in N; a "
+        "parameter's score is its largest over muscles; marker_noise is not ranked",
         "units: time s, F N; percentiles over samples per frame",
     ]
 
@@ -488,9 +496,9 @@ def _draw_bands(out: Path, t, bands, muscles, N) -> Path:
 def _draw_ranking(out: Path, ranking) -> Path:
     fig, (ax,) = figure_axes(1, 1, height=max(2.5, 0.28 * len(ranking) + 1.0), width=8.0)
     labels = [n for n, _ in ranking][::-1]
-    ax.barh(labels, [s for _, s in ranking][::-1], color="tab:blue", label="max |ρ| over muscles")
-    ax.set_xlabel("|Spearman ρ| with the time-averaged muscle force [-]")
+    ax.barh(labels, [s for _, s in ranking][::-1], color="tab:blue",
+            label="largest over muscles of |ρ| × std of the mean force")
+    ax.set_xlabel("effect on the time-averaged muscle force [N]")
     ax.set_ylabel("parameter")
-    ax.set_xlim(0, 1)
     ax.legend(fontsize=8, loc="lower right")
     return save_figure(fig, out / "montecarlo_ranking.png", "Monte Carlo: parameter ranking")

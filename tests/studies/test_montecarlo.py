@@ -63,8 +63,10 @@ def test_independent_parameter_ranks_last(serial):
     names = [n for n, _ in serial.ranking]
     assert names[-1] == "m1_l0"
     score = dict(serial.ranking)
-    assert score["m1_l0"] < 0.4  # chance correlation only (~1/sqrt(N))
-    assert score["m4_A"] > 0.5 and score["S2_m"] > 0.5
+    # m1_l0 enters no static term: only a chance correlation, times a force spread
+    assert score["m1_l0"] < 0.2 * min(score["m4_A"], score["S2_m"])
+    top = [n for n, _ in serial.ranking[:4]]
+    assert "S2_m" in top and "m4_A" in top  # the load in hand and the main flexor
 
 
 def test_zero_scale_reproduces_unperturbed(model, traj):
