@@ -235,6 +235,20 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_osim(args: argparse.Namespace) -> int:
+    import subprocess
+
+    load_model(args.file)  # report model errors here, cleanly
+    # OpenSim bundles its own CasADi and clashes with ours: export in a fresh process
+    cmd = [sys.executable, "-m", "symbio.opensim.export", args.file, args.output,
+           "--muscle-kind", args.muscle_kind]
+    try:
+        return subprocess.run(cmd).returncode
+    except OSError as exc:
+        print(f"symbio: error: cannot run OpenSim export: {exc}", file=sys.stderr)
+        return 1
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
@@ -242,6 +256,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "solve": cmd_solve,
     "study": cmd_study,
     "reproduce": cmd_reproduce,
+    "export-osim": cmd_export_osim,
 }
 
 
@@ -368,6 +383,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="model file (default models/upper_limb.toml)",
     )
     p.add_argument("--oi", help="origin-insertion variant (default <stem>_oi.toml)")
+
+    p = sub.add_parser(
+        "export-osim",
+        help="write the model as an OpenSim .osim file (needs the 'opensim' extra)",
+        description="Write the model as an OpenSim model: the support becomes ground (a "
+        "prescribed support is fixed at its nominal position), joints PinJoints with "
+        "relative-angle coordinates, points-path muscles PathActuators (or rigid-tendon "
+        "muscles); effective-path muscles are skipped with a warning.",
+    )
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument("-o", "--output", required=True, help="OpenSim model to write (.osim)")
+    p.add_argument(
+        "--muscle-kind",
+        choices=("path_actuator", "rigid_tendon"),
+        default="path_actuator",
+        help="OpenSim actuator for a muscle (default path_actuator: force = control A sigma_max)",
+    )
     return parser
 
 

@@ -1,0 +1,195 @@
+"""Write a symbio :class:`~symbio.model.Model` as an OpenSim model (.osim).
+
+Mapping (../shared/DESIGN.md conventions):
+
+- The support S0 is OpenSim's ground. A *fixed* support sits at ``support.position``; a
+  *prescribed* support is fixed at its nominal ``position`` (OpenSim sees no support
+  motion; a warning says so). Support points are global (x, y) offsets from its origin.
+- A segment is a Body whose frame has its origin at the proximal joint and hangs along −y:
+  a local point (ξ, η) is the body-frame point (η, −ξ, 0). Mass, CoM and the inertia about
+  the CoM (Izz = J_C; Ixx = Iyy = a small positive value, irrelevant in the plane).
+- A joint is a PinJoint about z whose coordinate (named like the joint) is the relative
+  angle θ = φ_child − φ_parent, counter-clockwise positive as in symbio, with the joint's
+  range as coordinate range.
+- A muscle with a ``points`` path becomes a PathActuator (``path_actuator``, default) with
+  optimal force A·σ_max and control range [σ_min/σ_max, 1], so force = control·A·σ_max and
+  control = σ/σ_max; or a rigid-tendon Millard2012EquilibriumMuscle (``rigid_tendon``) with
+  max isometric force A·σ_max, optimal fibre length = the path length at the reference
+  posture and a short tendon slack length (an approximation: symbio's muscles have no
+  force–length–velocity relations). Muscles with ``effective`` paths are SKIPPED, with a
+  warning listing them (OpenSim has no equivalent of a prescribed moment-arm polynomial).
+- Gravity is (0, −g, 0); point masses are added to their segment (mass, CoM, inertia
+  combined); constant external loads are not exported (warning).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from symbio.model import Model, load_model
+from symbio.model.kinematics import path_length
+from symbio.model.types import EffectivePath, Point, PointsPath, Segment
+
+MUSCLE_KINDS = ("path_actuator", "rigid_tendon")
+
+#: Ixx = Iyy of every body [kg m²]: out-of-plane inertia, irrelevant for a planar model
+OUT_OF_PLANE_INERTIA = 1e-4
+
+#: tendon slack length of ``rigid_tendon`` muscles, as a fraction of the path length
+TENDON_FRACTION = 0.01
+
+
+def no_log_file() -> None:
+    """Stop OpenSim writing ``opensim.log`` into the working directory."""
+    import opensim as osim
+
+    try:
+        osim.Logger.removeFileSink()
+    except AttributeError:  # older OpenSim
+        pass
+
+
+def osim_body_point(model: Model, point: Point) -> tuple[float, float, float]:
+    """The OpenSim frame coordinates of a symbio body point: (η, −ξ, 0) on a segment,
+    (x_S + x, y_S + y, 0) on the support (= ground)."""
+    return _frame_point(model, point.body, point.at)
+
+
+def _frame_point(model: Model, body: str, at) -> tuple[float, float, float]:
+    if body == model.support.name:
+        x0, y0 = model.support.position
+        return (float(x0 + at[0]), float(y0 + at[1]), 0.0)
+    xi, eta = at
+    return (float(eta), float(-xi), 0.0)
+
+
+def _lumped(model: Model, seg: Segment) -> tuple[float, np.ndarray, float]:
+    """Mass, CoM (ξ, η) and inertia about the CoM of a segment with its point masses."""
+    masses = [(seg.mass, np.asarray(seg.com, float), seg.inertia)]
+    masses += [
+        (pm.mass, np.asarray(pm.at, float), 0.0) for pm in model.point_masses if pm.body == seg.name
+    ]
+    m = sum(mi for mi, _, _ in masses)
+    c = sum(mi * ci for mi, ci, _ in masses) / m
+    j = sum(ji + mi * float((ci - c) @ (ci - c)) for mi, ci, ji in masses)
+    return m, c, j
+
+
+def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuator") -> list[str]:
+    """Write ``model`` as an .osim file at ``path``; return the names of the skipped
+    (effective-path) muscles. Imports ``opensim``: do not call it in a process that has
+    imported casadi (use ``python -m symbio.opensim.export``)."""
+    import opensim as osim
+
+    if muscle_kind not in MUSCLE_KINDS:
+        raise ValueError(f"muscle_kind {muscle_kind!r}: expected one of {', '.join(MUSCLE_KINDS)}")
+    om = osim.Model()
+    om.setName(model.name)
+    om.setGravity(osim.Vec3(0.0, -model.gravity, 0.0))
+    if model.support.motion == "prescribed":
+        warnings.warn(
+            f"support {model.support.name!r} is prescribed; exported fixed at its nominal "
+            f"position {tuple(model.support.position)} (OpenSim sees no support motion)",
+            stacklevel=2,
+        )
+    if model.loads:
+        warnings.warn(f"{len(model.loads)} external load(s) not exported", stacklevel=2)
+
+    bodies = {model.support.name: om.getGround()}
+    for seg in model.segments:
+        m, c, j = _lumped(model, seg)
+        body = osim.Body(
+            seg.name,
+            m,
+            osim.Vec3(*_frame_point(model, seg.name, c)),
+            osim.Inertia(OUT_OF_PLANE_INERTIA, OUT_OF_PLANE_INERTIA, j),
+        )
+        om.addBody(body)
+        bodies[seg.name] = body
+    for seg in model.segments:  # topological order: parents first
+        jt = model.parent_joint(seg.name)
+        zero = osim.Vec3(0.0, 0.0, 0.0)
+        pin = osim.PinJoint(
+            jt.name,
+            bodies[jt.parent],
+            osim.Vec3(*_frame_point(model, jt.parent, jt.at)),
+            zero,
+            bodies[seg.name],
+            zero,
+            zero,
+        )
+        coord = pin.updCoordinate()
+        coord.setName(jt.name)
+        coord.setRangeMin(float(jt.range[0]))
+        coord.setRangeMax(float(jt.range[1]))
+        coord.setDefaultValue(float(model.reference_posture.get(jt.name, 0.0)))
+        om.addJoint(pin)
+
+    skipped = [mu.name for mu in model.muscles if isinstance(mu.path, EffectivePath)]
+    if skipped:
+        warnings.warn(
+            f"muscles with effective paths not exported (no OpenSim equivalent): "
+            f"{', '.join(skipped)}",
+            stacklevel=2,
+        )
+    ref = {jt.name: model.reference_posture.get(jt.name, 0.0) for jt in model.joints}
+    for mu in model.muscles:
+        if not isinstance(mu.path, PointsPath):
+            continue
+        f_max = mu.pcsa * mu.stress_max
+        if not math.isfinite(f_max):
+            raise ValueError(f"muscle {mu.name}: stress_max must be finite to export it")
+        if muscle_kind == "path_actuator":
+            act = osim.PathActuator()
+            act.setName(mu.name)
+            act.setOptimalForce(f_max)
+            act.setMinControl(mu.stress_min / mu.stress_max)
+            act.setMaxControl(1.0)
+        else:
+            length = path_length(model, ref, mu.path)
+            act = osim.Millard2012EquilibriumMuscle(
+                mu.name, f_max, length * (1 - TENDON_FRACTION), length * TENDON_FRACTION, 0.0
+            )
+            act.set_ignore_tendon_compliance(True)
+            act.setMinControl(mu.stress_min / mu.stress_max)
+            act.setMaxControl(1.0)
+        for k, p in enumerate(mu.path.points):
+            act.addNewPathPoint(
+                f"{mu.name}_p{k}", bodies[p.body], osim.Vec3(*osim_body_point(model, p))
+            )
+        om.addForce(act)
+
+    om.finalizeConnections()
+    om.initSystem()
+    om.printToXML(str(path))
+    return skipped
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m symbio.opensim.export",
+        description="write a symbio model as an OpenSim .osim file",
+    )
+    ap.add_argument("file", help="symbio model (.toml)")
+    ap.add_argument("out", help="OpenSim model to write (.osim)")
+    ap.add_argument("--muscle-kind", choices=MUSCLE_KINDS, default="path_actuator")
+    args = ap.parse_args(argv)
+    model = load_model(args.file)
+    no_log_file()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        export_osim(model, args.out, args.muscle_kind)
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

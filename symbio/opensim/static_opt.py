@@ -1,0 +1,66 @@
+"""OpenSim StaticOptimization of an exported model over a motion (.mot), for comparison
+with ``symbio solve``. Run in a subprocess (it imports ``opensim``)::
+
+    python -m symbio.opensim.static_opt MODEL.osim MOTION.mot OUTDIR
+
+Activation exponent 2 and convergence tolerance 1e-9 (the default 1e-4 gives errors of
+several percent, ../shared/DESIGN.md). Writes OUTDIR/so_StaticOptimization_force.sto
+(actuator forces [N]) and OUTDIR/so_StaticOptimization_activation.sto.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+
+def static_optimization(
+    osim_file: str, motion: str, outdir: str, exponent: float = 2.0, tolerance: float = 1e-9
+) -> float:
+    """Run the AnalyzeTool; return its wall time [s]."""
+    import opensim as osim
+
+    from symbio.opensim.export import no_log_file
+
+    no_log_file()
+    table = osim.Storage(motion)
+    t0, t1 = table.getFirstTime(), table.getLastTime()
+    so = osim.StaticOptimization()
+    so.setStartTime(t0)
+    so.setEndTime(t1)
+    so.setUseModelForceSet(True)
+    so.setActivationExponent(exponent)
+    so.setConvergenceCriterion(tolerance)
+    so.setMaxIterations(1000)
+    so.setUseMusclePhysiology(False)
+    tool = osim.AnalyzeTool()
+    tool.setName("so")
+    tool.setModelFilename(str(Path(osim_file).resolve()))
+    tool.setCoordinatesFileName(str(Path(motion).resolve()))
+    tool.setLowpassCutoffFrequency(-1)
+    tool.setInitialTime(t0)
+    tool.setFinalTime(t1)
+    tool.setResultsDir(str(Path(outdir).resolve()))
+    tool.getAnalysisSet().cloneAndAppend(so)
+    # a tool read from a setup file loads its model and the states from the coordinates
+    setup = Path(outdir) / "so_setup.xml"
+    Path(outdir).mkdir(parents=True, exist_ok=True)
+    tool.printToXML(str(setup))
+    start = time.perf_counter()
+    osim.AnalyzeTool(str(setup)).run()
+    return time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    elapsed = static_optimization(*args)
+    print(f"static optimization: {elapsed:.3f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
