@@ -45,7 +45,6 @@ def recursive_inverse_dynamics(eq: Equations) -> tuple[list[tuple[sp.Symbol, sp.
         return sp.Matrix([let(f"{name}_x", v[0]), let(f"{name}_y", v[1])])
 
     sup = model.support.name
-    names = [s.name for s in model.segments]
     omega: dict[str, sp.Expr] = {sup: sp.Integer(0)}
     alpha: dict[str, sp.Expr] = {sup: sp.Integer(0)}
     a_origin: dict[str, sp.Matrix] = {sup: eq.support.rdd}
@@ -104,5 +103,4 @@ def recursive_inverse_dynamics(eq: Equations) -> tuple[list[tuple[sp.Symbol, sp.
                 if model.parent_joint(child.name).parent == seg.name:
                     t = t - torque[child.name]
         out.append(t)
-    del names
     return steps, sp.Matrix(out)

@@ -83,7 +83,6 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     joints = _joints(root.table("joints"), support, segments)
     segments = _topological(segments, joints, support, root.key("joints"))
     seg_names = [s.name for s in segments]
-    body_names = [support.name, *seg_names]
 
     shell = Model(
         name=name,
@@ -112,7 +111,6 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
 
     meta.finish()
     root.finish()
-    del body_names
     return Model(
         name=name,
         title=title,
