@@ -146,6 +146,8 @@ def save_figure(fig, path: Path, title: str) -> Path:
 
     fig.suptitle(f"{title}\n(SYNTHETIC motion; the paper's recording is not available)")
     for ax in fig.axes:  # a nearly constant curve (a muscle at its bound) gets a 1 N window
+        if ax.get_yscale() != "linear":
+            continue
         lo, hi = ax.get_ylim()
         if hi - lo < 1e-6 * max(abs(lo), abs(hi), 1.0):
             mid = 0.5 * (lo + hi)
