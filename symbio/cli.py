@@ -249,6 +249,21 @@ def cmd_export_osim(args: argparse.Namespace) -> int:
         return 1
 
 
+def cmd_import_osim(args: argparse.Namespace) -> int:
+    import subprocess
+
+    # OpenSim bundles its own CasADi and clashes with ours: import in a fresh process
+    cmd = [sys.executable, "-m", "symbio.opensim.importer", args.file, args.output,
+           "--sigma-max", repr(args.sigma_max), "--support-name", args.support_name]
+    if args.fit_moment_arms:
+        cmd.append("--fit-moment-arms")
+    try:
+        return subprocess.run(cmd).returncode
+    except OSError as exc:
+        print(f"symbio: error: cannot run OpenSim import: {exc}", file=sys.stderr)
+        return 1
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
@@ -257,6 +272,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "study": cmd_study,
     "reproduce": cmd_reproduce,
     "export-osim": cmd_export_osim,
+    "import-osim": cmd_import_osim,
 }
 
 
@@ -400,6 +416,26 @@ def build_parser() -> argparse.ArgumentParser:
         default="path_actuator",
         help="OpenSim actuator for a muscle (default path_actuator: force = control A sigma_max)",
     )
+
+    p = sub.add_parser(
+        "import-osim",
+        help="read a planar OpenSim model (.osim) into a model file (needs the 'opensim' extra)",
+        description="Read the planar subset of an OpenSim model: bodies, PinJoints about z, "
+        "PathActuators/Muscles with plain path points, markers. Anything non-planar is "
+        "rejected (exit 2). With --fit-moment-arms, muscles get effective paths with cubic "
+        "moment-arm polynomials fitted to OpenSim's moment arms.",
+    )
+    p.add_argument("file", help="OpenSim model (.osim)")
+    p.add_argument("-o", "--output", required=True, help="model file to write (TOML)")
+    p.add_argument(
+        "--fit-moment-arms",
+        action="store_true",
+        help="write effective paths with cubic moment arms r(alpha) fitted to OpenSim's",
+    )
+    p.add_argument(
+        "--sigma-max", type=float, default=0.75, help="sigma_max [MPa]: pcsa = F_max/sigma_max"
+    )
+    p.add_argument("--support-name", default="ground", help="name of the support (ground)")
     return parser
 
 

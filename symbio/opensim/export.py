@@ -18,6 +18,7 @@ Mapping (../shared/DESIGN.md conventions):
   posture and a short tendon slack length (an approximation: symbio's muscles have no
   force–length–velocity relations). Muscles with ``effective`` paths are SKIPPED, with a
   warning listing them (OpenSim has no equivalent of a prescribed moment-arm polynomial).
+- Markers become OpenSim Markers on their body (same frame mapping).
 - Gravity is (0, −g, 0); point masses are added to their segment (mass, CoM, inertia
   combined); constant external loads are not exported (warning).
 """
@@ -164,6 +165,10 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
                 f"{mu.name}_p{k}", bodies[p.body], osim.Vec3(*osim_body_point(model, p))
             )
         om.addForce(act)
+
+    for mk in model.markers:
+        loc = osim.Vec3(*_frame_point(model, mk.body, mk.at))
+        om.addMarker(osim.Marker(mk.name, bodies[mk.body], loc))
 
     om.finalizeConnections()
     om.initSystem()
