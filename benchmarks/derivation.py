@@ -25,7 +25,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--chains", default="2,5,10")
     args = ap.parse_args()
-    models = [("upper_limb", load_model(ROOT / "models/upper_limb.toml"))]
+    models = [("upper_limb", load_model(ROOT / "symbio/models/upper_limb.toml"))]
     models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
     print("| model | " + " | ".join(f"{c} s (ops M, B)" for c in COORDINATE_SETS) + " | total s |")
     print("|---" * (len(COORDINATE_SETS) + 2) + "|")

@@ -128,7 +128,7 @@ def main() -> None:
     n_frames = 2000 if args.quick else 20000
     reps = 3 if args.quick else 7
     rng = np.random.default_rng(0)
-    models = [("upper_limb", load_model(ROOT / "models" / "upper_limb.toml"))]
+    models = [("upper_limb", load_model(ROOT / "symbio" / "models" / "upper_limb.toml"))]
     models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
     ns = 1e9
     print(

@@ -19,7 +19,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    model = load_model(resolve_model_path("models/upper_limb.toml"))
+    model = load_model(resolve_model_path("upper_limb"))
     t0 = time.perf_counter()
     res = montecarlo_study(
         model, "synthetic", n_samples=args.samples, cost=Cost("stress", 2), workers=args.workers

@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 
 from symbio import __version__
 from symbio.model import ModelError, load_model
+from symbio.model.bundled import resolve_model_file
 from symbio.model.summary import summary
 
 EXIT_MODEL_ERROR = 2
@@ -73,8 +74,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from symbio.codegen import TARGETS, compile_model
-    from symbio.codegen.emit import identifier
     from symbio.mechanics import COORDINATE_SETS
+    from symbio.model.names import identifier
 
     model = load_model(args.file)
     coords = _csv_list(args.coords, COORDINATE_SETS, "--coords")
@@ -140,6 +141,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             form=args.form,
             reserve=args.reserve,
             progress=not args.quiet,
+            kernels_dir=args.kernels,
             **options,
         )
     except MotionError as exc:
@@ -235,6 +237,22 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_cache(args: argparse.Namespace) -> int:
+    from symbio.kernels import cache_root, clean, entries
+
+    if args.action == "list":
+        items = entries()
+        print(f"kernel cache {cache_root()}: {len(items)} package(s)")
+        for e in items:
+            print("  " + e.describe())
+        total = sum(e.size for e in items)
+        print(f"total {total / 1e6:.2f} MB")
+        return 0
+    n, freed = clean(args.model)
+    print(f"removed {n} package(s), freed {freed / 1e6:.2f} MB from {cache_root()}")
+    return 0
+
+
 def cmd_export_osim(args: argparse.Namespace) -> int:
     import subprocess
 
@@ -264,6 +282,9 @@ def cmd_import_osim(args: argparse.Namespace) -> int:
         return 1
 
 
+#: commands whose FILE argument is a model file (or a bundled model's name)
+FILE_COMMANDS = ("check", "equations", "compile", "solve", "study", "export-osim")
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
@@ -271,6 +292,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "solve": cmd_solve,
     "study": cmd_study,
     "reproduce": cmd_reproduce,
+    "cache": cmd_cache,
     "export-osim": cmd_export_osim,
     "import-osim": cmd_import_osim,
 }
@@ -350,6 +372,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
     p.add_argument("-o", "--output", help="results file: .csv or OpenSim .sto")
     p.add_argument(
+        "--kernels",
+        metavar="DIR",
+        help="kernel package to use (as written by `symbio compile -o DIR`); default: "
+        "generated/<model> if it matches the model, else the cache (compiled if needed)",
+    )
+    p.add_argument(
         "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -395,10 +423,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
     p.add_argument(
         "--model",
-        default="models/upper_limb.toml",
-        help="model file (default models/upper_limb.toml)",
+        default="upper_limb",
+        help="model file or bundled model name (default: the bundled upper_limb)",
     )
     p.add_argument("--oi", help="origin-insertion variant (default <stem>_oi.toml)")
+
+    p = sub.add_parser("cache", help="show or free the kernel cache")
+    p.add_argument(
+        "action", choices=("list", "clean"), help="list the cached packages, or remove them"
+    )
+    p.add_argument("--model", help="clean: only the packages of this model (by name)")
 
     p = sub.add_parser(
         "export-osim",
@@ -442,9 +476,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     args = build_parser().parse_args(argv)
+    from symbio.codegen.options import PackageFolderError
+    from symbio.kernels import CacheError, KernelsError
+
     try:
+        if args.command in FILE_COMMANDS:
+            args.file = str(resolve_model_file(args.file))
         return COMMANDS[args.command](args)
-    except (ModelError, UsageError) as exc:
+    except (ModelError, UsageError, KernelsError, CacheError, PackageFolderError) as exc:
         print(f"symbio: error: {exc}", file=sys.stderr)
         return EXIT_MODEL_ERROR
     except KeyboardInterrupt:

@@ -4,7 +4,7 @@ model → kernels (generated, C or NumPy) → motion (markers/angles → q, q̇,
 → per-frame problem (20) or (21) → static optimization → σ, F and joint reactions.
 
 >>> from symbio.model import load_model
->>> res = solve_motion(load_model("models/upper_limb.toml"), "synthetic", cost="stress", p=2)
+>>> res = solve_motion(load_model("upper_limb"), "synthetic", cost="stress", p=2)
 >>> res.force.shape[1], res.synthetic
 (8, True)
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symbio.kernels import kernels_for_model
+from symbio.kernels import load_kernels
 from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import (
@@ -185,11 +185,14 @@ def solve_motion(
     reserve: float | None = None,
     progress: bool = False,
     backend: str = "auto",
+    kernels_dir: str | Path | None = None,
     **motion_options,
 ) -> MotionSolution:
     """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
     :class:`~symbio.motion.Trajectory`) with the given cost (eqs. 22–24, relative,
-    min–max, or the pseudoinverse of eq. 25)."""
+    min–max, or the pseudoinverse of eq. 25). ``kernels_dir`` names a kernel package to
+    use (as ``symbio compile`` wrote it); by default one is found or compiled
+    (:mod:`symbio.kernels`)."""
     if coords not in SOLVE_COORDS:
         raise ValueError(f"coords must be one of {', '.join(SOLVE_COORDS)}, got {coords!r}")
     if cost not in COSTS:
@@ -197,7 +200,7 @@ def solve_motion(
     traj = (
         motion if isinstance(motion, Trajectory) else load_motion(model, motion, **motion_options)
     )
-    kernels = kernels_for_model(model, coords=(coords,), backend=backend)
+    kernels = load_kernels(model, coords, backend, kernels_dir=kernels_dir)
     problem = build_problem(model, traj, coords, kernels)
     if cost == "pseudoinverse":
         if coords == "natural":

@@ -13,8 +13,8 @@ import pytest
 from symbio.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-UPPER = ROOT / "models" / "upper_limb.toml"
-UPPER_OI = ROOT / "models" / "upper_limb_oi.toml"
+UPPER = ROOT / "symbio" / "models" / "upper_limb.toml"
+UPPER_OI = ROOT / "symbio" / "models" / "upper_limb_oi.toml"
 
 # seed 004 Table 1 (a, b, c, d) in mm/deg^k, and which joints each muscle crosses
 TABLE1 = {
@@ -67,7 +67,7 @@ def muscle_arms(stdout: str) -> dict[str, dict[str, float]]:
 
 @pytest.fixture(scope="module")
 def upper_check():
-    return run("check", "models/upper_limb.toml")
+    return run("check", "upper_limb")
 
 
 def test_check_valid_model(upper_check):
@@ -150,7 +150,8 @@ def test_check_missing_file():
     r = run("check", "models/no_such_model.toml")
     assert r.returncode == 2
     assert r.stdout == ""
-    assert r.stderr.strip() == "symbio: error: models/no_such_model.toml: no such file"
+    assert r.stderr.startswith("symbio: error: models/no_such_model.toml: no such file")
+    assert "bundled models, by name: upper_limb" in r.stderr
     assert "Traceback" not in r.stderr
 
 
@@ -182,10 +183,10 @@ def test_usage_error_exits_with_argparse_status():
 @pytest.mark.parametrize(
     "args",
     [
-        ["solve", "models/upper_limb.toml", "--p", "0"],
-        ["solve", "models/upper_limb.toml", "--cost", "pseudoinverse", "--coords", "natural"],
-        ["solve", "models/upper_limb.toml", "-o", "/proc/no/such/dir/r.csv"],
-        ["compile", "models/upper_limb.toml", "-o", "/proc/no/such/dir", "--no-build"],
+        ["solve", "upper_limb", "--p", "0"],
+        ["solve", "upper_limb", "--cost", "pseudoinverse", "--coords", "natural"],
+        ["solve", "upper_limb", "-o", "/proc/no/such/dir/r.csv"],
+        ["compile", "upper_limb", "-o", "/proc/no/such/dir", "--no-build"],
     ],
 )
 def test_bad_command_line_values_exit_2(args):

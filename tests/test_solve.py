@@ -16,7 +16,7 @@ from symbio.motion import Trajectory, load_motion
 from symbio.optimize import Cost, check_kkt
 from symbio.solve import solve_motion
 
-MODEL = load_model("models/upper_limb.toml")
+MODEL = load_model("upper_limb")
 TRAJ = load_motion(MODEL, "synthetic")
 
 
@@ -65,8 +65,8 @@ def _quick_flicks(model, frames=121):
 
 
 def test_origin_insertion_paths_give_flagged_infeasible_frames():
-    eff = load_model("models/upper_limb.toml")
-    oi = load_model("models/upper_limb_oi.toml")
+    eff = load_model("upper_limb")
+    oi = load_model("upper_limb_oi")
     a = solve_motion(eff, _quick_flicks(eff), cost="stress", p=2)
     b = solve_motion(oi, _quick_flicks(oi), cost="stress", p=2)
     assert (a.status == "optimal").all()
@@ -90,7 +90,7 @@ def test_cli_solve_writes_csv_and_sto(tmp_path):
             "-m",
             "symbio.cli",
             "solve",
-            "models/upper_limb.toml",
+            "upper_limb",
             "--motion",
             "synthetic",
             "--cost",
@@ -122,7 +122,7 @@ def test_cli_solve_writes_csv_and_sto(tmp_path):
             "-m",
             "symbio.cli",
             "solve",
-            "models/upper_limb.toml",
+            "upper_limb",
             "-o",
             str(sto),
             "-q",

@@ -7,7 +7,6 @@ import hashlib
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy
@@ -26,28 +25,73 @@ def _compiler():
     raise CompilerError("no C compiler found (set CC, or install gcc)")
 
 
+def user_cache():
+    """This user's cache folder for compiled libraries ($SYMBIO_CACHE, else
+    $XDG_CACHE_HOME/symbio, else ~/.cache/symbio), created with mode 0700; refused when
+    another user owns it or others may write to it."""
+    base = os.environ.get("SYMBIO_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "symbio",
+    )
+    folder = Path(base) / "libs"
+    folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+    for d in (Path(base), folder):
+        st = d.stat()
+        if st.st_uid != os.getuid() or st.st_mode & 0o022:
+            raise CompilerError(
+                f"{d} belongs to another user or is writable by others: not used for "
+                "compiled kernels"
+            )
+    return folder
+
+
+def _sha256(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _trusted(lib):
+    """A library this user built: owned by this user, recorded hash matches its bytes."""
+    record = lib.with_name(lib.name + ".sha256")
+    try:
+        if lib.stat().st_uid != os.getuid() or record.stat().st_uid != os.getuid():
+            return False
+        return record.read_text(encoding="ascii").strip() == _sha256(lib)
+    except (OSError, ValueError):
+        return False
+
+
 def build(here, prefix, flags=("-O2",)):
-    """Compile kernels.c into a shared library next to it (or in a temporary directory
-    when the package is read-only); returns its path."""
+    """The shared library of kernels.c: reused when this user built it from these sources
+    (its name carries the hash of the sources and flags, its recorded sha256 matches),
+    else compiled (-O2) next to the sources (``_build/``) or, when the package folder is
+    read-only, in this user's cache. Returns its path."""
+    here = Path(here)
     src = here / "kernels.c"
     digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:12]
     name = f"lib{prefix}-{digest}.so"
-    for folder in (here / "_build", Path(tempfile.gettempdir()) / "symbio-kernels"):
-        lib = folder / name
-        if lib.exists():
-            return lib
+    errors = []
+    for where in ("package", "cache"):
         try:
+            folder = here / "_build" if where == "package" else user_cache() / f"{prefix}-{digest}"
+            lib = folder / name
+            if lib.exists() and _trusted(lib):
+                return lib
             folder.mkdir(parents=True, exist_ok=True)
             tmp = folder / f".{name}.{os.getpid()}.tmp"
             cmd = [_compiler(), *flags, "-shared", "-fPIC", "-o", str(tmp), str(src), "-lm"]
             done = subprocess.run(cmd, capture_output=True, text=True)
             if done.returncode != 0:
                 raise CompilerError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+            record = folder / f".{name}.sha256.{os.getpid()}.tmp"
+            record.write_text(_sha256(tmp) + "\n", encoding="ascii")
             os.replace(tmp, lib)
+            os.replace(record, lib.with_name(name + ".sha256"))
             return lib
-        except PermissionError:
-            continue
-    raise CompilerError("no writable directory for the compiled kernels")
+        except CompilerError:
+            raise
+        except OSError as exc:  # read-only package folder (EACCES, EROFS, ...): the cache
+            errors.append(f"{where}: {exc}")
+    raise CompilerError("no writable folder for the compiled kernels (" + "; ".join(errors) + ")")
 
 
 class CKernels:

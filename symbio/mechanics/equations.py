@@ -2,7 +2,7 @@
 coordinates — one derivation, several coordinate sets (seed 004, §3).
 
 >>> from symbio.model import load_model
->>> eq = derive(load_model("models/upper_limb.toml"), "joint")
+>>> eq = derive(load_model("upper_limb"), "joint")
 >>> eq.mass_matrix.shape, eq.B.shape
 ((2, 2), (2, 8))
 

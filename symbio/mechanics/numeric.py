@@ -20,7 +20,7 @@ class Evaluator:
 
     >>> from symbio.model import load_model
     >>> from symbio.mechanics import derive
-    >>> ev = Evaluator(derive(load_model("models/upper_limb.toml"), "joint"))
+    >>> ev = Evaluator(derive(load_model("upper_limb"), "joint"))
     >>> ev(ev.eq.mass_matrix, q=[0.1, 0.5]).shape
     (2, 2)
     """

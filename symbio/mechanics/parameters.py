@@ -17,6 +17,7 @@ import sympy as sp
 
 from symbio.model import ConstantMomentArm, EffectivePath, Model, PointsPath
 from symbio.model.kinematics import frames, point_position
+from symbio.model.names import identifier
 
 
 @dataclass(frozen=True)
@@ -79,12 +80,6 @@ class ParameterSet:
         return {p.symbol: p.value for p in self}
 
 
-def _ident(name: str) -> str:
-    """A symbol-safe identifier from a model name (``m4a`` stays, ``S 1`` → ``S_1``)."""
-    out = "".join(ch if ch.isalnum() else "_" for ch in name)
-    return out if out[:1].isalpha() else f"b_{out}"
-
-
 @dataclass
 class SegmentSymbols:
     """Symbols of one segment: m, l, ξ_C, η_C, J_C (seed 004, Table 2)."""
@@ -114,7 +109,7 @@ class ModelSymbols:
     """All symbols of a model's constants, built once per derivation.
 
     >>> from symbio.model import load_model
-    >>> s = ModelSymbols(load_model("models/upper_limb.toml"))
+    >>> s = ModelSymbols(load_model("upper_limb"))
     >>> s.segments["S1"].m, s.parameters["S1_m"].value
     (S1_m, 3.2)
     """
@@ -126,7 +121,7 @@ class ModelSymbols:
         self.g = P.add("g", "model.gravity", model.gravity, "m/s^2", "gravity (along -Y)")
         self.segments: dict[str, SegmentSymbols] = {}
         for s in model.segments:
-            n, k = _ident(s.name), f"segments.{s.name}"
+            n, k = identifier(s.name), f"segments.{s.name}"
             self.segments[s.name] = SegmentSymbols(
                 m=P.add(f"{n}_m", f"{k}.mass", s.mass, "kg", f"mass of {s.name}"),
                 l=P.add(f"{n}_l", f"{k}.length", s.length, "m", f"length of {s.name}"),
@@ -150,7 +145,7 @@ class ModelSymbols:
             if distal:
                 self.joint_at[j.name] = base
             else:
-                n, k = f"{_ident(j.name)}_at", f"joints.{j.name}.at"
+                n, k = f"{identifier(j.name)}_at", f"joints.{j.name}.at"
                 self.joint_at[j.name] = (
                     P.add(f"{n}_xi", f"{k}[0]", j.at[0], "m", f"joint {j.name} on {j.parent}"),
                     P.add(f"{n}_eta", f"{k}[1]", j.at[1], "m", f"joint {j.name} on {j.parent}"),
@@ -191,7 +186,7 @@ class ModelSymbols:
             )
 
     def _muscle(self, P: ParameterSet, mus) -> MuscleSymbols:
-        n, k = _ident(mus.name), f"muscles.{mus.name}"
+        n, k = identifier(mus.name), f"muscles.{mus.name}"
         A = P.add(f"{n}_A", f"{k}.pcsa", mus.pcsa, "m^2", f"PCSA of {mus.name}")
         lo = P.add(f"{n}_smin", f"{k}.stress_min", mus.stress_min, "Pa", "sigma_min")
         hi = P.add(f"{n}_smax", f"{k}.stress_max", mus.stress_max, "Pa", "sigma_max")
@@ -222,7 +217,7 @@ class ModelSymbols:
             )
             for c in path.crossings:
                 ak = f"{k}.path.joints.{c.joint}.moment_arm"
-                jn = _ident(c.joint)
+                jn = identifier(c.joint)
                 if isinstance(c.moment_arm, ConstantMomentArm):
                     arms[c.joint] = [
                         P.add(f"{n}_{jn}_r", f"{ak}.constant", c.moment_arm.value, "m")

@@ -24,7 +24,7 @@ import sympy as sp
 from symbio.mechanics.coordinates import lumped_inertia
 from symbio.mechanics.equations import Equations
 from symbio.mechanics.frames import R90, cross2
-from symbio.mechanics.parameters import _ident
+from symbio.model.names import identifier
 
 
 def recursive_inverse_dynamics(eq: Equations) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Matrix]:
@@ -37,7 +37,7 @@ def recursive_inverse_dynamics(eq: Equations) -> tuple[list[tuple[sp.Symbol, sp.
     def let(name: str, expr: sp.Expr) -> sp.Expr:
         if expr.is_Atom:
             return expr
-        s = sp.Symbol(f"rne_{_ident(name)}", real=True)
+        s = sp.Symbol(f"rne_{identifier(name)}", real=True)
         steps.append((s, expr))
         return s
 

@@ -1,6 +1,6 @@
 """Reading a TOML document into a :class:`~symbio.model.types.Model`, and back.
 
-The file format (see models/upper_limb.toml for a commented example)::
+The file format (see the bundled symbio/models/upper_limb.toml for a commented example)::
 
     [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions
     [support]    name, motion = "fixed" | "prescribed", position = [x, y]
@@ -49,8 +49,6 @@ from symbio.model.types import (
     Segment,
     Support,
 )
-
-MODEL_KEYS = ("model", "support", "segments", "joints", "muscles", "point_masses", "loads")
 
 
 # ---------------------------------------------------------------------------------------

@@ -7,13 +7,14 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from symbio.model.bundled import bundled_models, resolve_model_file
 from symbio.model.document import build_model
 from symbio.model.errors import ModelError
 from symbio.model.operations import apply_change
 from symbio.model.reader import Table
 from symbio.model.types import Model
 
-VARIANT_KEYS = ("base", "model", "changes")
+NO_SUCH_FILE = "no such file"
 
 
 def load_model(path: str | Path) -> Model:
@@ -25,11 +26,14 @@ def load_model(path: str | Path) -> Model:
 
     Raises :class:`ModelError` naming the file, key path and line for anything malformed.
 
-    >>> m = load_model("models/upper_limb.toml")
+    ``path`` may also name a bundled model (``"upper_limb"``, see
+    :mod:`symbio.model.bundled`) when no such file exists.
+
+    >>> m = load_model("upper_limb")
     >>> m.dof, [s.name for s in m.segments]
     (2, ['S1', 'S2'])
     """
-    return _load(Path(path), ())
+    return _load(resolve_model_file(path), ())
 
 
 def loads_model(text: str, file: str = "<string>", base_dir: str | Path = ".") -> Model:
@@ -41,7 +45,8 @@ def _load(path: Path, chain: tuple[Path, ...]) -> Model:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ModelError("no such file", file=path) from None
+        hint = f" (bundled models, by name: {', '.join(bundled_models())})"
+        raise ModelError(NO_SUCH_FILE + hint, file=path) from None
     except IsADirectoryError:
         raise ModelError("is a directory, expected a TOML model file", file=path) from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -86,7 +91,7 @@ def _variant(doc: dict[str, Any], file: str, base_dir: Path, chain: tuple[Path, 
         model = _load(base_dir / base, chain)
     except ModelError as exc:
         if exc.file and Path(exc.file).resolve() == base_path and not exc.key:
-            if exc.message == "no such file":
+            if exc.message.startswith(NO_SUCH_FILE):
                 raise root.error("base", f"base model file '{base}' does not exist") from None
             if exc.line is None:  # not readable at all (a directory, bad encoding, …)
                 raise root.error("base", f"base model file '{base}': {exc.message}") from None

@@ -49,7 +49,7 @@ def replace_path(model: Model, muscle: str, path: dict[str, Any]) -> Model:
     (``type = "points"`` with origin/via/insertion, or ``type = "effective"``).
 
     >>> from symbio.model import load_model
-    >>> m = load_model("models/upper_limb.toml")
+    >>> m = load_model("upper_limb")
     >>> oi = replace_path(m, "m6", {"type": "points",
     ...     "origin": {"body": "S1", "at": ["150 mm", "0 mm"]},
     ...     "insertion": {"body": "S2", "at": ["-25 mm", "0 mm"]}})

@@ -4,7 +4,7 @@ unavailable recording of seed 004), smoothed with cubic splines as in seed 004 Â
 
 >>> from symbio.model import load_model
 >>> from symbio.motion import load_motion
->>> traj = load_motion(load_model("models/upper_limb.toml"), "synthetic")
+>>> traj = load_motion(load_model("upper_limb"), "synthetic")
 >>> traj.synthetic, traj.phi.shape, traj.natural_point_names
 (True, (360, 2), ['S', 'S1_end', 'S2_end'])
 """

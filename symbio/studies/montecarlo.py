@@ -17,7 +17,7 @@ time-averaged force of each muscle over the samples; a parameter's score is its 
 are noise realisations), so it is listed but not ranked.
 
 >>> from symbio.model import load_model
->>> r = montecarlo_study(load_model("models/upper_limb.toml"), "synthetic",
+>>> r = montecarlo_study(load_model("upper_limb"), "synthetic",
 ...                      [Perturbation("m4_A", scale=0.1)], n_samples=4, workers=1)
 >>> r.bands.shape[:2], r.samples.shape
 ((5, 360), (4, 1))

@@ -6,6 +6,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from symbio.model import load_model
+from symbio.model.bundled import resolve_model_file
 from symbio.motion import Trajectory, load_motion
 from symbio.studies._common import (
     SYNTHETIC_NOTE,
@@ -24,16 +25,9 @@ from symbio.studies.paths import paths_study
 SENSITIVE_FRACTION = 0.05
 
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-
-
 def resolve_model_path(model_path: str | Path) -> Path:
-    """``model_path`` as given if it exists, else relative to the symbio checkout (so the
-    default ``models/upper_limb.toml`` works from any directory)."""
-    p = Path(model_path)
-    if not p.exists() and not p.is_absolute() and (REPO_ROOT / p).exists():
-        return REPO_ROOT / p
-    return p
+    """``model_path`` as given if it exists, else the bundled model of that name."""
+    return resolve_model_file(model_path)
 
 
 def oi_variant_path(model_path: str | Path) -> Path:
@@ -146,7 +140,7 @@ def write_report(
 
 def reproduce(
     out_dir: str | Path = "report",
-    model_path: str | Path = "models/upper_limb.toml",
+    model_path: str | Path = "upper_limb",
     oi_path: str | Path | None = None,
 ) -> dict[str, StudyResult]:
     """Run the four studies on the synthetic task and write the report into ``out_dir``."""

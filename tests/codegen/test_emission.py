@@ -33,10 +33,11 @@ def _tree(path: Path) -> dict[str, bytes]:
 
 @pytest.mark.parametrize("name", COMMITTED)
 def test_committed_packages_are_reproduced_byte_for_byte(name, tmp_path):
-    """`symbio compile models/<name>.toml` reproduces generated/<name>/ exactly."""
-    shutil.copytree(REPO / "models", tmp_path / "models")
+    """`symbio compile symbio/models/<name>.toml` reproduces generated/<name>/ exactly."""
+    shutil.copytree(REPO / "symbio" / "models", tmp_path / "symbio" / "models")
+    model = f"symbio/models/{name}.toml"
     done = subprocess.run(
-        [sys.executable, "-m", "symbio.cli", "compile", f"models/{name}.toml", "-q", "--no-build"],
+        [sys.executable, "-P", "-m", "symbio.cli", "compile", model, "-q", "--no-build"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -49,7 +50,7 @@ def test_committed_packages_are_reproduced_byte_for_byte(name, tmp_path):
 
 
 def test_compiling_twice_gives_identical_files(tmp_path):
-    model = load_model("models/upper_limb.toml")
+    model = load_model("upper_limb")
     for d in ("a", "b"):
         compile_model(model, tmp_path / d / "pkg", coords=["joint", "natural"], build_c=False)
     cmp = filecmp.dircmp(tmp_path / "a" / "pkg", tmp_path / "b" / "pkg")
@@ -57,7 +58,7 @@ def test_compiling_twice_gives_identical_files(tmp_path):
 
 
 def test_changed_model_file_warns_with_both_hashes(tmp_path):
-    shutil.copy(REPO / "models" / "upper_limb.toml", tmp_path / "m.toml")
+    shutil.copy(REPO / "symbio" / "models" / "upper_limb.toml", tmp_path / "m.toml")
     model = load_model(tmp_path / "m.toml")
     out = tmp_path / "gen" / "m"
     compile_model(model, out, coords=["joint"], targets=["python"], build_c=False)
@@ -78,7 +79,7 @@ def test_changed_model_file_warns_with_both_hashes(tmp_path):
 
 
 def test_manifest_lists_parameters_with_units_and_functions(tmp_path):
-    model = load_model("models/upper_limb.toml")
+    model = load_model("upper_limb")
     compile_model(model, tmp_path / "p", coords=["joint"], targets=["python"], build_c=False)
     pkg = import_package(tmp_path / "p")
     m = pkg.MANIFEST
@@ -96,7 +97,7 @@ def test_manifest_lists_parameters_with_units_and_functions(tmp_path):
 
 
 def test_printers_return_source_text_without_compiling():
-    eq = derive(load_model("models/upper_limb.toml"), "joint")
+    eq = derive(load_model("upper_limb"), "joint")
     k = next(k for k in kernels_for(eq) if k.name == "joint_mass_matrix")
     sl = straight_line(k)
     c = "\n".join(c_body(sl))
@@ -106,7 +107,7 @@ def test_printers_return_source_text_without_compiling():
 
 
 def test_baked_constants_give_the_same_numbers(tmp_path):
-    model = load_model("models/upper_limb.toml")
+    model = load_model("upper_limb")
     compile_model(model, tmp_path / "free", coords=["joint"], targets=["c", "python"])
     compile_model(model, tmp_path / "baked", coords=["joint"], targets=["c", "python"], bake=True)
     a, b = import_package(tmp_path / "free").load("c"), import_package(tmp_path / "baked").load("c")
@@ -124,7 +125,7 @@ def test_baked_constants_give_the_same_numbers(tmp_path):
 def test_no_compiler_falls_back_to_numpy_with_a_clear_message(tmp_path, monkeypatch):
     import tempfile
 
-    model = load_model("models/upper_limb.toml")
+    model = load_model("upper_limb")
     out = tmp_path / "nocc"
     compile_model(model, out, coords=["joint"], targets=["c", "python"], build_c=False)
     pkg = import_package(out)
@@ -147,7 +148,7 @@ def test_compile_command_reports_and_rejects_bad_options(tmp_path):
             "-m",
             "symbio.cli",
             "compile",
-            str(REPO / "models/upper_limb.toml"),
+            str(REPO / "symbio/models/upper_limb.toml"),
             "-o",
             str(tmp_path / "x"),
             "--coords",

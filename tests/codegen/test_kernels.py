@@ -22,7 +22,7 @@ TOL = 1e-12
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
-    model = load_model("models/upper_limb_oi.toml")  # effective and points paths
+    model = load_model("upper_limb_oi")  # effective and points paths
     out = tmp_path_factory.mktemp("gen") / "upper_limb_oi"
     report, pkg = compiled(model, out)
     sets = AllSets.of(model)

@@ -14,9 +14,9 @@ from tests.mechanics._states import AllSets, random_state, support_only
 TOL = 1e-9
 
 MODELS = {
-    "upper_limb": lambda: load_model("models/upper_limb.toml"),
-    "upper_limb_oi": lambda: load_model("models/upper_limb_oi.toml"),
-    "upper_limb_m4split": lambda: load_model("models/upper_limb_m4split.toml"),
+    "upper_limb": lambda: load_model("upper_limb"),
+    "upper_limb_oi": lambda: load_model("upper_limb_oi"),
+    "upper_limb_m4split": lambda: load_model("upper_limb_m4split"),
 }
 
 

@@ -27,9 +27,9 @@ from symbio.model.kinematics import moment_arm as numeric_moment_arm
 from tests.mechanics._states import random_angles
 
 MODELS = {
-    "upper_limb": "models/upper_limb.toml",
-    "upper_limb_oi": "models/upper_limb_oi.toml",
-    "upper_limb_m4split": "models/upper_limb_m4split.toml",
+    "upper_limb": "upper_limb",
+    "upper_limb_oi": "upper_limb_oi",
+    "upper_limb_m4split": "upper_limb_m4split",
 }
 
 
@@ -163,7 +163,7 @@ def test_shortening_velocity(name):
 
 def test_paper_moment_arm_values():
     """DESIGN.md check: BBC (m4) has ~47 mm at α = 90° and ~20 mm at α = 180°, derived."""
-    model = load_model("models/upper_limb.toml")
+    model = load_model("upper_limb")
     R = derive(model, "relative")
     ev = Evaluator(R)
     m4 = next(g for g in R.muscles if g.name == "m4")

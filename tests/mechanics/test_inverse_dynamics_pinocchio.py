@@ -17,7 +17,7 @@ from tests.mechanics import pinocchio_reference as ref  # noqa: E402
 from tests.mechanics._states import random_angles  # noqa: E402
 
 MODELS = {
-    "upper_limb": lambda: load_model("models/upper_limb.toml"),
+    "upper_limb": lambda: load_model("upper_limb"),
     "chain3": lambda: planar_chain(3, seed=1, extras=True),
     "chain6": lambda: planar_chain(6, seed=2, extras=True),
 }

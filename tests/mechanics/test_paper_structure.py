@@ -9,7 +9,7 @@ import sympy as sp
 from symbio.mechanics import derive
 from symbio.model import load_model
 
-MODEL = load_model("models/upper_limb.toml")
+MODEL = load_model("upper_limb")
 
 
 def _is_zero(m: sp.Matrix) -> bool:

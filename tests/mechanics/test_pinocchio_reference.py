@@ -37,7 +37,7 @@ from symbio.model.types import (
 from tests.mechanics import pinocchio_reference as ref
 
 ROOT = Path(__file__).resolve().parents[2]
-UPPER_LIMB = ROOT / "models" / "upper_limb.toml"
+UPPER_LIMB = ROOT / "symbio" / "models" / "upper_limb.toml"
 
 
 def rot(phi: float) -> np.ndarray:

@@ -11,7 +11,7 @@ import pytest
 from symbio.model import ModelError, load_model
 
 ROOT = Path(__file__).resolve().parents[2]
-MODELS = ROOT / "models"
+MODELS = ROOT / "symbio" / "models"
 UPPER = MODELS / "upper_limb.toml"
 UPPER_OI = MODELS / "upper_limb_oi.toml"
 UPPER_M4SPLIT = MODELS / "upper_limb_m4split.toml"

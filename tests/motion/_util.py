@@ -8,7 +8,7 @@ from pathlib import Path
 from symbio.model import Model, load_model, loads_model
 
 ROOT = Path(__file__).resolve().parents[2]
-UPPER = ROOT / "models" / "upper_limb.toml"
+UPPER = ROOT / "symbio" / "models" / "upper_limb.toml"
 
 #: a generic 3-segment chain: a fixed support, a base joint off the support origin, a joint
 #: not at its parent's distal end (J2), one at the distal end (J3), markers off the axes

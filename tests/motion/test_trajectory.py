@@ -168,7 +168,7 @@ def test_relative_input_and_errors():
 def test_other_model_files_layout():
     from symbio.model import load_model
 
-    for path in sorted((ROOT / "models").glob("*.toml")):
+    for path in sorted((ROOT / "symbio" / "models").glob("*.toml")):
         model = load_model(path)
         t = np.linspace(0, 1, 3)
         traj = Trajectory.from_angles(model, t, *analytic(model, t))

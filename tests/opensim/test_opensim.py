@@ -21,8 +21,8 @@ from symbio.model import load_model, set_parameter
 from symbio.model.kinematics import moment_arm, path_length
 
 ROOT = Path(__file__).resolve().parents[2]
-POINTS = ROOT / "models" / "upper_limb_points.toml"
-UPPER_OI = ROOT / "models" / "upper_limb_oi.toml"
+POINTS = ROOT / "symbio" / "models" / "upper_limb_points.toml"
+UPPER_OI = ROOT / "symbio" / "models" / "upper_limb_oi.toml"
 
 
 def _opensim_available() -> bool:

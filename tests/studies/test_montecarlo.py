@@ -26,7 +26,7 @@ PERTS = [
 
 @pytest.fixture(scope="module")
 def model():
-    return load_model(resolve_model_path("models/upper_limb.toml"))
+    return load_model(resolve_model_path("upper_limb"))
 
 
 @pytest.fixture(scope="module")

@@ -23,8 +23,8 @@ from symbio.studies import (
 from symbio.studies._common import active_mask, f_max
 
 ROOT = Path(__file__).resolve().parents[2]
-MODEL = ROOT / "models" / "upper_limb.toml"
-MODEL_OI = ROOT / "models" / "upper_limb_oi.toml"
+MODEL = ROOT / "symbio" / "models" / "upper_limb.toml"
+MODEL_OI = ROOT / "symbio" / "models" / "upper_limb_oi.toml"
 
 
 @pytest.fixture(scope="module")
