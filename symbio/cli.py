@@ -9,6 +9,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 from symbio import __version__
+from symbio import formulations as sets
 from symbio.model import ModelError, load_model
 from symbio.model.bundled import resolve_model_file
 from symbio.model.summary import summary
@@ -18,6 +19,13 @@ EXIT_MODEL_ERROR = 2
 
 class UsageError(Exception):
     """A bad command-line value (exit status 2, like argparse)."""
+
+
+def _sets_help() -> str:
+    return ", ".join(
+        f"{c.name}" + (f" (or {'/'.join(c.aliases)})" if c.aliases else "")
+        for c in sets.FORMULATIONS.values()
+    )
 
 
 def _posture(items: list[str] | None) -> dict[str, float]:
@@ -45,8 +53,8 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_equations(args: argparse.Namespace) -> int:
-    from symbio.mechanics import derive
-    from symbio.mechanics.printing import format_equations
+    from symbio.formulations import derive
+    from symbio.formulations.printing import format_equations
 
     model = load_model(args.file)
     eq = derive(model, args.coords)
@@ -74,11 +82,14 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from symbio.codegen import TARGETS, compile_model
-    from symbio.mechanics import COORDINATE_SETS
     from symbio.model.names import identifier
 
     model = load_model(args.file)
-    coords = _csv_list(args.coords, COORDINATE_SETS, "--coords")
+    coords = (
+        list(sets.names())
+        if args.coords == "all"
+        else [sets.canonical(c) for c in _csv_list(args.coords, sets.spellings(), "--coords")]
+    )
     targets = _csv_list(args.targets, TARGETS, "--targets")
     out = Path(args.output) if args.output else Path("generated") / identifier(model.name)
     t0 = time.perf_counter()
@@ -117,11 +128,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.p) and args.p >= 1):
         raise UsageError(f"--p {args.p:g}: expected a power p >= 1")
-    if args.cost == "pseudoinverse" and args.coords == "natural":
-        raise UsageError(
-            "--cost pseudoinverse is the joint-coordinate method of eq. (25); "
-            "use --coords joint or relative"
-        )
+
     if args.noise < 0 or (args.lowpass is not None and not args.lowpass > 0):
         raise UsageError("--noise must be >= 0 and --lowpass > 0")
     model = load_model(args.file)
@@ -318,10 +325,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="model file (TOML)")
     p.add_argument(
         "--coords",
-        choices=("joint", "relative", "natural", "absolute"),
-        default="joint",
-        help="coordinate set: joint (absolute angles, the paper's), relative angles, "
-        "natural coordinates, absolute coordinates (default: joint)",
+        choices=sets.spellings(),
+        default="absolute_angles",
+        metavar="SET",
+        help=f"coordinate set: {_sets_help()} (default: absolute_angles)",
     )
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
     p.add_argument(
@@ -336,8 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output package directory (default generated/<model>)")
     p.add_argument(
         "--coords",
-        default="joint,relative,natural,absolute",
-        help="comma-separated coordinate sets (default: all four)",
+        default="all",
+        metavar="SETS",
+        help=f"comma-separated coordinate sets, or all (default): {_sets_help()}",
     )
     p.add_argument(
         "--targets", default="c,python,casadi", help="comma-separated targets (default: all)"
@@ -364,7 +372,13 @@ def build_parser() -> argparse.ArgumentParser:
         "pseudoinverse (25); default stress",
     )
     p.add_argument("--p", type=float, default=2.0, help="power of the cost (default 2)")
-    p.add_argument("--coords", default="joint", choices=("joint", "relative", "natural"))
+    p.add_argument(
+        "--coords",
+        default="absolute_angles",
+        choices=sets.spellings(),
+        metavar="SET",
+        help=f"coordinate set: {_sets_help()} (default: absolute_angles)",
+    )
     p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
     p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")
     p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")

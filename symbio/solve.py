@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symbio.formulations import formulation
 from symbio.kernels import load_kernels
 from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
@@ -27,9 +28,9 @@ from symbio.optimize import (
     PseudoInverse,
     Solution,
     StaticOptimization,
+    problem_from_equations,
 )
 
-SOLVE_COORDS = ("joint", "relative", "natural")
 COSTS = ("stress", "force", "power", "relative", "minmax", "pseudoinverse")
 
 
@@ -153,25 +154,14 @@ class MotionSolution:
             self.to_csv(path)
 
 
-def build_problem(model: Model, traj: Trajectory, coords: str, kernels):
-    """The per-frame problem (20) or (21) from the kernels and the trajectory."""
-    q, qd, qdd = traj.coordinates(coords)
-    s = traj.support_inputs()
-    pcsa = np.array([m.pcsa for m in model.muscles])
-    smin = np.array([m.stress_min for m in model.muscles])
-    smax = np.array([m.stress_max for m in model.muscles])
-    names = tuple(m.name for m in model.muscles)
-    v = getattr(kernels, f"{coords}_muscle_velocities")(q, qd, s)[:, :, 0]
-    terms = getattr(kernels, f"{coords}_static_terms")(q, qd, qdd, s)
-    if coords == "natural":
-        b, B, C = terms
-        return NaturalProblem(
-            B, C, b[:, :, 0], pcsa, smin, smax, velocity=v, muscle_names=names, time=traj.t
-        )
-    tau, B = terms
-    return JointProblem(
-        B, tau[:, :, 0], pcsa, smin, smax, velocity=v, muscle_names=names, time=traj.t
-    )
+def build_problem(model: Model, traj: Trajectory, coords, kernels, params=None):
+    """The per-frame static-optimization problem (eq. 20, or 21 with multipliers) of a
+    coordinate set (a name, alias or :class:`~symbio.formulations.Formulation`), from its
+    kernels and the trajectory."""
+    form = formulation(coords, model)
+    eqs = form.frame_equations(kernels, traj, params=params)
+    v = form.shortening_velocities(kernels, traj, params=params)
+    return problem_from_equations(eqs, model, velocity=v, time=traj.t)
 
 
 def solve_motion(
@@ -180,7 +170,7 @@ def solve_motion(
     *,
     cost: str = "stress",
     p: float = 2.0,
-    coords: str = "joint",
+    coords: str = "absolute_angles",
     form: str = "per_frame",
     reserve: float | None = None,
     progress: bool = False,
@@ -189,50 +179,46 @@ def solve_motion(
     **motion_options,
 ) -> MotionSolution:
     """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
-    :class:`~symbio.motion.Trajectory`) with the given cost (eqs. 22–24, relative,
-    min–max, or the pseudoinverse of eq. 25). ``kernels_dir`` names a kernel package to
-    use (as ``symbio compile`` wrote it); by default one is found or compiled
-    (:mod:`symbio.kernels`)."""
-    if coords not in SOLVE_COORDS:
-        raise ValueError(f"coords must be one of {', '.join(SOLVE_COORDS)}, got {coords!r}")
+    :class:`~symbio.motion.Trajectory`) in coordinate set ``coords`` with the given cost
+    (eqs. 22–24, relative, min–max, or the pseudoinverse of eq. 25). ``kernels_dir`` names
+    a kernel package to use (as ``symbio compile`` wrote it); by default one is found or
+    compiled (:mod:`symbio.kernels`)."""
+    fm = formulation(coords, model)
     if cost not in COSTS:
         raise ValueError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
     traj = (
         motion if isinstance(motion, Trajectory) else load_motion(model, motion, **motion_options)
     )
-    kernels = load_kernels(model, coords, backend, kernels_dir=kernels_dir)
-    problem = build_problem(model, traj, coords, kernels)
+    kernels = load_kernels(model, fm.name, backend, kernels_dir=kernels_dir)
+    problem = build_problem(model, traj, fm, kernels)
     if cost == "pseudoinverse":
-        if coords == "natural":
-            raise ValueError("the pseudoinverse method (eq. 25) is defined in joint coordinates")
+        if not isinstance(problem, JointProblem):
+            raise ValueError(
+                f"the pseudoinverse method (eq. 25) needs minimal coordinates; {fm.name} "
+                "coordinates carry multipliers"
+            )
         sol = PseudoInverse().solve(problem)
     else:
         sol = StaticOptimization(
             Cost(cost, p), form=form, reserve=reserve, progress=progress
         ).solve(problem)
-    sigma = sol.sigma
-    q, qd, qdd = traj.coordinates(coords)
-    s = traj.support_inputs()
-    rfun = getattr(kernels, f"{coords}_reactions")
-    sig0 = np.nan_to_num(sigma)
-    if coords == "natural":
-        R = rfun(q, qd, qdd, s, sig0, np.nan_to_num(sol.lambda_hat))
-    else:
-        R = rfun(q, qd, qdd, s, sig0)
     bad = sol.status != "optimal"
-    R = np.where(bad[:, None, None], np.nan, R)
-    reactions = {}
-    for i, seg in enumerate(model.segments):
-        reactions[model.parent_joint(seg.name).name] = R[:, 2 * i : 2 * i + 2, 0]
+    reactions = fm.reactions(
+        kernels,
+        traj,
+        np.nan_to_num(sol.sigma),
+        None if sol.lambda_hat is None else np.nan_to_num(sol.lambda_hat),
+    )
+    reactions = {j: np.where(bad[:, None], np.nan, r) for j, r in reactions.items()}
     return MotionSolution(
         model=model.name,
-        coords=coords,
+        coords=fm.name,
         cost=cost,
         p=float(p),
         time=traj.t,
         muscle_names=tuple(m.name for m in model.muscles),
         joint_names=tuple(j.name for j in model.joints),
-        sigma=sigma,
+        sigma=sol.sigma,
         force=sol.force,
         reactions=reactions,
         status=sol.status,

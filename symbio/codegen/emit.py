@@ -24,7 +24,8 @@ from symbio.atomic import replacing_dir
 from symbio.codegen.functions import Kernel, kernels_for
 from symbio.codegen.options import C_FLAGS, TARGETS, PackageFolderError
 from symbio.codegen.printers import StraightLine, c_body, casadi_body, numpy_body, straight_line
-from symbio.mechanics import COORDINATE_SETS, ModelSymbols, derive
+from symbio.formulations import ModelSymbols, formulation, names
+from symbio.formulations.base import SUPPORT_INPUTS
 from symbio.model import Model, content_hash
 from symbio.model.names import identifier
 
@@ -66,10 +67,10 @@ def _c_signature(k: Kernel) -> tuple[str, str, str]:
     ins = [f"const double *{a}" for a in k.args]
     outs = [f"double *{o.name}" for o in k.outputs]
     single = ", ".join(ins + outs)
-    batch_ins = [f"const double *{a}" for a in k.args if a != "p"]
-    batch = ", ".join(batch_ins + ["const double *p", "long p_stride"] + outs)
-    calls = [f"{a} + i*{len(s)}" for a, s in k.args.items() if a != "p"]
-    calls.append("p + i*p_stride")
+    batch_ins = [f"const double *{a}" for a in k.args if a != "params"]
+    batch = ", ".join(batch_ins + ["const double *params", "long params_stride"] + outs)
+    calls = [f"{a} + i*{len(s)}" for a, s in k.args.items() if a != "params"]
+    calls.append("params + i*params_stride")
     calls += [f"{o.name} + i*{o.shape[0] * o.shape[1]}" for o in k.outputs]
     return single, batch, ", ".join(calls)
 
@@ -77,7 +78,7 @@ def _c_signature(k: Kernel) -> tuple[str, str, str]:
 def _kernel_context(sl: StraightLine) -> dict:
     k = sl.kernel
     c_args, c_batch, c_call = _c_signature(k)
-    arrays = [a for a in k.args if a != "p"]
+    arrays = [a for a in k.args if a != "params"]
     returns = ", ".join(f"{o.name} {o.shape}" for o in k.outputs)
     outs = [o.name for o in k.outputs]
     return {
@@ -91,9 +92,9 @@ def _kernel_context(sl: StraightLine) -> dict:
         "c_body": c_body(sl),
         "numpy_body": numpy_body(sl),
         "casadi_body": casadi_body(sl),
-        "py_args": ", ".join(arrays + ["p=None"]),
-        "py_arg_names": ", ".join(arrays + ["p"]),
-        "py_call_arrays": ", ".join(arrays + ["p"]),
+        "py_args": ", ".join(arrays + ["params=None"]),
+        "py_arg_names": ", ".join(arrays + ["params"]),
+        "py_call_arrays": ", ".join(arrays + ["params"]),
         "returns": returns,
         "py_return": ", ".join(outs),
         "py_return_single": ", ".join(f"{o}[0]" for o in outs),
@@ -132,23 +133,22 @@ def _source_files(model: Model, out_dir: Path) -> dict[str, str]:
 def compile_model(
     model: Model,
     out_dir: str | Path,
-    coords: Iterable[str] = COORDINATE_SETS,
+    coords: Iterable[str] | None = None,
     targets: Iterable[str] = TARGETS,
     *,
     bake: bool = False,
     build_c: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> CompileReport:
-    """Derive ``model`` in each coordinate set and write the generated package.
+    """Derive ``model`` in each coordinate set (names or aliases; default: every set) and
+    write the generated package into ``out_dir``, whole (a temporary sibling renamed into
+    place).
 
     ``bake=True`` substitutes the parameter defaults into the code (faster kernels; the
-    ``p`` argument is then ignored). ``build_c`` compiles the C library right away.
+    ``params`` argument is then ignored). ``build_c`` compiles the C library right away.
     """
-    coords = list(coords)
+    sets_ = [formulation(c, model) for c in (coords if coords is not None else names())]
     targets = list(targets)
-    for c in coords:
-        if c not in COORDINATE_SETS:
-            raise ValueError(f"unknown coordinate set {c!r}; expected {', '.join(COORDINATE_SETS)}")
     for t in targets:
         if t not in TARGETS:
             raise ValueError(f"unknown target {t!r}; expected {', '.join(TARGETS)}")
@@ -162,10 +162,11 @@ def compile_model(
 
     contexts, sets = [], []
     t_emit = 0.0
-    for c in coords:
+    for form in sets_:
+        c = form.name
         say(f"deriving {c} coordinates")
         t0 = time.perf_counter()
-        eq = derive(model, c, symbols=symbols)
+        eq = form.derive(symbols)
         report.derive_seconds[c] = time.perf_counter() - t0
         t0 = time.perf_counter()
         for k in kernels_for(eq, params.symbols):
@@ -224,7 +225,7 @@ def compile_model(
         "targets": targets,
         "baked_parameters": bake,
         "support": model.support.motion,
-        "support_inputs": ["xS", "yS", "xS_d", "yS_d", "xS_dd", "yS_dd"],
+        "support_inputs": list(SUPPORT_INPUTS),
         "muscles": [m.name for m in model.muscles],
         "joints": [j.name for j in model.joints],
         "parameters": [

@@ -1,6 +1,7 @@
-"""Model files: typed description, loading and validation, and study operations."""
+"""Model files (stage 1 of the pipeline): the typed, validated description of a model —
+loading, validation, variants and study operations. Plain data in SI; nothing here knows
+SymPy, templates or solvers."""
 
-from symbio.model.document import build_model, content_hash, model_to_document
 from symbio.model.errors import ModelError
 from symbio.model.load import load_model, loads_model
 from symbio.model.operations import (
@@ -10,24 +11,31 @@ from symbio.model.operations import (
     set_parameter,
     split_muscle,
 )
-from symbio.model.types import (
+from symbio.model.parse import build_model
+from symbio.model.paths import (
+    PATH_TYPES,
     ConstantMomentArm,
     EffectivePath,
-    Joint,
     JointCrossing,
+    PathBase,
+    PointsPath,
+    PolynomialMomentArm,
+)
+from symbio.model.serialize import content_hash, model_to_document
+from symbio.model.types import (
+    Joint,
     Load,
     Marker,
     Model,
     Muscle,
     Point,
     PointMass,
-    PointsPath,
-    PolynomialMomentArm,
     Segment,
     Support,
 )
 
 __all__ = [
+    "PATH_TYPES",
     "ConstantMomentArm",
     "EffectivePath",
     "Joint",
@@ -37,6 +45,7 @@ __all__ = [
     "Model",
     "ModelError",
     "Muscle",
+    "PathBase",
     "Point",
     "PointMass",
     "PointsPath",

@@ -3,7 +3,7 @@
 The upper limb of seed 004 has two segments; scaling studies (generation time, kernel
 size, solver time against the number of segments) need models of any size with the same
 ingredients. :func:`planar_chain` builds one, deterministically from a seed, through
-:func:`~symbio.model.document.build_model`, so it is validated exactly like a model file.
+:func:`~symbio.model.parse.build_model`, so it is validated exactly like a model file.
 
 Every number is synthetic: plausible magnitudes for a limb-like chain, not anatomy.
 """
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from symbio.model.document import build_model
+from symbio.model.parse import build_model
 from symbio.model.types import Model
 
 #: Range of the relative joint angle θ [rad] over which every generated moment-arm

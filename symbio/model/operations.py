@@ -24,7 +24,8 @@ import copy
 import math
 from typing import Any, Literal
 
-from symbio.model.document import build_model, model_to_document
+from symbio.model.parse import build_model
+from symbio.model.serialize import model_to_document
 from symbio.model.errors import ModelError, did_you_mean
 from symbio.model.reader import Table
 from symbio.model.types import Model
@@ -288,21 +289,8 @@ def scale_model(
         s["inertia"] *= chi_i(name)
     for j in doc["joints"].values():
         j["at"] = sc(j["at"], chi_l(j["parent"]))
-    child_of = {j.name: j.child for j in model.joints}
-    for m in doc["muscles"].values():
-        path = m["path"]
-        for key in ("origin", "insertion"):
-            if "at" in path[key]:
-                path[key]["at"] = sc(path[key]["at"], chi_l(path[key]["body"]))
-        for p in path.get("via", []):
-            p["at"] = sc(p["at"], chi_l(p["body"]))
-        for jname, c in path.get("joints", {}).items():
-            f = chi_l(child_of[jname])
-            arm = c["moment_arm"]
-            if "constant" in arm:
-                arm["constant"] *= f
-            else:
-                arm["coefficients"] = [x * f for x in arm["coefficients"]]
+    for mu in model.muscles:
+        doc["muscles"][mu.name]["path"] = mu.path.scaled(chi_l, model).to_document()
     for p in doc.get("point_masses", []):
         p["at"] = sc(p["at"], chi_l(p["body"]))
         p["mass"] *= chi_m(p["body"])

@@ -10,6 +10,7 @@ import math
 from typing import Any
 
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.types import Point
 from symbio.model.units import UnitError, to_si
 
 _MISSING = object()
@@ -158,3 +159,15 @@ def check_vector(value: Any, dimension: str, key: str) -> tuple[float, float]:
     a = check_quantity(value[0], dimension, f"{key}[0]")
     b = check_quantity(value[1], dimension, f"{key}[1]")
     return (a, b)
+
+
+def parse_point(value: Any, key: str, bodies: list[str], *, need_at: bool = True) -> Point:
+    """A point ``{body, at = [ξ, η]}`` fixed on one of ``bodies`` (``need_at=False``: the
+    body alone, at its origin)."""
+    t = Table(value, key)
+    body = t.string("body")
+    if body not in bodies:
+        raise t.error("body", f"unknown body '{body}'{did_you_mean(body, bodies)}")
+    at = t.vector("at", "length") if need_at else (0.0, 0.0)
+    t.finish()
+    return Point(body=body, at=at)

@@ -2,7 +2,8 @@
 
 Everything here is plain data in SI units (kg, m, s, rad, Pa); nothing here knows about
 SymPy, templates or solvers. A :class:`Model` is built from a TOML file by
-:func:`symbio.model.load_model` and written back by :meth:`Model.to_document`.
+:func:`symbio.model.load_model` and written back by
+:func:`symbio.model.model_to_document`.
 
 Sign conventions (seed 004, eq. 3; ../shared/DESIGN.md)::
 
@@ -27,14 +28,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
+
+if TYPE_CHECKING:
+    from symbio.model.paths import PathBase
 
 Vec2 = tuple[float, float]
-
-Action = Literal["flexor", "extensor"]
-AngleVariable = Literal["included_angle", "relative_angle"]
-ANGLE_VARIABLES: tuple[str, ...] = ("included_angle", "relative_angle")
-ACTIONS: tuple[str, ...] = ("flexor", "extensor")
 
 
 @dataclass(frozen=True)
@@ -90,111 +89,6 @@ class Joint:
 
 
 @dataclass(frozen=True)
-class ConstantMomentArm:
-    """A moment arm of constant magnitude ``value`` [m], e.g. r_S = 25 mm (seed 004, §2)."""
-
-    value: float
-
-    def magnitude(self, theta: float) -> float:
-        """r at relative joint angle ``theta`` [rad]."""
-        return self.value
-
-
-@dataclass(frozen=True)
-class PolynomialMomentArm:
-    """A moment-arm magnitude r(v) = Σ cₖ vᵏ, coefficients highest power first as in
-    seed 004 eq. (1) (r = aα³ + bα² + cα + d), stored in SI: cₖ in m/radᵏ, so ``v`` is in
-    rad. ``variable`` names the joint variable: the included angle α = π − θ or the
-    relative angle θ."""
-
-    coefficients: tuple[float, ...]
-    variable: AngleVariable = "included_angle"
-
-    @property
-    def degree(self) -> int:
-        return len(self.coefficients) - 1
-
-    def variable_value(self, theta: float) -> float:
-        """The polynomial variable [rad] at relative joint angle ``theta`` [rad]."""
-        return math.pi - theta if self.variable == "included_angle" else theta
-
-    def magnitude(self, theta: float) -> float:
-        """r at relative joint angle ``theta`` [rad] (Horner's scheme)."""
-        v = self.variable_value(theta)
-        r = 0.0
-        for c in self.coefficients:
-            r = r * v + c
-        return r
-
-
-MomentArm = ConstantMomentArm | PolynomialMomentArm
-
-
-@dataclass(frozen=True)
-class JointCrossing:
-    """How an effective path crosses one joint: the side it acts on and the magnitude
-    of its moment arm. The signed moment arm is +r for a flexor, −r for an extensor."""
-
-    joint: str
-    action: Action
-    moment_arm: MomentArm
-
-    def signed_moment_arm(self, theta: float) -> float:
-        """Signed moment arm −∂l/∂θ [m] at relative angle ``theta`` of this joint [rad]."""
-        r = self.moment_arm.magnitude(theta)
-        return r if self.action == "flexor" else -r
-
-
-@dataclass(frozen=True)
-class PointsPath:
-    """Origin–insertion path (seed 004, Fig. 2; OpenSim PathPoint): straight lines
-    through ``points`` = (origin, *via points, insertion), each fixed on a body."""
-
-    points: tuple[Point, ...]
-    type: Literal["points"] = "points"
-
-    @property
-    def origin(self) -> Point:
-        return self.points[0]
-
-    @property
-    def insertion(self) -> Point:
-        return self.points[-1]
-
-    @property
-    def origin_body(self) -> str:
-        return self.points[0].body
-
-    @property
-    def insertion_body(self) -> str:
-        return self.points[-1].body
-
-
-@dataclass(frozen=True)
-class EffectivePath:
-    """Effective path (seed 004, Figs. 3–5): from an effective ``origin`` on one body to
-    ``insertion_body``, keeping at each crossed joint the prescribed moment arm."""
-
-    origin: Point
-    insertion_body: str
-    crossings: tuple[JointCrossing, ...]
-    type: Literal["effective"] = "effective"
-
-    @property
-    def origin_body(self) -> str:
-        return self.origin.body
-
-    def crossing(self, joint: str) -> JointCrossing:
-        for c in self.crossings:
-            if c.joint == joint:
-                return c
-        raise KeyError(joint)
-
-
-MusclePath = PointsPath | EffectivePath
-
-
-@dataclass(frozen=True)
 class Muscle:
     """A massless cable actuator with physiological cross-sectional area ``pcsa`` [m²];
     its control is the stress σ [Pa], its force F = A σ, bounded by
@@ -202,7 +96,7 @@ class Muscle:
 
     name: str
     pcsa: float
-    path: MusclePath
+    path: PathBase
     stress_min: float
     stress_max: float
     full_name: str = ""
@@ -331,32 +225,13 @@ class Model:
     def crossed_joints(self, muscle: str | Muscle) -> list[str]:
         """Joints a muscle spans (for a points path, the union over its straight pieces)."""
         m = self.muscle(muscle) if isinstance(muscle, str) else muscle
-        if isinstance(m.path, EffectivePath):
-            return [c.joint for c in m.path.crossings]
-        crossed: list[str] = []
-        pts = m.path.points
-        for a, b in zip(pts[:-1], pts[1:], strict=True):
-            for j in self.joints_between(a.body, b.body):
-                if j not in crossed:
-                    crossed.append(j)
-        order = [j.name for j in self.joints]
-        return sorted(crossed, key=order.index)
+        return m.path.crossed_joints(self)
 
     def iter_bodies_points(self) -> Iterator[Point]:
         """Every point the model fixes on a body (muscle points, masses, loads)."""
         for m in self.muscles:
-            if isinstance(m.path, PointsPath):
-                yield from m.path.points
-            else:
-                yield m.path.origin
+            yield from m.path.body_points()
         for pm in self.point_masses:
             yield Point(pm.body, pm.at)
         for ld in self.loads:
             yield Point(ld.body, ld.at)
-
-    def to_document(self) -> dict:
-        """The model as a TOML-ready document in plain SI numbers; loading it gives back
-        an equal model."""
-        from symbio.model.document import model_to_document
-
-        return model_to_document(self)

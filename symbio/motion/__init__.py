@@ -1,12 +1,12 @@
 """Motion data: markers and angles from files (or the SYNTHETIC task standing in for the
 unavailable recording of seed 004), smoothed with cubic splines as in seed 004 §4, as a
-:class:`Trajectory` in joint (φ), relative (θ) and natural (x) coordinates.
+:class:`Trajectory` that every coordinate set maps to its own coordinates.
 
 >>> from symbio.model import load_model
 >>> from symbio.motion import load_motion
 >>> traj = load_motion(load_model("upper_limb"), "synthetic")
->>> traj.synthetic, traj.phi.shape, traj.natural_point_names
-(True, (360, 2), ['S', 'S1_end', 'S2_end'])
+>>> traj.synthetic, traj.phi.shape, traj.joint_names
+(True, (360, 2), ['S', 'E'])
 """
 
 from symbio.motion.data import AngleData, MarkerData, check_time
@@ -30,14 +30,6 @@ from symbio.motion.io import (
     write_sto,
     write_trc,
 )
-from symbio.motion.kinematics import (
-    BodyMotion,
-    absolute_from_relative,
-    body_motions,
-    natural_points,
-    point_motion,
-    relative_from_absolute,
-)
 from symbio.motion.markers import angles_from_markers, fit_rotation, segment_markers
 from symbio.motion.pipeline import load_motion, save_trajectory, trajectory_from_data
 from symbio.motion.smoothing import Smoothing, butterworth, smooth, spline_fit
@@ -55,23 +47,18 @@ __all__ = [
     "SEED004_PROFILES",
     "SYNTHETIC_NOTE",
     "AngleData",
-    "BodyMotion",
     "MarkerData",
     "MotionError",
     "Smoothing",
     "Table",
     "Trajectory",
-    "absolute_from_relative",
     "angles_from_markers",
     "angles_from_table",
-    "body_motions",
     "butterworth",
     "check_time",
     "fit_rotation",
     "joint_profiles",
     "load_motion",
-    "natural_points",
-    "point_motion",
     "read_angles",
     "read_angles_csv",
     "read_c3d",
@@ -81,7 +68,6 @@ __all__ = [
     "read_sto",
     "read_sto_table",
     "read_trc",
-    "relative_from_absolute",
     "save_trajectory",
     "segment_markers",
     "smooth",

@@ -15,7 +15,7 @@ import numpy as np
 
 from symbio.model import Model
 from symbio.motion.errors import MotionError
-from symbio.motion.kinematics import absolute_from_relative
+from symbio.geometry.tree import absolute_from_relative
 
 
 def check_time(

@@ -17,7 +17,8 @@ import numpy as np
 
 from symbio.model import Model
 from symbio.motion.data import MarkerData
-from symbio.motion.kinematics import absolute_from_relative, body_motions, point_motion
+from symbio.geometry.motion import body_motions, point_motion
+from symbio.geometry.tree import absolute_from_relative
 from symbio.motion.trajectory import Trajectory
 
 SYNTHETIC_NOTE = "SYNTHETIC: stands in for the recorded motion of seed 004, which is not available"

@@ -1,32 +1,23 @@
 """A model's motion in every coordinate set: :class:`Trajectory`.
 
 The motion is defined by the absolute angles φ(t) (with φ̇, φ̈) and the support motion
-r_S(t) (with ṙ_S, r̈_S); the relative angles θ and the natural coordinates x (with their
-derivatives) are derived from them *exactly* (planar kinematics, see
-:mod:`symbio.motion.kinematics`), so that problems in joint, relative and natural
-coordinates see the same motion.
+r_S(t) (with ṙ_S, r̈_S); the joint angles θ and the positions of any body points (with
+their derivatives) follow from them *exactly* (:mod:`symbio.geometry.motion`), so that
+every coordinate set sees the same motion.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from symbio.model import Model
 from symbio.motion.errors import MotionError
-from symbio.motion.kinematics import (
-    absolute_from_relative,
-    body_motions,
-    natural_points,
-    point_motion,
-    relative_from_absolute,
-)
+from symbio.geometry.motion import BodyMotion, body_motions, point_motion
+from symbio.geometry.tree import absolute_from_relative, relative_from_absolute
 from symbio.motion.smoothing import Smoothing, smooth
-
-CoordinateKind = Literal["joint", "relative", "natural"]
-
 
 @dataclass
 class Trajectory:
@@ -34,53 +25,38 @@ class Trajectory:
 
     - ``t`` (K,); ``phi``, ``phi_d``, ``phi_dd`` (K, n): absolute angles, one column per
       segment in model order (the paper's joint coordinates q);
-    - ``theta``, ``theta_d``, ``theta_dd`` (K, n): relative angles θ_J = φ_child − φ_parent,
-      one column per segment's parent joint (``joint_names``);
+    - ``theta``, ``theta_d``, ``theta_dd`` (K, n): joint angles θ_J = φ_child − φ_parent,
+      one column per segment's parent joint (``joint_names``), computed from φ;
     - ``r_S``, ``r_S_d``, ``r_S_dd`` (K, 2): support origin motion;
-    - ``x``, ``x_d``, ``x_dd`` (K, 2·npoints): natural coordinates (x₁, y₁, x₂, y₂, …) of the
-      points ``natural_point_names`` (layout of ``symbio.mechanics.coordinates.natural_layout``).
+    - :meth:`points`: positions, velocities and accelerations of any body points, exactly
+      (from φ and r_S) — what every coordinate set maps the motion to its own q with
+      (:meth:`symbio.formulations.Formulation.coordinates`).
 
-    Build it with :meth:`from_angles` (or :func:`trajectory_from_angles`), which derives
-    θ and x from φ and r_S.
+    Build it with :meth:`from_angles` (or :func:`trajectory_from_angles`).
     """
 
+    model: Model
     t: np.ndarray
     phi: np.ndarray
     phi_d: np.ndarray
     phi_dd: np.ndarray
-    theta: np.ndarray
-    theta_d: np.ndarray
-    theta_dd: np.ndarray
     r_S: np.ndarray
     r_S_d: np.ndarray
     r_S_dd: np.ndarray
-    x: np.ndarray
-    x_d: np.ndarray
-    x_dd: np.ndarray
-    natural_point_names: list[str]
-    segment_names: list[str]
-    joint_names: list[str]
     synthetic: bool = False
     source: str = ""
     notes: str = ""
-    model_name: str = ""
-    support_name: str = ""
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        K, n, p = self.t.shape[0], len(self.segment_names), len(self.natural_point_names)
+        K, n = self.t.shape[0], self.model.dof
         shapes = {
             "phi": (K, n),
             "phi_d": (K, n),
             "phi_dd": (K, n),
-            "theta": (K, n),
-            "theta_d": (K, n),
-            "theta_dd": (K, n),
             "r_S": (K, 2),
             "r_S_d": (K, 2),
             "r_S_dd": (K, 2),
-            "x": (K, 2 * p),
-            "x_d": (K, 2 * p),
-            "x_dd": (K, 2 * p),
         }
         for name, shape in shapes.items():
             if getattr(self, name).shape != shape:
@@ -107,7 +83,7 @@ class Trajectory:
         notes: str = "",
     ) -> Trajectory:
         """The trajectory of absolute angles φ, φ̇, φ̈ (K, n) and support motion (K, 2)
-        (None: held at the model's ``support.position``); θ and x follow exactly."""
+        (None: held at the model's ``support.position``)."""
         t = np.asarray(t, float)
         K, n = t.shape[0], model.dof
         arrays = [np.asarray(a, float) for a in (phi, phi_d, phi_dd)]
@@ -116,35 +92,18 @@ class Trajectory:
                 raise MotionError(f"{name}: expected shape ({K}, {n}), got {a.shape}", file=source)
         phi, phi_d, phi_dd = arrays
         r_S, r_S_d, r_S_dd = _support(model, K, r_S, r_S_d, r_S_dd, source)
-        bodies = body_motions(model, phi, phi_d, phi_dd, r_S, r_S_d, r_S_dd)
-        points = natural_points(model)
-        cols = [point_motion(bodies[body], at) for _, body, at in points]
-        x, x_d, x_dd = (
-            np.concatenate([c[i] for c in cols], axis=1) if cols else np.zeros((K, 0))
-            for i in range(3)
-        )
         return cls(
+            model=model,
             t=t,
             phi=phi,
             phi_d=phi_d,
             phi_dd=phi_dd,
-            theta=relative_from_absolute(model, phi),
-            theta_d=relative_from_absolute(model, phi_d),
-            theta_dd=relative_from_absolute(model, phi_dd),
             r_S=r_S,
             r_S_d=r_S_d,
             r_S_dd=r_S_dd,
-            x=x,
-            x_d=x_d,
-            x_dd=x_dd,
-            natural_point_names=[p[0] for p in points],
-            segment_names=[s.name for s in model.segments],
-            joint_names=[model.parent_joint(s.name).name for s in model.segments],
             synthetic=synthetic,
             source=source,
             notes=notes,
-            model_name=model.name,
-            support_name=model.support.name,
         )
 
     # -- access ----------------------------------------------------------------------------
@@ -155,30 +114,59 @@ class Trajectory:
     def n_frames(self) -> int:
         return len(self)
 
-    def coordinates(self, kind: CoordinateKind = "joint") -> tuple[np.ndarray, ...]:
-        """(q, q̇, q̈) of a coordinate set: ``"joint"`` (φ), ``"relative"`` (θ) or
-        ``"natural"`` (x)."""
-        if kind == "joint":
-            return self.phi, self.phi_d, self.phi_dd
-        if kind == "relative":
-            return self.theta, self.theta_d, self.theta_dd
-        if kind == "natural":
-            return self.x, self.x_d, self.x_dd
-        raise ValueError(f"coordinate set must be 'joint', 'relative' or 'natural', got {kind!r}")
+    @property
+    def model_name(self) -> str:
+        return self.model.name
+
+    @property
+    def support_name(self) -> str:
+        return self.model.support.name
+
+    @property
+    def segment_names(self) -> list[str]:
+        return [s.name for s in self.model.segments]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The parent joint of each segment, in segment order (the columns of θ)."""
+        return [self.model.parent_joint(s.name).name for s in self.model.segments]
+
+    @property
+    def theta(self) -> np.ndarray:
+        return relative_from_absolute(self.model, self.phi)
+
+    @property
+    def theta_d(self) -> np.ndarray:
+        return relative_from_absolute(self.model, self.phi_d)
+
+    @property
+    def theta_dd(self) -> np.ndarray:
+        return relative_from_absolute(self.model, self.phi_dd)
+
+    def body_motions(self) -> dict[str, BodyMotion]:
+        """Origin and angle motion of every body (cached)."""
+        if "bodies" not in self._cache:
+            self._cache["bodies"] = body_motions(
+                self.model, self.phi, self.phi_d, self.phi_dd, self.r_S, self.r_S_d, self.r_S_dd
+            )
+        return self._cache["bodies"]
+
+    def points(
+        self, points: Sequence[tuple[str, tuple[float, float]]]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and accelerations (each (K, 2·len(points)), x₁, y₁, x₂, …)
+        of the body points ``(body, (ξ, η))``, exactly from φ and r_S."""
+        bodies = self.body_motions()
+        K = len(self)
+        cols = [point_motion(bodies[body], at) for body, at in points]
+        return tuple(
+            np.concatenate([c[i] for c in cols], axis=1) if cols else np.zeros((K, 0))
+            for i in range(3)
+        )
 
     def support_inputs(self) -> np.ndarray:
-        """(K, 6) = (x_S, y_S, ẋ_S, ẏ_S, ẍ_S, ÿ_S): the support inputs in the order of
-        ``symbio.mechanics.coordinates.SupportMotion.inputs`` (r, ṙ, r̈)."""
+        """(K, 6) = (x_S, y_S, ẋ_S, ẏ_S, ẍ_S, ÿ_S): the support inputs of the kernels."""
         return np.concatenate([self.r_S, self.r_S_d, self.r_S_dd], axis=1)
-
-    def point(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position, velocity, acceleration (each (K, 2)) of the natural point ``name``."""
-        try:
-            k = self.natural_point_names.index(name)
-        except ValueError:
-            raise KeyError(f"{name!r}; natural points are {self.natural_point_names}") from None
-        sl = slice(2 * k, 2 * k + 2)
-        return self.x[:, sl], self.x_d[:, sl], self.x_dd[:, sl]
 
 
 def _support(model: Model, K: int, r, rd, rdd, source: str):

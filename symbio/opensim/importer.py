@@ -253,7 +253,7 @@ def _points(path: dict) -> list[dict]:
 def _fit(osim, om, state, doc, coords, paths, posture) -> list[str]:
     """Replace points paths by fitted effective paths where possible; the report lines."""
     from symbio.model import ModelError
-    from symbio.model.document import build_model
+    from symbio.model.parse import build_model
 
     model = build_model(copy.deepcopy(doc))
     lines = []

@@ -13,7 +13,7 @@ Works on per-frame numeric arrays, independent of how the matrices were computed
 
 from symbio.optimize.cost import COST_KINDS, Cost
 from symbio.optimize.kkt import KKTReport, check_kkt
-from symbio.optimize.problem import JointProblem, NaturalProblem
+from symbio.optimize.problem import JointProblem, NaturalProblem, problem_from_equations
 from symbio.optimize.pseudoinverse import PseudoInverse, pseudoinverse
 from symbio.optimize.solution import STATUSES, Solution
 from symbio.optimize.static import ACTIVE_TOL, StaticOptimization
@@ -30,5 +30,6 @@ __all__ = [
     "Solution",
     "StaticOptimization",
     "check_kkt",
+    "problem_from_equations",
     "pseudoinverse",
 ]

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["JointProblem", "NaturalProblem"]
+__all__ = ["JointProblem", "NaturalProblem", "problem_from_equations"]
 
 
 def _frames(a, name: str, ndim: int) -> np.ndarray:
@@ -279,3 +279,37 @@ class NaturalProblem(_ProblemBase):
             self.sigma_max[idx], None if self.velocity is None else self.velocity[idx],
             self.muscle_names, None if self.time is None else self.time[idx],
         )
+
+
+def problem_from_equations(
+    equations,
+    model=None,
+    *,
+    pcsa=None,
+    sigma_min=None,
+    sigma_max=None,
+    velocity=None,
+    muscle_names=None,
+    time=None,
+) -> JointProblem | NaturalProblem:
+    """The problem of per-frame equations ``equations`` (``B``, ``rhs`` and, with
+    multipliers, ``C``: :class:`symbio.formulations.FrameEquations`): eq. (20) without
+    multipliers, eq. (21) with. Muscle data come from ``model`` unless given (e.g. per
+    frame, from a parameter sample)."""
+    if model is not None:
+        pcsa = np.array([m.pcsa for m in model.muscles]) if pcsa is None else pcsa
+        if sigma_min is None:
+            sigma_min = np.array([m.stress_min for m in model.muscles])
+        if sigma_max is None:
+            sigma_max = np.array([m.stress_max for m in model.muscles])
+        if muscle_names is None:
+            muscle_names = tuple(m.name for m in model.muscles)
+    if equations.C is None:
+        return JointProblem(
+            equations.B, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
+            muscle_names=muscle_names, time=time,
+        )
+    return NaturalProblem(
+        equations.B, equations.C, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
+        muscle_names=muscle_names, time=time,
+    )

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symbio.mechanics.equations import Equations
+from symbio.formulations.base import Equations
 
 
 def format_equations(eq: Equations, latex: bool = False, only: list[str] | None = None) -> str:
     """Every named matrix of ``eq``, one non-zero entry per line, with a header that
     lists the coordinates, inputs and parameters."""
     lines = [
-        f"% model {eq.model.name}, coordinates: {eq.coords}"
+        f"% model {eq.model.name}, coordinates: {eq.name}"
         if latex
-        else f"# model {eq.model.name}, coordinates: {eq.coords}",
+        else f"# model {eq.model.name}, coordinates: {eq.name}",
     ]
     c = "%" if latex else "#"
     lines.append(f"{c} q = [{', '.join(eq.coordinate_names)}]  (qd, qdd: *_d, *_dd)")
@@ -33,7 +33,7 @@ def format_equations(eq: Equations, latex: bool = False, only: list[str] | None 
         unknown = [k for k in only if k not in mats]
         if unknown:
             raise ValueError(
-                f"no matrix {', '.join(unknown)} in {eq.coords} coordinates; "
+                f"no matrix {', '.join(unknown)} in {eq.name} coordinates; "
                 f"available: {', '.join(mats)}"
             )
         mats = {k: mats[k] for k in only}

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from symbio.mechanics.equations import Equations
+from symbio.formulations.base import Equations
 
 
 class Evaluator:
@@ -19,8 +19,8 @@ class Evaluator:
     missing entries are zero. ``params`` overrides parameter values by symbol name.
 
     >>> from symbio.model import load_model
-    >>> from symbio.mechanics import derive
-    >>> ev = Evaluator(derive(load_model("upper_limb"), "joint"))
+    >>> from symbio.formulations import derive
+    >>> ev = Evaluator(derive(load_model("upper_limb"), "absolute_angles"))
     >>> ev(ev.eq.mass_matrix, q=[0.1, 0.5]).shape
     (2, 2)
     """

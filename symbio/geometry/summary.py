@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-from symbio.model.document import content_hash
-from symbio.model.kinematics import moment_arm
-from symbio.model.types import ConstantMomentArm, EffectivePath, Model
+from symbio.geometry.posture import path_geometry
+from symbio.model import Model, content_hash
 
 
 def _mm(x: float) -> str:
@@ -64,14 +63,11 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     )
     for m in model.muscles:
         arms = []
+        geo = path_geometry(model, theta, m)
         for jn in model.crossed_joints(m):
-            r = moment_arm(model, theta, m, jn)
-            tag = ""
-            if isinstance(m.path, EffectivePath):
-                c = m.path.crossing(jn)
-                kind = "const" if isinstance(c.moment_arm, ConstantMomentArm) else "poly"
-                tag = f" {c.action}, {kind}"
-            arms.append(f"{jn}: {r * 1e3 + 0.0:+.2f}{tag}")
+            r = float(geo.moment_arms[jn])
+            note = m.path.describe(jn)
+            arms.append(f"{jn}: {r * 1e3 + 0.0:+.2f}" + (f" {note}" if note else ""))
         lines.append(
             f"  {m.name:<6}{m.path.type:<11}{m.pcsa * 1e6:>10.5g}{m.force_max:>9.5g}  "
             f"{m.stress_min / 1e6:g}..{m.stress_max / 1e6:g}{'':<4}{'; '.join(arms)}"

@@ -1,0 +1,515 @@
+"""The formulation: one coordinate set of one model, from its equations to its numbers.
+
+A :class:`Formulation` owns everything that depends on the choice of coordinates:
+
+- its symbols, frames and equations (:meth:`~Formulation.derive`, SymPy, seed 004 §3) —
+  a :class:`ProjectedEquations` (minimal coordinates: M̄q̈ + d̄ = f̄_g + B̄σ, eq. 10) or
+  a :class:`ConstrainedEquations` (dependent coordinates with multipliers: M q̈ = f_g +
+  Bσ − Cᵀλ, Φ = 0, eqs. 2, 13/19);
+- its kernel bundle (:meth:`~Formulation.kernel_specs`: which matrices the emitted kernels
+  compute, with what arguments);
+- the map from a motion to its own q, q̇, q̈ (:meth:`~Formulation.coordinates`);
+- its static-optimization equations from the kernels (:meth:`~Formulation.frame_equations`:
+  B σ = rhs, or B σ − Cᵀλ = rhs: eqs. 20, 21) and its joint reactions
+  (:meth:`~Formulation.reactions`).
+
+Nothing is inverted or solved symbolically (../shared/DESIGN.md, "Expression swell").
+The concrete coordinate sets are the modules of :mod:`symbio.formulations.sets`.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from symbio.formulations._sympy import sp
+from symbio.formulations.parameters import ModelSymbols
+from symbio.geometry.frames import Frames
+from symbio.model import Model
+from symbio.model.paths import PathGeometry
+
+__all__ = [
+    "ConstrainedEquations",
+    "ConstrainedFormulation",
+    "Equations",
+    "Formulation",
+    "FrameEquations",
+    "KernelSpec",
+    "ProjectedEquations",
+    "SupportMotion",
+]
+
+#: the support inputs of every kernel, in order: r_S, ṙ_S, r̈_S
+SUPPORT_INPUTS = ("xS", "yS", "xS_d", "yS_d", "xS_dd", "yS_dd")
+
+
+def R90() -> Any:
+    """Rotation by +90° (counter-clockwise) as a SymPy matrix."""
+    return sp.Matrix([[0, -1], [1, 0]])
+
+
+@dataclass
+class SupportMotion:
+    """Position, velocity and acceleration of the support origin (2-vectors), and the
+    input symbols among them (empty for a fixed support, whose position is a parameter)."""
+
+    r: Any
+    rd: Any
+    rdd: Any
+    inputs: list
+
+    @staticmethod
+    def of(symbols: ModelSymbols) -> SupportMotion:
+        if symbols.support_position is not None:
+            zero = sp.zeros(2, 1)
+            return SupportMotion(sp.Matrix(symbols.support_position), zero, zero, [])
+        r = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[:2]]
+        rd = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[2:4]]
+        rdd = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[4:]]
+        return SupportMotion(sp.Matrix(r), sp.Matrix(rd), sp.Matrix(rdd), r + rd + rdd)
+
+    def time_derivative(self, expr: Any, q: Sequence, qd: Sequence) -> Any:
+        """d/dt of an expression of q and r_S (chain rule; no explicit time)."""
+        out = expr.jacobian(list(q)) * sp.Matrix(qd)
+        if self.inputs:
+            out += expr.jacobian(list(self.r)) * self.rd
+        return out
+
+
+@dataclass
+class KernelSpec:
+    """One kernel of a formulation's bundle: its name (without the formulation prefix),
+    what it computes, the argument vectors it uses and its named outputs (matrices);
+    ``intermediates`` are assignments evaluated first (structured forms, e.g. recursive
+    inverse dynamics)."""
+
+    name: str
+    doc: str
+    uses: tuple[str, ...]
+    outputs: list[tuple[str, Any]]
+    intermediates: list[tuple[Any, Any]] = field(default_factory=list)
+
+
+@dataclass
+class Equations:
+    """SymPy equations of one model in one coordinate set.
+
+    Attributes are SymPy matrices in the coordinates ``q``, velocities ``qd``,
+    accelerations ``qdd``, support inputs ``support`` (r_S, ṙ_S, r̈_S when prescribed),
+    muscle stresses ``sigma`` and the model parameters ``symbols.parameters``; ``muscles``
+    holds each muscle's path geometry (forces per unit tension, length, moment arms) and
+    ``reactions`` the force on each segment from its parent at its proximal joint (global
+    frame) as an expression of q, q̇, q̈, σ (and the multipliers, where there are).
+    """
+
+    model: Model
+    formulation: Formulation
+    symbols: ModelSymbols
+    q: list
+    qd: list
+    qdd: list
+    coordinate_names: list[str]
+    support: SupportMotion
+    sigma: list
+    mass_matrix: Any
+    velocity_terms: Any
+    gravity: Any
+    B: Any
+    frames: Frames
+    muscles: list[PathGeometry]
+    reactions: dict[str, Any]
+    derivation_seconds: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return len(self.q)
+
+    @property
+    def name(self) -> str:
+        """The formulation's name."""
+        return self.formulation.name
+
+    @property
+    def multipliers(self) -> list:
+        return []
+
+    def inverse_dynamics(self) -> Any:
+        """The generalized force the muscles (and constraints) must provide: M q̈ + d − f_g."""
+        return self.mass_matrix * sp.Matrix(self.qdd) + self.velocity_terms - self.gravity
+
+    def muscle_lengths(self) -> Any:
+        return sp.Matrix([g.length for g in self.muscles])
+
+    def muscle_velocities(self) -> Any:
+        """Shortening velocities v = −dl/dt = −(∂l/∂q) q̇ (seed 004, eq. 24); a path's length
+        does not change when the whole model translates with the support."""
+        return -(self.muscle_lengths().jacobian(self.q) * sp.Matrix(self.qd))
+
+    def moment_arm_matrix(self) -> Any:
+        """Signed moment arms (rows: joints in model order, columns: muscles)."""
+        joints = [j.name for j in self.model.joints]
+        return sp.Matrix([[g.moment_arms.get(j, 0) for g in self.muscles] for j in joints])
+
+    def matrices(self) -> dict[str, Any]:
+        """The named matrices of this form, for printing and emission."""
+        return {
+            "mass_matrix": self.mass_matrix,
+            "velocity_terms": self.velocity_terms,
+            "gravity": self.gravity,
+            "B": self.B,
+        }
+
+
+@dataclass
+class ProjectedEquations(Equations):
+    """Minimal coordinates by the projective scheme (seed 004 §3.1): M̄ = DᵀMD,
+    d̄ = DᵀMγ, f̄_g = Dᵀf_g, B̄ = DᵀB (eq. 10), with D = ∂g/∂q and γ = Ḋq̇ + η̈ (eqs. 8, 9)
+    and the reactions λ* = E*ᵀ[f_g + Bσ − M(Dq̈ + γ)] of the augmented coordinates z*
+    (eq. 11) opening the joints ``reaction_joints``. ``B_projected`` is DᵀB as in eq. (10)
+    (``B`` the same matrix from the moment arms, cheaper to evaluate)."""
+
+    D: Any = None
+    gamma: Any = None
+    E_star: Any = None
+    lambda_star: Any = None
+    B_projected: Any = None
+    reaction_joints: list[str] = field(default_factory=list)
+
+    def matrices(self) -> dict[str, Any]:
+        out = super().matrices()
+        out.update(D=self.D, gamma=self.gamma, E_star=self.E_star)
+        return out
+
+
+@dataclass
+class ConstrainedEquations(Equations):
+    """Dependent coordinates: M q̈ = f_g + Bσ − Cᵀλ with Φ(q, t) = 0, C = ∂Φ/∂q, and the
+    acceleration constraint C q̈ = ``constraint_rhs`` (from Φ̈ = 0)."""
+
+    constraints: Any = None
+    constraint_jacobian: Any = None
+    constraint_rhs: Any = None
+    constraint_names: list[str] = field(default_factory=list)
+    lambdas: list = field(default_factory=list)
+
+    @property
+    def multipliers(self) -> list:
+        return self.lambdas
+
+    def matrices(self) -> dict[str, Any]:
+        out = super().matrices()
+        out.update(
+            constraints=self.constraints,
+            constraint_jacobian=self.constraint_jacobian,
+            constraint_rhs=self.constraint_rhs,
+        )
+        return out
+
+
+@dataclass
+class FrameEquations:
+    """The static-optimization equations of K frames, in numbers: ``B σ = rhs`` (K, rows,
+    m) and (K, rows), or with ``C`` (K, L, rows) ``B σ − Cᵀλ = rhs`` (λ free)."""
+
+    B: np.ndarray
+    rhs: np.ndarray
+    C: np.ndarray | None = None
+
+    @property
+    def constrained(self) -> bool:
+        return self.C is not None
+
+
+def point_jacobian_force(
+    frames: Frames, coords: Sequence, body: str, at: Sequence, force: Sequence
+) -> Any:
+    """Jᵀ f: the generalized force over ``coords`` of ``force`` applied at the local point
+    ``at`` of ``body``, J the Jacobian of that point (virtual work)."""
+    n = len(coords)
+    if body in frames.fixed:
+        return sp.zeros(n, 1)
+    fr = frames[body]
+    J_o = sp.Matrix(fr.origin).jacobian(list(coords))
+    J_u = sp.Matrix(fr.u).jacobian(list(coords))
+    J = J_o + at[0] * J_u + at[1] * (R90() * J_u)
+    return J.T * sp.Matrix(force)
+
+
+def gravity_and_loads(model: Model, symbols: ModelSymbols, n: int, force_at_local) -> Any:
+    """Generalized gravity (at each lumped centre of mass) and constant external loads, with
+    ``force_at_local(body, local point, force)`` the generalized force of one force."""
+    f = sp.zeros(n, 1)
+    for seg in model.segments:
+        m, xi, eta, _ = symbols.lumped_inertia(seg.name)
+        f += force_at_local(seg.name, (xi, eta), (0, -m * symbols.g))
+    for body, xi, eta, fx, fy in symbols.loads:
+        f += force_at_local(body, (xi, eta), (fx, fy))
+    return f
+
+
+def distribution(model: Model, symbols: ModelSymbols, muscles, n: int, force_at) -> Any:
+    """B: column j is the generalized force of muscle j per unit stress (F = A σ), with
+    ``force_at(body, global point, force)`` the generalized force of one force."""
+    cols = []
+    for mus, geo in zip(model.muscles, muscles, strict=True):
+        col = sp.zeros(n, 1)
+        for f in geo.forces:
+            col += force_at(f.body, f.at, f.force)
+        cols.append(symbols.muscles[mus.name].A * col)
+    return sp.Matrix.hstack(*cols) if cols else sp.zeros(n, 0)
+
+
+class Formulation(ABC):
+    """One coordinate set of one model (see the module docstring). Subclasses set
+    ``name`` (its identifier, also the prefix of its kernels), ``aliases`` (other
+    spellings accepted on the command line), ``title`` and ``order`` (its place among the
+    sets); :mod:`symbio.formulations` finds them."""
+
+    name: ClassVar[str]
+    aliases: ClassVar[tuple[str, ...]] = ()
+    title: ClassVar[str] = ""
+    order: ClassVar[int] = 100
+    #: True when the equations carry multipliers (dependent coordinates)
+    constrained: ClassVar[bool] = False
+
+    def __init__(self, model: Model) -> None:
+        self.model = model
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.model.name!r})"
+
+    # ================================================================ derivation (SymPy)
+    def derive(self, symbols: ModelSymbols | None = None) -> Equations:
+        """The equations of the model in this coordinate set (timed)."""
+        t0 = time.perf_counter()
+        eq = self._derive(symbols or ModelSymbols(self.model))
+        eq.derivation_seconds = time.perf_counter() - t0
+        return eq
+
+    @abstractmethod
+    def _derive(self, symbols: ModelSymbols) -> Equations: ...
+
+    @abstractmethod
+    def coordinate_names(self) -> list[str]:
+        """Names of the coordinates (also of their symbols), in order."""
+
+    def coordinate_symbols(self) -> tuple[list, list, list]:
+        """Symbols of q, q̇ (``<name>_d``) and q̈ (``<name>_dd``)."""
+        names = self.coordinate_names()
+        q = [sp.Symbol(n, real=True) for n in names]
+        qd = [sp.Symbol(f"{n}_d", real=True) for n in names]
+        qdd = [sp.Symbol(f"{n}_dd", real=True) for n in names]
+        return q, qd, qdd
+
+    def sigma_symbols(self) -> list:
+        return [sp.Symbol(f"sigma_{m.name}", real=True) for m in self.model.muscles]
+
+    # -- shared machinery: virtual work over the frames ----------------------------------
+    def generalized_force_local(
+        self, frames: Frames, coords: Sequence, body: str, at: Sequence, force: Sequence
+    ) -> Any:
+        """Generalized force (a column over ``coords``) of ``force`` applied at the local
+        point ``at`` of ``body``: Jᵀ f, J the Jacobian of that body-fixed point."""
+        return point_jacobian_force(frames, coords, body, at, force)
+
+    def generalized_force(
+        self, frames: Frames, coords: Sequence, body: str, at: Sequence, force: Sequence
+    ) -> Any:
+        """Generalized force of ``force`` applied at the global point ``at`` of ``body``
+        (the body-fixed point that coincides with it)."""
+        if body in frames.fixed:
+            return sp.zeros(len(coords), 1)
+        return self.generalized_force_local(frames, coords, body, frames[body].local(at), force)
+
+    def gravity_and_loads(self, symbols: ModelSymbols, frames: Frames, coords: Sequence) -> Any:
+        """Generalized gravity (at each lumped centre of mass) and constant external loads."""
+        return gravity_and_loads(
+            self.model,
+            symbols,
+            len(coords),
+            lambda body, at, force: self.generalized_force_local(frames, coords, body, at, force),
+        )
+
+    def muscle_geometry(self, symbols: ModelSymbols, frames: Frames) -> list[PathGeometry]:
+        """Every muscle's path geometry in these frames, in model order."""
+        return [
+            m.path.geometry(self.model, frames, symbols.muscles[m.name].path)
+            for m in self.model.muscles
+        ]
+
+    def distribution(self, symbols: ModelSymbols, frames: Frames, coords: Sequence, muscles) -> Any:
+        """B: column j is the generalized force of muscle j per unit stress (F = A σ)."""
+        return distribution(
+            self.model,
+            symbols,
+            muscles,
+            len(coords),
+            lambda body, at, force: self.generalized_force(frames, coords, body, at, force),
+        )
+
+    # ============================================================ kernels (what to emit)
+    def kernel_specs(self, eq: Equations) -> list[KernelSpec]:
+        """The kernels of this coordinate set: the same names and roles in every set."""
+        tau, steps = self.inverse_dynamics_program(eq)
+        specs = [
+            KernelSpec(
+                "mass_matrix", "mass matrix (M̄ = DᵀMD, M̂ or M)", ("q", "params"),
+                [("M", eq.mass_matrix)],
+            ),
+            KernelSpec(
+                "velocity_terms",
+                "velocity terms d̄ = DᵀMγ (zero in the DAE forms)",
+                ("q", "qd", "s", "params"),
+                [("d", eq.velocity_terms)],
+            ),
+            KernelSpec(
+                "gravity", "generalized gravity and external loads f_g", ("q", "params"),
+                [("f_g", eq.gravity)],
+            ),
+            KernelSpec(
+                "muscle_matrix",
+                "muscle distribution matrix B (per unit stress, F = Aσ)",
+                ("q", "s", "params"),
+                [("B", eq.B)],
+            ),
+            KernelSpec(
+                "inverse_dynamics",
+                "M q̈ + d − f_g: the generalized force the muscles (and, in "
+                "the DAE forms, the constraints) must provide",
+                ("q", "qd", "qdd", "s", "params"),
+                [("tau", tau)],
+                steps,
+            ),
+            KernelSpec(
+                "static_terms",
+                "all the static-optimization problem needs for one frame: "
+                "tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)",
+                ("q", "qd", "qdd", "s", "params"),
+                [("tau", tau), ("B", eq.B)] + self._static_extra(eq),
+                steps,
+            ),
+            KernelSpec(
+                "muscle_lengths", "muscle lengths l", ("q", "s", "params"), [("l", eq.muscle_lengths())]
+            ),
+            KernelSpec(
+                "muscle_velocities",
+                "muscle shortening velocities v = −dl/dt (eq. 24)",
+                ("q", "qd", "s", "params"),
+                [("v", eq.muscle_velocities())],
+            ),
+            KernelSpec(
+                "moment_arms",
+                "signed moment arms −∂l/∂θ, rows joints "
+                + ", ".join(j.name for j in self.model.joints),
+                ("q", "s", "params"),
+                [("r", eq.moment_arm_matrix())],
+            ),
+        ]
+        specs += self._extra_kernels(eq)
+        reactions = sp.Matrix.vstack(
+            *[eq.reactions[s.name] for s in self.model.segments if s.name in eq.reactions]
+        )
+        uses = ("q", "qd", "qdd", "s", "sigma") + (("lam",) if eq.multipliers else ()) + ("params",)
+        specs.append(
+            KernelSpec(
+                "reactions",
+                "force on each segment from its parent at its proximal joint "
+                "(global x, y; rows per segment in model order)",
+                uses,
+                [("R", reactions)],
+            )
+        )
+        return specs
+
+    def inverse_dynamics_program(self, eq: Equations) -> tuple[Any, list]:
+        """(τ = M q̈ + d − f_g, intermediate assignments) as emitted."""
+        return eq.inverse_dynamics(), []
+
+    def _static_extra(self, eq: Equations) -> list[tuple[str, Any]]:
+        return []
+
+    def _extra_kernels(self, eq: Equations) -> list[KernelSpec]:
+        return []
+
+    # ===================================================== runtime (NumPy, from kernels)
+    @abstractmethod
+    def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, q̇, q̈) of this set, each (K, n), for a :class:`~symbio.motion.Trajectory`."""
+
+    def kernel(self, kernels, name: str):
+        """This set's kernel ``name`` from a loaded kernel package."""
+        return getattr(kernels, f"{self.name}_{name}")
+
+    def frame_equations(self, kernels, trajectory, params=None) -> FrameEquations:
+        """The static-optimization equations of every frame of ``trajectory`` (eq. 20)."""
+        q, qd, qdd = self.coordinates(trajectory)
+        tau, B = self.kernel(kernels, "static_terms")(
+            q, qd, qdd, trajectory.support_inputs(), params=params
+        )
+        return FrameEquations(B, tau[:, :, 0])
+
+    def shortening_velocities(self, kernels, trajectory, params=None) -> np.ndarray:
+        """v = −dl/dt of every muscle, (K, m) (seed 004 eq. 24)."""
+        q, qd, _ = self.coordinates(trajectory)
+        v = self.kernel(kernels, "muscle_velocities")(
+            q, qd, trajectory.support_inputs(), params=params
+        )
+        return v[:, :, 0]
+
+    def reactions(
+        self, kernels, trajectory, sigma: np.ndarray, multipliers: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        """Force on each segment from its parent at its proximal joint, (K, 2) per joint
+        (global x, y), for stresses ``sigma`` (K, m) (and multipliers, where there are)."""
+        q, qd, qdd = self.coordinates(trajectory)
+        s = trajectory.support_inputs()
+        R = self._reaction_rows(kernels, q, qd, qdd, s, sigma, multipliers)
+        return {
+            self.model.parent_joint(seg.name).name: R[:, 2 * i : 2 * i + 2, 0]
+            for i, seg in enumerate(self.model.segments)
+        }
+
+    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers) -> np.ndarray:
+        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma)
+
+
+class ConstrainedFormulation(Formulation):
+    """Dependent coordinates with multipliers (:class:`ConstrainedEquations`): the
+    constraint kernels, and eq. (21) B σ − Cᵀλ = M q̈ − f_g for static optimization."""
+
+    constrained = True
+
+    def _static_extra(self, eq: ConstrainedEquations) -> list[tuple[str, Any]]:
+        return [("C", eq.constraint_jacobian)]
+
+    def _extra_kernels(self, eq: ConstrainedEquations) -> list[KernelSpec]:
+        return [
+            KernelSpec(
+                "constraints", "constraint residuals Φ", ("q", "s", "params"),
+                [("Phi", eq.constraints)],
+            ),
+            KernelSpec(
+                "constraint_jacobian", "constraint Jacobian C = ∂Φ/∂x", ("q", "s", "params"),
+                [("C", eq.constraint_jacobian)],
+            ),
+            KernelSpec(
+                "constraint_rhs", "right-hand side of C ẍ = rhs", ("q", "qd", "s", "params"),
+                [("rhs", eq.constraint_rhs)],
+            ),
+        ]
+
+    def frame_equations(self, kernels, trajectory, params=None) -> FrameEquations:
+        """Eq. (21): B σ − Cᵀ λ = M q̈ − f_g, λ free."""
+        q, qd, qdd = self.coordinates(trajectory)
+        b, B, C = self.kernel(kernels, "static_terms")(
+            q, qd, qdd, trajectory.support_inputs(), params=params
+        )
+        return FrameEquations(B, b[:, :, 0], C)
+
+    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers) -> np.ndarray:
+        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma, multipliers)

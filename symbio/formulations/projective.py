@@ -1,0 +1,248 @@
+"""Joint coordinates by the projective scheme of seed 004 §3.1, shared by the sets whose
+coordinates are one angle per segment (absolute angles φ, joint angles θ).
+
+From p = g(q) + η(t) (eq. 8: the lumped centres of mass and angles of the segments),
+D = ∂g/∂q (eq. 9/12), γ = Ḋq̇ + η̈; then eq. (10) projects the free-body equations of
+:mod:`symbio.formulations.bodies`: M̄ = DᵀMD, d̄ = DᵀMγ, f̄_g = Dᵀf_g, B̄ = DᵀB. The
+augmented coordinates z* open the joints for E* and λ* (eqs. 9, 11). B̄ is emitted from
+the moment arms (invariant 1: the generalized force of a muscle on the joint angle θ_J is
+r_J·F; θ = Tφ ⇒ B̄_φ = Tᵀ B̄_θ), which equals DᵀB (invariant 3, tested) and is cheaper.
+
+Inverse dynamics M̄q̈ + d̄ − f̄_g is emitted in recursive Newton–Euler form: O(n) per frame
+instead of O(n²) from the expanded DᵀMD — the structure RNEA exploits (DESIGN.md: "prefer
+structure over expansion"). For segment i with proximal joint P, centre-of-mass offset
+d_C = r_C − r_P and absolute angle φ (ω = φ̇, α = φ̈)::
+
+    a_point = a_P + α R d − ω² d                      (d = point − P; R: +90° rotation)
+    F_i     = m (a_C − g) − F_loads + Σ_children F_c      force on i from its parent
+    τ_i     = J_C α + d_C × m (a_C − g) − M_loads + Σ_children (d_c × F_c + τ_c)
+
+τ_i is the generalized force on the joint angle θ_i; on absolute angles, τ_φ = Tᵀ τ_θ.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from typing import Any
+
+from symbio.formulations._sympy import sp
+from symbio.formulations.base import Formulation, ProjectedEquations, R90, SupportMotion
+from symbio.formulations.bodies import body_coordinate_names, body_equations
+from symbio.formulations.parameters import ModelSymbols
+from symbio.geometry.algebra import symbolic
+from symbio.geometry.frames import frames_from_angles
+from symbio.geometry.tree import relative_matrix
+from symbio.model.names import identifier
+
+__all__ = ["ProjectiveFormulation"]
+
+
+class ProjectiveFormulation(Formulation):
+    """One angle per segment (in model order); subclasses say which angle."""
+
+    #: True: q are absolute angles φ (B̄ = Tᵀ B̄_θ); False: joint angles θ
+    absolute_angles: bool = True
+
+    @abstractmethod
+    def segment_angles(self, q: list) -> dict[str, Any]:
+        """The absolute angle φ of every body (the support: 0) as an expression of q."""
+
+    # ------------------------------------------------------------------------ derivation
+    def _derive(
+        self, symbols: ModelSymbols, reaction_joints: list[str] | None = None
+    ) -> ProjectedEquations:
+        model = self.model
+        support = SupportMotion.of(symbols)
+        q, qd, qdd = self.coordinate_symbols()
+        phi = self.segment_angles(q)
+        frames = frames_from_angles(model, phi, tuple(support.r), symbols.joint_at, symbolic())
+
+        # p = g(q) + η(t): the lumped centres of mass and angles (eq. 8)
+        p_rows = []
+        for seg in model.segments:
+            _, xi, eta, _ = symbols.lumped_inertia(seg.name)
+            rc = frames.point(seg.name, (xi, eta))
+            p_rows += [rc[0], rc[1], phi[seg.name]]
+        p_of_q = sp.Matrix(p_rows)
+        D = p_of_q.jacobian(q)  # eq. (9)
+        Dqd = D * sp.Matrix(qd)
+        gamma = Dqd.jacobian(q) * sp.Matrix(qd)  # Ḋq̇
+        if support.inputs:  # + η̈: the support acceleration on every x_C, y_C row
+            eta_dd = []
+            for _ in model.segments:
+                eta_dd += [support.rdd[0], support.rdd[1], 0]
+            gamma += sp.Matrix(eta_dd)
+
+        # M, f_g, B of the free bodies, evaluated on p = g(q) + η(t)
+        p_sym = [sp.Symbol(n, real=True) for n in body_coordinate_names(model)]
+        core = body_equations(model, symbols, p_sym, support)
+        on_q = dict(zip(p_sym, p_rows, strict=True))
+        fg_p = core.f_g.xreplace(on_q)
+        B_p = core.B.xreplace(on_q)
+        M = core.M.xreplace(on_q)
+
+        Mbar = D.T * M * D
+        dbar = D.T * M * gamma
+        fgbar = D.T * fg_p
+        B_projected = D.T * B_p  # eq. (10): B̄ = DᵀB
+
+        muscles = self.muscle_geometry(symbols, frames)  # lengths, moment arms in q
+        Bbar = self._moment_arm_distribution(symbols, muscles)
+
+        # augmented coordinates z*: opening joint J translates its child's whole subtree
+        reaction_joints = (
+            list(reaction_joints) if reaction_joints is not None else [j.name for j in model.joints]
+        )
+        cols = []
+        for jn in reaction_joints:
+            child = model.joint(jn).child
+            for axis_ in (0, 1):
+                col = []
+                for seg in model.segments:
+                    moved = child in model.ancestors(seg.name)
+                    col += [int(moved and axis_ == 0), int(moved and axis_ == 1), 0]
+                cols.append(sp.Matrix(col))
+        E_star = sp.Matrix.hstack(*cols) if cols else sp.zeros(len(p_rows), 0)
+        sigma = self.sigma_symbols()
+        pdd = D * sp.Matrix(qdd) + gamma
+        lambda_star = E_star.T * (fg_p + B_p * sp.Matrix(sigma) - M * pdd)  # eq. (11)
+        # λ* is the generalized force along z* of everything but the joint: minus the force
+        # the parent exerts on the child subtree.
+        reactions = {
+            model.joint(jn).child: -lambda_star[2 * k : 2 * k + 2, 0]
+            for k, jn in enumerate(reaction_joints)
+        }
+        return ProjectedEquations(
+            model=model,
+            formulation=self,
+            symbols=symbols,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            coordinate_names=self.coordinate_names(),
+            support=support,
+            sigma=sigma,
+            mass_matrix=Mbar,
+            velocity_terms=dbar,
+            gravity=fgbar,
+            B=Bbar,
+            frames=frames,
+            muscles=muscles,
+            reactions=reactions,
+            D=D,
+            gamma=gamma,
+            E_star=E_star,
+            lambda_star=lambda_star,
+            B_projected=B_projected,
+            reaction_joints=reaction_joints,
+        )
+
+    def derive_with_reactions(self, reaction_joints: list[str], symbols=None) -> ProjectedEquations:
+        """The equations with z* opening only ``reaction_joints`` (eq. 11)."""
+        import time
+
+        t0 = time.perf_counter()
+        eq = self._derive(symbols or ModelSymbols(self.model), reaction_joints)
+        eq.derivation_seconds = time.perf_counter() - t0
+        return eq
+
+    def _moment_arm_distribution(self, symbols: ModelSymbols, muscles) -> Any:
+        """B̄ with column j = A_j × (signed moment arms of muscle j about each segment's
+        parent joint); for absolute angles, pre-multiplied by Tᵀ (θ = Tφ)."""
+        model = self.model
+        n, m = len(model.segments), len(model.muscles)
+        B_rel = sp.zeros(n, m)
+        for i, seg in enumerate(model.segments):
+            joint = model.parent_joint(seg.name).name
+            for j, (mus, geo) in enumerate(zip(model.muscles, muscles, strict=True)):
+                if joint in geo.moment_arms:
+                    B_rel[i, j] = symbols.muscles[mus.name].A * geo.moment_arms[joint]
+        if not self.absolute_angles:
+            return B_rel
+        T = sp.Matrix(relative_matrix(model))
+        return T.T * B_rel
+
+    # -------------------------------------------------------- recursive inverse dynamics
+    def inverse_dynamics_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
+        """τ = M̄q̈ + d̄ − f̄_g (no muscles) as assignments to intermediate symbols and an
+        output, in recursive Newton–Euler form (see the module docstring); the tests check
+        it equals the projected form exactly."""
+        model, symbols, frames = eq.model, eq.symbols, eq.frames
+        alg = frames.alg
+        steps: list[tuple[Any, Any]] = []
+
+        def let(name: str, expr: Any) -> Any:
+            expr = sp.sympify(expr)
+            if expr.is_Atom:
+                return expr
+            s = sp.Symbol(f"rne_{identifier(name)}", real=True)
+            steps.append((s, expr))
+            return s
+
+        def let2(name: str, v) -> tuple:
+            return (let(f"{name}_x", v[0]), let(f"{name}_y", v[1]))
+
+        sup = model.support.name
+        omega: dict[str, Any] = {sup: sp.Integer(0)}
+        alpha: dict[str, Any] = {sup: sp.Integer(0)}
+        a_origin: dict[str, tuple] = {sup: tuple(eq.support.rdd)}
+        a_com: dict[str, tuple] = {}
+        d_com: dict[str, tuple] = {}
+        d_joint: dict[str, tuple] = {}  # child joint offset on its parent, per child
+        g = (0, -symbols.g)
+
+        def acc(a_p, al, w, d):
+            return alg.sub(alg.add(a_p, alg.scale(al, alg.perp(d))), alg.scale(w**2, d))
+
+        for i, seg in enumerate(model.segments):
+            j = model.parent_joint(seg.name)
+            if self.absolute_angles:
+                omega[seg.name], alpha[seg.name] = eq.qd[i], eq.qdd[i]
+            else:
+                omega[seg.name] = let(f"w_{seg.name}", omega[j.parent] + eq.qd[i])
+                alpha[seg.name] = let(f"al_{seg.name}", alpha[j.parent] + eq.qdd[i])
+            parent = frames[j.parent]
+            d = alg.sub(parent.point(symbols.joint_at[j.name]), parent.origin)
+            d_joint[seg.name] = d = let2(f"dj_{seg.name}", d)
+            if j.parent == sup:
+                a_p = a_origin[sup]
+            else:
+                a_p = acc(a_origin[j.parent], alpha[j.parent], omega[j.parent], d)
+            a_origin[seg.name] = let2(f"aP_{seg.name}", a_p)
+            m, xi, eta, _ = symbols.lumped_inertia(seg.name)
+            fr = frames[seg.name]
+            dc = alg.sub(fr.point((xi, eta)), fr.origin)
+            d_com[seg.name] = dc = let2(f"dC_{seg.name}", dc)
+            a_com[seg.name] = let2(
+                f"aC_{seg.name}", acc(a_origin[seg.name], alpha[seg.name], omega[seg.name], dc)
+            )
+
+        force: dict[str, tuple] = {}
+        torque: dict[str, Any] = {}
+        for seg in reversed(model.segments):
+            m, _, _, J = symbols.lumped_inertia(seg.name)
+            fr = frames[seg.name]
+            inertial = alg.scale(m, alg.sub(a_com[seg.name], g))
+            F = inertial
+            tau = J * alpha[seg.name] + alg.cross(d_com[seg.name], inertial)
+            for body, lxi, leta, fx, fy in symbols.loads:
+                if body == seg.name:
+                    f = (fx, fy)
+                    F = alg.sub(F, f)
+                    tau = tau - alg.cross(alg.sub(fr.point((lxi, leta)), fr.origin), f)
+            for child in model.segments:
+                if model.parent_joint(child.name).parent == seg.name:
+                    F = alg.add(F, force[child.name])
+                    tau = tau + alg.cross(d_joint[child.name], force[child.name]) + torque[child.name]
+            force[seg.name] = let2(f"F_{seg.name}", F)
+            torque[seg.name] = let(f"tau_{seg.name}", tau)
+
+        out = []
+        for seg in model.segments:
+            t = torque[seg.name]
+            if self.absolute_angles:
+                for child in model.segments:
+                    if model.parent_joint(child.name).parent == seg.name:
+                        t = t - torque[child.name]
+            out.append(t)
+        return sp.Matrix(out), steps

@@ -1,0 +1,192 @@
+"""Natural coordinates (seed 004 §3.2): the Cartesian coordinates x = (x₁, y₁, x₂, y₂, …)
+of basic points — each segment's proximal point P and distal end Q
+(:func:`symbio.geometry.tree.natural_layout`) — with constant-length constraints and,
+for a joint off its parent's distal end, two linear ties (eq. 14):
+
+    M̂ ẍ = f̂_g + B̂ σ − Ĉᵀ λ̂,   Φ̂(x, t) = 0   (eqs. 13, 19)
+
+M̂ of each segment is eq. (15) (:func:`natural_mass_block`). The joint reactions come from
+each segment's own equations with the multipliers λ̂.
+
+>>> from symbio.model import load_model
+>>> eq = Natural(load_model("upper_limb")).derive()
+>>> eq.coordinate_names[:2], eq.constraint_names
+(['x_S', 'y_S'], ['length_S1', 'length_S2', 'S_x', 'S_y'])
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from symbio.formulations._sympy import sp
+from symbio.formulations.base import (
+    R90,
+    ConstrainedEquations,
+    ConstrainedFormulation,
+    SupportMotion,
+    point_jacobian_force,
+)
+from symbio.formulations.parameters import ModelSymbols
+from symbio.geometry.algebra import symbolic
+from symbio.geometry.frames import BodyFrame, UnitVectorFrames, support_frame
+from symbio.geometry.tree import NaturalLayout, natural_layout
+
+__all__ = ["Natural", "natural_mass_block"]
+
+
+def natural_mass_block(m, xi, eta, J, l) -> Any:
+    """4×4 mass matrix of a segment in its basic points (P, Q) — seed 004 eq. (15).
+
+    From T = ½ m |ṙ_C|² + ½ J_C θ̇² with r_C = P + C_c (Q − P), C_c = (ξ/l) I + (η/l) R and
+    θ̇² = |Q̇ − Ṗ|²/l²: M̂ᵢ = m [I − C_c, C_c]ᵀ[I − C_c, C_c] + (J_C/l²)[−I, I]ᵀ[−I, I],
+    which is eq. (15) with μ = mξ/l, ν = mη/l and j = (J_C + m(ξ² + η²))/l², the inertia
+    about the proximal point over l².
+    """
+    I2 = sp.eye(2)
+    Cc = (xi / l) * I2 + (eta / l) * R90()
+    G = sp.Matrix.hstack(I2 - Cc, Cc)
+    H = sp.Matrix.hstack(-I2, I2)
+    return m * (G.T * G) + (J / l**2) * (H.T * H)
+
+
+def acceleration_constraint_rhs(Phi, C, x, xd, support: SupportMotion) -> Any:
+    """Φ̈ = C ẍ + Ċẋ + Φ_tt = 0  ⇒  C ẍ = −Ċẋ − (∂Φ/∂r_S) r̈_S (Φ is linear in r_S, so
+    the mixed terms of the r_S dependence of C vanish)."""
+    rhs = -support.time_derivative(C * sp.Matrix(xd), x, xd)
+    if support.inputs:
+        rhs -= Phi.jacobian(list(support.r)) * support.rdd
+    return rhs
+
+
+class Natural(ConstrainedFormulation):
+    """Basic points P, Q of every segment; distance constraints and joint ties."""
+
+    name = "natural"
+    title = "natural coordinates x of the basic points (seed 004 §3.2)"
+    order = 30
+
+    @property
+    def layout(self) -> NaturalLayout:
+        return natural_layout(self.model)
+
+    def coordinate_names(self) -> list[str]:
+        return self.layout.coordinate_names()
+
+    def frames(self, symbols: ModelSymbols, x: list, support: SupportMotion) -> UnitVectorFrames:
+        """Frames from x: origin P, u = (Q − P)/l."""
+        alg = symbolic()
+        layout = self.layout
+        bodies = {self.model.support.name: support_frame(tuple(support.r), alg)}
+
+        def pt(k: int) -> tuple:
+            return (x[2 * k], x[2 * k + 1])
+
+        for seg in self.model.segments:
+            p, qv = pt(layout.P[seg.name]), pt(layout.Q[seg.name])
+            u = alg.scale(1 / symbols.segments[seg.name].l, alg.sub(qv, p))
+            bodies[seg.name] = BodyFrame(p, u, alg.atan2(u[0], -u[1]), alg)
+        return UnitVectorFrames(self.model, bodies, symbols.joint_at, alg)
+
+    def _derive(self, symbols: ModelSymbols) -> ConstrainedEquations:
+        model = self.model
+        support = SupportMotion.of(symbols)
+        layout = self.layout
+        x, xd, xdd = self.coordinate_symbols()
+        frames = self.frames(symbols, x, support)
+        n = len(x)
+
+        def seg_index(seg: str) -> list[int]:
+            a, b = layout.P[seg], layout.Q[seg]
+            return [2 * a, 2 * a + 1, 2 * b, 2 * b + 1]
+
+        M = sp.zeros(n, n)
+        for seg in model.segments:
+            m, xi, eta, J = symbols.lumped_inertia(seg.name)
+            block = natural_mass_block(m, xi, eta, J, symbols.segments[seg.name].l)
+            idx = seg_index(seg.name)
+            for a in range(4):
+                for b in range(4):
+                    M[idx[a], idx[b]] += block[a, b]
+        fg = self.gravity_and_loads(symbols, frames, x)
+        muscles = self.muscle_geometry(symbols, frames)
+        B = self.distribution(symbols, frames, x, muscles)
+
+        # constraints (eq. 14): constant distances first, then the joints' ties and drivers
+        alg = frames.alg
+        rows, cnames = [], []
+        for seg in model.segments:
+            qv = (x[2 * layout.Q[seg.name]], x[2 * layout.Q[seg.name] + 1])
+            d = alg.sub(qv, frames[seg.name].origin)
+            rows.append(alg.dot(d, d) - symbols.segments[seg.name].l ** 2)
+            cnames.append(f"length_{seg.name}")
+        for jn in layout.tied:
+            j = model.joint(jn)
+            d = alg.sub(frames[j.child].origin, frames.point(j.parent, symbols.joint_at[jn]))
+            rows += [d[0], d[1]]
+            cnames += [f"{jn}_x", f"{jn}_y"]
+        Phi = sp.Matrix(rows)
+        C = Phi.jacobian(x)
+        rhs = acceleration_constraint_rhs(Phi, C, x, xd, support)
+        lam = [sp.Symbol(f"lambda_{c}", real=True) for c in cnames]
+
+        # reactions: the force on each segment from its parent at P, from the segment's own
+        # equations M̂ᵢẍᵢ = f̂ᵢ + B̂ᵢσ − Ĉᵢᵀλ̂ᵢ + [R; 0]  (its own distance constraint only)
+        sigma = self.sigma_symbols()
+        reactions = {}
+        n_len = len(model.segments)
+        for k, seg in enumerate(model.segments):
+            idx = seg_index(seg.name)
+            own = [x[i] for i in idx]
+            m, xi, eta, J = symbols.lumped_inertia(seg.name)
+            f_own = point_jacobian_force(frames, own, seg.name, (xi, eta), (0, -m * symbols.g))
+            for body, lxi, leta, fx, fy in symbols.loads:
+                if body == seg.name:
+                    f_own += point_jacobian_force(frames, own, body, (lxi, leta), (fx, fy))
+            for mus, geo, s in zip(model.muscles, muscles, sigma, strict=True):
+                A = symbols.muscles[mus.name].A
+                for f in geo.forces:
+                    if f.body == seg.name:
+                        local = frames[f.body].local(f.at)
+                        f_own += A * s * point_jacobian_force(frames, own, f.body, local, f.force)
+            block = natural_mass_block(m, xi, eta, J, symbols.segments[seg.name].l)
+            acc = sp.Matrix([xdd[i] for i in idx])
+            C_own = sp.Matrix([rows[k]]).jacobian(own)
+            resid = block * acc - f_own + C_own.T * lam[k]
+            # a child tied at an interior point of this segment pulls on it through its tie
+            # multipliers: that force is known from λ̂ and must not be taken for the reaction
+            for t, jn in enumerate(layout.tied):
+                if model.joint(jn).parent == seg.name:
+                    tie = sp.Matrix(rows[n_len + 2 * t : n_len + 2 * t + 2])
+                    lam_tie = sp.Matrix(lam[n_len + 2 * t : n_len + 2 * t + 2])
+                    resid += tie.jacobian(own).T * lam_tie
+            reactions[seg.name] = resid[0:2, 0]
+        return ConstrainedEquations(
+            model=model,
+            formulation=self,
+            symbols=symbols,
+            q=x,
+            qd=xd,
+            qdd=xdd,
+            coordinate_names=self.coordinate_names(),
+            support=support,
+            sigma=sigma,
+            mass_matrix=M,
+            velocity_terms=sp.zeros(n, 1),
+            gravity=fg,
+            B=B,
+            frames=frames,
+            muscles=muscles,
+            reactions=reactions,
+            constraints=Phi,
+            constraint_jacobian=C,
+            constraint_rhs=rhs,
+            constraint_names=cnames,
+            lambdas=lam,
+        )
+
+    # ------------------------------------------------------------------------ runtime
+    def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, ẋ, ẍ of the basic points, exactly from the trajectory's φ and r_S."""
+        return trajectory.points([(body, at) for _, body, at in self.layout.points])

@@ -1,0 +1,309 @@
+"""Reading a parsed TOML document into a validated :class:`~symbio.model.types.Model`.
+
+The file format (see the bundled symbio/models/upper_limb.toml for a commented example)::
+
+    [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions
+    [support]    name, motion = "fixed" | "prescribed", position = [x, y]
+    [segments.NAME]            mass, length, com = [ξ, η], inertia
+    [joints.NAME]              parent, child, at = [ξ, η] (on the parent)
+    [muscles.NAME]             pcsa, full_name, stress_min, stress_max
+    [muscles.NAME.path]        type = one of the path types (symbio.model.paths), e.g.
+                               "points":    origin, via = [...], insertion  ({body, at})
+                               "effective": origin = {body, at}, insertion = {body},
+                                            joints.J = {action, moment_arm}
+    [[point_masses]]           body, mass, at
+    [[loads]]                  body, at, force = [Fx, Fy]
+    [markers]                  NAME = {body, at}  (default: one per joint centre, named
+                               after the joint, and one per leaf segment end, "<seg>_end")
+
+A variant file instead holds ``base = "other.toml"``, an optional ``[model]`` table
+(name, title, assumptions) and ``[[changes]]`` (see :mod:`symbio.model.operations`).
+
+Quantities are numbers in SI or strings with units ("150 mm^2", "0.75 MPa"). Writing a
+model back is :mod:`symbio.model.serialize`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.paths import PATH_TYPES, PathBase
+from symbio.model.reader import Table, parse_point
+from symbio.model.types import (
+    Joint,
+    Load,
+    Marker,
+    Model,
+    Muscle,
+    PointMass,
+    Segment,
+    Support,
+)
+
+__all__ = ["build_model", "default_markers"]
+
+
+# ---------------------------------------------------------------------------------------
+# document → model
+# ---------------------------------------------------------------------------------------
+def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
+    """Validate a parsed document and build the :class:`Model`.
+
+    Raises :class:`ModelError` (without file or line; :func:`symbio.model.load_model`
+    adds them) for anything malformed.
+    """
+    root = Table(doc)
+    meta = root.table("model", {})
+    name = meta.string("name", "model")
+    if not name.strip():
+        raise meta.error("name", "expected a non-empty model name")
+    title = meta.string("title", "")
+    gravity = meta.quantity("gravity", "acceleration", 9.81, nonnegative=True)
+    stress_min = meta.quantity("stress_min", "stress", 0.0, nonnegative=True)
+    stress_max = meta.quantity("stress_max", "stress", 1.0e6, positive=True)
+    if stress_min > stress_max:
+        raise meta.error(
+            "stress_min", f"σ_min = {stress_min:g} Pa exceeds σ_max = {stress_max:g} Pa"
+        )
+    assumptions = tuple(_strings(meta, "assumptions"))
+    posture_table = meta.table("reference_posture", {})
+
+    support = _support(root.table("support"))
+    segments = _segments(root.table("segments"), support)
+    joints = _joints(root.table("joints"), support, segments)
+    segments = _topological(segments, joints, support, root.key("joints"))
+    seg_names = [s.name for s in segments]
+
+    shell = Model(
+        name=name,
+        support=support,
+        segments=tuple(segments),
+        joints=tuple(joints),
+        muscles=(),
+        gravity=gravity,
+    )
+    muscles = _muscles(root.table("muscles", {}), shell, stress_min, stress_max)
+    point_masses = _point_masses(root, "point_masses", seg_names)
+    loads = _loads(root, "loads", seg_names)
+    markers = _markers(root.table("markers", {}), shell)
+
+    posture: dict[str, float] = {}
+    joint_names = [j.name for j in joints]
+    for jname in list(posture_table.data):
+        if jname not in joint_names:
+            raise posture_table.error(
+                jname, f"unknown joint '{jname}'{did_you_mean(jname, joint_names)}"
+            )
+        posture[jname] = posture_table.quantity(jname, "angle")
+    posture_table.finish()
+    for jname in joint_names:
+        posture.setdefault(jname, 0.0)
+
+    meta.finish()
+    root.finish()
+    return Model(
+        name=name,
+        title=title,
+        support=support,
+        segments=tuple(segments),
+        joints=tuple(joints),
+        muscles=tuple(muscles),
+        gravity=gravity,
+        point_masses=tuple(point_masses),
+        loads=tuple(loads),
+        reference_posture=posture,
+        stress_min=stress_min,
+        stress_max=stress_max,
+        markers=markers,
+        source=source,
+        assumptions=assumptions,
+    )
+
+
+def _strings(t: Table, name: str) -> list[str]:
+    items = t.array(name, [])
+    for i, s in enumerate(items):
+        if not isinstance(s, str):
+            raise ModelError("expected a string", key=f"{t.key(name)}[{i}]")
+    return items
+
+
+def _support(t: Table) -> Support:
+    name = t.string("name", "S0")
+    motion = t.string("motion", "fixed", choices=("fixed", "prescribed"))
+    position = t.vector("position", "length", [0.0, 0.0])
+    t.finish()
+    return Support(name=name, motion=motion, position=position)  # type: ignore[arg-type]
+
+
+def _segments(t: Table, support: Support) -> list[Segment]:
+    if not t.data:
+        raise ModelError("expected at least one segment", key=t.path)
+    out = []
+    for name in list(t.data):
+        s = t.table(name)
+        if name == support.name:
+            raise ModelError(
+                f"duplicate body name '{name}': it is already the support's name", key=s.path
+            )
+        seg = Segment(
+            name=name,
+            mass=s.quantity("mass", "mass", positive=True),
+            length=s.quantity("length", "length", positive=True),
+            com=s.vector("com", "length"),
+            inertia=s.quantity("inertia", "inertia", positive=True),
+        )
+        s.finish()
+        out.append(seg)
+    return out
+
+
+def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
+    seg_names = [s.name for s in segments]
+    bodies = [support.name, *seg_names]
+    out: list[Joint] = []
+    children: dict[str, str] = {}
+    for name in list(t.data):
+        j = t.table(name)
+        parent = j.string("parent")
+        if parent not in bodies:
+            raise j.error("parent", f"unknown body '{parent}'{did_you_mean(parent, bodies)}")
+        child = j.string("child")
+        if child not in seg_names:
+            hint = (
+                " (the support cannot be a child)"
+                if child == support.name
+                else did_you_mean(child, seg_names)
+            )
+            raise j.error("child", f"unknown segment '{child}'{hint}")
+        if child == parent:
+            raise j.error("child", f"a joint cannot connect '{child}' to itself")
+        if child in children:
+            raise j.error(
+                "child",
+                f"segment '{child}' already has parent joint '{children[child]}'; "
+                "a tree gives each segment exactly one",
+            )
+        children[child] = name
+        if parent == support.name:
+            default = [0.0, 0.0]
+        else:
+            default = [next(s.length for s in segments if s.name == parent), 0.0]
+        at = j.vector("at", "length", default)
+        rng = j.vector("range", "angle", [-math.pi, math.pi])
+        if not rng[0] < rng[1]:
+            raise j.error("range", f"expected [lower, upper] with lower < upper, got {rng}")
+        if rng[0] < -2 * math.pi or rng[1] > 2 * math.pi:
+            raise j.error("range", "expected angles within ±360 deg")
+        j.finish()
+        out.append(Joint(name=name, parent=parent, child=child, at=at, range=rng))
+    if not out:
+        raise ModelError("expected at least one joint", key=t.path)
+    return out
+
+
+def _topological(
+    segments: list[Segment], joints: list[Joint], support: Support, key: str
+) -> list[Segment]:
+    """Segments ordered parents first; rejects unconnected segments and cycles."""
+    parent_of = {j.child: j.parent for j in joints}
+    joint_of = {j.child: j.name for j in joints}
+    for s in segments:
+        if s.name not in parent_of:
+            raise ModelError(
+                f"segment '{s.name}' is not connected to the base: no joint has it as child",
+                key=f"segments.{s.name}",
+            )
+    depth: dict[str, int] = {}
+    for s in segments:
+        seen = [s.name]
+        b = parent_of[s.name]
+        while b != support.name:
+            if b in seen:
+                cycle = " → ".join([*seen[seen.index(b) :], b])
+                raise ModelError(
+                    f"the joints form a cycle ({cycle}); segment '{s.name}' never reaches "
+                    f"the support '{support.name}'",
+                    key=f"{key}.{joint_of[b]}.parent",
+                )
+            seen.append(b)
+            b = parent_of[b]
+        depth[s.name] = len(seen)
+    order = {s.name: i for i, s in enumerate(segments)}
+    return sorted(segments, key=lambda s: (depth[s.name], order[s.name]))
+
+
+def _path(t: Table, model: Model) -> PathBase:
+    kind = t.string("type", choices=tuple(PATH_TYPES))
+    return PATH_TYPES[kind].parse(t, model)
+
+
+def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:
+    out = []
+    for name in list(t.data):
+        m = t.table(name)
+        if name in model.body_names:
+            raise ModelError(f"duplicate name '{name}': a body is called so too", key=m.path)
+        full_name = m.string("full_name", "")
+        pcsa = m.quantity("pcsa", "area", positive=True)
+        lo = m.quantity("stress_min", "stress", smin, nonnegative=True)
+        hi = m.quantity("stress_max", "stress", smax, positive=True)
+        if lo > hi:
+            raise m.error("stress_min", f"σ_min = {lo:g} Pa exceeds σ_max = {hi:g} Pa")
+        path = _path(m.table("path"), model)
+        m.finish()
+        out.append(Muscle(name, pcsa, path, lo, hi, full_name))
+    return out
+
+
+def default_markers(model: Model) -> tuple[Marker, ...]:
+    """One marker per joint centre (named after the joint) and one per leaf segment's
+    distal end (``<segment>_end``), in model order."""
+    out = [Marker(j.name, j.child, (0.0, 0.0)) for j in model.joints]
+    parents = {j.parent for j in model.joints}
+    for s in model.segments:
+        if s.name not in parents:
+            out.append(Marker(f"{s.name}_end", s.name, (s.length, 0.0)))
+    return tuple(out)
+
+
+def _markers(t: Table, model: Model) -> tuple[Marker, ...]:
+    if not t.data:
+        return default_markers(model)
+    bodies = list(model.body_names)
+    out = []
+    for name in list(t.data):
+        p = parse_point(t.raw(name), t.key(name), bodies)
+        out.append(Marker(name, p.body, p.at))
+    t.finish()
+    return tuple(out)
+
+
+def _point_masses(root: Table, name: str, segs: list[str]) -> list[PointMass]:
+    out = []
+    for i, v in enumerate(root.array(name, [])):
+        t = Table(v, f"{name}[{i}]")
+        body = t.string("body")
+        if body not in segs:
+            raise t.error("body", f"unknown segment '{body}'{did_you_mean(body, segs)}")
+        out.append(
+            PointMass(body, t.quantity("mass", "mass", positive=True), t.vector("at", "length"))
+        )
+        t.finish()
+    return out
+
+
+def _loads(root: Table, name: str, segs: list[str]) -> list[Load]:
+    out = []
+    for i, v in enumerate(root.array(name, [])):
+        t = Table(v, f"{name}[{i}]")
+        body = t.string("body")
+        if body not in segs:
+            raise t.error("body", f"unknown segment '{body}'{did_you_mean(body, segs)}")
+        out.append(Load(body, t.vector("at", "length"), t.vector("force", "force")))
+        t.finish()
+    return out
+
+
