@@ -1,0 +1,207 @@
+"""Helpers shared by the format modules: reading lines, parsing numbers and rows, the
+:class:`Table` of a column file (CSV, .sto/.mot), header ``key=value`` lines, length units
+(with pint) and the axes of the 3-D marker files (TRC, C3D)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from symbio.model.units import registry
+from symbio.motion.data import check_time
+from symbio.motion.errors import MotionError
+
+PathLike = str | Path
+Axes = tuple[str, str]
+
+
+# -- lines, numbers, rows ----------------------------------------------------------------------
+
+
+def _lines(path: PathLike) -> list[str]:
+    try:
+        return Path(path).read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        raise MotionError("no such file", file=path) from None
+    except UnicodeDecodeError as exc:
+        raise MotionError(f"not a UTF-8 text file ({exc.reason})", file=path) from None
+
+
+def _one_line(text: str) -> str:
+    return " | ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
+def _yes_no(value: str, *, file: PathLike, line: int | None, key: str) -> bool:
+    v = value.strip().lower()
+    if v in ("yes", "no"):
+        return v == "yes"
+    raise MotionError(f"{key} must be 'yes' or 'no', got {value.strip()!r}", file=file, line=line)
+
+
+def length_factor(units: str, *, file: PathLike = "", line: int | None = None) -> float:
+    """Metres per ``units`` (``"mm"``, ``"m"``, ``"cm"``, …), with pint."""
+    ureg = registry()
+    try:
+        q = ureg.Quantity(1.0, units.strip())
+        return float(q.to("m").magnitude)
+    except Exception:
+        raise MotionError(
+            f"units must be a length such as 'm' or 'mm', got {units!r}", file=file, line=line
+        ) from None
+
+
+def _fmt(values: Iterable[float]) -> list[str]:
+    return [repr(float(v)) for v in values]
+
+
+def _number(text: str, *, file: PathLike, line: int, column: str) -> float:
+    text = text.strip()
+    if not text:
+        raise MotionError("missing value (empty field)", file=file, line=line, column=column)
+    try:
+        v = float(text)
+    except ValueError:
+        raise MotionError(
+            f"expected a number, got {text!r}", file=file, line=line, column=column
+        ) from None
+    if not math.isfinite(v):
+        raise MotionError(
+            f"missing value ({text}); every frame needs a finite value",
+            file=file,
+            line=line,
+            column=column,
+        )
+    return v
+
+
+def _rows(path: PathLike, rows: list[tuple[int, list[str]]], columns: list[str]) -> np.ndarray:
+    """Parse ``rows`` (line number, fields) into a (K, len(columns)) float array."""
+    if not rows:
+        raise MotionError(
+            f"no data rows after the header (columns {', '.join(columns)})", file=path
+        )
+    out = np.empty((len(rows), len(columns)))
+    for k, (line, fields) in enumerate(rows):
+        if len(fields) != len(columns):
+            raise MotionError(
+                f"expected {len(columns)} fields ({', '.join(columns)}), got {len(fields)}",
+                file=path,
+                line=line,
+            )
+        for c, (name, text) in enumerate(zip(columns, fields, strict=True)):
+            out[k, c] = _number(text, file=path, line=line, column=name)
+    return out
+
+
+# -- tables ------------------------------------------------------------------------------------
+
+
+@dataclass
+class Table:
+    """A column file as written: ``t`` and raw ``columns`` (values as in the file, no unit
+    conversion), header ``meta`` key → value (and ``meta_lines`` key → line number), the
+    line of the column labels and of the first data row."""
+
+    path: str
+    t: np.ndarray
+    columns: dict[str, np.ndarray]
+    meta: dict[str, str] = field(default_factory=dict)
+    meta_lines: dict[str, int] = field(default_factory=dict)
+    name: str = ""
+    header_line: int = 0
+    first_data_line: int = 0
+
+
+def _table(
+    path: PathLike,
+    labels: list[str],
+    label_line: int,
+    rows: list[tuple[int, list[str]]],
+    meta,
+    meta_lines,
+    name="",
+) -> Table:
+    labels = [c.strip() for c in labels]
+    if not labels or labels[0].lower() != "time":
+        raise MotionError(
+            f"the first column must be 'time', got {labels[0] if labels else 'nothing'!r}",
+            file=path,
+            line=label_line,
+            column=labels[0] if labels else None,
+        )
+    seen: set[str] = set()
+    for c in labels:
+        if c in seen or not c:
+            raise MotionError(
+                "duplicate or empty column label", file=path, line=label_line, column=c
+            )
+        seen.add(c)
+    data = _rows(path, rows, labels)
+    t = check_time(data[:, 0], str(path), lines=[r[0] for r in rows])
+    cols = {c: data[:, i] for i, c in enumerate(labels[1:], start=1)}
+    return Table(str(path), t, cols, meta, meta_lines, name, label_line, rows[0][0])
+
+
+def _meta_lines(meta: Mapping[str, object]) -> list[str]:
+    return [f"{key}={_one_line(value)}" for key, value in meta.items() if value not in (None, "")]
+
+
+def _convert_columns(
+    columns: Mapping[str, np.ndarray], in_degrees: bool, linear: Iterable[str], K: int
+) -> dict[str, np.ndarray]:
+    linear = set(linear)
+    out = {}
+    for name, v in columns.items():
+        v = np.asarray(v, float)
+        if v.shape != (K,):
+            raise ValueError(f"column {name!r}: expected {K} values, got shape {v.shape}")
+        out[name] = np.rad2deg(v) if in_degrees and name not in linear else v
+    return out
+
+
+def _resolve_units(
+    path: PathLike, header: str | None, line: int | None, requested: str | None
+) -> str:
+    if requested is not None and header is not None:
+        if length_factor(requested, file=path) != length_factor(header, file=path, line=line):
+            raise MotionError(
+                f"the file says units={header!r} but units={requested!r} was requested",
+                file=path,
+                line=line,
+            )
+    return requested or header or "m"
+
+
+def _flag_meta(tab: Table, key: str) -> bool:
+    if key not in tab.meta:
+        return False
+    return _yes_no(tab.meta[key], file=tab.path, line=tab.meta_lines[key], key=key)
+
+
+# -- axes of the 3-D marker files (TRC, C3D) ---------------------------------------------------
+
+_AXES = "XYZ"
+
+
+def _axis(spec: str, *, file: PathLike = "") -> tuple[int, float]:
+    s = spec.strip().upper()
+    sign = -1.0 if s.startswith("-") else 1.0
+    s = s.lstrip("+-")
+    if s not in _AXES or not s:
+        raise MotionError(
+            f"an axis must be X, Y or Z (optionally signed, '-Z'), got {spec!r}", file=file
+        )
+    return _AXES.index(s), sign
+
+
+def _axes(axes: Axes, file: PathLike = "") -> tuple[tuple[int, float], tuple[int, float]]:
+    if len(axes) != 2:
+        raise MotionError(f"axes must name two axes (model x, model y), got {axes!r}", file=file)
+    a, b = _axis(axes[0], file=file), _axis(axes[1], file=file)
+    if a[0] == b[0]:
+        raise MotionError(f"axes must be two different axes, got {axes!r}", file=file)
+    return a, b

@@ -1,0 +1,142 @@
+"""Angle columns of a :class:`~symbio.motion.formats._common.Table` (angle CSV, OpenSim
+.sto/.mot) resolved against a model: joint names are relative angles θ, segment names
+absolute angles φ, ``<support>_x``/``<support>_y`` the support origin [m].
+
+Unlike OpenSim, which ignores a .sto column that matches no coordinate (with only a
+warning) and trusts whatever ``inDegrees`` says, the angle readers reject unknown columns
+(name them in ``ignore`` to skip them) and need ``inDegrees`` stated — in the header, or by
+the caller when the header has none (../shared/DESIGN.md, "Known behaviour").
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from typing import Literal
+
+import numpy as np
+
+from symbio.model import Model
+from symbio.motion.data import AngleData
+from symbio.motion.errors import MotionError
+from symbio.motion.formats._common import Table, _flag_meta, _yes_no
+
+_OPENSIM_VALUE = re.compile(r"/jointset/[^/]+/([^/]+)/value")
+
+
+def _degrees(tab: Table, in_degrees: bool | None) -> bool:
+    line = tab.meta_lines.get("inDegrees")
+    header = None
+    if "inDegrees" in tab.meta:
+        header = _yes_no(tab.meta["inDegrees"], file=tab.path, line=line, key="inDegrees")
+    if header is None and in_degrees is None:
+        raise MotionError(
+            "the header has no inDegrees=yes|no line; say which by passing in_degrees= "
+            "(a wrong guess silently scales angles by 57.3)",
+            file=tab.path,
+        )
+    if header is not None and in_degrees is not None and header != in_degrees:
+        raise MotionError(
+            f"the header says inDegrees={'yes' if header else 'no'} but in_degrees={in_degrees} "
+            "was requested",
+            file=tab.path,
+            line=line,
+        )
+    return header if header is not None else bool(in_degrees)
+
+
+def angles_from_table(
+    tab: Table,
+    model: Model,
+    *,
+    in_degrees: bool | None = None,
+    kind: Literal["relative", "absolute"] | None = None,
+    ignore: Iterable[str] = (),
+) -> AngleData:
+    """Resolve a table's columns against ``model``: joint names (or OpenSim
+    ``/jointset/<joint>/<coordinate>/value`` with the coordinate named after the joint) are
+    relative angles θ, segment names absolute angles φ, ``<support>_x``/``<support>_y`` the
+    support origin [m]. Any other column is an error unless listed in ``ignore``."""
+    deg = _degrees(tab, in_degrees)
+    joints = [model.parent_joint(s.name).name for s in model.segments]
+    segments = [s.name for s in model.segments]
+    sup = model.support.name
+    support_cols = (f"{sup}_x", f"{sup}_y")
+    ignore = set(ignore)
+    found: dict[str, dict[str, np.ndarray]] = {"relative": {}, "absolute": {}}
+    support: dict[str, np.ndarray] = {}
+    unknown: list[str] = []
+    for col, values in tab.columns.items():
+        if col in ignore:
+            continue
+        m = _OPENSIM_VALUE.fullmatch(col)
+        name = m.group(1) if m else col
+        is_joint, is_segment = name in joints, name in segments
+        if name in support_cols:
+            support[name] = values
+        elif is_joint and (kind == "relative" or (kind is None and not is_segment)):
+            found["relative"][name] = values
+        elif is_segment and (kind == "absolute" or (kind is None and not is_joint)):
+            found["absolute"][name] = values
+        elif is_joint and is_segment:
+            raise MotionError(
+                f"'{name}' names both a joint and a segment; pass kind='relative' or 'absolute'",
+                file=tab.path,
+                line=tab.header_line,
+                column=col,
+            )
+        else:
+            unknown.append(col)
+    expected = {"relative": joints, "absolute": segments}
+    if unknown:
+        want = expected[kind] if kind else joints + segments
+        raise MotionError(
+            f"unknown column(s) {', '.join(repr(c) for c in unknown)} (OpenSim would ignore "
+            f"them silently); expected joint names {joints} (relative angles) or segment names "
+            f"{segments} (absolute angles) of model '{model.name}', {list(support_cols)} for the "
+            f"support [m], or list them in ignore=; accepted here: {want}",
+            file=tab.path,
+            line=tab.header_line,
+            column=unknown[0],
+        )
+    if found["relative"] and found["absolute"]:
+        raise MotionError(
+            f"mixes relative angles (joints {list(found['relative'])}) and absolute angles "
+            f"(segments {list(found['absolute'])}); use one kind",
+            file=tab.path,
+            line=tab.header_line,
+        )
+    which = kind or ("absolute" if found["absolute"] else "relative")
+    missing = [n for n in expected[which] if n not in found[which]]
+    if missing:
+        raise MotionError(
+            f"no column for {which} angle(s) {missing}; model '{model.name}' needs "
+            f"{expected[which]} ({'joints' if which == 'relative' else 'segments'})",
+            file=tab.path,
+            line=tab.header_line,
+            column=missing[0],
+        )
+    if len(support) == 1:
+        have = next(iter(support))
+        other = support_cols[1] if have == support_cols[0] else support_cols[0]
+        raise MotionError(
+            f"support column {have} without {other}",
+            file=tab.path,
+            line=tab.header_line,
+            column=other,
+        )
+    angles = {n: (np.deg2rad(v) if deg else v) for n, v in found[which].items()}
+    notes = tab.meta.get("notes", "")
+    r_S = np.column_stack([support[c] for c in support_cols]) if support else None
+    if r_S is None and model.support.motion == "prescribed":
+        held = f"support held at its nominal position (no {support_cols[0]}/{support_cols[1]})"
+        notes = "; ".join(p for p in (notes, held) if p)
+    return AngleData(
+        t=tab.t,
+        angles=angles,
+        kind=which,
+        support=r_S,
+        synthetic=_flag_meta(tab, "synthetic"),
+        source=tab.path,
+        notes=notes,
+    )

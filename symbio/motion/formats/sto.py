@@ -1,0 +1,139 @@
+"""OpenSim .sto/.mot angle files (read and written): ``name``, ``version=1``, ``nRows``,
+``nColumns``, ``inDegrees``, ``key=value`` notes, ``endheader``, tab-separated ``time`` and
+coordinate columns.
+
+Unlike OpenSim, the reader rejects unknown columns (name them in ``ignore`` to skip them)
+and needs ``inDegrees`` stated — in the header, or by the caller when the header has none
+(:mod:`symbio.motion.formats.angles`; ../shared/DESIGN.md, "Known behaviour").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from symbio.model import Model
+from symbio.motion.data import AngleData
+from symbio.motion.errors import MotionError
+from symbio.motion.formats._common import (
+    PathLike,
+    Table,
+    _convert_columns,
+    _fmt,
+    _lines,
+    _meta_lines,
+    _one_line,
+    _table,
+)
+from symbio.motion.formats.angles import angles_from_table
+
+
+def read_sto_table(path: PathLike) -> Table:
+    """An OpenSim .sto/.mot file as written (no unit conversion): header lines until
+    ``endheader`` (the first line, when it has no ``=``, is the name; ``key=value`` lines
+    are meta; old .mot ``datacolumns``/``datarows``/``range`` lines are accepted), then
+    the column labels and rows (tab- or space-separated)."""
+    lines = _lines(path)
+    meta: dict[str, str] = {}
+    meta_lines: dict[str, int] = {}
+    name = ""
+    end = next((k for k, s in enumerate(lines) if s.strip().lower() == "endheader"), None)
+    if end is None:
+        raise MotionError("no 'endheader' line (expected an OpenSim .sto/.mot header)", file=path)
+    for k, text in enumerate(lines[:end]):
+        s = text.strip()
+        if "=" in s:
+            key, value = s.split("=", 1)
+            meta[key.strip()] = value.strip()
+            meta_lines[key.strip()] = k + 1
+        elif k == 0:
+            name = s
+        elif s and s.split()[0] not in ("datacolumns", "datarows", "range"):
+            raise MotionError(
+                f"unexpected header line {s!r} (expected key=value)", file=path, line=k + 1
+            )
+    k = end + 1
+    while k < len(lines) and not lines[k].strip():
+        k += 1
+    if k == len(lines):
+        raise MotionError("no column labels after 'endheader'", file=path, line=end + 1)
+
+    def split(s: str) -> list[str]:
+        return s.split("\t") if "\t" in s else s.split()
+
+    labels = split(lines[k].rstrip())
+    rows = [
+        (n + 1, split(s.strip())) for n, s in enumerate(lines[k + 1 :], start=k + 1) if s.strip()
+    ]
+    tab = _table(path, labels, k + 1, rows, meta, meta_lines, name)
+    for key, count in (("nRows", tab.t.size), ("nColumns", len(labels))):
+        if key in meta:
+            try:
+                ok = int(meta[key]) == count
+            except ValueError:
+                ok = False
+            if not ok:
+                raise MotionError(
+                    f"{key}={meta[key]} but the file has {count}", file=path, line=meta_lines[key]
+                )
+    return tab
+
+
+def read_sto(
+    path: PathLike,
+    model: Model,
+    *,
+    in_degrees: bool | None = None,
+    kind: Literal["relative", "absolute"] | None = None,
+    ignore: Iterable[str] = (),
+) -> AngleData:
+    """Angles from an OpenSim .mot/.sto: columns named after joints (OpenSim coordinates
+    are relative, θ = φ_child − φ_parent) or segments; ``inDegrees=yes|no`` honoured (a
+    missing line needs ``in_degrees``); unknown columns are an error (see module doc)."""
+    return angles_from_table(
+        read_sto_table(path), model, in_degrees=in_degrees, kind=kind, ignore=ignore
+    )
+
+
+def write_sto(
+    path: PathLike,
+    t: np.ndarray,
+    columns: Mapping[str, np.ndarray],
+    in_degrees: bool = False,
+    name: str = "symbio",
+    *,
+    linear: Iterable[str] = (),
+    notes: str = "",
+    synthetic: bool = False,
+    source: str = "",
+) -> Path:
+    """Write an OpenSim .sto/.mot file. ``columns`` are in SI (angles in rad); with
+    ``in_degrees`` the angle columns are written in degrees and the header says
+    ``inDegrees=yes``; ``linear`` names columns that are lengths [m], never converted."""
+    t = np.asarray(t, float)
+    cols = _convert_columns(columns, in_degrees, linear, t.size)
+    head = [
+        _one_line(name) or "symbio",
+        "version=1",
+        f"nRows={t.size}",
+        f"nColumns={len(cols) + 1}",
+        f"inDegrees={'yes' if in_degrees else 'no'}",
+        *_meta_lines(
+            {
+                "synthetic": "yes" if synthetic else "",
+                "source": source,
+                "notes": notes,
+            }
+        ),
+        "endheader",
+    ]
+    path = Path(path)
+    with path.open("w", encoding="utf-8", newline="") as f:
+        f.writelines(h + "\n" for h in head)
+        f.write("\t".join(["time", *cols]) + "\n")
+        for k in range(t.size):
+            f.write("\t".join(_fmt([t[k], *(v[k] for v in cols.values())])) + "\n")
+    return path
