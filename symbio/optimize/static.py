@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbio.optimize import _backends as bk
+from symbio.optimize import backends as bk
 from symbio.optimize._standard import StandardForm, standardize
 from symbio.optimize.cost import Cost
 from symbio.optimize.solution import Solution

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from symbio.optimize import Cost, JointProblem, StaticOptimization, check_kkt
-from symbio.optimize import _backends as bk
+from symbio.optimize import backends as bk
 from symbio.optimize._standard import standardize
 from symbio.optimize.synthetic import flexion_task, natural_from_joint
 

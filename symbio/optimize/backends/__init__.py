@@ -1,0 +1,67 @@
+"""CasADi solvers for the standard form (see ``_standard``), built once and cached.
+
+Three problem classes, each in a per-frame and a trajectory (block-diagonal) variant:
+
+* LP (p = 1, min–max) and per-frame QP (p = 2): ``casadi.conic`` — :mod:`.conic`;
+* trajectory QP: a vectorized primal–dual active-set method, then ``ipqp`` + an exact
+  polish — :mod:`.active_set`;
+* NLP (other p): IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp`.
+
+Every builder returns plain numbers; success flags are ``None`` where the (batched) call
+cannot report them — callers verify every frame on the original data anyway.
+"""
+
+from symbio.optimize.backends import conic, nlp
+from symbio.optimize.backends.active_set import (
+    active_set_trajectory,
+    ipqp_polished_trajectory,
+    polish,
+)
+from symbio.optimize.backends.conic import (
+    QP_PLUGINS,
+    ConicData,
+    conic_frames,
+    conic_one,
+    conic_trajectory,
+    lp_data,
+    lp_unpack,
+    phase1_data,
+    qp_data,
+)
+from symbio.optimize.backends.nlp import (
+    NLP_PLUGINS,
+    NlpData,
+    nlp_data,
+    nlp_frames,
+    nlp_trajectory,
+)
+
+__all__ = [
+    "NLP_PLUGINS",
+    "QP_PLUGINS",
+    "ConicData",
+    "NlpData",
+    "active_set_trajectory",
+    "conic_frames",
+    "conic_one",
+    "conic_trajectory",
+    "discard",
+    "ipqp_polished_trajectory",
+    "lp_data",
+    "lp_unpack",
+    "nlp_data",
+    "nlp_frames",
+    "nlp_trajectory",
+    "phase1_data",
+    "polish",
+    "qp_data",
+]
+
+
+def discard(plugin: str) -> None:
+    """Forget the cached per-frame solvers after a failure of ``plugin``: qpOASES
+    hot-starts every call from the previous one and, once a QP has failed, keeps failing, so
+    its instances are rebuilt (the conic ones always; sqpmethod's too for "sqpmethod")."""
+    conic.discard()
+    if plugin == "sqpmethod":  # its qpOASES subproblem solver behaves the same way
+        nlp.discard()
