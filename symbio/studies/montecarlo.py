@@ -169,6 +169,12 @@ def _muscle_index(pkg, model: Model, field_name: str) -> np.ndarray:
     return np.array([keys.index(f"muscles.{m.name}.{field_name}") for m in model.muscles])
 
 
+#: Held while the kernels are imported / loaded (a generated package is not safe to import
+#: from two threads at once, nor its C library to build); the solves need no lock (the
+#: solvers are per thread, see symbio.optimize.backends), so Dask threads run in parallel.
+_KERNELS_LOCK = threading.Lock()
+
+
 def _evaluate(
     model: Model,
     traj: Trajectory | None,
@@ -180,8 +186,9 @@ def _evaluate(
     """Forces (n, K, m) and statuses (n, K) of ``n`` samples (rows of ``values``)."""
     from symbio.kernels import kernel_package
 
-    pkg = kernel_package(model, ("joint",))
-    kern = pkg.load("auto")
+    with _KERNELS_LOCK:
+        pkg = kernel_package(model, ("joint",))
+        kern = pkg.load("auto")
     n = len(values)
     if noise is None:
         trajs = [traj] * n
@@ -233,14 +240,8 @@ def _evaluate(
     return force.reshape(n, K, -1), np.asarray(status, dtype=str).reshape(n, K)
 
 
-#: The solvers silence C output by redirecting file descriptors (not thread-safe): one
-#: evaluation at a time per process (Dask workers with several threads stay correct).
-_LOCK = threading.Lock()
-
-
 def _evaluate_star(args):
-    with _LOCK:
-        return _evaluate(*args)
+    return _evaluate(*args)
 
 
 # ---------------------------------------------------------------- the study

@@ -9,6 +9,9 @@ Three problem classes, each in a per-frame and a trajectory (block-diagonal) var
 
 Every builder returns plain numbers; success flags are ``None`` where the (batched) call
 cannot report them — callers verify every frame on the original data anyway.
+
+Solvers are cached per thread and solves take no lock and print nothing; constructions are
+serialized and, for qpOASES-based solvers, silenced (see :mod:`._casadi`).
 """
 
 from symbio.optimize.backends import conic, nlp
@@ -59,7 +62,7 @@ __all__ = [
 
 
 def discard(plugin: str) -> None:
-    """Forget the cached per-frame solvers after a failure of ``plugin``: qpOASES
+    """Forget this thread's cached per-frame solvers after a failure of ``plugin``: qpOASES
     hot-starts every call from the previous one and, once a QP has failed, keeps failing, so
     its instances are rebuilt (the conic ones always; sqpmethod's too for "sqpmethod")."""
     conic.discard()

@@ -5,21 +5,26 @@
 * QP   (p = 2): per frame, DAQP (dual active set, dense, needs H ≻ 0) or qpOASES (H ⪰ 0:
   natural form), mapped over frames; trajectory: see :mod:`.active_set`, with PROXQP
   (sparse, :func:`conic_trajectory`) for frames the polish rejects.
+
+Every plugin is silenced by its options (:func:`conic_options`) except qpOASES's banner,
+printed whenever an instance is created: its constructions are quiet (``building``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from symbio.optimize._standard import StandardForm
-from symbio.optimize.backends._casadi import lazy_casadi, quiet_stdout
+from symbio.optimize.backends._casadi import building, lazy_casadi, per_thread_cache
 
 ca = lazy_casadi(globals())
 
 QP_PLUGINS = ("daqp", "qpoases", "proxqp", "osqp", "highs", "ipqp")
+
+#: Plugins that print to C stdout when an instance is created (no option prevents it).
+PRINTS_WHEN_CREATED = ("qpoases",)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -162,21 +167,26 @@ def phase1_data(std: StandardForm) -> ConicData:
 
 
 # --------------------------------------------------------------------- conic solvers
-@lru_cache(maxsize=64)
+@per_thread_cache(maxsize=64)
 def _conic_single(plugin: str, nz: int, rows: int, has_h: bool, tol: float) -> ca.Function:
     hs = ca.Sparsity.diag(nz) if has_h else ca.Sparsity(nz, nz)
     opts = dict(conic_options(plugin, tol), error_on_fail=False)
-    with quiet_stdout():
+    with building(quiet=plugin in PRINTS_WHEN_CREATED):
         return ca.conic("frame_" + plugin, plugin, {"h": hs, "a": ca.Sparsity.dense(rows, nz)},
                         opts)
 
 
-@lru_cache(maxsize=64)
+@per_thread_cache(maxsize=64)
 def _conic_mapped(plugin: str, nz: int, rows: int, has_h: bool, tol: float, K: int):
-    return _conic_single(plugin, nz, rows, has_h, tol).map(K)
+    S = _conic_single(plugin, nz, rows, has_h, tol)
+    with building(quiet=plugin in PRINTS_WHEN_CREATED):
+        # the mapped calls check out a memory of S of their own (Python calls of S use its
+        # first one): create it now, not in the first call (qpOASES prints when it does)
+        S.release(S.checkout())
+        return S.map(K)
 
 
-@lru_cache(maxsize=32)
+@per_thread_cache(maxsize=32)
 def _hdiag_sparsity(nz: int, K: int) -> ca.Sparsity:
     return ca.repmat(ca.Sparsity.diag(nz), 1, K)
 
@@ -189,8 +199,7 @@ def conic_frames(plugin: str, data: ConicData,
     report them (the normal case)."""
     K, rows, nz = data.K, data.rows, data.nz
     has_h = data.h is not None
-    with quiet_stdout():
-        F = _conic_mapped(plugin, nz, rows, has_h, tol, K)
+    F = _conic_mapped(plugin, nz, rows, has_h, tol, K)
     args = {
         "g": data.g.T,
         "a": np.ascontiguousarray(data.A.transpose(1, 0, 2)).reshape(rows, K * nz),
@@ -199,8 +208,7 @@ def conic_frames(plugin: str, data: ConicData,
     if has_h:
         args["h"] = ca.DM(_hdiag_sparsity(nz, K), ca.DM(data.h.ravel()))
     try:
-        with quiet_stdout():
-            res = F(**args)
+        res = F(**args)
     except RuntimeError:
         # a frame made the batched evaluation fail (some plugins return an error status even
         # with error_on_fail=False): solve frame by frame and keep the flags
@@ -222,7 +230,7 @@ def conic_frames(plugin: str, data: ConicData,
 
 
 def discard() -> None:
-    """Forget the cached per-frame conic solvers. qpOASES hot-starts every call
+    """Forget this thread's cached per-frame conic solvers. qpOASES hot-starts every call
     from the previous one and, once a QP has failed, keeps failing: its instances are
     rebuilt after a failure."""
     _conic_single.cache_clear()
@@ -239,8 +247,7 @@ def conic_one(plugin: str, data: ConicData, k: int, tol: float, fresh: bool = Fa
             "lbx": data.lbx[k], "ubx": data.ubx[k]}
     if has_h:
         args["h"] = ca.DM(ca.Sparsity.diag(data.nz), ca.DM(data.h[k]))
-    with quiet_stdout():
-        res = F(**args)
+    res = F(**args)
     st = F.stats()
     it = st.get("iter_count", -1)
     if plugin == "highs":
@@ -248,12 +255,12 @@ def conic_one(plugin: str, data: ConicData, k: int, tol: float, fresh: bool = Fa
     return np.asarray(res["x"]).ravel(), bool(st.get("success", False)), int(it)
 
 
-@lru_cache(maxsize=16)
+@per_thread_cache(maxsize=16)
 def _conic_trajectory(plugin: str, K: int, rows: int, nz: int, has_h: bool, tol: float):
     hs = ca.Sparsity.diag(K * nz) if has_h else ca.Sparsity(K * nz, K * nz)
     As = _blockdiag_sparsity(K, rows, nz)
     opts = dict(conic_options(plugin, tol), error_on_fail=False)
-    with quiet_stdout():
+    with building(quiet=plugin in PRINTS_WHEN_CREATED):
         return ca.conic("trajectory_" + plugin, plugin, {"h": hs, "a": As}, opts)
 
 
@@ -270,8 +277,7 @@ def conic_trajectory(plugin: str, data: ConicData, tol: float):
     }
     if has_h:
         args["h"] = ca.DM(F.sparsity_in("h"), ca.DM(data.h.ravel()))
-    with quiet_stdout():
-        res = F(**args)
+    res = F(**args)
     st = F.stats()
     it = st.get("iter_count", -1)
     if plugin == "highs":

@@ -2,19 +2,18 @@
 
 IPOPT (exact Hessian, bound_relax_factor = 0); per frame in a Python loop warm-started from
 the previous frame; trajectory: one sparse NLP. CasADi's ``sqpmethod`` with qpOASES
-subproblems is the per-frame alternative.
+subproblems is the per-frame alternative. Both are silenced by options; sqpmethod's qpOASES
+prints its banner when the solver is created, so that construction is quiet (``building``).
 """
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from symbio.optimize._standard import StandardForm
-from symbio.optimize.backends._casadi import lazy_casadi, quiet_stdout
+from symbio.optimize.backends._casadi import building, lazy_casadi, per_thread_cache
 from symbio.optimize.backends.conic import lp_data
 
 ca = lazy_casadi(globals())
@@ -109,7 +108,7 @@ def _nlp_expressions(z, Ap, lin, quad, pw, mp: int, p: float, nz: int, rows: int
     return f, ca.mtimes(A, z)
 
 
-@lru_cache(maxsize=32)
+@per_thread_cache(maxsize=32)
 def _nlp_single(plugin: str, nz: int, rows: int, mp: int, p: float, tol: float, warm: bool):
     z = ca.SX.sym("z", nz)
     Ap = ca.SX.sym("A", rows * nz)
@@ -117,17 +116,19 @@ def _nlp_single(plugin: str, nz: int, rows: int, mp: int, p: float, tol: float, 
     f, g = _nlp_expressions(z, Ap, lin, quad, pw, mp, p, nz, rows)
     nlp = {"x": z, "p": ca.vertcat(Ap, lin, quad, pw), "f": f, "g": g}
     if plugin == "ipopt":
-        return ca.nlpsol("frame_ipopt", "ipopt", nlp, ipopt_options(tol, warm))
+        with building():
+            return ca.nlpsol("frame_ipopt", "ipopt", nlp, ipopt_options(tol, warm))
     if plugin == "ipopt-monotone":
-        return ca.nlpsol("frame_ipopt_m", "ipopt", nlp, ipopt_options(tol, False, "monotone"))
+        with building():
+            return ca.nlpsol("frame_ipopt_m", "ipopt", nlp, ipopt_options(tol, False, "monotone"))
     if plugin == "sqpmethod":
-        with quiet_stdout():
+        with building(quiet=True):  # its qpOASES subproblem solver prints when created
             return ca.nlpsol("frame_sqp", "sqpmethod", nlp, sqp_options(tol))
     raise ValueError(f"unknown NLP plugin {plugin!r}")
 
 
 def discard() -> None:
-    """Forget the cached per-frame NLP solvers (sqpmethod's qpOASES subproblem
+    """Forget this thread's cached per-frame NLP solvers (sqpmethod's qpOASES subproblem
     solver keeps failing after a failure, as qpOASES in :func:`.conic.discard`)."""
     _nlp_single.cache_clear()
 
@@ -158,9 +159,8 @@ def nlp_frames(plugin: str, data: NlpData, tol: float, warm_start: bool,
         x0 = _interior_start(data.lbx[k], data.ubx[k])
         if warm_start and x_prev is not None:
             x0 = np.clip(x_prev, data.lbx[k], data.ubx[k])
-        with quiet_stdout() if plugin == "sqpmethod" else contextlib.nullcontext():
-            r = S(x0=x0, p=P[k], lbx=data.lbx[k], ubx=data.ubx[k], lbg=data.lba[k],
-                  ubg=data.uba[k])
+        r = S(x0=x0, p=P[k], lbx=data.lbx[k], ubx=data.ubx[k], lbg=data.lba[k],
+              ubg=data.uba[k])
         st = S.stats()
         X[k] = np.asarray(r["x"]).ravel()
         ok[k] = bool(st.get("success", False))
@@ -172,7 +172,7 @@ def nlp_frames(plugin: str, data: NlpData, tol: float, warm_start: bool,
     return X, ok, its
 
 
-@lru_cache(maxsize=8)
+@per_thread_cache(maxsize=8)
 def _nlp_trajectory(K: int, nz: int, rows: int, mp: int, p: float, tol: float):
     Z = ca.SX.sym("Z", nz, K)
     AP = ca.SX.sym("A", rows * nz, K)
@@ -190,7 +190,8 @@ def _nlp_trajectory(K: int, nz: int, rows: int, mp: int, p: float, tol: float):
     G = ca.vertcat(*g_rows)  # rows × K
     nlp = {"x": ca.vec(Z), "p": ca.vertcat(ca.vec(AP), ca.vec(LIN), ca.vec(QUAD), ca.vec(PW)),
            "f": f, "g": ca.vec(G)}
-    return ca.nlpsol("trajectory_ipopt", "ipopt", nlp, ipopt_options(tol))
+    with building():
+        return ca.nlpsol("trajectory_ipopt", "ipopt", nlp, ipopt_options(tol))
 
 
 def nlp_trajectory(data: NlpData, tol: float):
