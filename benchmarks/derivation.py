@@ -16,7 +16,7 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from symbio.mechanics import COORDINATE_SETS, derive  # noqa: E402
+from symbio.formulations import COORDINATE_SETS, derive  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
 

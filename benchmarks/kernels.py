@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from symbio.codegen import compile_model  # noqa: E402
 from symbio.kernels import import_package as _import  # noqa: E402
-from symbio.mechanics import derive  # noqa: E402
+from symbio.formulations import derive  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
 
@@ -99,7 +99,7 @@ def time_pinocchio(model, n: int, reps: int, rng) -> tuple[float, float]:
     bindings (estimated with a one-joint model)."""
     import pinocchio as pin
 
-    from tests.mechanics.pinocchio_reference import pinocchio_model
+    from tests.formulations.pinocchio_reference import pinocchio_model
 
     pm, _ = pinocchio_model(model)
     data = pm.createData()

@@ -10,9 +10,9 @@ from collections.abc import Callable, Sequence
 
 from symbio import __version__
 from symbio import formulations as sets
+from symbio.geometry.summary import summary
 from symbio.model import ModelError, load_model
 from symbio.model.bundled import resolve_model_file
-from symbio.model.summary import summary
 
 EXIT_MODEL_ERROR = 2
 

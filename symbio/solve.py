@@ -154,14 +154,17 @@ class MotionSolution:
             self.to_csv(path)
 
 
-def build_problem(model: Model, traj: Trajectory, coords, kernels, params=None):
+def build_problem(
+    model: Model, traj: Trajectory, coords, kernels, params=None, **muscle_data
+):
     """The per-frame static-optimization problem (eq. 20, or 21 with multipliers) of a
     coordinate set (a name, alias or :class:`~symbio.formulations.Formulation`), from its
-    kernels and the trajectory."""
+    kernels and the trajectory; ``params`` (k,) or (K, k) replaces the parameter defaults,
+    ``muscle_data`` (``pcsa``, ``sigma_min``, ``sigma_max``) the model's muscle data."""
     form = formulation(coords, model)
     eqs = form.frame_equations(kernels, traj, params=params)
     v = form.shortening_velocities(kernels, traj, params=params)
-    return problem_from_equations(eqs, model, velocity=v, time=traj.t)
+    return problem_from_equations(eqs, model, velocity=v, time=traj.t, **muscle_data)
 
 
 def solve_motion(

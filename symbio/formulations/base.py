@@ -394,7 +394,10 @@ class Formulation(ABC):
                 steps,
             ),
             KernelSpec(
-                "muscle_lengths", "muscle lengths l", ("q", "s", "params"), [("l", eq.muscle_lengths())]
+                "muscle_lengths",
+                "muscle lengths l",
+                ("q", "s", "params"),
+                [("l", eq.muscle_lengths())],
             ),
             KernelSpec(
                 "muscle_velocities",

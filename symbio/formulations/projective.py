@@ -26,7 +26,7 @@ from abc import abstractmethod
 from typing import Any
 
 from symbio.formulations._sympy import sp
-from symbio.formulations.base import Formulation, ProjectedEquations, R90, SupportMotion
+from symbio.formulations.base import Formulation, ProjectedEquations, SupportMotion
 from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
@@ -233,7 +233,8 @@ class ProjectiveFormulation(Formulation):
             for child in model.segments:
                 if model.parent_joint(child.name).parent == seg.name:
                     F = alg.add(F, force[child.name])
-                    tau = tau + alg.cross(d_joint[child.name], force[child.name]) + torque[child.name]
+                    lever = alg.cross(d_joint[child.name], force[child.name])
+                    tau = tau + lever + torque[child.name]
             force[seg.name] = let2(f"F_{seg.name}", F)
             torque[seg.name] = let(f"tau_{seg.name}", tau)
 

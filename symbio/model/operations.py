@@ -24,10 +24,10 @@ import copy
 import math
 from typing import Any, Literal
 
-from symbio.model.parse import build_model
-from symbio.model.serialize import model_to_document
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.parse import build_model
 from symbio.model.reader import Table
+from symbio.model.serialize import model_to_document
 from symbio.model.types import Model
 
 

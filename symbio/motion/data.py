@@ -13,9 +13,9 @@ from typing import Literal
 
 import numpy as np
 
+from symbio.geometry.tree import absolute_from_relative
 from symbio.model import Model
 from symbio.motion.errors import MotionError
-from symbio.geometry.tree import absolute_from_relative
 
 
 def check_time(

@@ -15,10 +15,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from symbio.model import Model
-from symbio.motion.data import MarkerData
 from symbio.geometry.motion import body_motions, point_motion
 from symbio.geometry.tree import absolute_from_relative
+from symbio.model import Model
+from symbio.motion.data import MarkerData
 from symbio.motion.trajectory import Trajectory
 
 SYNTHETIC_NOTE = "SYNTHETIC: stands in for the recorded motion of seed 004, which is not available"

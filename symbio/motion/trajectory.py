@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbio.model import Model
-from symbio.motion.errors import MotionError
 from symbio.geometry.motion import BodyMotion, body_motions, point_motion
 from symbio.geometry.tree import absolute_from_relative, relative_from_absolute
+from symbio.model import Model
+from symbio.motion.errors import MotionError
 from symbio.motion.smoothing import Smoothing, smooth
+
 
 @dataclass
 class Trajectory:
@@ -104,6 +105,21 @@ class Trajectory:
             synthetic=synthetic,
             source=source,
             notes=notes,
+        )
+
+    @classmethod
+    def stack(cls, trajectories: Sequence[Trajectory]) -> Trajectory:
+        """The frames of several trajectories of one model, one after the other (e.g.
+        Monte Carlo samples; the times are concatenated as they are)."""
+        first = trajectories[0]
+        names = ("t", "phi", "phi_d", "phi_dd", "r_S", "r_S_d", "r_S_dd")
+        arrays = {n: np.concatenate([getattr(t, n) for t in trajectories]) for n in names}
+        return cls(
+            model=first.model,
+            **arrays,
+            synthetic=any(t.synthetic for t in trajectories),
+            source=first.source,
+            notes=first.notes,
         )
 
     # -- access ----------------------------------------------------------------------------

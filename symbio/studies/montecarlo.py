@@ -35,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from symbio.formulations import formulation
 from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
-from symbio.optimize import Cost, JointProblem, StaticOptimization
+from symbio.optimize import Cost, StaticOptimization
+from symbio.solve import build_problem
 from symbio.studies._common import StudyResult, figure_axes, save_figure, write_table
 
 PERCENTILES = (5, 25, 50, 75, 95)
@@ -182,12 +184,14 @@ def _evaluate(
     values: np.ndarray,
     noise: tuple[float, dict] | None,
     cost: Cost,
+    coords: str = "absolute_angles",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Forces (n, K, m) and statuses (n, K) of ``n`` samples (rows of ``values``)."""
     from symbio.kernels import kernel_package
 
+    fm = formulation(coords, model)
     with _KERNELS_LOCK:
-        pkg = kernel_package(model, ("joint",))
+        pkg = kernel_package(model, (fm.name,))
         kern = pkg.load("auto")
     n = len(values)
     if noise is None:
@@ -205,34 +209,26 @@ def _evaluate(
         if i >= 0:
             p[:, i] = values[:, c]
     P = np.repeat(p, K, axis=0)  # (n·K, k): one parameter row per frame
-    coords = [t.coordinates("joint") for t in trajs]
-    q, qd, qdd = (np.concatenate([c[j] for c in coords]) for j in range(3))
-    s = np.concatenate([t.support_inputs() for t in trajs])
-    tau, B = kern.joint_static_terms(q, qd, qdd, s, p=P)
-    v = kern.joint_muscle_velocities(q, qd, s, p=P)[:, :, 0]
     A = P[:, _muscle_index(pkg, model, "pcsa")]
     smin = P[:, _muscle_index(pkg, model, "stress_min")]
     smax = P[:, _muscle_index(pkg, model, "stress_max")]
-    names = tuple(m.name for m in model.muscles)
     opt = StaticOptimization(cost, form="per_frame")
     if cost.kind == "stress" or np.all(A == A[0]):
         # the stress cost does not use A (B is per unit stress and includes it): one batch
-        pb = JointProblem(B, tau[:, :, 0], A[0], smin, smax, velocity=v, muscle_names=names)
+        pb = build_problem(
+            model, Trajectory.stack(trajs), fm, kern, params=P, pcsa=A[0], sigma_min=smin,
+            sigma_max=smax,
+        )
         sol = opt.solve(pb)
         sigma, status = sol.sigma, sol.status
     else:  # costs in F use A: one problem per sample with its own PCSA
-        sigma = np.empty((n * K, len(names)))
+        sigma = np.empty((n * K, len(model.muscles)))
         status = np.empty(n * K, dtype=object)
         for j in range(n):
             sl = slice(j * K, (j + 1) * K)
-            pb = JointProblem(
-                B[sl],
-                tau[sl, :, 0],
-                A[sl][0],
-                smin[sl],
-                smax[sl],
-                velocity=v[sl],
-                muscle_names=names,
+            pb = build_problem(
+                model, trajs[j], fm, kern, params=P[sl], pcsa=A[sl][0], sigma_min=smin[sl],
+                sigma_max=smax[sl],
             )
             sol = opt.solve(pb)
             sigma[sl], status[sl] = sol.sigma, sol.status
@@ -291,6 +287,7 @@ def montecarlo_study(
     workers: int | None = None,
     scheduler: str | None = None,
     batch: int | None = None,
+    coords: str = "absolute_angles",
 ) -> MonteCarloResult:
     """Monte Carlo over ``perturbations`` (default :func:`default_perturbations`).
 
@@ -298,14 +295,14 @@ def montecarlo_study(
     in this process. ``scheduler``: a Dask scheduler address, or ``"local"`` for an
     in-process ``dask.distributed.LocalCluster`` (one thread; for tests and small runs —
     start a real cluster with process workers for speed). ``batch``: samples per task (default:
-    all samples in one batch when serial, else split evenly over the workers). Only the
-    joint-coordinate problem (20) is used.
+    all samples in one batch when serial, else split evenly over the workers). ``coords``:
+    the coordinate set whose problem (built as by ``symbio solve``) is solved.
     """
     from symbio.kernels import kernel_package
 
     cost = cost or Cost("stress", 2)
     perturbations = list(perturbations or default_perturbations(model))
-    pkg = kernel_package(model, ("joint",))
+    pkg = kernel_package(model, (formulation(coords, model).name,))
     resolved = _resolve(pkg, perturbations)
     nominal = np.asarray(pkg.DEFAULT_PARAMETERS, dtype=float)
     index = [i for _, i in resolved]
@@ -329,7 +326,7 @@ def montecarlo_study(
         n_samples if n_workers <= 1 and scheduler is None else -(-n_samples // max(n_workers, 1))
     )
     tasks = [
-        (model, traj, index, samples[lo : lo + size], noise, cost)
+        (model, traj, index, samples[lo : lo + size], noise, cost, coords)
         for lo in range(0, n_samples, size)
     ]
     if scheduler is not None:

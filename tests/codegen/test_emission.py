@@ -15,7 +15,7 @@ import pytest
 
 from symbio.codegen import compile_model, kernels_for
 from symbio.codegen.printers import c_body, numpy_body, straight_line
-from symbio.mechanics import derive
+from symbio.formulations import derive
 from symbio.model import load_model
 from tests.codegen._packages import import_package
 

@@ -11,10 +11,10 @@ import pytest
 import sympy as sp
 
 from symbio.codegen.functions import kernels_for
-from symbio.mechanics.numeric import Evaluator
+from symbio.formulations.numeric import Evaluator
 from symbio.model import load_model
 from tests.codegen._packages import compiled
-from tests.mechanics._states import AllSets, random_angles
+from tests.formulations._states import AllSets, random_angles
 
 N_STATES = 10_000
 TOL = 1e-12
@@ -250,7 +250,7 @@ def test_c_printer_keeps_powers_in_denominators():
 def test_kernels_with_point_masses_loads_and_an_off_distal_joint(tmp_path):
     """Every target on a model with point masses (lumped masses divide by m²), loads, a
     fixed support and a joint off its parent's distal end."""
-    from tests.mechanics.test_consistency import _off_distal
+    from tests.formulations.test_consistency import _off_distal
 
     model = _off_distal()
     _, pkg = compiled(model, tmp_path / "odd", coords=["joint", "natural"],

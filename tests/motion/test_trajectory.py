@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symbio.mechanics.coordinates import natural_layout
-from symbio.mechanics.parameters import ModelSymbols
+from symbio.geometry.tree import natural_layout
+from symbio.formulations.parameters import ModelSymbols
 from symbio.model import Point
-from symbio.model.kinematics import frames, local_to_global, point_position
+from symbio.geometry.posture import frames, local_to_global, point_position
 from symbio.motion import MotionError, Trajectory, trajectory_from_angles
 from tests.motion._util import ROOT, chain, upper
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from symbio.model import load_model
-from symbio.model.kinematics import moment_arm
+from symbio.geometry.posture import moment_arm
 from symbio.model.types import EffectivePath, PointsPath
 from tests.opensim.test_opensim import POINTS, ROOT, _opensim_available
 

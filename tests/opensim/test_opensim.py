@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from symbio.model import load_model, set_parameter
-from symbio.model.kinematics import moment_arm, path_length
+from symbio.geometry.posture import moment_arm, path_length
 
 ROOT = Path(__file__).resolve().parents[2]
 POINTS = ROOT / "symbio" / "models" / "upper_limb_points.toml"

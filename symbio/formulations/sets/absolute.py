@@ -18,8 +18,8 @@ from symbio.formulations._sympy import sp
 from symbio.formulations.base import ConstrainedEquations, ConstrainedFormulation, SupportMotion
 from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
-from symbio.geometry.constants import ModelConstants
 from symbio.formulations.sets.natural import acceleration_constraint_rhs
+from symbio.geometry.constants import ModelConstants
 
 __all__ = ["Absolute"]
 

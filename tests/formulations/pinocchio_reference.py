@@ -2,7 +2,7 @@
 
 An independent implementation (Featherstone's algorithms in Pinocchio) against which the
 symbolic equations of motion are tested. Not a test file: tests import it as
-``from tests.mechanics import pinocchio_reference as ref``.
+``from tests.formulations import pinocchio_reference as ref``.
 
 Mapping (../shared/DESIGN.md; symbio.model.types)
 -------------------------------------------------

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symbio.model import PointsPath, load_model, replace_path
-from symbio.model.kinematics import (
+from symbio.geometry.posture import (
     absolute_angles,
     joint_position,
     moment_arm,

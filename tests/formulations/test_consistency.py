@@ -9,7 +9,7 @@ import pytest
 import sympy as sp
 
 from symbio.model import load_model
-from tests.mechanics._states import AllSets, random_state, support_only
+from tests.formulations._states import AllSets, random_state, support_only
 
 TOL = 1e-9
 

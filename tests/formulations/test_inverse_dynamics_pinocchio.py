@@ -9,12 +9,12 @@ import pytest
 
 pytest.importorskip("pinocchio", reason="Pinocchio (PyPI package 'pin') is a test extra")
 
-from symbio.mechanics import derive  # noqa: E402
-from symbio.mechanics.numeric import Evaluator  # noqa: E402
+from symbio.formulations import derive  # noqa: E402
+from symbio.formulations.numeric import Evaluator  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
-from tests.mechanics import pinocchio_reference as ref  # noqa: E402
-from tests.mechanics._states import random_angles  # noqa: E402
+from tests.formulations import pinocchio_reference as ref  # noqa: E402
+from tests.formulations._states import random_angles  # noqa: E402
 
 MODELS = {
     "upper_limb": lambda: load_model("upper_limb"),

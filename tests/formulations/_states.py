@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from symbio.mechanics import Equations, derive
+from symbio.formulations import Equations, derive
 from symbio.mechanics.coordinates import absolute_coordinates, natural_points
-from symbio.mechanics.numeric import Evaluator
+from symbio.formulations.numeric import Evaluator
 from symbio.model import Model
 
 

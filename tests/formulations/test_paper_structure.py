@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symbio.mechanics import derive
+from symbio.formulations import derive
 from symbio.model import load_model
 
 MODEL = load_model("upper_limb")

@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from symbio.mechanics import derive
+from symbio.formulations import derive
 from symbio.mechanics.frames import cross2
-from symbio.mechanics.numeric import Evaluator
+from symbio.formulations.numeric import Evaluator
 from symbio.model import load_model
-from symbio.model.kinematics import moment_arm as numeric_moment_arm
-from tests.mechanics._states import random_angles
+from symbio.geometry.posture import moment_arm as numeric_moment_arm
+from tests.formulations._states import random_angles
 
 MODELS = {
     "upper_limb": "upper_limb",

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from symbio.model import build_model, load_model
-from symbio.model.kinematics import absolute_angles, frames, local_to_global
-from symbio.model.kinematics import moment_arm as symbio_moment_arm
+from symbio.geometry.posture import absolute_angles, frames, local_to_global
+from symbio.geometry.posture import moment_arm as symbio_moment_arm
 from symbio.model.library import (
     INCLUDED_ANGLE_RANGE,
     JOINT_RANGE,
@@ -34,7 +34,7 @@ from symbio.model.types import (
     PointsPath,
     PolynomialMomentArm,
 )
-from tests.mechanics import pinocchio_reference as ref
+from tests.formulations import pinocchio_reference as ref
 
 ROOT = Path(__file__).resolve().parents[2]
 UPPER_LIMB = ROOT / "symbio" / "models" / "upper_limb.toml"
