@@ -16,7 +16,7 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from symbio.formulations import COORDINATE_SETS, derive  # noqa: E402
+from symbio.formulations import derive, names  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
 
@@ -25,13 +25,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--chains", default="2,5,10")
     args = ap.parse_args()
+    sets = names()
     models = [("upper_limb", load_model(ROOT / "symbio/models/upper_limb.toml"))]
     models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
-    print("| model | " + " | ".join(f"{c} s (ops M, B)" for c in COORDINATE_SETS) + " | total s |")
-    print("|---" * (len(COORDINATE_SETS) + 2) + "|")
+    print("| model | " + " | ".join(f"{c} s (ops M, B)" for c in sets) + " | total s |")
+    print("|---" * (len(sets) + 2) + "|")
     for name, model in models:
         cells, total = [], 0.0
-        for c in COORDINATE_SETS:
+        for c in sets:
             t0 = time.perf_counter()
             eq = derive(model, c)
             dt = time.perf_counter() - t0

@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from symbio.codegen import compile_model  # noqa: E402
-from symbio.kernels import import_package as _import  # noqa: E402
 from symbio.formulations import derive  # noqa: E402
+from symbio.kernels import import_package as _import  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
 
@@ -52,16 +52,16 @@ def states(pkg, name: str, n: int, rng) -> list[np.ndarray]:
     return [
         np.ascontiguousarray(rng.uniform(0.0, 1.0, (n, a["size"])))
         for a in spec["args"]
-        if a["name"] != "p"
+        if a["name"] != "params"
     ]
 
 
 def time_c(pkg, kern, name: str, n: int, reps: int, rng) -> float:
     fn, spec = kern.raw(name)
     ins = states(pkg, name, n, rng)
-    p = np.ascontiguousarray(pkg.DEFAULT_PARAMETERS)
+    params = np.ascontiguousarray(pkg.DEFAULT_PARAMETERS)
     outs = [np.empty((n, *o["shape"])) for o in spec["outputs"]]
-    ptrs = [x.ctypes.data_as(P) for x in ins] + [p.ctypes.data_as(P)]
+    ptrs = [x.ctypes.data_as(P) for x in ins] + [params.ctypes.data_as(P)]
     optrs = [o.ctypes.data_as(P) for o in outs]
     return best_of(lambda: fn(n, *ptrs, 0, *optrs), reps) / n
 
@@ -75,13 +75,13 @@ def time_numpy(pkg, name: str, n: int, reps: int, rng) -> float:
 def time_casadi(pkg, name: str, n: int, reps: int, rng) -> float:
     F = pkg.load("casadi")[name].map(n)
     ins = [a.T.copy() for a in states(pkg, name, n, rng)]
-    p = pkg.DEFAULT_PARAMETERS
-    return best_of(lambda: F(*ins, p), reps) / n
+    params = pkg.DEFAULT_PARAMETERS
+    return best_of(lambda: F(*ins, params), reps) / n
 
 
 def time_lambdify(model, n: int, rng) -> float:
     """SymPy lambdify of M̄q̈ + d̄ − f̄_g (CSE'd by lambdify), frame by frame."""
-    eq = derive(model, "joint")
+    eq = derive(model, "absolute_angles")
     args = list(eq.q) + list(eq.qd) + list(eq.qdd) + list(eq.support.rdd)
     args += eq.symbols.parameters.symbols
     f = sp.lambdify(args, eq.inverse_dynamics(), modules="numpy", cse=True)
@@ -149,7 +149,7 @@ def main() -> None:
             rep = compile_model(
                 model,
                 Path(tmp) / name,
-                coords=["joint"],
+                coords=["absolute_angles"],
                 targets=["c", "python", "casadi"],
                 build_c=False,
             )
@@ -158,11 +158,11 @@ def main() -> None:
             t0 = time.perf_counter()
             kern = pkg.load("c")
             cc = time.perf_counter() - t0
-            ops = next(k for k in rep.kernels if k.name == "joint_inverse_dynamics")
-            c_id = time_c(pkg, kern, "joint_inverse_dynamics", n_frames, reps, rng)
-            c_st = time_c(pkg, kern, "joint_static_terms", n_frames, reps, rng)
-            np_id = time_numpy(pkg, "joint_inverse_dynamics", n_frames, reps, rng)
-            ca_id = time_casadi(pkg, "joint_inverse_dynamics", n_frames, reps, rng)
+            ops = next(k for k in rep.kernels if k.name == "absolute_angles_inverse_dynamics")
+            c_id = time_c(pkg, kern, "absolute_angles_inverse_dynamics", n_frames, reps, rng)
+            c_st = time_c(pkg, kern, "absolute_angles_static_terms", n_frames, reps, rng)
+            np_id = time_numpy(pkg, "absolute_angles_inverse_dynamics", n_frames, reps, rng)
+            ca_id = time_casadi(pkg, "absolute_angles_inverse_dynamics", n_frames, reps, rng)
             la_id = time_lambdify(model, min(n_frames, 2000), rng)
             pin_t, pin_core = time_pinocchio(model, min(n_frames, 5000), reps, rng)
             ratio = c_id / pin_core if pin_core > 0 else float("nan")

@@ -4,7 +4,7 @@ Pipeline (one direction): model files → derivation (SymPy) → emission (Jinja
 kernels → static optimization → studies.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from symbio.model import (  # noqa: E402
     Model,

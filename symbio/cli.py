@@ -124,7 +124,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
-    from symbio.solve import solve_motion
+    from symbio.solve import SolveError, solve_motion
 
     if not (math.isfinite(args.p) and args.p >= 1):
         raise UsageError(f"--p {args.p:g}: expected a power p >= 1")
@@ -151,7 +151,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             kernels_dir=args.kernels,
             **options,
         )
-    except MotionError as exc:
+    except (MotionError, SolveError) as exc:
         raise UsageError(str(exc)) from None
     print(res.summary())
     if args.output:

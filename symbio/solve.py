@@ -34,6 +34,11 @@ from symbio.optimize import (
 COSTS = ("stress", "force", "power", "relative", "minmax", "pseudoinverse")
 
 
+class SolveError(ValueError):
+    """A request :func:`solve_motion` cannot serve (unknown cost, a cost the coordinate
+    set does not support): a bad value, not a failure of the pipeline."""
+
+
 @dataclass
 class MotionSolution:
     """Muscle stresses, forces and joint reactions for every frame of a motion."""
@@ -188,7 +193,7 @@ def solve_motion(
     compiled (:mod:`symbio.kernels`)."""
     fm = formulation(coords, model)
     if cost not in COSTS:
-        raise ValueError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+        raise SolveError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
     traj = (
         motion if isinstance(motion, Trajectory) else load_motion(model, motion, **motion_options)
     )
@@ -196,9 +201,9 @@ def solve_motion(
     problem = build_problem(model, traj, fm, kernels)
     if cost == "pseudoinverse":
         if not isinstance(problem, JointProblem):
-            raise ValueError(
+            raise SolveError(
                 f"the pseudoinverse method (eq. 25) needs minimal coordinates; {fm.name} "
-                "coordinates carry multipliers"
+                "coordinates carry multipliers (use absolute_angles, joint_angles or matrix_r)"
             )
         sol = PseudoInverse().solve(problem)
     else:

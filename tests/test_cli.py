@@ -116,8 +116,8 @@ def test_check_posture_option():
 
 def test_check_points_paths_report_geometric_moment_arms(capsys):
     """For the oi variant, m5 and m6 report −∂l/∂θ (here by finite differences)."""
-    from symbio.model import load_model
     from symbio.geometry.posture import path_length
+    from symbio.model import load_model
 
     assert main(["check", str(UPPER_OI)]) == 0
     arms = muscle_arms(capsys.readouterr().out)

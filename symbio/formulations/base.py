@@ -138,6 +138,10 @@ class Equations:
     def multipliers(self) -> list:
         return []
 
+    def muscle(self, name: str) -> PathGeometry:
+        """The path geometry of the muscle called ``name``."""
+        return self.muscles[[m.name for m in self.model.muscles].index(name)]
+
     def inverse_dynamics(self) -> Any:
         """The generalized force the muscles (and constraints) must provide: M q̈ + d − f_g."""
         return self.mass_matrix * sp.Matrix(self.qdd) + self.velocity_terms - self.gravity

@@ -11,8 +11,8 @@ scalar cross product and a segment's axis at absolute angle φ (seed 004, eq. 3)
         ▼ perp(u) = ( cos φ,  sin φ)                    η axis
     point (ξ, η):  r = P + ξ u + η perp(u)
 
->>> NUMERIC.rotate(0.0, (1.0, 0.0))
-(0.0, -1.0)
+>>> [float(v) for v in NUMERIC.rotate(0.0, (1.0, 0.0))]
+[0.0, -1.0]
 """
 
 from __future__ import annotations

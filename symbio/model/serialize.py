@@ -18,7 +18,8 @@ def _vec(v: tuple[float, float]) -> list[float]:
 
 
 def model_to_document(model: Model) -> dict[str, Any]:
-    """The model as a document in plain SI numbers (see :meth:`Model.to_document`)."""
+    """The model as a document in plain SI numbers, which :func:`build_model` reads back
+    to an equal model."""
     meta: dict[str, Any] = {"name": model.name}
     if model.title:
         meta["title"] = model.title

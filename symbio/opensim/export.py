@@ -11,13 +11,15 @@ Mapping (../shared/DESIGN.md conventions):
 - A joint is a PinJoint about z whose coordinate (named like the joint) is the relative
   angle θ = φ_child − φ_parent, counter-clockwise positive as in symbio, with the joint's
   range as coordinate range.
-- A muscle with a ``points`` path becomes a PathActuator (``path_actuator``, default) with
-  optimal force A·σ_max and control range [σ_min/σ_max, 1], so force = control·A·σ_max and
-  control = σ/σ_max; or a rigid-tendon Millard2012EquilibriumMuscle (``rigid_tendon``) with
-  max isometric force A·σ_max, optimal fibre length = the path length at the reference
-  posture and a short tendon slack length (an approximation: symbio's muscles have no
-  force–length–velocity relations). Muscles with ``effective`` paths are SKIPPED, with a
-  warning listing them (OpenSim has no equivalent of a prescribed moment-arm polynomial).
+- A muscle whose path is straight lines through body points (a ``points`` path: any path
+  whose ``as_path_points()`` is not None) becomes a PathActuator (``path_actuator``,
+  default) with optimal force A·σ_max and control range [σ_min/σ_max, 1], so force =
+  control·A·σ_max and control = σ/σ_max; or a rigid-tendon Millard2012EquilibriumMuscle
+  (``rigid_tendon``) with max isometric force A·σ_max, optimal fibre length = the path
+  length at the reference posture and a short tendon slack length (an approximation:
+  symbio's muscles have no force–length–velocity relations). Muscles with other paths
+  (``effective``) are SKIPPED, with a warning listing them (OpenSim has no equivalent of a
+  prescribed moment-arm polynomial).
 - Markers become OpenSim Markers on their body (same frame mapping).
 - Gravity is (0, −g, 0); point masses are added to their segment (mass, CoM, inertia
   combined); constant external loads are not exported (warning).
@@ -33,9 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from symbio.model import Model, load_model
-from symbio.model.kinematics import path_length
-from symbio.model.types import EffectivePath, Point, PointsPath, Segment
+from symbio.geometry.posture import path_length
+from symbio.model import Model, Point, Segment, load_model
 
 MUSCLE_KINDS = ("path_actuator", "rigid_tendon")
 
@@ -84,8 +85,9 @@ def _lumped(model: Model, seg: Segment) -> tuple[float, np.ndarray, float]:
 
 def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuator") -> list[str]:
     """Write ``model`` as an .osim file at ``path``; return the names of the skipped
-    (effective-path) muscles. Imports ``opensim``: do not call it in a process that has
-    imported casadi (use ``python -m symbio.opensim.export``)."""
+    muscles (those whose paths are not path points: effective paths). Imports
+    ``opensim``: do not call it in a process that has imported casadi (use
+    ``python -m symbio.opensim.export``)."""
     import opensim as osim
 
     if muscle_kind not in MUSCLE_KINDS:
@@ -132,16 +134,18 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
         coord.setDefaultValue(float(model.reference_posture.get(jt.name, 0.0)))
         om.addJoint(pin)
 
-    skipped = [mu.name for mu in model.muscles if isinstance(mu.path, EffectivePath)]
+    skipped = [mu.name for mu in model.muscles if mu.path.as_path_points() is None]
     if skipped:
+        kinds = " or ".join(sorted({model.muscle(n).path.type for n in skipped}))
         warnings.warn(
-            f"muscles with effective paths not exported (no OpenSim equivalent): "
+            f"muscles with {kinds} paths not exported (no OpenSim equivalent): "
             f"{', '.join(skipped)}",
             stacklevel=2,
         )
     ref = {jt.name: model.reference_posture.get(jt.name, 0.0) for jt in model.joints}
     for mu in model.muscles:
-        if not isinstance(mu.path, PointsPath):
+        points = mu.path.as_path_points()
+        if points is None:
             continue
         f_max = mu.pcsa * mu.stress_max
         if not math.isfinite(f_max):
@@ -153,14 +157,14 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
             act.setMinControl(mu.stress_min / mu.stress_max)
             act.setMaxControl(1.0)
         else:
-            length = path_length(model, ref, mu.path)
+            length = path_length(model, ref, mu)
             act = osim.Millard2012EquilibriumMuscle(
                 mu.name, f_max, length * (1 - TENDON_FRACTION), length * TENDON_FRACTION, 0.0
             )
             act.set_ignore_tendon_compliance(True)
             act.setMinControl(mu.stress_min / mu.stress_max)
             act.setMaxControl(1.0)
-        for k, p in enumerate(mu.path.points):
+        for k, p in enumerate(points):
             act.addNewPathPoint(
                 f"{mu.name}_p{k}", bodies[p.body], osim.Vec3(*osim_body_point(model, p))
             )

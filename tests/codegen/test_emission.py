@@ -89,16 +89,17 @@ def test_manifest_lists_parameters_with_units_and_functions(tmp_path):
     assert par["m4_E_c3"]["unit"] == "m/rad^3"
     assert m["model_hash"] and m["generator"].startswith("symbio")
     f = {x["name"]: x for x in m["functions"]}
-    assert f["joint_static_terms"]["outputs"] == [
+    assert f["absolute_angles_static_terms"]["outputs"] == [
         {"name": "tau", "shape": [2, 1]},
         {"name": "B", "shape": [2, 8]},
     ]
-    assert [a["name"] for a in f["joint_static_terms"]["args"]] == ["q", "qd", "qdd", "s", "p"]
+    args = [a["name"] for a in f["absolute_angles_static_terms"]["args"]]
+    assert args == ["q", "qd", "qdd", "s", "params"]
 
 
 def test_printers_return_source_text_without_compiling():
     eq = derive(load_model("upper_limb"), "joint")
-    k = next(k for k in kernels_for(eq) if k.name == "joint_mass_matrix")
+    k = next(k for k in kernels_for(eq) if k.name == "absolute_angles_mass_matrix")
     sl = straight_line(k)
     c = "\n".join(c_body(sl))
     py = "\n".join(numpy_body(sl))
@@ -118,7 +119,8 @@ def test_baked_constants_give_the_same_numbers(tmp_path):
         rng.normal(size=(100, 2)),
         rng.normal(size=(100, 6)),
     )
-    for x, y in zip(a.joint_static_terms(*args), b.joint_static_terms(*args), strict=True):
+    free, baked = a.absolute_angles_static_terms(*args), b.absolute_angles_static_terms(*args)
+    for x, y in zip(free, baked, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13)
 
 
@@ -137,7 +139,7 @@ def test_no_compiler_falls_back_to_numpy_with_a_clear_message(tmp_path, monkeypa
     assert k.backend == "numpy"
     with pytest.raises(Exception, match="no C compiler"):
         pkg.load("c")
-    M = k.joint_mass_matrix(np.array([0.1, 0.2]))
+    M = k.absolute_angles_mass_matrix(np.array([0.1, 0.2]))
     assert M.shape == (2, 2)
 
 

@@ -25,7 +25,7 @@ def setup(tmp_path_factory):
     model = load_model("upper_limb_oi")  # effective and points paths
     out = tmp_path_factory.mktemp("gen") / "upper_limb_oi"
     report, pkg = compiled(model, out)
-    sets = AllSets.of(model)
+    sets = AllSets.of(model, matrix_r=True)
     rng = np.random.default_rng(99)
     phi = np.array([random_angles(model, rng) for _ in range(N_STATES)])
     n = model.dof
@@ -76,7 +76,7 @@ def _relerr(a, b) -> float:
     return float((diff / scale).max())
 
 
-@pytest.mark.parametrize("coords", ["joint", "relative", "natural", "absolute"])
+@pytest.mark.parametrize("coords", ["joint", "relative", "natural", "absolute", "matrix_r"])
 def test_all_targets_agree_with_sympy(setup, coords):
     model, report, pkg, sets, st = setup
     eq = sets.eqs[coords]
@@ -94,7 +94,7 @@ def test_all_targets_agree_with_sympy(setup, coords):
         if k.name.endswith("_constraints"):
             # Φ vanishes on consistent states; test it off the constraint manifold
             kin["q"] = inp["q"] + rng.normal(0, 1e-2, inp["q"].shape)
-        args = [kin[a["name"]] for a in spec["args"] if a["name"] != "p"]
+        args = [kin[a["name"]] for a in spec["args"] if a["name"] != "params"]
         state = {n: kin[n] for n in ("q", "qd", "qdd", "sigma", "lam")}
         # structured kernels (recursive inverse dynamics) are checked against the
         # projected form M̄q̈ + d̄ − f̄_g of the equations, an independent derivation
@@ -216,20 +216,22 @@ def test_changed_parameter_equals_recompiled_model(setup, tmp_path):
     np.testing.assert_array_equal(p, pkg2.DEFAULT_PARAMETERS)
     c1, c2 = pkg.load("c"), pkg2.load("c")
     args = (st["phi"][:500], st["phid"][:500], st["phidd"][:500], st["s"][:500])
-    for name in ("joint_static_terms", "joint_reactions"):
-        extra = (st["sigma"][:500],) if name == "joint_reactions" else ()
-        a = getattr(c1, name)(*args, *extra, p=p)
+    for name in ("absolute_angles_static_terms", "absolute_angles_reactions"):
+        extra = (st["sigma"][:500],) if name.endswith("_reactions") else ()
+        a = getattr(c1, name)(*args, *extra, params=p)
         b = getattr(c2, name)(*args, *extra)
         a, b = (a if isinstance(a, tuple) else (a,)), (b if isinstance(b, tuple) else (b,))
         for x, y in zip(a, b, strict=True):
             np.testing.assert_allclose(x, y, rtol=1e-14, atol=1e-12)
-    default = c1.joint_static_terms(*args)
-    assert not np.allclose(default[1], c1.joint_static_terms(*args, p=p)[1])
+    default = c1.absolute_angles_static_terms(*args)
+    assert not np.allclose(default[1], c1.absolute_angles_static_terms(*args, params=p)[1])
     # per-frame parameters (Monte Carlo): frame i uses row i of p
     P = np.tile(pkg.DEFAULT_PARAMETERS, (500, 1))
     P[::2] = p
-    mixed = c1.joint_static_terms(*args, p=P)[1]
-    np.testing.assert_allclose(mixed[::2], c1.joint_static_terms(*args, p=p)[1][::2])
+    mixed = c1.absolute_angles_static_terms(*args, params=P)[1]
+    np.testing.assert_allclose(
+        mixed[::2], c1.absolute_angles_static_terms(*args, params=p)[1][::2]
+    )
     np.testing.assert_allclose(mixed[1::2], default[1][1::2])
 
 
@@ -274,7 +276,7 @@ def test_kernels_with_point_masses_loads_and_an_off_distal_joint(tmp_path):
             spec = next(f for f in pkg.MANIFEST["functions"] if f["name"] == k.name)
             if k.name.endswith("_constraints"):
                 continue
-            args = [inp[a["name"]] for a in spec["args"] if a["name"] != "p"]
+            args = [inp[a["name"]] for a in spec["args"] if a["name"] != "params"]
             refs = [eq.inverse_dynamics() if k.intermediates and o.name == "tau" else o.matrix
                     for o in k.outputs]
             state = {nm: inp[nm] for nm in ("q", "qd", "qdd", "sigma", "lam")}

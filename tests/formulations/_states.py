@@ -1,4 +1,6 @@
-"""Shared helpers for the mechanics tests: random consistent states in every set."""
+"""Shared helpers for the formulation tests: random consistent states in every set, and
+the maps from absolute angles φ to the natural and absolute coordinates (written here,
+from the absolute-angle frames, independently of those formulations)."""
 
 from __future__ import annotations
 
@@ -8,9 +10,33 @@ import numpy as np
 import sympy as sp
 
 from symbio.formulations import Equations, derive
-from symbio.mechanics.coordinates import absolute_coordinates, natural_points
 from symbio.formulations.numeric import Evaluator
+from symbio.geometry.tree import natural_layout
 from symbio.model import Model
+
+
+def natural_points(model: Model, eq: Equations) -> sp.Matrix:
+    """x (the basic points P and Q of every segment) as expressions of an angle set's q."""
+    layout = natural_layout(model)
+    rows: list = []
+    for k in range(len(layout.points)):
+        seg = next(s.name for s in model.segments if k in (layout.Q[s.name], layout.P[s.name]))
+        if layout.Q[seg] == k:
+            pt = eq.frames.point(seg, (eq.symbols.segments[seg].l, 0))
+        else:
+            pt = eq.frames[seg].origin
+        rows += [pt[0], pt[1]]
+    return sp.Matrix(rows)
+
+
+def absolute_coordinates(model: Model, eq: Equations) -> sp.Matrix:
+    """p = (x_C, y_C, θ) of every segment as expressions of an angle set's q."""
+    rows: list = []
+    for seg in model.segments:
+        _, xi, eta, _ = eq.symbols.lumped_inertia(seg.name)
+        rc = eq.frames.point(seg.name, (xi, eta))
+        rows += [rc[0], rc[1], eq.frames[seg.name].angle]
+    return sp.Matrix(rows)
 
 
 def _chain_derivatives(eq: Equations, x: sp.Matrix):
@@ -35,15 +61,16 @@ class AllSets:
     maps: dict[str, tuple[sp.Matrix, sp.Matrix, sp.Matrix]]
 
     @classmethod
-    def of(cls, model: Model) -> AllSets:
+    def of(cls, model: Model, matrix_r: bool = False) -> AllSets:
         eqs = {c: derive(model, c) for c in ("joint", "relative", "natural", "absolute")}
         J = eqs["joint"]
         maps = {
-            "natural": _chain_derivatives(
-                J, natural_points(model, J.symbols, eqs["natural"].layout, J.frames)
-            ),
-            "absolute": _chain_derivatives(J, absolute_coordinates(model, J.symbols, J.frames)),
+            "natural": _chain_derivatives(J, natural_points(model, J)),
+            "absolute": _chain_derivatives(J, absolute_coordinates(model, J)),
         }
+        if matrix_r:  # natural coordinates too, with more kernels
+            eqs["matrix_r"] = derive(model, "matrix_r")
+            maps["matrix_r"] = maps["natural"]
         return cls(model, eqs, {c: Evaluator(e) for c, e in eqs.items()}, maps)
 
     def relative_matrix(self) -> np.ndarray:

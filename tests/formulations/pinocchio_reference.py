@@ -1,4 +1,4 @@
-"""Numeric reference dynamics of a symbio :class:`~symbio.model.types.Model` with Pinocchio.
+"""Numeric reference dynamics of a symbio :class:`~symbio.model.Model` with Pinocchio.
 
 An independent implementation (Featherstone's algorithms in Pinocchio) against which the
 symbolic equations of motion are tested. Not a test file: tests import it as
@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from symbio.model.types import Model, Point
+from symbio.model import Model, Point
 
 SUPPORT_X = "support_x"
 SUPPORT_Y = "support_y"

@@ -8,8 +8,8 @@ variants and a generated chain, in joint and natural coordinates:
    in test_consistency);
 4. v = −dl/dt equals Σₖ rₖ θ̇ₖ.
 
-Moment arms are also compared with symbio.model.kinematics, an independent NumPy
-implementation (finite-free, from the path geometry)."""
+Moment arms are also compared with central finite differences of the numeric path length
+(symbio.geometry.posture), −∂l/∂θ, and an effective path's with its model polynomial."""
 
 from __future__ import annotations
 
@@ -20,11 +20,21 @@ import pytest
 import sympy as sp
 
 from symbio.formulations import derive
-from symbio.mechanics.frames import cross2
 from symbio.formulations.numeric import Evaluator
-from symbio.model import load_model
-from symbio.geometry.posture import moment_arm as numeric_moment_arm
-from tests.formulations._states import random_angles
+from symbio.geometry.posture import path_length
+from symbio.model import EffectivePath, load_model
+from tests.formulations._states import natural_points, random_angles
+
+
+def cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def fd_moment_arm(model, theta, muscle, joint, h=1e-6):
+    """−∂l/∂θ_joint by central differences of the numeric path length."""
+    plus = dict(theta, **{joint: theta[joint] + h})
+    minus = dict(theta, **{joint: theta[joint] - h})
+    return -(path_length(model, plus, muscle) - path_length(model, minus, muscle)) / (2 * h)
 
 MODELS = {
     "upper_limb": "upper_limb",
@@ -48,7 +58,7 @@ def _symbolic_checks(model, eq):
         net_f = sp.zeros(2, 1)
         net_m = sp.Integer(0)
         for f in geo.forces:
-            net_f += f.force
+            net_f += sp.Matrix(f.force)
             net_m += cross2(f.at, f.force)
         per_joint = []
         for j in model.joints:
@@ -56,7 +66,7 @@ def _symbolic_checks(model, eq):
             moment = sp.Integer(0)
             for f in geo.forces:
                 if j.child in model.ancestors(f.body):
-                    moment += cross2(f.at - centre, f.force)
+                    moment += cross2([a - c for a, c in zip(f.at, centre, strict=True)], f.force)
             per_joint.append(moment - geo.moment_arms.get(j.name, 0))
         out.append(sp.Matrix([*per_joint, net_f[0], net_f[1], net_m]))
     return out
@@ -72,9 +82,7 @@ def test_moments_and_internal_forces(name, coords):
     jev = Evaluator(J)
     checks = _symbolic_checks(model, eq)
     if coords == "natural":
-        from symbio.mechanics.coordinates import natural_points
-
-        x_of_phi = natural_points(model, J.symbols, eq.layout, J.frames)
+        x_of_phi = natural_points(model, J)
     rng = np.random.default_rng(3)
     sup = {"r": rng.normal(0, 0.1, 2)} if eq.support.inputs else {}
     worst = 0.0
@@ -113,7 +121,7 @@ def test_moment_arms_match_independent_kinematics_and_B(name):
         expect = np.array(
             [
                 [
-                    numeric_moment_arm(model, theta, m, j.name)
+                    fd_moment_arm(model, theta, m, j.name)
                     if j.name in model.crossed_joints(m)
                     else 0.0
                     for m in model.muscles
@@ -121,7 +129,13 @@ def test_moment_arms_match_independent_kinematics_and_B(name):
                 for j in model.joints
             ]
         )
-        np.testing.assert_allclose(got, expect, rtol=1e-10, atol=1e-13)
+        np.testing.assert_allclose(got, expect, rtol=1e-7, atol=1e-9)
+        for i, j in enumerate(model.joints):  # effective paths: the model's own polynomial
+            for k, m in enumerate(model.muscles):
+                if isinstance(m.path, EffectivePath) and j.name in model.crossed_joints(m):
+                    poly = m.path.crossing(j.name).signed_moment_arm(theta[j.name])
+                    assert got[i, k] == pytest.approx(poly, rel=1e-10, abs=1e-13)
+        expect = got
         # invariant 3 in relative angles: column j of B̄ is A_j × moment arms
         np.testing.assert_allclose(ev(R.B, q=q, **sup), expect * A, rtol=1e-10, atol=1e-12)
 
@@ -166,7 +180,7 @@ def test_paper_moment_arm_values():
     model = load_model("upper_limb")
     R = derive(model, "relative")
     ev = Evaluator(R)
-    m4 = next(g for g in R.muscles if g.name == "m4")
+    m4 = R.muscle("m4")
     arm = sp.Matrix([m4.moment_arms["E"]])
     assert ev(arm, q=[0.3, math.pi / 2])[0, 0] == pytest.approx(0.04687, abs=2e-5)
     assert ev(arm, q=[0.3, 0.0])[0, 0] == pytest.approx(0.02004, abs=2e-5)

@@ -16,23 +16,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbio.model import build_model, load_model
-from symbio.geometry.posture import absolute_angles, frames, local_to_global
+from symbio.geometry.frames import absolute_angles, frames_from_relative_angles
 from symbio.geometry.posture import moment_arm as symbio_moment_arm
-from symbio.model.library import (
-    INCLUDED_ANGLE_RANGE,
-    JOINT_RANGE,
-    POINTS_THETA_RANGE,
-    POLYNOMIAL_THETA_RANGE,
-    planar_chain,
-)
-from symbio.model.types import (
+from symbio.model import (
     ConstantMomentArm,
     EffectivePath,
     Model,
     Point,
     PointsPath,
     PolynomialMomentArm,
+    build_model,
+    load_model,
+    model_to_document,
+)
+from symbio.model.library import (
+    INCLUDED_ANGLE_RANGE,
+    JOINT_RANGE,
+    POINTS_THETA_RANGE,
+    POLYNOMIAL_THETA_RANGE,
+    planar_chain,
 )
 from tests.formulations import pinocchio_reference as ref
 
@@ -79,11 +81,16 @@ def chain_document(specs, *, base_at=(0.0, 0.0), position=(0.0, 0.0), gravity=9.
     }
 
 
+def frames(model: Model, theta: dict, support_position=None):
+    """(origin, φ) of every body from symbio's geometry."""
+    f = frames_from_relative_angles(model, theta, support_position)
+    origin = {b: np.array(fr.origin, float) for b, fr in f.bodies.items()}
+    return origin, {b: float(fr.angle) for b, fr in f.bodies.items()}
+
+
 def symbio_point(model: Model, theta: dict, point: Point, support_position) -> np.ndarray:
-    origin, phi = frames(model, theta, support_position)
-    if point.body == model.support.name:
-        return origin[point.body] + np.asarray(point.at, float)
-    return local_to_global(phi[point.body], origin[point.body], point.at)
+    f = frames_from_relative_angles(model, theta, support_position)
+    return np.array(f.point(point.body, point.at), float)
 
 
 def theta_dict(model: Model, theta) -> dict[str, float]:
@@ -470,7 +477,7 @@ def test_planar_chain_structure(n):
         assert 0.7 <= s.inertia / (s.mass * s.length**2 / 12) <= 1.3
     assert not model.point_masses and not model.loads
     # it round-trips through its document and builds a Pinocchio model with n dof
-    assert build_model(model.to_document()) == model
+    assert build_model(model_to_document(model)) == model
     pm, _ = ref.pinocchio_model(model)
     assert pm.nv == n + 2
 

@@ -12,17 +12,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symbio.model import PointsPath, load_model, replace_path
+from symbio.geometry.frames import absolute_angles
 from symbio.geometry.posture import (
-    absolute_angles,
     joint_position,
     moment_arm,
     path_length,
     point_position,
 )
-from symbio.model.types import Point
+from symbio.model import Point, PointsPath, load_model, replace_path
 
-from ._util import UPPER, UPPER_OI
+UPPER_OI = "upper_limb_oi"  # bundled models (symbio/models/*.toml)
+UPPER = "upper_limb"
 
 OI = load_model(UPPER_OI)
 UPPER_MODEL = load_model(UPPER)

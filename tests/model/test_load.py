@@ -161,7 +161,7 @@ def test_effective_origins_are_in_si(upper):
 
 # --- round trip and content hash -----------------------------------------------------------
 def test_to_document_round_trip(upper):
-    doc = upper.to_document()
+    doc = model_to_document(upper)
     again = build_model(doc)
     assert again == upper
     assert content_hash(again) == content_hash(upper)
@@ -179,7 +179,7 @@ def test_to_document_round_trip_through_toml_text(tmp_path, upper):
 @pytest.mark.parametrize("path", [UPPER, UPPER_OI, UPPER_M4SPLIT])
 def test_every_model_round_trips(path):
     m = load_model(path)
-    again = build_model(m.to_document())
+    again = build_model(model_to_document(m))
     assert again == m and content_hash(again) == content_hash(m)
 
 

@@ -13,6 +13,7 @@ from symbio.model import (
     PointsPath,
     content_hash,
     load_model,
+    model_to_document,
     rename,
     replace_path,
     scale_model,
@@ -155,7 +156,7 @@ def test_replace_points_by_effective_gives_back_the_base(upper):
     oi = load_model(UPPER_OI)
     back = oi
     for name in ("m5", "m6"):
-        doc = upper.to_document()["muscles"][name]["path"]
+        doc = model_to_document(upper)["muscles"][name]["path"]
         back = replace_path(back, name, doc)
         assert isinstance(back.muscle(name).path, EffectivePath)
     assert back.muscles == upper.muscles
@@ -405,7 +406,7 @@ def test_inputs_unchanged(upper, pristine):
     assert upper == pristine
     assert upper.name == "upper_limb"
     assert content_hash(upper) == content_hash(pristine)
-    assert upper.to_document() == pristine.to_document()
+    assert model_to_document(upper) == model_to_document(pristine)
 
 
 def test_models_are_frozen(upper):

@@ -16,8 +16,8 @@ import tomlkit
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from symbio.model import Model, ModelError, build_model, loads_model
-from symbio.model.summary import summary
+from symbio.geometry.summary import summary
+from symbio.model import Model, ModelError, build_model, loads_model, model_to_document
 
 from ._util import MODELS, UPPER, UPPER_M4SPLIT, UPPER_OI
 
@@ -204,7 +204,7 @@ def check_clean(text: str | None, doc: dict | None = None, base_dir=MODELS) -> N
     for m in models:
         summary(m)
         # a model that loads is valid: its own document loads to an equal model
-        assert build_model(m.to_document()) == m
+        assert build_model(model_to_document(m)) == m
 
 
 def dump(doc: dict) -> str | None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from symbio.formulations import formulation
+from symbio.geometry.tree import natural_layout
 from symbio.motion import (
     MotionError,
     load_motion,
@@ -16,6 +18,11 @@ from symbio.motion import (
     write_sto,
 )
 from tests.motion._util import chain, upper
+
+
+def natural(traj):
+    """(x, ẋ, ẍ) of the natural coordinates of ``traj``."""
+    return formulation("natural", traj.model).coordinates(traj)
 
 
 def test_synthetic_pipeline_close_to_exact_motion():
@@ -44,7 +51,7 @@ def test_marker_files_give_the_same_trajectory(tmp_path, suffix):
     assert got.synthetic and got.source == str(path)
     tol = 1e-5 if suffix == ".c3d" else 1e-12  # C3D is single precision
     np.testing.assert_allclose(got.phi, ref.phi, atol=tol)
-    np.testing.assert_allclose(got.x, ref.x, atol=tol)
+    np.testing.assert_allclose(natural(got)[0], natural(ref)[0], atol=tol)
 
 
 @pytest.mark.parametrize("suffix", [".sto", ".csv"])
@@ -56,7 +63,7 @@ def test_angle_files_and_save_trajectory(tmp_path, suffix):
     got = load_motion(model, path, output="samples", resample=1)
     assert got.synthetic
     np.testing.assert_allclose(got.phi, ref.phi, atol=1e-12)
-    np.testing.assert_allclose(got.x_dd, ref.x_dd, atol=1e-9)
+    np.testing.assert_allclose(natural(got)[2], natural(ref)[2], atol=1e-9)
     np.testing.assert_allclose(got.r_S, ref.r_S, atol=1e-15)
 
 
@@ -85,7 +92,8 @@ def test_generic_chain_end_to_end():
     for model in (chain(False), chain(True)):
         traj = load_motion(model, "synthetic", frames=60)
         assert traj.phi.shape == (240, 3) and traj.synthetic
-        assert traj.natural_point_names == ["J1", "A_end", "J2", "C_end", "D_end"]
+        assert natural_layout(traj.model).point_names == ["J1", "A_end", "J2", "C_end", "D_end"]
+        assert natural(traj)[0].shape == (240, 10)
 
 
 def test_fixed_support_rejects_moving_support_column(tmp_path):

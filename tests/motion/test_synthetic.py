@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from symbio.geometry.tree import relative_from_absolute
 from symbio.motion import (
     SYNTHETIC_NOTE,
     angles_from_markers,
     joint_profiles,
-    relative_from_absolute,
     synthetic_motion,
     synthetic_task,
     synthetic_trajectory,

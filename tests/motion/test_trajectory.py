@@ -7,10 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from symbio.formulations import formulation
+from symbio.geometry.algebra import NUMERIC
+from symbio.geometry.frames import frames_from_relative_angles
+from symbio.geometry.posture import point_position
 from symbio.geometry.tree import natural_layout
-from symbio.formulations.parameters import ModelSymbols
 from symbio.model import Point
-from symbio.geometry.posture import frames, local_to_global, point_position
 from symbio.motion import MotionError, Trajectory, trajectory_from_angles
 from tests.motion._util import ROOT, chain, upper
 
@@ -32,6 +34,17 @@ def analytic(model, t):
     return phi, phi_d, phi_dd, r, rd, rdd
 
 
+def natural(traj):
+    """(x, ẋ, ẍ) of the natural coordinates of ``traj``."""
+    return formulation("natural", traj.model).coordinates(traj)
+
+
+def natural_point(traj, name):
+    """Position, velocity, acceleration (each (K, 2)) of the natural point ``name``."""
+    k = natural_layout(traj.model).point_names.index(name)
+    return tuple(a[:, 2 * k : 2 * k + 2] for a in natural(traj))
+
+
 MODELS = {
     "upper": upper,
     "chain": lambda: chain(False),
@@ -44,19 +57,21 @@ def test_layout_matches_mechanics(name):
     model = MODELS[name]()
     t = np.linspace(0, 1, 5)
     traj = Trajectory.from_angles(model, t, *analytic(model, t))
-    assert traj.natural_point_names == natural_layout(model, ModelSymbols(model)).point_names
-    assert traj.x.shape == (5, 2 * len(traj.natural_point_names))
+    names = natural_layout(model).point_names
+    assert formulation("natural", model).coordinate_names() == [
+        f"{c}_{p}" for p in names for c in ("x", "y")
+    ]
+    for a in natural(traj):
+        assert a.shape == (5, 2 * len(names))
 
 
 def test_layout_names_upper_and_chain():
-    t = np.linspace(0, 1, 3)
-    assert Trajectory.from_angles(upper(), t, *analytic(upper(), t)).natural_point_names == [
+    assert natural_layout(upper()).point_names == [
         "S",
         "S1_end",
         "S2_end",
     ]
-    c = chain()
-    assert Trajectory.from_angles(c, t, *analytic(c, t)).natural_point_names == [
+    assert natural_layout(chain()).point_names == [
         "J1",
         "A_end",
         "J2",
@@ -73,10 +88,13 @@ def test_natural_derivatives_by_finite_differences(name):
     mid = Trajectory.from_angles(model, t, *analytic(model, t))
     plus = Trajectory.from_angles(model, t + h, *analytic(model, t + h))
     minus = Trajectory.from_angles(model, t - h, *analytic(model, t - h))
-    scale_v = np.max(np.abs(mid.x_d)) + 1e-3
-    scale_a = np.max(np.abs(mid.x_dd)) + 1e-3
-    np.testing.assert_allclose((plus.x - minus.x) / (2 * h), mid.x_d, atol=1e-8 * scale_v)
-    np.testing.assert_allclose((plus.x_d - minus.x_d) / (2 * h), mid.x_dd, atol=1e-8 * scale_a)
+    x, x_d, x_dd = natural(mid)
+    xp, xp_d, _ = natural(plus)
+    xm, xm_d, _ = natural(minus)
+    scale_v = np.max(np.abs(x_d)) + 1e-3
+    scale_a = np.max(np.abs(x_dd)) + 1e-3
+    np.testing.assert_allclose((xp - xm) / (2 * h), x_d, atol=1e-8 * scale_v)
+    np.testing.assert_allclose((xp_d - xm_d) / (2 * h), x_dd, atol=1e-8 * scale_a)
     # and of θ (linear in φ)
     np.testing.assert_allclose((plus.theta - minus.theta) / (2 * h), mid.theta_d, atol=1e-8)
 
@@ -86,41 +104,39 @@ def test_positions_match_model_kinematics(name):
     model = MODELS[name]()
     t = np.linspace(0.0, 2.0, 6)
     traj = Trajectory.from_angles(model, t, *analytic(model, t))
+    x = natural(traj)[0]
+    layout = natural_layout(model)
     for k in range(t.size):
         theta = dict(zip(traj.joint_names, traj.theta[k], strict=True))
-        origin, phi = frames(model, theta, support_position=traj.r_S[k])
-        for i, (pname, body, at) in enumerate(_points(model)):
-            want = local_to_global(phi[body], origin[body], at)
-            np.testing.assert_allclose(traj.x[k, 2 * i : 2 * i + 2], want, atol=1e-14)
-            assert traj.natural_point_names[i] == pname
-        assert np.allclose([phi[s] for s in traj.segment_names], traj.phi[k], atol=1e-14)
-
-
-def _points(model):
-    from symbio.motion import natural_points
-
-    return natural_points(model)
+        f = frames_from_relative_angles(model, theta, traj.r_S[k])
+        for i, (pname, body, at) in enumerate(layout.points):
+            want = np.add(f[body].origin, NUMERIC.rotate(f[body].angle, at))  # seed 004 eq. 3
+            np.testing.assert_allclose(x[k, 2 * i : 2 * i + 2], want, atol=1e-14)
+            assert layout.point_names[i] == pname
+        assert np.allclose([f[s].angle for s in traj.segment_names], traj.phi[k], atol=1e-14)
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(-3.0, 3.0), min_size=2, max_size=2))
 def test_upper_limb_points_match_point_position(phi):
-    """At the nominal support position, x equals symbio.model.kinematics.point_position."""
+    """At the nominal support position, x equals symbio.geometry.posture.point_position."""
     model = upper()
     traj = Trajectory.from_angles(
         model, np.array([0.0]), np.array([phi]), np.zeros((1, 2)), np.zeros((1, 2))
     )
     theta = {"S": phi[0], "E": phi[1] - phi[0]}
     np.testing.assert_allclose(
-        traj.point("S")[0][0], point_position(model, theta, Point("S1", (0, 0))), atol=1e-14
+        natural_point(traj, "S")[0][0],
+        point_position(model, theta, Point("S1", (0, 0))),
+        atol=1e-14,
     )
     np.testing.assert_allclose(
-        traj.point("S1_end")[0][0],
+        natural_point(traj, "S1_end")[0][0],
         point_position(model, theta, Point("S1", (0.311, 0))),
         atol=1e-14,
     )
     np.testing.assert_allclose(
-        traj.point("S2_end")[0][0],
+        natural_point(traj, "S2_end")[0][0],
         point_position(model, theta, Point("S2", (0.295, 0))),
         atol=1e-14,
     )
@@ -131,16 +147,20 @@ def test_coordinates_and_support_inputs():
     model = upper()
     t = np.linspace(0, 1, 4)
     traj = Trajectory.from_angles(model, t, *analytic(model, t))
-    q, qd, qdd = traj.coordinates("relative")
+    q, qd, qdd = formulation("relative", model).coordinates(traj)
     assert np.allclose(q[:, 1], traj.phi[:, 1] - traj.phi[:, 0])
-    assert traj.coordinates("natural")[0] is traj.x
+    layout = natural_layout(model)
+    exact = traj.points([(body, at) for _, body, at in layout.points])
+    for got, want in zip(natural(traj), exact, strict=True):
+        np.testing.assert_array_equal(got, want)
     u = traj.support_inputs()
     assert u.shape == (4, 6)
     assert np.allclose(u[:, 4:], traj.r_S_dd)
     with pytest.raises(ValueError, match="coordinate set"):
-        traj.coordinates("absolute")
-    with pytest.raises(KeyError, match="natural points"):
-        traj.point("W")
+        formulation("no_such_set", model)
+    assert "W" not in layout.point_names
+    with pytest.raises(ValueError):
+        natural_point(traj, "W")
 
 
 def test_relative_input_and_errors():
@@ -154,7 +174,7 @@ def test_relative_input_and_errors():
         model, t, theta, theta_d, theta_dd, relative=True, r_S=r, r_S_d=rd, r_S_dd=rdd
     )
     b = Trajectory.from_angles(model, t, phi, phi_d, phi_dd, r, rd, rdd)
-    np.testing.assert_allclose(a.x_dd, b.x_dd, atol=1e-14)
+    np.testing.assert_allclose(natural(a)[2], natural(b)[2], atol=1e-14)
     with pytest.raises(MotionError, match="both"):
         Trajectory.from_angles(model, t, phi, phi_d, phi_dd, r, None, None)
     with pytest.raises(MotionError, match="shape"):
@@ -172,4 +192,8 @@ def test_other_model_files_layout():
         model = load_model(path)
         t = np.linspace(0, 1, 3)
         traj = Trajectory.from_angles(model, t, *analytic(model, t))
-        assert traj.natural_point_names == natural_layout(model, ModelSymbols(model)).point_names
+        names = natural_layout(model).point_names
+        assert formulation("natural", model).coordinate_names() == [
+            f"{c}_{p}" for p in names for c in ("x", "y")
+        ]
+        assert natural(traj)[0].shape == (3, 2 * len(names))

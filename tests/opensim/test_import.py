@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbio.model import load_model
 from symbio.geometry.posture import moment_arm
-from symbio.model.types import EffectivePath, PointsPath
+from symbio.model import EffectivePath, PointsPath, load_model
 from tests.opensim.test_opensim import POINTS, ROOT, _opensim_available
 
 pytestmark = pytest.mark.skipif(

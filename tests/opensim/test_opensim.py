@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbio.model import load_model, set_parameter
 from symbio.geometry.posture import moment_arm, path_length
+from symbio.model import load_model, set_parameter
 
 ROOT = Path(__file__).resolve().parents[2]
 POINTS = ROOT / "symbio" / "models" / "upper_limb_points.toml"

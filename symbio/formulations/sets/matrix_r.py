@@ -166,7 +166,7 @@ class MatrixR(Natural):
         r = np.einsum("kim,km->ki", B, sigma) - b[:, :, 0]
         Ct = np.swapaxes(C, 1, 2)
         # normal equations (Ĉ Ĉᵀ) λ̂ = Ĉ r: Ĉ has full row rank
-        return np.linalg.solve(C @ Ct, np.einsum("kli,ki->kl", C, r))
+        return np.linalg.solve(C @ Ct, np.einsum("kli,ki->kl", C, r)[:, :, None])[:, :, 0]
 
     def reactions(self, kernels, trajectory, sigma, multipliers=None):
         if multipliers is None:

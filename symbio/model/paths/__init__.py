@@ -21,9 +21,11 @@ from symbio.model.paths.base import (
     PathGeometry,
 )
 
-for _info in pkgutil.iter_modules(__path__):
-    if _info.name != "base":
-        importlib.import_module(f"{__name__}.{_info.name}")
+# the built-in types first, in the order messages list them ("expected one of 'points',
+# 'effective', ..."), then any other module of the package, alphabetically
+for _name in ("points", "effective", *(i.name for i in pkgutil.iter_modules(__path__))):
+    if _name != "base":
+        importlib.import_module(f"{__name__}.{_name}")
 
 from symbio.model.paths.effective import (  # noqa: E402
     ConstantMomentArm,
