@@ -15,7 +15,7 @@ import pytest
 
 from symbio.formulations import formulation, names
 from symbio.kernels import kernel_package
-from symbio.model import load_model
+from symbio.model import load_model, scale_model
 from symbio.model.library import planar_chain
 from symbio.motion import Trajectory, synthetic_trajectory
 from symbio.solve import solve_motion
@@ -78,10 +78,18 @@ def test_projected_dynamics_equal_the_joint_angles(name):
     assert _rel(np.einsum("kin,kn->ki", got.R, traj.theta_d), xd_still) < 1e-12
 
 
+#: the synthetic task for static optimization: the generated chain's muscles cannot move
+#: ten full segments this fast, so it is a light chain (masses × 0.02) moving over 5 s
+SO_TASKS = {
+    "upper_limb": lambda: (load_model("upper_limb"), 1.79),
+    "chain10": lambda: (scale_model(MODELS["chain10"](), mass=0.02), 5.0),
+}
+
+
 @pytest.mark.parametrize("name", CASES)
 def test_static_optimization_and_reactions_equal_every_set(name):
-    model = MODELS[name]()
-    traj = synthetic_trajectory(model)
+    model, duration = SO_TASKS[name]()
+    traj = synthetic_trajectory(model, duration=duration)
     fmax = np.array([m.force_max for m in model.muscles])
     runs = {c: solve_motion(model, traj, cost="stress", p=2, coords=c) for c in names()}
     ref = runs["absolute_angles"]
