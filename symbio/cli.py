@@ -85,11 +85,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from symbio.model.names import identifier
 
     model = load_model(args.file)
-    coords = (
-        list(sets.names())
-        if args.coords == "all"
-        else [sets.canonical(c) for c in _csv_list(args.coords, sets.spellings(), "--coords")]
-    )
+    try:
+        coords = sets.select(args.coords)
+    except ValueError as exc:
+        raise UsageError(f"--coords {args.coords!r}: {exc}") from None
     targets = _csv_list(args.targets, TARGETS, "--targets")
     out = Path(args.output) if args.output else Path("generated") / identifier(model.name)
     t0 = time.perf_counter()
@@ -166,13 +165,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
 
 
-def _print_conclusions(report: str) -> None:
-    from pathlib import Path
+def _print_conclusions(results) -> None:
+    from symbio.studies.report import _final_conclusions
 
-    for line in Path(report).read_text(encoding="utf-8").splitlines():
-        if line.startswith("| §"):
-            cells = [c.strip().replace("\\|", "|") for c in line.strip("|").split(" | ")]
-            print(f"  {cells[0]} {cells[-1].strip('*')}: {cells[1]} ({cells[2]})")
+    items = list(results.values()) if isinstance(results, dict) else list(results)
+    final = _final_conclusions({r.name: r for r in items})
+    for c in [c for r in items for c in r.conclusions] + final:
+        print(f"  {c.section} {c.verdict}: {c.claim} ({c.evidence})")
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -204,8 +203,11 @@ def cmd_study(args: argparse.Namespace) -> int:
                 )
             results.append(paths_study(model, load_model(oi_file), traj))
         elif name == "decomposition":
-            if args.muscle not in {m.name for m in model.muscles}:
-                raise UsageError(f"--muscle {args.muscle!r}: the model has no such muscle")
+            if args.muscle is not None and args.muscle not in {m.name for m in model.muscles}:
+                names = ", ".join(m.name for m in model.muscles)
+                raise UsageError(f"--muscle {args.muscle!r}: no such muscle; the model has {names}")
+            if args.into < 2:
+                raise UsageError(f"--into {args.into}: expected 2 or more sub-muscles")
             results.append(
                 decomposition_study(model, traj, muscle=args.muscle, into=args.into, pcsa=args.pcsa)
             )
@@ -225,10 +227,14 @@ def cmd_study(args: argparse.Namespace) -> int:
             for pname, score in res.ranking[:10]:
                 print(f"  {pname:<12} {score:.3f}")
         else:
-            results.append(costs_study(model, traj, P=args.P))
+            if args.P < 1:
+                raise UsageError(f"--P {args.P}: expected a highest power of 1 or more")
+            if args.joint is not None and args.joint not in {j.name for j in model.joints}:
+                raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
+            results.append(costs_study(model, traj, P=args.P, joint=args.joint))
     report = write_report(results, args.output, traj=traj if args.study == "all" else None)
     print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
-    _print_conclusions(report)
+    _print_conclusions(results)
     print(f"wrote {report} and its CSV and PNG files to {args.output}/")
     return 0
 
@@ -236,10 +242,10 @@ def cmd_study(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from symbio.studies import reproduce
 
-    reproduce(args.output, args.model, oi_path=args.oi)
+    results = reproduce(args.output, args.model, oi_path=args.oi)
     report = os.path.join(args.output, "report.md")
     print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
-    _print_conclusions(report)
+    _print_conclusions(results)
     print(f"wrote {report} and its CSV and PNG files to {args.output}/")
     return 0
 
@@ -409,12 +415,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--oi", help="origin-insertion variant for the paths study (default <stem>_oi.toml)"
     )
-    p.add_argument("--muscle", default="m4", help="muscle to decompose (default m4)")
+    p.add_argument(
+        "--muscle",
+        help="muscle to decompose (default: the one crossing the most joints, largest PCSA "
+        "among those: m4 for the upper limb)",
+    )
     p.add_argument("--into", type=int, default=2, help="number of sub-muscles (default 2)")
     p.add_argument(
         "--pcsa", default="divide", choices=("divide", "copy"), help="PCSA sharing (default divide)"
     )
     p.add_argument("--P", type=int, default=3, help="highest power of the stress cost (default 3)")
+    p.add_argument(
+        "--joint",
+        help="costs study: the joint whose reaction is compared (default: the joint most "
+        "muscles cross)",
+    )
     p.add_argument("--samples", type=int, default=1000, help="Monte Carlo samples (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
     p.add_argument(
@@ -492,12 +507,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from symbio.codegen.options import PackageFolderError
     from symbio.kernels import CacheError, KernelsError
+    from symbio.studies.paths import PathsError
+    from symbio.studies.report import ReportFolderError
 
     try:
         if args.command in FILE_COMMANDS:
             args.file = str(resolve_model_file(args.file))
         return COMMANDS[args.command](args)
-    except (ModelError, UsageError, KernelsError, CacheError, PackageFolderError) as exc:
+    except (
+        ModelError,
+        UsageError,
+        KernelsError,
+        CacheError,
+        PackageFolderError,
+        PathsError,
+        ReportFolderError,
+    ) as exc:
         print(f"symbio: error: {exc}", file=sys.stderr)
         return EXIT_MODEL_ERROR
     except KeyboardInterrupt:

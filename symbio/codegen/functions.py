@@ -50,7 +50,6 @@ class Kernel:
     intermediates: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
     op_count: int = 0
     op_count_cse: int = 0
-    meta: dict = field(default_factory=dict)
 
 
 def argument_vectors(eq: Equations, params: list[sp.Symbol]) -> dict[str, list[sp.Symbol]]:

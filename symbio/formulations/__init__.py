@@ -47,6 +47,7 @@ __all__ = [
     "formulation",
     "formulation_class",
     "names",
+    "select",
     "spellings",
 ]
 
@@ -90,6 +91,16 @@ def canonical(name: str) -> str:
         n + (f" (or {', '.join(c.aliases)})" if c.aliases else "") for n, c in FORMULATIONS.items()
     )
     raise ValueError(f"unknown coordinate set {name!r}; expected one of {described}")
+
+
+def select(spec: str) -> list[str]:
+    """The sets of a comma-separated list of names or aliases, or ``"all"``."""
+    if spec.strip() == "all":
+        return list(names())
+    chosen = [canonical(s.strip()) for s in spec.split(",") if s.strip()]
+    if not chosen:
+        raise ValueError(f"no coordinate set in {spec!r}")
+    return list(dict.fromkeys(chosen))
 
 
 def formulation_class(name: str) -> type[Formulation]:

@@ -51,6 +51,7 @@ class ProjectiveFormulation(Formulation):
     def _derive(
         self, symbols: ModelSymbols, reaction_joints: list[str] | None = None
     ) -> ProjectedEquations:
+        """The projected equations; z* opens the joints ``reaction_joints`` (default all)."""
         model = self.model
         support = SupportMotion.of(symbols)
         q, qd, qdd = self.coordinate_symbols()
@@ -136,15 +137,6 @@ class ProjectiveFormulation(Formulation):
             B_projected=B_projected,
             reaction_joints=reaction_joints,
         )
-
-    def derive_with_reactions(self, reaction_joints: list[str], symbols=None) -> ProjectedEquations:
-        """The equations with z* opening only ``reaction_joints`` (eq. 11)."""
-        import time
-
-        t0 = time.perf_counter()
-        eq = self._derive(symbols or ModelSymbols(self.model), reaction_joints)
-        eq.derivation_seconds = time.perf_counter() - t0
-        return eq
 
     def _moment_arm_distribution(self, symbols: ModelSymbols, muscles) -> Any:
         """B̄ with column j = A_j × (signed moment arms of muscle j about each segment's

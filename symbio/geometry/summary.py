@@ -8,13 +8,12 @@ from symbio.geometry.posture import path_geometry
 from symbio.model import Model, content_hash
 
 
-def _mm(x: float) -> str:
-    return f"{x * 1e3:g}"
-
-
 def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     """Segments, joints, degrees of freedom and muscles with the joints each crosses and
     its signed moment arm at the reference posture (or ``posture``, relative angles)."""
+    ws = max([8] + [len(s.name) + 2 for s in model.segments])
+    wj = max([8] + [len(j.name) + 2 for j in model.joints])
+    wm = max([6] + [len(m.name) + 2 for m in model.muscles])
     theta = dict(model.reference_posture)
     theta.update(posture or {})
     lines = [f"model {model.name}" + (f": {model.title}" if model.title else "")]
@@ -28,11 +27,12 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     lines.append("")
     lines.append(f"segments ({len(model.segments)})")
     lines.append(
-        f"  {'name':<8}{'mass kg':>9}{'length m':>10}{'xi_C m':>9}{'eta_C m':>9}{'J_C kg m^2':>12}"
+        f"  {'name':<{ws}}{'mass kg':>9}{'length m':>10}{'xi_C m':>9}{'eta_C m':>9}"
+        f"{'J_C kg m^2':>12}"
     )
     for s in model.segments:
         lines.append(
-            f"  {s.name:<8}{s.mass:>9.4g}{s.length:>10.4g}{s.com[0]:>9.4g}{s.com[1]:>9.4g}"
+            f"  {s.name:<{ws}}{s.mass:>9.4g}{s.length:>10.4g}{s.com[0]:>9.4g}{s.com[1]:>9.4g}"
             f"{s.inertia:>12.4g}"
         )
     for pm in model.point_masses:
@@ -49,7 +49,8 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     for j in model.joints:
         ref = math.degrees(theta.get(j.name, 0.0))
         lines.append(
-            f"  {j.name:<8}{j.parent} -> {j.child}, at ({j.at[0]:g}, {j.at[1]:g}) m on {j.parent}; "
+            f"  {j.name:<{wj}}{j.parent} -> {j.child}, at ({j.at[0]:g}, {j.at[1]:g}) m on "
+            f"{j.parent}; "
             f"range {math.degrees(j.range[0]):g}..{math.degrees(j.range[1]):g} deg; "
             f"reference theta = {ref:g} deg (included {180 - ref:g} deg)"
         )
@@ -59,7 +60,7 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
         "+ flexor, - extensor"
     )
     lines.append(
-        f"  {'name':<6}{'path':<11}{'PCSA mm^2':>10}{'F_max N':>9}  {'sigma MPa':<12}crosses"
+        f"  {'name':<{wm}}{'path':<11}{'PCSA mm^2':>10}{'F_max N':>9}  {'sigma MPa':<12}crosses"
     )
     for m in model.muscles:
         arms = []
@@ -69,7 +70,7 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
             note = m.path.describe(jn)
             arms.append(f"{jn}: {r * 1e3 + 0.0:+.2f}" + (f" {note}" if note else ""))
         lines.append(
-            f"  {m.name:<6}{m.path.type:<11}{m.pcsa * 1e6:>10.5g}{m.force_max:>9.5g}  "
+            f"  {m.name:<{wm}}{m.path.type:<11}{m.pcsa * 1e6:>10.5g}{m.force_max:>9.5g}  "
             f"{m.stress_min / 1e6:g}..{m.stress_max / 1e6:g}{'':<4}{'; '.join(arms)}"
             + (f"   [{m.full_name}]" if m.full_name else "")
         )

@@ -9,8 +9,8 @@ from typing import Any
 
 from symbio.model.bundled import bundled_models, resolve_model_file
 from symbio.model.errors import ModelError
-from symbio.model.operations import apply_change
 from symbio.model.parse import build_model
+from symbio.model.processor import apply_change
 from symbio.model.reader import Table
 from symbio.model.types import Model
 

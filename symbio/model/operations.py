@@ -26,7 +26,6 @@ from typing import Any, Literal
 
 from symbio.model.errors import ModelError, did_you_mean
 from symbio.model.parse import build_model
-from symbio.model.reader import Table
 from symbio.model.serialize import model_to_document
 from symbio.model.types import Model
 
@@ -306,48 +305,3 @@ def rename(model: Model, name: str) -> Model:
     doc = model_to_document(model)
     doc["model"]["name"] = name
     return _rebuild(model, doc)
-
-
-# ---------------------------------------------------------------------------------------
-# variant files
-# ---------------------------------------------------------------------------------------
-def apply_change(model: Model, change: Table) -> Model:
-    """Apply one ``[[changes]]`` table of a variant file."""
-    op = change.string("op", choices=("replace_path", "split", "set", "scale", "rename"))
-    try:
-        if op == "replace_path":
-            muscle = change.string("muscle")
-            path = change.table("path").data
-            change.finish()
-            return replace_path(model, muscle, path)
-        if op == "split":
-            muscle = change.string("muscle")
-            into = change.integer("into", 2, minimum=2)
-            pcsa = change.raw("pcsa", "divide")
-            names = change.raw("names", None)
-            change.finish()
-            return split_muscle(model, muscle, into, pcsa=pcsa, names=names)
-        if op == "set":
-            key = change.string("key")
-            value = change.raw("value")
-            change.finish()
-            try:
-                return set_parameter(model, key, value)
-            except ModelError as exc:
-                if exc.key == "key":
-                    raise
-                raise ModelError(f"{exc.key}: {exc.message}", key="value") from None
-        if op == "scale":
-            length = change.raw("length", 1.0)
-            mass_ = change.raw("mass", 1.0)
-            inertia = change.raw("inertia", None)
-            change.finish()
-            return scale_model(model, length, mass_, inertia)
-        name = change.string("name")
-        change.finish()
-        return rename(model, name)
-    except ModelError as exc:
-        if exc.key.startswith(change.path):
-            raise
-        key = f"{change.path}.{exc.key}" if exc.key else change.path
-        raise ModelError(exc.message, key=key) from None

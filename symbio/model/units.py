@@ -100,9 +100,3 @@ def _example(dimension: str, per_angle_power: int) -> str:
     if per_angle_power:
         return f"'1.0 mm/deg^{per_angle_power}'"
     return examples[dimension]
-
-
-def unit_scale(unit: str, dimension: str, *, per_angle_power: int = 0) -> float:
-    """The factor that turns a number in ``unit`` into SI (for tables of plain numbers
-    whose unit is declared once, like seed 004's Table 1 columns)."""
-    return to_si(f"1 {unit}", dimension, per_angle_power=per_angle_power)

@@ -10,7 +10,7 @@ is no phase lag).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -42,9 +42,6 @@ class Smoothing:
     order: int = 4
     bc_type: str = "not-a-knot"
     output: Output | np.ndarray = "resampled"
-
-    def with_(self, **changes) -> Smoothing:
-        return replace(self, **changes)
 
     def describe(self) -> str:
         parts = []

@@ -122,6 +122,24 @@ class Trajectory:
             notes=first.notes,
         )
 
+    def for_model(self, model: Model) -> Trajectory:
+        """The same motion (angles and support) of another model with the same segments
+        and joints — a variant — whose body points then move with its own geometry."""
+        if model is self.model:
+            return self
+        if self.segment_names != [s.name for s in model.segments] or self.joint_names != [
+            model.parent_joint(s.name).name for s in model.segments
+        ]:
+            raise MotionError(
+                f"the motion of model '{self.model.name}' does not fit model '{model.name}' "
+                "(other segments or joints)",
+                file=self.source,
+            )
+        return Trajectory(
+            model, self.t, self.phi, self.phi_d, self.phi_dd, self.r_S, self.r_S_d,
+            self.r_S_dd, self.synthetic, self.source, self.notes,
+        )
+
     # -- access ----------------------------------------------------------------------------
     def __len__(self) -> int:
         return int(self.t.shape[0])

@@ -1,22 +1,35 @@
-"""Sensitivity studies: the source paper's four comparisons (seed 004 §6, Figs. 9–13).
+"""Sensitivity studies (stage 7): the source paper's four comparisons (seed 004 §6, Figs.
+9–13) and Monte Carlo over the runtime parameters.
 
-Each study returns a :class:`StudyResult` (tables written as CSV, key numbers, the paper's
-conclusions beside the numbers, and its figure); :func:`write_report` writes them with a
-report.md, and :func:`reproduce` runs all of them on the synthetic task.
+A study is data (:mod:`symbio.studies.base`): the model variants it compares (chains of
+model operations), its runs, what it measures, and the criteria that turn the numbers into
+verdicts (:mod:`symbio.studies.criteria`, every threshold in one table). Each returns a
+:class:`StudyResult`; :func:`write_report` writes CSVs, figures and report.md, and
+:func:`reproduce` runs the four comparisons on the synthetic task.
 """
 
-from symbio.studies._common import Conclusion, StudyResult
-from symbio.studies.coordinates import coordinates_study
-from symbio.studies.costs import costs_study
-from symbio.studies.decomposition import decomposition_study
+from symbio.studies.base import Measurements, Run, Study, StudyResult
+from symbio.studies.coordinates import CoordinatesStudy, coordinates_study
+from symbio.studies.costs import CostsStudy, costs_study
+from symbio.studies.criteria import THRESHOLDS, Conclusion, Criterion
+from symbio.studies.decomposition import DecompositionStudy, decomposition_study
 from symbio.studies.montecarlo import Perturbation, montecarlo_study
 from symbio.studies.motion import motion_figure
-from symbio.studies.paths import paths_study
+from symbio.studies.paths import PathsStudy, paths_study
 from symbio.studies.report import oi_variant_path, reproduce, write_report
 
 __all__ = [
+    "THRESHOLDS",
     "Conclusion",
+    "CoordinatesStudy",
+    "CostsStudy",
+    "Criterion",
+    "DecompositionStudy",
+    "Measurements",
+    "PathsStudy",
     "Perturbation",
+    "Run",
+    "Study",
     "StudyResult",
     "coordinates_study",
     "costs_study",

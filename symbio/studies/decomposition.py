@@ -1,4 +1,5 @@
-"""§6.3, Fig. 12: one muscle decomposed into k identical sub-muscles."""
+"""§6.3, Fig. 12: one muscle decomposed into k identical sub-muscles (the variant: a
+:class:`~symbio.model.processor.SplitMuscle` operation on the model)."""
 
 from __future__ import annotations
 
@@ -6,121 +7,171 @@ from pathlib import Path
 
 import numpy as np
 
-from symbio.model import Model, split_muscle
-from symbio.model.operations import PcsaSharing
+from symbio.model import Model
+from symbio.model.processor import ModelProcessor, SplitMuscle
 from symbio.motion import Trajectory
-from symbio.solve import solve_motion
-from symbio.studies._common import (
-    Conclusion,
-    StudyResult,
-    active_mask,
-    f_max,
-    figure_axes,
-    fmt_num,
-    infeasible,
-    save_figure,
-)
+from symbio.solve import MotionSolution
+from symbio.studies.base import Measurements, Run, Study, StudyResult
+from symbio.studies.criteria import AllOf, Criterion, NonZero, Premise
+from symbio.studies.figures import figure_axes, save_figure
+from symbio.studies.measures import active_mask, f_max, infeasible
+from symbio.studies.tables import fmt_num
 
 
-def decomposition_study(
-    model: Model,
-    traj: Trajectory,
-    muscle: str = "m4",
-    into: int = 2,
-    pcsa: PcsaSharing | list[float] = "divide",
-    p: float = 2.0,
-) -> StudyResult:
-    """Split ``muscle`` into ``into`` sub-muscles (:func:`~symbio.model.split_muscle`),
-    solve the stress cost of power ``p`` with both models, and compare the sum of the
-    sub-muscle forces with the original's force frame by frame; rank the other muscles by
-    how much force they take up."""
-    split = split_muscle(model, muscle, into, pcsa=pcsa)
-    s0 = solve_motion(model, traj, cost="stress", p=p)
-    s1 = solve_motion(split, traj, cost="stress", p=p)
-    names0 = list(s0.muscle_names)
-    names1 = list(s1.muscle_names)
-    subs = [n for n in names1 if n not in names0]
-    i0 = names0.index(muscle)
-    f_orig = s0.force[:, i0]
-    f_sum = np.sum(s1.force[:, [names1.index(n) for n in subs]], axis=1)
-    active = active_mask(model, s0)[:, i0] & (s0.status == "optimal") & (s1.status == "optimal")
-    others = [n for n in names0 if n != muscle]
-    frames: dict[str, np.ndarray] = {
-        "time": s0.time,
-        f"F_{muscle}_original": f_orig,
-        f"F_{muscle}_sum_of_subs": f_sum,
-        f"{muscle}_active": active,
-    }
-    for n in subs:
-        frames[f"F_{n}"] = s1.force[:, names1.index(n)]
-    dF = {}
-    for n in others:
-        a, b = s0.force[:, names0.index(n)], s1.force[:, names1.index(n)]
-        frames[f"F_{n}_original_model"] = a
-        frames[f"F_{n}_split_model"] = b
-        dF[n] = b - a
-    fmax = dict(zip(names0, f_max(model), strict=True))
-    rank = sorted(others, key=lambda n: -float(np.nanmax(np.abs(dF[n]))))
-    summary = {
-        "muscle": rank,
-        "max_increase_N": [float(np.nanmax(dF[n])) for n in rank],
-        "max_decrease_N": [float(-np.nanmin(dF[n])) for n in rank],
-        "mean_change_N": [float(np.nanmean(dF[n])) for n in rank],
-        "max_abs_change_over_F_max": [float(np.nanmax(np.abs(dF[n])) / fmax[n]) for n in rank],
-    }
-    n_act = int(active.sum())
-    below = int(np.sum(f_sum[active] < f_orig[active]))
-    shortfall = f_orig - f_sum
-    max_short = float(np.nanmax(np.where(active, shortfall, np.nan))) if n_act else np.nan
-    rel_short = (
-        float(np.nanmax(np.where(active, shortfall / np.maximum(f_orig, 1e-12), np.nan)))
-        if n_act
-        else np.nan
-    )
-    takers = [n for n in rank if np.nanmax(dF[n]) > 1e-6 * fmax[n]]
-    metrics: dict[str, tuple[float, str]] = {
-        f"frames with {muscle} active (sigma > sigma_min)": (float(n_act), f"of {len(s0.time)}"),
-        f"active frames with sum of sub-muscles < {muscle}": (float(below), f"of {n_act}"),
-        f"largest shortfall {muscle} - sum": (max_short, "N"),
-        "largest shortfall relative to the original's force": (rel_short, ""),
-        "infeasible frames, original / split": (float(infeasible(s0)), f"/ {infeasible(s1)}"),
-    }
-    for n in takers[:3]:
-        metrics[f"largest increase of {n}"] = (float(np.nanmax(dF[n])), "N")
-    sharing = pcsa if isinstance(pcsa, str) else "fractions " + ", ".join(map(str, pcsa))
-    conclusions = [
-        Conclusion(
+def default_muscle(model: Model) -> str:
+    """The muscle the paper would split: the one crossing the most joints, the largest
+    PCSA among those (m4, the biceps, for the upper limb)."""
+    return max(model.muscles, key=lambda m: (len(model.crossed_joints(m)), m.pcsa)).name
+
+
+class DecompositionStudy(Study):
+    """Split ``muscle`` into ``into`` sub-muscles, solve the stress cost of power ``p`` with
+    both models, compare the sum of the sub-muscle forces with the original's force frame
+    by frame, and rank the other muscles by how much force they take up."""
+
+    name = "decomposition"
+    criteria = (
+        Criterion(
             "§6.3",
-            f"With p = {p:g} the sum of the sub-muscle forces of {muscle} is smaller than the "
-            f"force of {muscle} in the original model",
-            f"{below} of {n_act} active frames; largest shortfall {fmt_num(max_short, 'N')} "
-            f"({100 * rel_short:.1f} % of the original's force), PCSA sharing '{sharing}'",
-            "supported"
-            if n_act and below == n_act
-            else ("partly supported" if below else "contradicted"),
+            "With p = {p:g} the sum of the sub-muscle forces of {muscle} is smaller than the "
+            "force of {muscle} in the original model",
+            "{below:.0f} of {active:.0f} active frames; largest shortfall {shortfall_text} "
+            "({shortfall_percent:.1f} % of the original's force), PCSA sharing '{sharing}'",
+            AllOf("below", "active"),
+            Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
         ),
-        Conclusion(
+        Criterion(
             "§6.3",
             "The reduced effort is compensated by increased effort of the muscles with a similar "
             "role",
-            "increase: "
-            + (
-                ", ".join(f"{n} +{fmt_num(float(np.nanmax(dF[n])), 'N')}" for n in takers[:4])
-                if takers
-                else "none"
-            ),
-            "supported" if takers else "contradicted",
+            "increase: {takers_text}",
+            NonZero("takers"),
+            Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
         ),
-    ]
+    )
 
-    def draw(out_dir: Path) -> list[Path]:
+    def __init__(
+        self, muscle: str | None = None, into: int = 2, pcsa="divide", p: float = 2.0
+    ) -> None:
+        self.muscle, self.into, self.pcsa, self.p = muscle, into, pcsa, p
+
+    def _split(self, model: Model) -> SplitMuscle:
+        muscle = self.muscle or default_muscle(model)
+        pcsa = tuple(self.pcsa) if isinstance(self.pcsa, list) else self.pcsa
+        return SplitMuscle(muscle, self.into, pcsa)
+
+    @property
+    def title(self) -> str:
+        return (
+            f"{self.muscle} split into {self.into} sub-muscles, PCSA '{self.pcsa}', stress cost "
+            f"p = {self.p:g} (seed 004 §6.3, Fig. 12)"
+        )
+
+    def variants(self, model: Model) -> dict[str, ModelProcessor]:
+        split = self._split(model)
+        self.muscle = split.muscle
+        return {"model": ModelProcessor(), "split": ModelProcessor((split,))}
+
+    def runs(self, model: Model) -> list[Run]:
+        return [Run("original", p=self.p), Run("split", variant="split", p=self.p)]
+
+    def measure(self, models, sols, traj: Trajectory) -> Measurements:
+        model = models["model"]
+        muscle = self.muscle
+        s0, s1 = sols["original"], sols["split"]
+        names0, names1 = list(s0.muscle_names), list(s1.muscle_names)
+        subs = [n for n in names1 if n not in names0]
+        i0 = names0.index(muscle)
+        f_orig = s0.force[:, i0]
+        f_sum = np.sum(s1.force[:, [names1.index(n) for n in subs]], axis=1)
+        active = active_mask(model, s0)[:, i0] & (s0.status == "optimal") & (s1.status == "optimal")
+        others = [n for n in names0 if n != muscle]
+        frames: dict[str, np.ndarray] = {
+            "time": s0.time,
+            f"F_{muscle}_original": f_orig,
+            f"F_{muscle}_sum_of_subs": f_sum,
+            f"{muscle}_active": active,
+        }
+        for n in subs:
+            frames[f"F_{n}"] = s1.force[:, names1.index(n)]
+        dF = {}
+        for n in others:
+            a, b = s0.force[:, names0.index(n)], s1.force[:, names1.index(n)]
+            frames[f"F_{n}_original_model"] = a
+            frames[f"F_{n}_split_model"] = b
+            dF[n] = b - a
+        fmax = dict(zip(names0, f_max(model), strict=True))
+        rank = sorted(others, key=lambda n: -float(np.nanmax(np.abs(dF[n]))))
+        summary = {
+            "muscle": rank,
+            "max_increase_N": [float(np.nanmax(dF[n])) for n in rank],
+            "max_decrease_N": [float(-np.nanmin(dF[n])) for n in rank],
+            "mean_change_N": [float(np.nanmean(dF[n])) for n in rank],
+            "max_abs_change_over_F_max": [float(np.nanmax(np.abs(dF[n])) / fmax[n]) for n in rank],
+        }
+        n_act = int(active.sum())
+        below = int(np.sum(f_sum[active] < f_orig[active]))
+        shortfall = f_orig - f_sum
+        max_short = float(np.nanmax(np.where(active, shortfall, np.nan))) if n_act else np.nan
+        rel_short = (
+            float(np.nanmax(np.where(active, shortfall / np.maximum(f_orig, 1e-12), np.nan)))
+            if n_act
+            else np.nan
+        )
+        takers = [n for n in rank if np.nanmax(dF[n]) > 1e-6 * fmax[n]]
+        metrics: dict[str, tuple[float, str]] = {
+            f"frames with {muscle} active (sigma > sigma_min)": (
+                float(n_act),
+                f"of {len(s0.time)}",
+            ),
+            f"active frames with sum of sub-muscles < {muscle}": (float(below), f"of {n_act}"),
+            f"largest shortfall {muscle} - sum": (max_short, "N"),
+            "largest shortfall relative to the original's force": (rel_short, ""),
+            "infeasible frames, original / split": (float(infeasible(s0)), f"/ {infeasible(s1)}"),
+        }
+        for n in takers[:3]:
+            metrics[f"largest increase of {n}"] = (float(np.nanmax(dF[n])), "N")
+        sharing = (
+            self.pcsa
+            if isinstance(self.pcsa, str)
+            else "fractions " + ", ".join(map(str, self.pcsa))
+        )
+        values = {
+            "active": float(n_act),
+            "below": float(below),
+            "shortfall_relative": rel_short,
+            "shortfall_percent": 100 * rel_short,
+            "takers": float(len(takers)),
+            "top_change_over_F_max": summary["max_abs_change_over_F_max"][0] if rank else 0.0,
+            "p": self.p,
+        }
+        context = {
+            "muscle": muscle,
+            "sharing": sharing,
+            "shortfall_text": fmt_num(max_short, "N"),
+            "takers_text": ", ".join(
+                f"{n} +{fmt_num(float(np.nanmax(dF[n])), 'N')}" for n in takers[:4]
+            )
+            or "none",
+            "top_muscle": rank[0] if rank else "-",
+        }
+        notes = ["units: time s, F N; summary ranks the other muscles by max |change|"]
+        self._plot = (f_orig, f_sum, subs, rank, dF, names0, names1, sharing)
+        return Measurements(frames, summary, metrics, values, context, notes)
+
+    def draw(self, m: Measurements, sols: dict[str, MotionSolution], out_dir: Path):
+        s0, s1 = sols["original"], sols["split"]
+        f_orig, f_sum, subs, rank, dF, names0, names1, sharing = self._plot
+        muscle = self.muscle
         fig, axes = figure_axes(2, height=3.0)
         axes[0].plot(s0.time, f_orig, lw=2, label=f"{muscle}, {len(names0)}-muscle model")
         axes[0].plot(s1.time, f_sum, lw=2, ls="--", label=f"sum of {', '.join(subs)}")
         for n in subs:
             axes[0].plot(s1.time, s1.force[:, names1.index(n)], lw=1, ls=":", label=n)
         axes[0].set_ylabel("muscle force F [N]")
-        axes[0].set_title(f"{muscle} split into {into} sub-muscles (PCSA '{sharing}'), p = {p:g}")
+        axes[0].set_title(
+            f"{muscle} split into {self.into} sub-muscles (PCSA '{sharing}'), p = {self.p:g}"
+        )
         axes[0].legend(fontsize=8)
         for n in rank[:5]:
             axes[1].plot(s0.time, dF[n], label=n)
@@ -133,19 +184,20 @@ def decomposition_study(
             save_figure(
                 fig,
                 out_dir / "fig12_decomposition.png",
-                f"Fig. 12: decomposition of {muscle} into {into} identical sub-muscles",
+                f"Fig. 12: decomposition of {muscle} into {self.into} identical sub-muscles",
+                synthetic=s0.synthetic,
             )
         ]
 
-    return StudyResult(
-        name="decomposition",
-        title=f"{muscle} split into {into} sub-muscles, PCSA '{sharing}', stress cost p = {p:g} "
-        "(seed 004 §6.3, Fig. 12)",
-        frames=frames,
-        summary=summary,
-        metrics=metrics,
-        conclusions=conclusions,
-        synthetic=s0.synthetic,
-        draw=draw,
-        notes=["units: time s, F N; summary ranks the other muscles by max |change|"],
-    )
+
+def decomposition_study(
+    model: Model,
+    traj: Trajectory,
+    muscle: str | None = None,
+    into: int = 2,
+    pcsa="divide",
+    p: float = 2.0,
+) -> StudyResult:
+    """Split ``muscle`` (default: :func:`default_muscle`) into ``into`` sub-muscles and
+    compare (see :class:`DecompositionStudy`)."""
+    return DecompositionStudy(muscle, into, pcsa, p).run(model, traj)

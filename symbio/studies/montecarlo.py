@@ -40,7 +40,9 @@ from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import Cost, StaticOptimization
 from symbio.solve import build_problem
-from symbio.studies._common import StudyResult, figure_axes, save_figure, write_table
+from symbio.studies.base import StudyResult
+from symbio.studies.figures import figure_axes, save_figure
+from symbio.studies.tables import write_table
 
 PERCENTILES = (5, 25, 50, 75, 95)
 DISTS = ("normal", "uniform", "lognormal")
@@ -468,13 +470,13 @@ def _result(model, traj, names, resolved, pkg, samples, force, status, cost, see
 
 
 def _draw_bands(out: Path, t, bands, muscles, N) -> Path:
-    import matplotlib.pyplot as plt
+    import matplotlib
 
     m = len(muscles)
     ncols = 2
     nrows = -(-m // ncols)
     fig, axes = figure_axes(nrows, ncols, height=2.0, width=10.0)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for j, (ax, mu) in enumerate(zip(axes, muscles, strict=False)):
         c = colors[j % len(colors)]
         ax.fill_between(t, bands[0, :, j], bands[4, :, j], color=c, alpha=0.2, label="5–95 %")

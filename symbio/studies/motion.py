@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from symbio.motion import Trajectory
-from symbio.studies._common import figure_axes, save_figure
+from symbio.studies.figures import figure_axes, save_figure
 
 
 def motion_figure(traj: Trajectory, path: str | Path = "fig9_motion.png") -> Path:
@@ -30,4 +30,6 @@ def motion_figure(traj: Trajectory, path: str | Path = "fig9_motion.png") -> Pat
         ax.set_title(what)
         ax.legend(ncol=3, fontsize=8)
     axes[-1].set_xlabel("time t [s]")
-    return save_figure(fig, Path(path), f"Fig. 9: motion characteristics, {len(traj.t)} frames")
+    return save_figure(
+        fig, Path(path), f"Fig. 9: motion characteristics, {len(traj.t)} frames", traj.synthetic
+    )

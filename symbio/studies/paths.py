@@ -1,167 +1,231 @@
-"""§6.2, Fig. 11: effective paths versus origin–insertion (straight-line) paths of m5, m6."""
+"""§6.2, Fig. 11: the muscles' path models — the model's paths (effective paths in the
+paper) against an origin–insertion variant (straight lines, Fig. 2). The variant is
+declared as the path replacements that turn the model into the given one, so the muscles
+compared, the joints they cross and the figure panels all come from the models."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from symbio.kernels import load_kernels
 from symbio.model import Model
+from symbio.model.processor import ModelProcessor, ReplacePath
 from symbio.motion import Trajectory
-from symbio.solve import MotionSolution, solve_motion
-from symbio.studies._common import (
-    Conclusion,
-    StudyResult,
-    f_max,
-    figure_axes,
-    fmt_num,
-    infeasible,
-    save_figure,
-)
-
-#: A force change above this fraction of F_max counts as "very sensitive".
-SENSITIVE_FRACTION = 0.05
+from symbio.solve import MotionSolution
+from symbio.studies.base import Measurements, Run, Study, StudyResult
+from symbio.studies.criteria import Above, Below, Criterion, NonZero, Premise
+from symbio.studies.figures import figure_axes, save_figure
+from symbio.studies.measures import f_max, infeasible
+from symbio.studies.tables import fmt_num
 
 
-def elbow_moment_arms(model: Model, sol: MotionSolution, joint: str = "E") -> np.ndarray:
-    """(K, m) moment arm [m] of each muscle about ``joint``, read off the joint-coordinate
-    problem: the generalized force of the child's absolute angle per unit stress is A·r."""
-    child = next(
-        i for i, s in enumerate(model.segments) if model.parent_joint(s.name).name == joint
+class PathsError(ValueError):
+    """The two models cannot be compared path by path."""
+
+
+def path_replacements(model: Model, other: Model) -> ModelProcessor:
+    """The :class:`ReplacePath` operations that give ``model`` the paths of ``other``
+    (the muscles whose paths differ), with everything else checked to be equal."""
+    names = [m.name for m in model.muscles]
+    if [m.name for m in other.muscles] != names:
+        raise PathsError("the two models must have the same muscles in the same order")
+    ops = tuple(
+        ReplacePath(m.name, o.path.to_document())
+        for m, o in zip(model.muscles, other.muscles, strict=True)
+        if m.path != o.path
     )
-    pcsa = np.array([m.pcsa for m in model.muscles])
-    B = np.asarray(sol.problem.B)
-    return B[:, child, :] / pcsa
+    if not ops:
+        raise PathsError(f"models '{model.name}' and '{other.name}' have the same muscle paths")
+    return ModelProcessor(ops)
 
 
-def paths_study(
-    model_effective: Model,
-    model_oi: Model,
-    traj: Trajectory,
-    muscles: Sequence[str] = ("m5", "m6"),
-    joint: str = "E",
-) -> StudyResult:
-    """Solve the p = 2 stress problem with effective and with origin–insertion paths of
-    ``muscles``; compare forces and count frames without a feasible solution."""
-    se = solve_motion(model_effective, traj, cost="stress", p=2)
-    so = solve_motion(model_oi, traj, cost="stress", p=2)
-    names = list(se.muscle_names)
-    if list(so.muscle_names) != names:
-        raise ValueError("the two models must have the same muscles in the same order")
-    fmax = f_max(model_effective)
-    re_ = elbow_moment_arms(model_effective, se, joint)
-    ro = elbow_moment_arms(model_oi, so, joint)
-    frames: dict[str, np.ndarray] = {
-        "time": se.time,
-        "status_effective": se.status,
-        "status_oi": so.status,
-        "residual_oi": so.residual,
-    }
-    for i, m in enumerate(names):
-        frames[f"F_{m}_effective"] = se.force[:, i]
-        frames[f"F_{m}_oi"] = so.force[:, i]
-    for m in muscles:
-        i = names.index(m)
-        frames[f"r_{joint}_{m}_effective"] = re_[:, i]
-        frames[f"r_{joint}_{m}_oi"] = ro[:, i]
-    ok = (se.status == "optimal") & (so.status == "optimal")
-    d = np.abs(se.force - so.force)[ok]
-    max_d = np.max(d, axis=0) if d.size else np.full(len(names), np.nan)
-    summary = {
-        "muscle": names,
-        "path_changed": [m in muscles for m in names],
-        "peak_F_effective_N": list(np.nanmax(se.force, axis=0)),
-        "peak_F_oi_N": list(np.nanmax(so.force, axis=0)) if ok.any() else [np.nan] * len(names),
-        "max_abs_dF_N": list(max_d),
-        "max_abs_dF_over_F_max": list(max_d / fmax),
-        f"min_r_{joint}_oi_mm": list(1e3 * np.min(np.abs(ro), axis=0)),
-    }
-    n_bad = infeasible(so)
-    worst = int(np.nanargmax(max_d / fmax)) if np.isfinite(max_d).any() else 0
-    rel = float(max_d[worst] / fmax[worst]) if np.isfinite(max_d).any() else float("nan")
-    metrics: dict[str, tuple[float, str]] = {
-        "infeasible frames, effective paths": (float(infeasible(se)), f"of {len(se.time)}"),
-        "infeasible frames, origin-insertion paths": (float(n_bad), f"of {len(so.time)}"),
-        f"largest force change ({names[worst]})": (float(max_d[worst]), "N"),
-        "largest force change / F_max": (rel, ""),
-    }
-    for m in muscles:
-        i = names.index(m)
-        metrics[f"|r_{joint}| of {m}, origin-insertion, min over frames"] = (
-            float(1e3 * np.min(np.abs(ro[:, i]))),
-            "mm",
-        )
-        metrics[f"|r_{joint}| of {m}, effective, min over frames"] = (
-            float(1e3 * np.min(np.abs(re_[:, i]))),
-            "mm",
-        )
-    conclusions = [
-        Conclusion(
+class PathsStudy(Study):
+    """The p = 2 stress problem with the model's paths and with ``other``'s paths."""
+
+    name = "paths"
+    criteria = (
+        Criterion(
             "§6.2",
             "Muscle force estimates are very sensitive to the muscle moment arms, i.e. to the "
-            f"path model of {', '.join(muscles)}",
-            f"largest change {fmt_num(float(max_d[worst]), 'N')} in {names[worst]} "
-            f"({100 * rel:.1f} % of its F_max) on the {int(ok.sum())} frames both solve",
-            "supported" if rel > SENSITIVE_FRACTION else "contradicted",
+            "path model of {muscles}",
+            "largest change {max_dF_text} in {worst_muscle} ({max_dF_percent:.1f} % of its "
+            "F_max) on the {frames_both_solved:.0f} frames both solve",
+            Above("max_dF_over_F_max", "sensitive"),
+            Premise(NonZero("frames_both_solved"), "no frame has a solution with both paths"),
         ),
-        Conclusion(
+        Criterion(
             "§6.2",
-            f"With origin–insertion paths {', '.join(muscles)} cannot decelerate elbow flexion and "
-            "the optimization has no feasible solution",
-            f"{n_bad} of {len(so.time)} frames infeasible (min |r_{joint}| of "
-            + ", ".join(
-                f"{m} {1e3 * np.min(np.abs(ro[:, names.index(m)])):.1f} mm" for m in muscles
-            )
-            + ")",
-            "supported"
-            if n_bad > 0
-            else "not reproduced on the synthetic task (the extensors keep a non-zero moment "
-            "arm over the motion)",
+            "With origin–insertion paths {muscles} cannot decelerate the motion and the "
+            "optimization has no feasible solution",
+            "{infeasible_oi:.0f} of {frames:.0f} frames infeasible ({lever_text})",
+            NonZero("infeasible_oi"),
+            Premise(
+                Below("min_abs_arm_oi", "lost_lever"),
+                "the origin-insertion paths keep a moment arm of at least "
+                "{min_abs_arm_oi_mm:.2g} mm about {joints} over the whole motion",
+            ),
         ),
-    ]
+    )
 
-    def draw(out_dir: Path) -> list[Path]:
-        show = list(range(min(6, len(names))))
+    def __init__(self, other: Model) -> None:
+        self.other = other
+        self.changes: ModelProcessor | None = None
+
+    @property
+    def title(self) -> str:
+        muscles = ", ".join(op.muscle for op in (self.changes.operations if self.changes else ()))
+        return f"model paths vs origin-insertion paths of {muscles} (seed 004 §6.2, Fig. 11)"
+
+    def variants(self, model: Model) -> dict[str, ModelProcessor]:
+        self.changes = path_replacements(model, self.other)
+        return {"model": ModelProcessor(), "oi": self.changes}
+
+    def runs(self, model: Model) -> list[Run]:
+        return [Run("effective"), Run("oi", variant="oi")]
+
+    def measure(self, models, sols, traj: Trajectory) -> Measurements:
+        model, oi_model = models["model"], models["oi"]
+        se, so = sols["effective"], sols["oi"]
+        names = list(se.muscle_names)
+        muscles = [op.muscle for op in self.changes.operations]
+        joints = [
+            j.name
+            for j in model.joints
+            if any(j.name in oi_model.crossed_joints(m) for m in muscles)
+        ]
+        fmax = f_max(model)
+        arms_e, arms_o = _moment_arms(model, traj), _moment_arms(oi_model, traj)
+        jindex = {j.name: k for k, j in enumerate(model.joints)}
+        frames: dict[str, np.ndarray] = {
+            "time": se.time,
+            "status_effective": se.status,
+            "status_oi": so.status,
+            "residual_oi": so.residual,
+        }
+        for i, m in enumerate(names):
+            frames[f"F_{m}_effective"] = se.force[:, i]
+            frames[f"F_{m}_oi"] = so.force[:, i]
+        for m in muscles:
+            i = names.index(m)
+            for j in joints:
+                frames[f"r_{j}_{m}_effective"] = arms_e[:, jindex[j], i]
+                frames[f"r_{j}_{m}_oi"] = arms_o[:, jindex[j], i]
+        ok = (se.status == "optimal") & (so.status == "optimal")
+        d = np.abs(se.force - so.force)[ok]
+        max_d = np.max(d, axis=0) if d.size else np.full(len(names), np.nan)
+        summary = {
+            "muscle": names,
+            "path_changed": [m in muscles for m in names],
+            "peak_F_effective_N": list(np.nanmax(se.force, axis=0)),
+            "peak_F_oi_N": list(np.nanmax(so.force, axis=0)) if ok.any() else [np.nan] * len(names),
+            "max_abs_dF_N": list(max_d),
+            "max_abs_dF_over_F_max": list(max_d / fmax),
+        }
+        for j in joints:
+            summary[f"min_abs_r_{j}_oi_mm"] = [
+                float(1e3 * np.min(np.abs(arms_o[:, jindex[j], i]))) for i in range(len(names))
+            ]
+        n_bad = infeasible(so)
+        worst = int(np.nanargmax(max_d / fmax)) if np.isfinite(max_d).any() else 0
+        rel = float(max_d[worst] / fmax[worst]) if np.isfinite(max_d).any() else float("nan")
+        crossing = [
+            (m, j) for m in muscles for j in joints if j in oi_model.crossed_joints(m)
+        ]
+        min_oi = {
+            (m, j): float(np.min(np.abs(arms_o[:, jindex[j], names.index(m)])))
+            for m, j in crossing
+        }
+        min_e = {
+            (m, j): float(np.min(np.abs(arms_e[:, jindex[j], names.index(m)])))
+            for m, j in crossing
+        }
+        metrics: dict[str, tuple[float, str]] = {
+            "infeasible frames, model paths": (float(infeasible(se)), f"of {len(se.time)}"),
+            "infeasible frames, origin-insertion paths": (float(n_bad), f"of {len(so.time)}"),
+            f"largest force change ({names[worst]})": (float(max_d[worst]), "N"),
+            "largest force change / F_max": (rel, ""),
+        }
+        for m, j in crossing:
+            metrics[f"|r_{j}| of {m}, origin-insertion, min over frames"] = (
+                1e3 * min_oi[(m, j)],
+                "mm",
+            )
+            metrics[f"|r_{j}| of {m}, model path, min over frames"] = (1e3 * min_e[(m, j)], "mm")
+        min_abs = min(min_oi.values()) if min_oi else np.nan
+        values = {
+            "max_dF_over_F_max": rel,
+            "max_dF_percent": 100 * rel,
+            "frames_both_solved": float(ok.sum()),
+            "infeasible_oi": float(n_bad),
+            "frames": float(len(so.time)),
+            "min_abs_arm_oi": min_abs,
+            "min_abs_arm_oi_mm": 1e3 * min_abs,
+        }
+        context = {
+            "muscles": ", ".join(muscles),
+            "joints": ", ".join(joints),
+            "worst_muscle": names[worst],
+            "max_dF_text": fmt_num(float(max_d[worst]), "N"),
+            "lever_text": "min |r| with origin-insertion paths: "
+            + ", ".join(f"{m} about {j} {1e3 * v:.1f} mm" for (m, j), v in min_oi.items()),
+        }
+        notes = [
+            f"models {model.name} (model paths) and {self.other.name} (origin-insertion paths "
+            f"of {', '.join(muscles)})",
+            "units: time s, F N, r m; F is NaN on frames without a feasible solution",
+        ]
+        self._arms = (arms_e, arms_o, muscles, joints, jindex)
+        return Measurements(frames, summary, metrics, values, context, notes)
+
+    def draw(self, m: Measurements, sols: dict[str, MotionSolution], out_dir: Path):
+        se, so = sols["effective"], sols["oi"]
+        names = list(se.muscle_names)
+        arms_e, arms_o, muscles, joints, jindex = self._arms
         fig, axes = figure_axes(3, height=2.8)
-        for ax, sol, label in ((axes[0], se, "effective paths"), (axes[1], so, "origin–insertion")):
-            for i in show:
-                ax.plot(sol.time, sol.force[:, i], label=names[i])
+        for ax, sol, label in ((axes[0], se, "model paths"), (axes[1], so, "origin–insertion")):
+            for i, name in enumerate(names):
+                ax.plot(sol.time, sol.force[:, i], label=name)
             bad = sol.status != "optimal"
             if bad.any():
                 ax.plot(sol.time[bad], np.zeros(bad.sum()), "kx", label="infeasible frame")
             ax.set_ylabel("muscle force F [N]")
             ax.set_title(f"{label} of {', '.join(muscles)} ({infeasible(sol)} infeasible frames)")
-            ax.legend(ncol=4, fontsize=8)
-        for m in muscles:
-            i = names.index(m)
-            (line,) = axes[2].plot(se.time, 1e3 * re_[:, i], label=f"{m} effective")
-            axes[2].plot(so.time, 1e3 * ro[:, i], ls="--", color=line.get_color(), label=f"{m} OI")
+            ax.legend(ncol=5, fontsize=7)
+        for mu in muscles:
+            i = names.index(mu)
+            for j in joints:
+                (line,) = axes[2].plot(
+                    se.time, 1e3 * arms_e[:, jindex[j], i], label=f"{mu} about {j}, model"
+                )
+                axes[2].plot(
+                    so.time, 1e3 * arms_o[:, jindex[j], i], ls="--", color=line.get_color(),
+                    label=f"{mu} about {j}, OI",
+                )
         axes[2].axhline(0.0, color="0.6", lw=0.8)
-        axes[2].set_ylabel(f"moment arm about {joint} [mm]")
+        axes[2].set_ylabel("moment arm [mm]")
         axes[2].set_xlabel("time t [s]")
         axes[2].set_title("moment arms (+ flexor, − extensor)")
-        axes[2].legend(ncol=4, fontsize=8)
+        axes[2].legend(ncol=4, fontsize=7)
         return [
             save_figure(
                 fig,
                 out_dir / "fig11_paths.png",
-                f"Fig. 11: effective vs origin–insertion paths of {', '.join(muscles)} (p = 2)",
+                f"Fig. 11: model vs origin–insertion paths of {', '.join(muscles)} (p = 2)",
+                synthetic=se.synthetic,
             )
         ]
 
-    return StudyResult(
-        name="paths",
-        title=f"effective vs origin-insertion paths of {', '.join(muscles)} (seed 004 §6.2, "
-        "Fig. 11)",
-        frames=frames,
-        summary=summary,
-        metrics=metrics,
-        conclusions=conclusions,
-        synthetic=se.synthetic,
-        draw=draw,
-        notes=[
-            f"models {model_effective.name} (effective) and {model_oi.name} (origin-insertion)",
-            "units: time s, F N, r m; F is NaN on frames without a feasible solution",
-        ],
-    )
+
+def _moment_arms(model: Model, traj: Trajectory) -> np.ndarray:
+    """(K, joints, muscles) signed moment arms over the motion, from the kernels."""
+    kern = load_kernels(model, "joint_angles")
+    t = traj.for_model(model)
+    return kern.joint_angles_moment_arms(t.theta, t.support_inputs())
+
+
+def paths_study(model_effective: Model, model_oi: Model, traj: Trajectory) -> StudyResult:
+    """Solve the p = 2 stress problem with the model's paths and with the other model's
+    paths (origin–insertion); compare forces and count frames without a feasible solution."""
+    return PathsStudy(model_oi).run(model_effective, traj)

@@ -1,28 +1,32 @@
-"""The report: CSV per study, PNG figures and report.md with the paper's conclusions."""
+"""The report: CSV per study, PNG figures and report.md with the paper's conclusions, each
+beside its number, and the table of every threshold the verdicts use. The report folder is
+written whole: built in a temporary sibling and renamed into place."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
+from symbio.atomic import replacing_dir
 from symbio.model import load_model
 from symbio.model.bundled import resolve_model_file
 from symbio.motion import Trajectory, load_motion
-from symbio.studies._common import (
-    SYNTHETIC_NOTE,
-    Conclusion,
-    StudyResult,
-    fmt_num,
-    md_cell,
-)
+from symbio.studies.base import StudyResult
 from symbio.studies.coordinates import coordinates_study
 from symbio.studies.costs import costs_study
+from symbio.studies.criteria import THRESHOLDS, Above, Conclusion, Criterion
 from symbio.studies.decomposition import decomposition_study
+from symbio.studies.measures import SYNTHETIC_NOTE
 from symbio.studies.motion import motion_figure
 from symbio.studies.paths import paths_study
+from symbio.studies.tables import fmt_num, md_cell
 
-#: A relative change above this counts as "very sensitive" in the §7 summary.
-SENSITIVE_FRACTION = 0.05
+__all__ = ["ReportFolderError", "oi_variant_path", "reproduce", "write_report"]
+
+
+class ReportFolderError(ValueError):
+    """The output folder holds something other than a symbio report."""
 
 
 def resolve_model_path(model_path: str | Path) -> Path:
@@ -36,106 +40,148 @@ def oi_variant_path(model_path: str | Path) -> Path:
     return p.with_name(f"{p.stem}_oi{p.suffix}")
 
 
+@dataclass(frozen=True)
+class Restated:
+    """A §7 conclusion that restates conclusion ``index`` of ``study`` in §7's words."""
+
+    study: str
+    index: int
+    claim: str
+
+    def conclude(self, by_name: Mapping[str, StudyResult]) -> Conclusion:
+        c = by_name[self.study].conclusions[self.index]
+        evidence = c.evidence
+        if self.study == "costs":  # §7 on costs also recalls the recruitment verdict
+            evidence += (
+                f"; recruitment p = 1 vs p = 2: {by_name[self.study].conclusions[0].verdict}"
+            )
+        return Conclusion("§7", self.claim, evidence, c.verdict, c.criterion)
+
+
+def _decomposition_sensitivity(r: StudyResult) -> Conclusion:
+    """§7: results are very sensitive to the number of muscles, judged on the largest of the
+    split muscle's relative shortfall and the largest change of another muscle (× F_max)."""
+    v = dict(r.values)
+    v["top_change_percent"] = 100 * v.get("top_change_over_F_max", 0.0)
+    v["decomposition_change"] = max(
+        v.get("shortfall_relative", 0.0), v.get("top_change_over_F_max", 0.0)
+    )
+    criterion = Criterion(
+        "§7",
+        "Results are very sensitive to the number of muscles (decomposing a muscle)",
+        "split muscle loses up to {shortfall_percent:.1f} % of its force; {top_muscle} "
+        "changes by up to {top_change_percent:.1f} % of its F_max",
+        Above("decomposition_change", "sensitive"),
+    )
+    top = r.summary["muscle"][0] if r.summary["muscle"] else "-"
+    return criterion.judge(v, {"top_muscle": top})
+
+
 def _final_conclusions(by_name: Mapping[str, StudyResult]) -> list[Conclusion]:
     """§7 of the paper, each beside the number of the study that bears on it."""
     out: list[Conclusion] = []
     if "paths" in by_name:
-        c = by_name["paths"].conclusions[0]
         out.append(
-            Conclusion(
-                "§7",
+            Restated(
+                "paths",
+                0,
                 "Force sharing is very sensitive to the path model near the joints (effective "
                 "paths, non-vanishing moment arms)",
-                c.evidence,
-                c.verdict,
-            )
+            ).conclude(by_name)
         )
     if "decomposition" in by_name:
-        r = by_name["decomposition"]
-        rel = r.metrics["largest shortfall relative to the original's force"][0]
-        top = r.summary["muscle"][0] if r.summary["muscle"] else "-"
-        top_rel = r.summary["max_abs_change_over_F_max"][0] if r.summary["muscle"] else 0.0
-        out.append(
-            Conclusion(
-                "§7",
-                "Results are very sensitive to the number of muscles (decomposing a muscle)",
-                f"split muscle loses up to {100 * rel:.1f} % of its force; {top} changes by up "
-                f"to {100 * top_rel:.1f} % of its F_max",
-                "supported" if max(rel, top_rel) > SENSITIVE_FRACTION else "contradicted",
-            )
-        )
+        out.append(_decomposition_sensitivity(by_name["decomposition"]))
     if "costs" in by_name:
-        c = by_name["costs"].conclusions[2]
-        p1 = by_name["costs"].conclusions[0]
         out.append(
-            Conclusion(
-                "§7",
-                "The choice of the cost function is of great importance",
-                f"{c.evidence}; recruitment p = 1 vs p = 2: {p1.verdict}",
-                c.verdict,
+            Restated("costs", 2, "The choice of the cost function is of great importance").conclude(
+                by_name
             )
         )
     if "coordinates" in by_name:
-        c = by_name["coordinates"].conclusions[0]
         out.append(
-            Conclusion(
-                "§7",
+            Restated(
+                "coordinates",
+                0,
                 "Optimization solutions do not depend on the choice of coordinate system (for "
                 "this simple model)",
-                c.evidence,
-                c.verdict,
-            )
+            ).conclude(by_name)
         )
     return out
+
+
+def _thresholds_table() -> list[str]:
+    lines = ["| threshold | value | meaning |", "|---|---|---|"]
+    for name, t in THRESHOLDS.items():
+        lines.append(f"| {name} | {t.value:g} {md_cell(t.unit)} | {md_cell(t.meaning)} |")
+    return lines
+
+
+def _check_replaceable(out: Path) -> None:
+    if out.exists() and (
+        not out.is_dir() or (any(out.iterdir()) and not (out / "report.md").is_file())
+    ):
+        raise ReportFolderError(
+            f"{out} exists and is not a symbio report folder (no report.md); it is not "
+            "replaced: choose another output folder"
+        )
 
 
 def write_report(
     results: Iterable[StudyResult] | Mapping[str, StudyResult],
     out_dir: str | Path = "report",
     traj: Trajectory | None = None,
+    notes: Iterable[str] = (),
 ) -> Path:
     """Write one CSV (and a summary CSV) per study, its PNG figure(s), the motion figure
-    (Fig. 9, when ``traj`` is given) and ``report.md``; return the path of report.md."""
+    (Fig. 9, when ``traj`` is given) and ``report.md`` into ``out_dir`` (replaced whole);
+    return the path of report.md."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_replaceable(out)
     items = list(results.values()) if isinstance(results, Mapping) else list(results)
     by_name = {r.name: r for r in items}
     synthetic = any(r.synthetic for r in items) or bool(traj is not None and traj.synthetic)
-    lines = ["# Sensitivity studies: the four comparisons of seed 004 (§6, Figs. 9–13)", ""]
-    if synthetic:
-        lines += [f"> **{SYNTHETIC_NOTE}.** Numbers here are from that task, not the paper's.", ""]
-    lines += [
-        "Each conclusion of the paper is stated beside the number that supports or contradicts "
-        "it. Thresholds: 'equal' means within 1e-6 × F_max; 'very/considerably sensitive' means a "
-        "change above 5 % of F_max; the elbow reaction 'does not change considerably' if its "
-        "relative spread is below half that of the most affected muscle.",
-        "",
-        "## Conclusions",
-        "",
-        "| section | the paper's conclusion | number | verdict |",
-        "|---|---|---|---|",
-    ]
-    for r in items:
-        lines += [c.line() for c in r.conclusions]
-    lines += [c.line() for c in _final_conclusions(by_name)]
-    lines.append("")
-    if traj is not None:
-        fig9 = motion_figure(traj, out / "fig9_motion.png")
-        lines += ["## Motion (Fig. 9)", "", f"![Fig. 9]({fig9.name})", ""]
-    for r in items:
-        csvs = r.write_csv(out)
-        figs = r.draw(out)
-        lines += [f"## {r.name}: {r.title}", "", "| quantity | value |", "|---|---|"]
-        for k, (v, unit) in r.metrics.items():
-            lines.append(f"| {md_cell(k)} | {md_cell(fmt_num(v, unit))} |")
+    with replacing_dir(out) as tmp:
+        lines = ["# Sensitivity studies: the four comparisons of seed 004 (§6, Figs. 9–13)", ""]
+        if synthetic:
+            lines += [
+                f"> **{SYNTHETIC_NOTE}.** Numbers here are from that task, not the paper's.",
+                "",
+            ]
+        lines += [f"> {md_cell(n)}" for n in notes]
+        if notes:
+            lines.append("")
+        lines += [
+            "Each conclusion of the paper is stated beside the number that supports or "
+            "contradicts it; the verdict is computed from the numbers by the criterion in the "
+            "last column, with the thresholds below. Where the task cannot test a claim the "
+            "verdict is 'not tested on this task', with the reason.",
+            "",
+            *_thresholds_table(),
+            "",
+            "## Conclusions",
+            "",
+            "| section | the paper's conclusion | number | verdict | criterion |",
+            "|---|---|---|---|---|",
+        ]
+        for c in [c for r in items for c in r.conclusions] + _final_conclusions(by_name):
+            lines.append(c.line()[:-1] + f" {md_cell(c.criterion)} |")
         lines.append("")
-        lines.append("Tables: " + ", ".join(f"[{p.name}]({p.name})" for p in csvs))
-        lines.append("")
-        lines += [f"![{p.stem}]({p.name})" for p in figs]
-        lines.append("")
-    path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
+        if traj is not None:
+            fig9 = motion_figure(traj, tmp / "fig9_motion.png")
+            lines += ["## Motion (Fig. 9)", "", f"![Fig. 9]({fig9.name})", ""]
+        for r in items:
+            csvs = r.write_csv(tmp)
+            figs = r.draw(tmp)
+            lines += [f"## {r.name}: {md_cell(r.title)}", "", "| quantity | value |", "|---|---|"]
+            for k, (v, unit) in r.metrics.items():
+                lines.append(f"| {md_cell(k)} | {md_cell(fmt_num(v, unit))} |")
+            lines.append("")
+            lines.append("Tables: " + ", ".join(f"[{p.name}]({p.name})" for p in csvs))
+            lines.append("")
+            lines += [f"![{p.stem}]({p.name})" for p in figs]
+            lines.append("")
+        (tmp / "report.md").write_text("\n".join(lines), encoding="utf-8")
+    return out / "report.md"
 
 
 def reproduce(
@@ -143,16 +189,23 @@ def reproduce(
     model_path: str | Path = "upper_limb",
     oi_path: str | Path | None = None,
 ) -> dict[str, StudyResult]:
-    """Run the four studies on the synthetic task and write the report into ``out_dir``."""
+    """Run the four studies on the synthetic task and write the report into ``out_dir``.
+    The paths study needs an origin–insertion variant (``oi_path``, default
+    ``<stem>_oi.toml`` beside the model); without one it is left out and the report says so."""
     model_path = resolve_model_path(model_path)
     model = load_model(model_path)
-    oi = load_model(oi_path or oi_variant_path(model_path))
+    oi_file = Path(oi_path) if oi_path else oi_variant_path(model_path)
     traj = load_motion(model, "synthetic")
-    results = {
-        "coordinates": coordinates_study(model, traj),
-        "paths": paths_study(model, oi, traj),
-        "decomposition": decomposition_study(model, traj),
-        "costs": costs_study(model, traj),
-    }
-    write_report(results, out_dir, traj=traj)
+    results: dict[str, StudyResult] = {"coordinates": coordinates_study(model, traj)}
+    notes = []
+    if oi_file.exists():
+        results["paths"] = paths_study(model, load_model(oi_file), traj)
+    else:
+        notes.append(
+            f"The paths study (§6.2) is left out: no origin-insertion variant {oi_file.name} "
+            "beside the model (give one with --oi FILE)."
+        )
+    results["decomposition"] = decomposition_study(model, traj)
+    results["costs"] = costs_study(model, traj)
+    write_report(results, out_dir, traj=traj, notes=notes)
     return results

@@ -20,7 +20,7 @@ from symbio.studies import (
     paths_study,
     write_report,
 )
-from symbio.studies._common import active_mask, f_max
+from symbio.studies.measures import active_mask, f_max
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "symbio" / "models" / "upper_limb.toml"

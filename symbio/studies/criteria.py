@@ -1,0 +1,260 @@
+"""Verdicts computed from numbers: every threshold in one table, every rule a stated
+criterion, and a premise that must hold before a claim is judged
+(../shared/DESIGN.md, "Verdicts").
+
+A study measures named values (``values``); each of its criteria tests some of them with
+a rule against a threshold of :data:`THRESHOLDS`. Where the premise does not hold (the
+task cannot test the claim), the verdict is "not tested on this task" with the computed
+reason — never "contradicted".
+
+>>> c = Criterion("§x", "forces agree", "{d:.2g} × F_max", Below("d", "equal"))
+>>> c.judge({"d": 3e-9}).verdict, c.judge({"d": 0.2}).verdict
+('supported', 'contradicted')
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+__all__ = [
+    "THRESHOLDS",
+    "VERDICTS",
+    "AllOf",
+    "Above",
+    "And",
+    "Below",
+    "Conclusion",
+    "Criterion",
+    "NonZero",
+    "Premise",
+    "Threshold",
+    "Tiered",
+    "Zero",
+]
+
+SUPPORTED, PARTLY, CONTRADICTED, NOT_TESTED = (
+    "supported",
+    "partly supported",
+    "contradicted",
+    "not tested on this task",
+)
+VERDICTS = (SUPPORTED, PARTLY, CONTRADICTED, NOT_TESTED)
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """A number a verdict compares with, what it measures and its unit."""
+
+    value: float
+    unit: str
+    meaning: str
+
+
+#: every threshold of every verdict, in one place (report.md prints this table)
+THRESHOLDS: dict[str, Threshold] = {
+    "equal": Threshold(1e-6, "× F_max", "two force histories (or reactions) are called equal"),
+    "sensitive": Threshold(
+        0.05, "× F_max", "a force change counts as 'very' / 'considerably' sensitive"
+    ),
+    "steady_reaction": Threshold(
+        0.5,
+        "× the largest relative spread of a muscle force",
+        "a joint reaction 'does not change considerably' across costs",
+    ),
+    "lost_lever": Threshold(
+        1e-3, "m", "a path has lost its lever about a joint (|moment arm| below this)"
+    ),
+    "active": Threshold(
+        1e-3, "× (σ_max − σ_min) above σ_min", "a muscle counts as recruited (active)"
+    ),
+}
+
+
+def threshold(name: str) -> float:
+    return THRESHOLDS[name].value
+
+
+class Rule(ABC):
+    """A test of measured values."""
+
+    @abstractmethod
+    def holds(self, values: Mapping[str, float]) -> bool: ...
+
+    @abstractmethod
+    def describe(self) -> str: ...
+
+
+def _finite(values: Mapping[str, float], key: str) -> float:
+    v = float(values[key])
+    return v if math.isfinite(v) else math.nan
+
+
+@dataclass(frozen=True)
+class Below(Rule):
+    """``values[metric]`` < threshold."""
+
+    metric: str
+    threshold: str
+
+    def holds(self, values):
+        return _finite(values, self.metric) < threshold(self.threshold)
+
+    def describe(self) -> str:
+        t = THRESHOLDS[self.threshold]
+        return f"{self.metric} < {t.value:g} {t.unit} ({self.threshold})"
+
+
+@dataclass(frozen=True)
+class Above(Rule):
+    """``values[metric]`` > threshold."""
+
+    metric: str
+    threshold: str
+
+    def holds(self, values):
+        return _finite(values, self.metric) > threshold(self.threshold)
+
+    def describe(self) -> str:
+        t = THRESHOLDS[self.threshold]
+        return f"{self.metric} > {t.value:g} {t.unit} ({self.threshold})"
+
+
+@dataclass(frozen=True)
+class NonZero(Rule):
+    """``values[metric]`` > 0 (a count)."""
+
+    metric: str
+
+    def holds(self, values):
+        return _finite(values, self.metric) > 0
+
+    def describe(self) -> str:
+        return f"{self.metric} > 0"
+
+
+@dataclass(frozen=True)
+class Zero(Rule):
+    """``values[metric]`` == 0 (a count)."""
+
+    metric: str
+
+    def holds(self, values):
+        return _finite(values, self.metric) == 0
+
+    def describe(self) -> str:
+        return f"{self.metric} = 0"
+
+
+@dataclass(frozen=True)
+class And(Rule):
+    """Every rule holds."""
+
+    rules: tuple[Rule, ...]
+
+    def holds(self, values):
+        return all(r.holds(values) for r in self.rules)
+
+    def describe(self) -> str:
+        return " and ".join(r.describe() for r in self.rules)
+
+
+@dataclass(frozen=True)
+class AllOf:
+    """A count out of a total: supported when all, partly when some, contradicted when
+    none."""
+
+    count: str
+    total: str
+
+    def verdict(self, values) -> str:
+        n, total = _finite(values, self.count), _finite(values, self.total)
+        if total > 0 and n == total:
+            return SUPPORTED
+        return PARTLY if n > 0 else CONTRADICTED
+
+    def describe(self) -> str:
+        return f"all {self.total} ({self.count} = {self.total}); some: partly"
+
+
+@dataclass(frozen=True)
+class Tiered:
+    """Supported when ``supported`` holds, partly when ``partly`` holds, else contradicted."""
+
+    supported: Rule
+    partly: Rule | None = None
+
+    def verdict(self, values) -> str:
+        if self.supported.holds(values):
+            return SUPPORTED
+        if self.partly is not None and self.partly.holds(values):
+            return PARTLY
+        return CONTRADICTED
+
+    def describe(self) -> str:
+        text = self.supported.describe()
+        return text + (f"; partly: {self.partly.describe()}" if self.partly else "")
+
+
+@dataclass(frozen=True)
+class Premise:
+    """What the task must show before a claim can be judged; ``reason`` (a format string
+    over the values) says why it could not when the rule fails."""
+
+    rule: Rule
+    reason: str
+
+
+@dataclass
+class Conclusion:
+    """One of the paper's conclusions beside the number that supports or contradicts it."""
+
+    section: str
+    claim: str
+    evidence: str
+    verdict: str
+    criterion: str = ""
+
+    def line(self) -> str:
+        """The conclusion as one Markdown table row."""
+        from symbio.studies.tables import md_cell
+
+        cells = [self.section, self.claim, self.evidence, f"**{self.verdict}**"]
+        return "| " + " | ".join(md_cell(c) for c in cells) + " |"
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A claim of the paper, the evidence shown beside it (a format string over the
+    study's values and context), the rule that decides it and its premise."""
+
+    section: str
+    claim: str
+    evidence: str
+    rule: Rule | AllOf | Tiered
+    premise: Premise | None = None
+
+    def judge(
+        self, values: Mapping[str, float], context: Mapping[str, object] | None = None
+    ) -> Conclusion:
+        """The conclusion on these values (and the text quoted from ``context``)."""
+        fields = {**(context or {}), **values}
+        claim = self.claim.format(**fields)
+        evidence = self.evidence.format(**fields)
+        if self.premise is not None and not self.premise.rule.holds(values):
+            reason = self.premise.reason.format(**fields)
+            verdict = f"{NOT_TESTED}: {reason}"
+            return Conclusion(self.section, claim, evidence, verdict, self.describe())
+        if isinstance(self.rule, (AllOf, Tiered)):
+            verdict = self.rule.verdict(values)
+        else:
+            verdict = SUPPORTED if self.rule.holds(values) else CONTRADICTED
+        return Conclusion(self.section, claim, evidence, verdict, self.describe())
+
+    def describe(self) -> str:
+        text = self.rule.describe()
+        if self.premise is not None:
+            text = f"premise {self.premise.rule.describe()}; " + text
+        return text
