@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from symbio.formulations import formulation
-from symbio.kernels import load_kernels
+from symbio.kernels import casadi_functions, kernel_package
 from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import (
@@ -28,6 +28,8 @@ from symbio.optimize import (
     PseudoInverse,
     Solution,
     StaticOptimization,
+    SymbolicEquations,
+    SymbolicSource,
     problem_from_equations,
 )
 
@@ -160,16 +162,54 @@ class MotionSolution:
 
 
 def build_problem(
-    model: Model, traj: Trajectory, coords, kernels, params=None, **muscle_data
+    model: Model, traj: Trajectory, coords, kernels, params=None, *, functions=None,
+    **muscle_data,
 ):
     """The per-frame static-optimization problem (eq. 20, or 21 with multipliers) of a
     coordinate set (a name, alias or :class:`~symbio.formulations.Formulation`), from its
     kernels and the trajectory; ``params`` (k,) or (K, k) replaces the parameter defaults,
-    ``muscle_data`` (``pcsa``, ``sigma_min``, ``sigma_max``) the model's muscle data."""
+    ``muscle_data`` (``pcsa``, ``sigma_min``, ``sigma_max``) the model's muscle data.
+
+    ``functions``: the same package's CasADi functions (:func:`symbio.kernels.
+    casadi_functions`, or the mapping its ``load("casadi")`` gives, then with ``params``)
+    — attached to the problem as its symbolic source, from which the NLPs are built
+    (:mod:`symbio.optimize.backends.nlp`); without them the problem holds numbers only."""
     form = formulation(coords, model)
     eqs = form.frame_equations(kernels, traj, params=params)
     v = form.shortening_velocities(kernels, traj, params=params)
-    return problem_from_equations(eqs, model, velocity=v, time=traj.t, **muscle_data)
+    source = None
+    if functions is not None:
+        source = _symbolic_source(form, traj, functions, params, eqs.constrained)
+    return problem_from_equations(
+        eqs, model, velocity=v, time=traj.t, source=source, **muscle_data
+    )
+
+
+def _symbolic_source(
+    form, traj: Trajectory, functions, params, constrained: bool
+) -> SymbolicSource:
+    """The symbolic source of ``form``'s problem on ``traj``: its equations from the
+    CasADi ``functions`` of a kernel package (with multipliers when ``constrained``),
+    with every frame's arguments (``params`` (k,) or (K, k), by default the package's
+    defaults)."""
+    if params is None:
+        params = getattr(functions, "default_parameters", None)
+        if params is None:
+            raise ValueError("give params with a plain mapping of CasADi functions (use "
+                             "symbio.kernels.casadi_functions for the package's defaults)")
+    args = form.kernel_arguments(traj)
+    args["params"] = np.asarray(params, dtype=float)
+    sizes = tuple(args[n].shape[-1] for n in ("q", "qd", "qdd", "s", "params"))
+    token = getattr(functions, "token", None) or id(functions)
+    eqs = SymbolicEquations(
+        equations=form.symbolic_equations(functions),
+        velocities=form.symbolic_velocities(functions),
+        sizes=sizes,
+        constrained=constrained,
+        key=(form.name, token),
+        label=f"{form.name}_static_terms (CasADi)",
+    )
+    return SymbolicSource(eqs, args)
 
 
 def solve_motion(
@@ -195,10 +235,13 @@ def solve_motion(
     if cost not in COSTS:
         raise SolveError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
     traj = (
-        motion if isinstance(motion, Trajectory) else load_motion(model, motion, **motion_options)
+        motion.for_model(model)
+        if isinstance(motion, Trajectory)
+        else load_motion(model, motion, **motion_options)
     )
-    kernels = load_kernels(model, fm.name, backend, kernels_dir=kernels_dir)
-    problem = build_problem(model, traj, fm, kernels)
+    package = kernel_package(model, (fm.name,), kernels_dir=kernels_dir)
+    kernels = package.load(backend)
+    problem = build_problem(model, traj, fm, kernels, functions=casadi_functions(package))
     if cost == "pseudoinverse":
         if not isinstance(problem, JointProblem):
             raise SolveError(

@@ -11,7 +11,11 @@ A :class:`Formulation` owns everything that depends on the choice of coordinates
 - the map from a motion to its own q, q̇, q̈ (:meth:`~Formulation.coordinates`);
 - its static-optimization equations from the kernels (:meth:`~Formulation.frame_equations`:
   B σ = rhs, or B σ − Cᵀλ = rhs: eqs. 20, 21) and its joint reactions
-  (:meth:`~Formulation.reactions`).
+  (:meth:`~Formulation.reactions`);
+- the same equations from the emitted CasADi functions, as expressions of one frame's
+  kernel arguments (:meth:`~Formulation.symbolic_equations`,
+  :meth:`~Formulation.symbolic_velocities`), from which the NLPs of static optimization
+  are built.
 
 Nothing is inverted or solved symbolically (../shared/DESIGN.md, "Expression swell").
 The concrete coordinate sets are the modules of :mod:`symbio.formulations.sets`.
@@ -460,6 +464,46 @@ class Formulation(ABC):
         )
         return FrameEquations(B, tau[:, :, 0])
 
+    def kernel_arguments(self, trajectory) -> dict[str, np.ndarray]:
+        """The kernels' per-frame arguments for ``trajectory``: q, qd, qdd (this set's
+        coordinates) and s (the support inputs), each (K, ·) — what
+        :meth:`frame_equations` passes to the kernels (``params`` aside)."""
+        q, qd, qdd = self.coordinates(trajectory)
+        return {"q": q, "qd": qd, "qdd": qdd, "s": trajectory.support_inputs()}
+
+    # ============================================ runtime (CasADi, from emitted functions)
+    def function(self, functions, name: str):
+        """This set's CasADi Function ``name`` from a kernel package's CasADi target
+        (a mapping name → casadi.Function, as ``load("casadi")`` gives)."""
+        return functions[f"{self.name}_{name}"]
+
+    def symbolic_equations(self, functions):
+        """The static-optimization equations of one frame from the emitted CasADi
+        functions: a callable ``(q, qd, qdd, s, params) → (B, rhs, C)`` of CasADi column
+        vectors (SX, MX or DM) giving CasADi expressions; C is None for eq. (20)
+        ``B σ = rhs``, the constraint Jacobian for eq. (21) ``B σ − Cᵀλ = rhs``. The
+        numbers are those of :meth:`frame_equations` (same kernels, another printer).
+        The functions are looked up when the callable is first called."""
+        return self._symbolic_terms(functions)
+
+    def _symbolic_terms(self, functions):
+        """(q, qd, qdd, s, params) → (B, rhs, C or None) from ``<set>_static_terms``."""
+
+        def terms(q, qd, qdd, s, params):
+            tau, B = self.function(functions, "static_terms")(q, qd, qdd, s, params)
+            return B, tau, None
+
+        return terms
+
+    def symbolic_velocities(self, functions):
+        """The shortening velocities of one frame from the emitted CasADi functions: a
+        callable ``(q, qd, s, params) → v`` (m × 1), as :meth:`shortening_velocities`."""
+
+        def velocities(q, qd, s, params):
+            return self.function(functions, "muscle_velocities")(q, qd, s, params)
+
+        return velocities
+
     def shortening_velocities(self, kernels, trajectory, params=None) -> np.ndarray:
         """v = −dl/dt of every muscle, (K, m) (seed 004 eq. 24)."""
         q, qd, _ = self.coordinates(trajectory)
@@ -509,6 +553,15 @@ class ConstrainedFormulation(Formulation):
                 [("rhs", eq.constraint_rhs)],
             ),
         ]
+
+    def _symbolic_terms(self, functions):
+        """Eq. (21) from ``<set>_static_terms``: (B, rhs = M q̈ − f_g, C)."""
+
+        def terms(q, qd, qdd, s, params):
+            b, B, C = self.function(functions, "static_terms")(q, qd, qdd, s, params)
+            return B, b, C
+
+        return terms
 
     def frame_equations(self, kernels, trajectory, params=None) -> FrameEquations:
         """Eq. (21): B σ − Cᵀ λ = M q̈ − f_g, λ free."""

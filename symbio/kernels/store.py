@@ -18,23 +18,31 @@ True
 from __future__ import annotations
 
 import hashlib
+import importlib
 import importlib.util
 import json
 import os
 import shutil
 import sys
+import threading
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from types import ModuleType
+from typing import Any
+
+import numpy as np
 
 from symbio import __version__
+from symbio.formulations import canonical
 from symbio.kernels.cache import KEY_FILE, CacheKey, compiler_id, kernels_root, read_key
 from symbio.model import Model, content_hash
 from symbio.model.names import identifier
 
 __all__ = [
+    "CasadiFunctions",
     "KernelsError",
+    "casadi_functions",
     "find_package",
     "import_package",
     "kernel_package",
@@ -42,12 +50,18 @@ __all__ = [
     "package_problem",
 ]
 
-#: targets of the packages compiled on demand (the NumPy target always comes along)
-CACHE_TARGETS = ("c", "python")
+#: targets of the packages compiled on demand (the NumPy target always comes along; the
+#: CasADi functions are what the NLPs of static optimization are built from)
+CACHE_TARGETS = ("c", "python", "casadi")
 
 
 class KernelsError(ValueError):
     """A kernel package that cannot serve the request (named folder, reason)."""
+
+
+def _canonical(coordinate_sets: Iterable[str]) -> tuple[str, ...]:
+    """The sets' names (aliases such as ``joint`` resolved)."""
+    return tuple(canonical(c) for c in coordinate_sets)
 
 
 def read_manifest(path: Path) -> dict | None:
@@ -81,6 +95,8 @@ def package_problem(path: str | Path, model: Model, coordinate_sets: Iterable[st
     needed = ["__init__.py", "numpy_kernels.py"]
     if "c" in manifest.get("targets", []):
         needed += ["kernels.c", "kernels.h", "_c.py"]
+    if "casadi" in manifest.get("targets", []):
+        needed += ["casadi_kernels.py"]
     absent = [f for f in needed if not (path / f).is_file()]
     if absent:
         return f"incomplete: {', '.join(absent)} missing"
@@ -151,6 +167,7 @@ def _cached(model: Model, coordinate_sets: tuple[str, ...]) -> Path | None:
             and k.flags == key.flags
             and k.version == key.version
             and set(coordinate_sets) <= set(k.coordinate_sets)
+            and set(key.targets) <= set(k.targets)
             and package_problem(path, model, coordinate_sets) is None
         ):
             return path
@@ -161,7 +178,7 @@ def find_package(
     model: Model, coordinate_sets: Iterable[str], kernels_dir: str | Path | None = None
 ) -> Path | None:
     """The folder of a package serving the request, or None (see the module docstring)."""
-    sets = tuple(coordinate_sets)
+    sets = _canonical(coordinate_sets)
     if kernels_dir is not None:
         problem = package_problem(kernels_dir, model, sets)
         if problem:
@@ -182,7 +199,7 @@ def compile_into_cache(
     rename it into place whole; returns its folder."""
     from symbio.kernels.build import compile_package
 
-    sets = tuple(coordinate_sets)
+    sets = _canonical(coordinate_sets)
     key = cache_key(model, sets)
     root = kernels_root()
     final = root / f"{identifier(model.name)}-{key.digest}"
@@ -213,7 +230,7 @@ def kernel_package(
 ) -> ModuleType:
     """The imported kernel package serving ``model`` in ``coordinate_sets`` (found, or
     compiled into the cache)."""
-    sets = tuple(coordinate_sets)
+    sets = _canonical(coordinate_sets)
     path = find_package(model, sets, kernels_dir)
     if path is None:
         path = compile_into_cache(model, sets, progress)
@@ -232,3 +249,62 @@ def load_kernels(
     coordinate set."""
     pkg = kernel_package(model, (coordinate_set,), kernels_dir=kernels_dir, progress=progress)
     return pkg.load(backend)
+
+
+class CasadiFunctions(Mapping):
+    """The CasADi target of an imported kernel package: name → casadi.Function, the same
+    functions as the package's ``load("casadi")`` but each built on first use (building
+    all of them takes a noticeable fraction of a second; an NLP needs two or three), with
+    the package's parameter defaults (``default_parameters``, the values of ``params``
+    when none are given) and ``token``, the package's module name (it identifies the
+    functions: the solvers built from them are cached by it)."""
+
+    def __init__(self, package: ModuleType) -> None:
+        self._package = package
+        self._module: ModuleType | None = None
+        self._made: dict[str, Any] = {}
+        self._lock = threading.Lock()
+        self.names = tuple(package.FUNCTIONS)
+        self.default_parameters = np.array(package.DEFAULT_PARAMETERS, dtype=float)
+        self.token = package.__name__
+
+    def __getitem__(self, name: str):
+        if name not in self.names:
+            raise KeyError(name)
+        with self._lock:
+            if name not in self._made:
+                if self._module is None:
+                    self._module = importlib.import_module(
+                        f"{self._package.__name__}.casadi_kernels"
+                    )
+                self._made[name] = self._module.function(name)
+            return self._made[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __repr__(self) -> str:
+        return f"CasadiFunctions({self.token!r}, {len(self.names)} functions)"
+
+
+_CASADI: dict[str, CasadiFunctions] = {}
+_CASADI_LOCK = threading.Lock()
+
+
+def casadi_functions(package: ModuleType) -> CasadiFunctions | None:
+    """The CasADi functions of an imported kernel package (one :class:`CasadiFunctions`
+    per package), or None when it has no CasADi target or CasADi is not installed.
+    Nothing is imported until a function is used."""
+    targets = package.MANIFEST.get("targets", [])
+    here = Path(package.__file__).resolve().parent
+    if "casadi" not in targets or not (here / "casadi_kernels.py").is_file():
+        return None
+    if importlib.util.find_spec("casadi") is None:
+        return None
+    with _CASADI_LOCK:
+        if package.__name__ not in _CASADI:
+            _CASADI[package.__name__] = CasadiFunctions(package)
+        return _CASADI[package.__name__]

@@ -194,7 +194,11 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
         at = j.vector("at", "length", default)
         rng = j.vector("range", "angle", [-math.pi, math.pi])
         if not rng[0] < rng[1]:
-            raise j.error("range", f"expected [lower, upper] with lower < upper, got {rng}")
+            lo_deg, hi_deg = (math.degrees(v) for v in rng)
+            raise j.error(
+                "range",
+                f"expected [lower, upper] with lower < upper, got [{lo_deg:g}, {hi_deg:g}] deg",
+            )
         if rng[0] < -2 * math.pi or rng[1] > 2 * math.pi:
             raise j.error("range", "expected angles within ±360 deg")
         j.finish()

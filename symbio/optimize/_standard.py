@@ -18,6 +18,13 @@ the QP/NLP, muscles of (almost) zero weight (power cost at v ≈ 0) get the tie-
 TIE_BREAK × the frame's largest weight, which selects one of the (then non-unique) optima and
 changes the objective by at most that fraction. Everything about solutions is checked
 afterwards on the original, unscaled data.
+
+A problem with a symbolic source (:class:`~symbio.optimize.problem.SymbolicSource`) keeps
+it here (``source``), for the NLPs built from it: they take A and rhs from the source's
+equations at each frame's θ and these numbers (s, ρ, γ, the cost coefficients) as
+parameters — the same scaled problem. The power cost's coefficients depend on θ through
+v: c_kj = max(coef_scale_kj |v_j(θ_k)|^p, tie_k), ``coef_scale`` = (A_j s_j)^p / (J̄ · the
+frame's normalisation), which is ``coef`` with the velocities taken out.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symbio.optimize.cost import Cost
+from symbio.optimize.problem import SymbolicSource
 
 #: Relative weight given to zero-weight muscles in the QP/NLP (see ``standardize``).
 TIE_BREAK = 1e-8
@@ -61,6 +69,9 @@ class StandardForm:
     cbar: float
     reserve_weight: float | None
     frame_scale: np.ndarray  # (K,) max(‖rhs‖∞, max_i ρ_ki), for relative tolerances
+    tie: np.ndarray  # (K,) the tie-breaking floor of coef (0 for the LP costs)
+    coef_scale: np.ndarray | None = None  # (K, m) power cost: coef before max(·, tie) / |v|^p
+    source: SymbolicSource | None = None  # the problem's symbolic source (for the NLPs)
 
     @property
     def nz(self) -> int:
@@ -87,6 +98,8 @@ class StandardForm:
             self.cost, len(idx), self.m, self.L, self.nr, self.nres, self.A[idx], self.rhs[idx],
             self.lo[idx], self.hi[idx], self.s, self.rho[idx], self.gam[idx], self.coef[idx],
             self.wres[idx], self.cbar, self.reserve_weight, self.frame_scale[idx],
+            self.tie[idx], None if self.coef_scale is None else self.coef_scale[idx],
+            None if self.source is None else self.source.subset(idx),
         )
 
 
@@ -122,6 +135,8 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
     lo[:, :m] = problem.sigma_min / s
     hi[:, :m] = problem.sigma_max / s
     w = cost.weights(problem)
+    tie = np.zeros((K, 1))
+    coef_scale = None
     if cost.kind == "minmax":
         coef = s / problem.sigma_max
         cbar = 1.0
@@ -132,12 +147,16 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
             cbar = 1.0
         coef = ws / cbar
         top = coef.max(axis=1, keepdims=True)
+        norm = np.ones((K, 1))
         if reserve is None:
             # frames are independent: scaling a frame's cost leaves its minimiser unchanged,
             # so every frame gets largest weight 1 (with reserves the weights must stay
             # comparable with the reserve price, so they keep the common scale J̄)
-            coef = coef / np.where(top > 0, top, 1.0)
+            norm = np.where(top > 0, top, 1.0)
+            coef = coef / norm
             top = np.where(top > 0, 1.0, 0.0)
+        if cost.kind == "power":
+            coef_scale = np.broadcast_to((problem.pcsa * s) ** cost.p, (K, m)) / (cbar * norm)
         if not cost.is_linear:
             # muscles that cost (almost) nothing — power cost at v ≈ 0 — make the optimum
             # non-unique and H singular: their weight is raised to TIE_BREAK × the frame's
@@ -150,5 +169,6 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
     frame_scale = np.maximum(np.abs(problem.rhs).max(axis=1), rho.max(axis=1))
     return StandardForm(
         cost, K, m, L, nr, nres, A, rhs, lo, hi, s, rho, gam, coef, wres, cbar,
-        None if reserve is None else float(reserve), frame_scale,
+        None if reserve is None else float(reserve), frame_scale, tie[:, 0], coef_scale,
+        getattr(problem, "source", None),
     )

@@ -16,16 +16,34 @@ Muscle data: ``pcsa`` A (m,) [m²], ``sigma_min`` / ``sigma_max`` [Pa] (scalars,
 F = A σ, F_max = A σ_max.
 
 A single frame may be given without the leading K axis (``B`` of shape (n, m) etc.).
+
+Optionally a problem carries its *symbolic source* (:class:`SymbolicSource`): the same
+equations as functions of each frame's kernel arguments θ = (q, q̇, q̈, s, params), as
+CasADi expressions (from a kernel package's emitted CasADi functions), with the per-frame
+argument arrays. The NLP solvers build their problems from it (see
+:mod:`symbio.optimize.backends.nlp`); the arrays above stay the reference every solution
+is checked against. Problems built directly from arrays have no source.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["JointProblem", "NaturalProblem", "problem_from_equations"]
+__all__ = [
+    "JointProblem",
+    "NaturalProblem",
+    "SymbolicEquations",
+    "SymbolicSource",
+    "problem_from_equations",
+]
+
+#: the kernel arguments of one frame, in the order of θ
+EQUATION_ARGUMENTS = ("q", "qd", "qdd", "s", "params")
+#: the arguments of the shortening velocities (a subset of θ)
+VELOCITY_ARGUMENTS = ("q", "qd", "s", "params")
 
 
 def _frames(a, name: str, ndim: int) -> np.ndarray:
@@ -44,6 +62,121 @@ def _per_muscle(a, name: str, K: int, m: int) -> np.ndarray:
     if arr.ndim == 0 or arr.shape == (m,) or arr.shape == (K, m) or arr.shape == (1, m):
         return np.broadcast_to(arr, (K, m)).copy()
     raise ValueError(f"{name} must be a scalar, ({m},) or ({K}, {m}); got shape {arr.shape}")
+
+
+@dataclass(frozen=True)
+class SymbolicEquations:
+    """The equations of one frame as functions of its kernel arguments, for NLPs.
+
+    ``equations(q, qd, qdd, s, params)`` returns ``(B, rhs, C)`` — C None for eq. (20)
+    ``B σ = rhs``, else the constraint Jacobian of eq. (21) ``B σ − Cᵀ λ = rhs`` — and
+    ``velocities(q, qd, s, params)`` the shortening velocities v (m,) (power cost; may be
+    None), both for CasADi arguments (column vectors; SX, MX or DM) and giving CasADi
+    expressions: :meth:`symbio.formulations.Formulation.symbolic_equations` and
+    ``symbolic_velocities``. ``sizes`` are the lengths of q, qd, qdd, s, params.
+
+    Two instances are equal when their ``key`` and sizes are (the callables are not
+    compared): the solvers built from them are cached by it, so ``key`` must identify the
+    functions (e.g. the coordinate set and the kernel package's module name)."""
+
+    equations: Callable = field(compare=False, repr=False)
+    velocities: Callable | None = field(compare=False, repr=False)
+    sizes: tuple[int, ...]
+    constrained: bool
+    key: Hashable
+    label: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        sizes = tuple(int(n) for n in self.sizes)
+        if len(sizes) != len(EQUATION_ARGUMENTS) or min(sizes) < 0:
+            raise ValueError(f"sizes must give the lengths of {', '.join(EQUATION_ARGUMENTS)}")
+        object.__setattr__(self, "sizes", sizes)
+
+    @property
+    def n_theta(self) -> int:
+        return sum(self.sizes)
+
+    def split(self, theta) -> dict:
+        """The named arguments (q, qd, qdd, s, params) of one frame's θ (a column)."""
+        out, at = {}, 0
+        for name, n in zip(EQUATION_ARGUMENTS, self.sizes, strict=True):
+            out[name] = theta[at:at + n]
+            at += n
+        return out
+
+    def terms(self, theta):
+        """(B, rhs, M) of one frame, M the coefficient of the multipliers in the equations
+        (−Cᵀ, as :meth:`NaturalProblem.multiplier_matrix`) or None."""
+        a = self.split(theta)
+        B, rhs, C = self.equations(*(a[n] for n in EQUATION_ARGUMENTS))
+        if (C is None) == self.constrained:
+            raise ValueError(f"{self.label or self.key}: the equations "
+                             f"{'lack' if self.constrained else 'have'} a constraint Jacobian")
+        return B, rhs, (None if C is None else -C.T)
+
+    def shortening_velocities(self, theta):
+        """v (m,) of one frame, or None without ``velocities``."""
+        if self.velocities is None:
+            return None
+        a = self.split(theta)
+        return self.velocities(*(a[n] for n in VELOCITY_ARGUMENTS))
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicSource:
+    """A problem's symbolic source: its :class:`SymbolicEquations` and each frame's
+    arguments ``arguments`` (name → (K, size) for q, qd, qdd, s, params; a (size,) row is
+    shared by all frames)."""
+
+    equations: SymbolicEquations
+    arguments: Mapping[str, np.ndarray]
+
+    def __post_init__(self) -> None:
+        K = None
+        for name in EQUATION_ARGUMENTS:
+            if name not in self.arguments:
+                raise ValueError(f"the symbolic source lacks the argument {name!r}")
+            a = np.asarray(self.arguments[name], dtype=float)
+            if a.ndim == 2:
+                K = a.shape[0] if K is None else K
+                if a.shape[0] != K:
+                    raise ValueError("the arguments of the symbolic source differ in frames")
+        K = 1 if K is None else K
+        args = {}
+        for name, n in zip(EQUATION_ARGUMENTS, self.equations.sizes, strict=True):
+            a = np.asarray(self.arguments[name], dtype=float)
+            a = a[None] if a.ndim == 1 else a
+            if a.ndim != 2 or a.shape[1] != n:
+                raise ValueError(f"argument {name} of the symbolic source must have {n} "
+                                 f"columns, got shape {a.shape}")
+            a = np.broadcast_to(a, (K, n)).copy()
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"argument {name} of the symbolic source is not finite")
+            args[name] = a
+        object.__setattr__(self, "arguments", args)
+
+    @property
+    def n_frames(self) -> int:
+        return self.arguments["q"].shape[0]
+
+    def theta(self) -> np.ndarray:
+        """(K, n_θ): every frame's θ = [q; qd; qdd; s; params]."""
+        return np.concatenate([self.arguments[n] for n in EQUATION_ARGUMENTS], axis=1)
+
+    def subset(self, idx) -> SymbolicSource:
+        return SymbolicSource(self.equations, {n: a[idx] for n, a in self.arguments.items()})
+
+
+def _check_source(source, K: int, constrained: bool) -> None:
+    if source is None:
+        return
+    if not isinstance(source, SymbolicSource):
+        raise TypeError("source must be a SymbolicSource or None")
+    if source.n_frames != K:
+        raise ValueError(f"the symbolic source has {source.n_frames} frames, the problem {K}")
+    if source.equations.constrained != constrained:
+        kind = "eq. (21) (with multipliers)" if constrained else "eq. (20)"
+        raise ValueError(f"the symbolic source does not give the equations of {kind}")
 
 
 @dataclass(eq=False)
@@ -188,6 +321,7 @@ class JointProblem(_ProblemBase):
     velocity: np.ndarray | None = None
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
+    source: SymbolicSource | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         B = _frames(self.B, "B", 3)
@@ -199,6 +333,7 @@ class JointProblem(_ProblemBase):
             raise ValueError("B and tau must be finite")
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "tau", tau)
+        _check_source(self.source, K, constrained=False)
         self._set_muscles(
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
@@ -218,6 +353,7 @@ class JointProblem(_ProblemBase):
             self.B[idx], self.tau[idx], self.pcsa, self.sigma_min[idx], self.sigma_max[idx],
             None if self.velocity is None else self.velocity[idx], self.muscle_names,
             None if self.time is None else self.time[idx],
+            None if self.source is None else self.source.subset(idx),
         )
 
 
@@ -237,6 +373,7 @@ class NaturalProblem(_ProblemBase):
     velocity: np.ndarray | None = None
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
+    source: SymbolicSource | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         Bh = _frames(self.B_hat, "B_hat", 3)
@@ -252,6 +389,7 @@ class NaturalProblem(_ProblemBase):
         object.__setattr__(self, "B_hat", Bh)
         object.__setattr__(self, "C_hat", Ch)
         object.__setattr__(self, "b", b)
+        _check_source(self.source, K, constrained=True)
         self._set_muscles(
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
@@ -278,6 +416,7 @@ class NaturalProblem(_ProblemBase):
             self.B_hat[idx], self.C_hat[idx], self.b[idx], self.pcsa, self.sigma_min[idx],
             self.sigma_max[idx], None if self.velocity is None else self.velocity[idx],
             self.muscle_names, None if self.time is None else self.time[idx],
+            None if self.source is None else self.source.subset(idx),
         )
 
 
@@ -291,11 +430,12 @@ def problem_from_equations(
     velocity=None,
     muscle_names=None,
     time=None,
+    source: SymbolicSource | None = None,
 ) -> JointProblem | NaturalProblem:
     """The problem of per-frame equations ``equations`` (``B``, ``rhs`` and, with
     multipliers, ``C``: :class:`symbio.formulations.FrameEquations`): eq. (20) without
     multipliers, eq. (21) with. Muscle data come from ``model`` unless given (e.g. per
-    frame, from a parameter sample)."""
+    frame, from a parameter sample); ``source`` is the equations' symbolic source, if any."""
     if model is not None:
         pcsa = np.array([m.pcsa for m in model.muscles]) if pcsa is None else pcsa
         if sigma_min is None:
@@ -307,9 +447,9 @@ def problem_from_equations(
     if equations.C is None:
         return JointProblem(
             equations.B, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-            muscle_names=muscle_names, time=time,
+            muscle_names=muscle_names, time=time, source=source,
         )
     return NaturalProblem(
         equations.B, equations.C, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-        muscle_names=muscle_names, time=time,
+        muscle_names=muscle_names, time=time, source=source,
     )

@@ -52,7 +52,10 @@ class Solution:
         Seconds spent in ``solve`` (building cached solvers included on the first call).
     info : dict
         Details: form, cost label, tolerances, fallback frames, trajectory iteration count,
-        objective normalisation, reserve weight.
+        objective normalisation, reserve weight, and ``nlp_source``: "casadi" when the NLP
+        was built from the problem's symbolic source (the emitted CasADi functions; then
+        ``nlp_equations`` names them), "numeric" when from the numbers, None when no NLP
+        was solved (LP/QP).
     """
 
     sigma: np.ndarray

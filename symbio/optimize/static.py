@@ -52,6 +52,11 @@ class StaticOptimization:
         cannot certify; other p → IPOPT. Explicit choices: "highs" (LP, QP),
         "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod"
         (CasADi SQP with qpOASES subproblems; non-LP costs, per frame only).
+        The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
+        formulation's emitted CasADi functions — when it has one, else from the numbers;
+        ``Solution.info["nlp_source"]`` says which ("casadi" / "numeric"; None when no NLP
+        was solved). LP/QP solvers take the numbers. Either way every frame is verified on
+        the numbers.
     tol : float
         Solver tolerance: IPOPT ``tol`` and ``constr_viol_tol`` = 0.01·tol (1e-12 by default);
         HiGHS feasibility tolerances = tol, floored at HiGHS's minimum 1e-10; PROXQP
@@ -139,6 +144,14 @@ class StaticOptimization:
                       "reserve_weight": self.reserve}
         self._say(f"static optimization: {K} frames, {self.cost.label()}, {self.form}, {plugin}")
 
+        # where the NLP comes from: the problem's symbolic source (the emitted CasADi
+        # functions) or the numbers; LP/QP solvers always take the numbers
+        info["nlp_source"] = None
+        if plugin in bk.NLP_PLUGINS:
+            symbolic = std.source is not None and not self.cost.is_linear
+            info["nlp_source"] = "casadi" if symbolic else "numeric"
+            if symbolic:
+                info["nlp_equations"] = std.source.equations.label
         z, solver_ok, its, traj_iter = self._primary(plugin, std)
         info["trajectory_iterations"] = traj_iter
         good = solver_ok & self._verify(problem, std, z)

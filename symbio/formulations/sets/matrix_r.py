@@ -136,6 +136,22 @@ class MatrixR(Natural):
         Rt = np.swapaxes(self._velocity_transformation(A), 1, 2)
         return FrameEquations(Rt @ B, (Rt @ b)[:, :, 0])
 
+    def _symbolic_terms(self, functions):
+        """Eq. (20) with B̄ = RᵀB̂, rhs = Rᵀ(M̂ẍ − f̂_g), R = A⁻¹[0; I] by ``casadi.solve``
+        (a numeric solve of the frame's A, as :meth:`frame_equations`)."""
+        import casadi as ca
+
+        n = self.model.dof
+
+        def terms(q, qd, qdd, s, params):
+            b, B, _C, A = self.function(functions, "static_terms")(q, qd, qdd, s, params)
+            N = A.shape[0]
+            E = ca.vertcat(ca.DM.zeros(N - n, n), ca.DM.eye(n))
+            Rt = ca.solve(A, E).T
+            return ca.mtimes(Rt, B), ca.mtimes(Rt, b), None
+
+        return terms
+
     def projected(self, kernels, trajectory, params=None) -> ProjectedNumbers:
         """M̄, d̄, f̄_g, B̄ of eq. (24) per frame (for checks against the other sets)."""
         q, qd, _ = self.coordinates(trajectory)

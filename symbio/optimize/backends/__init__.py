@@ -7,6 +7,10 @@ Three problem classes, each in a per-frame and a trajectory (block-diagonal) var
   polish — :mod:`.active_set`;
 * NLP (other p): IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp`.
 
+The LP/QP builders take the kernels' numbers (matrices per frame); the NLP builders take the
+emitted CasADi functions of the formulation when the problem has a symbolic source, else
+the numbers (:mod:`.nlp` says why).
+
 Every builder returns plain numbers; success flags are ``None`` where the (batched) call
 cannot report them — callers verify every frame on the original data anyway.
 
@@ -34,6 +38,7 @@ from symbio.optimize.backends.conic import (
 from symbio.optimize.backends.nlp import (
     NLP_PLUGINS,
     NlpData,
+    SymbolicNlpData,
     nlp_data,
     nlp_frames,
     nlp_trajectory,
@@ -44,6 +49,7 @@ __all__ = [
     "QP_PLUGINS",
     "ConicData",
     "NlpData",
+    "SymbolicNlpData",
     "active_set_trajectory",
     "conic_frames",
     "conic_one",
