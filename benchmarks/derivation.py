@@ -7,6 +7,7 @@ chains: the expression-swell check of DESIGN.md. Prints a Markdown table.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -26,10 +27,11 @@ def main() -> None:
     ap.add_argument("--chains", default="2,5,10")
     args = ap.parse_args()
     sets = names()
-    models = [("upper_limb", load_model(ROOT / "symbio/models/upper_limb.toml"))]
+    models = [("upper_limb", load_model("upper_limb"))]
     models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
     print("| model | " + " | ".join(f"{c} s (ops M, B)" for c in sets) + " | total s |")
     print("|---" * (len(sets) + 2) + "|")
+    results: dict[str, float] = {}
     for name, model in models:
         cells, total = [], 0.0
         for c in sets:
@@ -40,7 +42,10 @@ def main() -> None:
             ops_m = sum(sp.count_ops(e) for e in eq.mass_matrix)
             ops_b = sum(sp.count_ops(e) for e in eq.B)
             cells.append(f"{dt:.2f} ({ops_m}, {ops_b})")
+            results[f"{name}|{c}|seconds"] = round(dt, 3)
         print(f"| {name} | " + " | ".join(cells) + f" | {total:.2f} |", flush=True)
+        results[f"{name}|total|seconds"] = round(total, 3)
+    print(json.dumps({"benchmark": "derivation", **results}))
 
 
 if __name__ == "__main__":

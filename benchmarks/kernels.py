@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import json
 import platform
 import sys
 import tempfile
@@ -128,7 +129,7 @@ def main() -> None:
     n_frames = 2000 if args.quick else 20000
     reps = 3 if args.quick else 7
     rng = np.random.default_rng(0)
-    models = [("upper_limb", load_model(ROOT / "symbio" / "models" / "upper_limb.toml"))]
+    models = [("upper_limb", load_model("upper_limb"))]
     models += [(f"chain{n}", planar_chain(n, 3, seed=n)) for n in map(int, args.chains.split(","))]
     ns = 1e9
     print(
@@ -143,6 +144,7 @@ def main() -> None:
     )
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
+    results: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, model in models:
             t0 = time.perf_counter()
@@ -173,6 +175,17 @@ def main() -> None:
                 f"{pin_t * ns:.0f} | {pin_core * ns:.0f} | {ratio:.2f} |",
                 flush=True,
             )
+            results.update(
+                {
+                    f"{name}|generate_s": round(gen, 2),
+                    f"{name}|c_compile_s": round(cc, 2),
+                    f"{name}|c_id_ns": round(c_id * ns, 1),
+                    f"{name}|c_id_b_ns": round(c_st * ns, 1),
+                    f"{name}|rnea_minus_overhead_ns": round(pin_core * ns, 1),
+                    f"{name}|c_id_over_rnea": round(ratio, 3),
+                }
+            )
+    print(json.dumps({"benchmark": "kernels", "frames": n_frames, **results}))
 
 
 if __name__ == "__main__":

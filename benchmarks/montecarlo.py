@@ -6,12 +6,12 @@ python benchmarks/montecarlo.py [--samples N] [--workers W]
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 from symbio.model import load_model
 from symbio.optimize import Cost
 from symbio.studies.montecarlo import montecarlo_study
-from symbio.studies.report import resolve_model_path
 
 
 def main() -> None:
@@ -19,7 +19,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    model = load_model(resolve_model_path("upper_limb"))
+    model = load_model("upper_limb")
     t0 = time.perf_counter()
     res = montecarlo_study(
         model, "synthetic", n_samples=args.samples, cost=Cost("stress", 2), workers=args.workers
@@ -29,6 +29,17 @@ def main() -> None:
     print(f"{args.samples} samples x {K} frames, p = 2, workers {args.workers}: {wall:.1f} s wall")
     print("target < 60 s:", "met" if wall < 60 else "NOT met")
     print("top of the ranking:", ", ".join(f"{n} {s:.3f}" for n, s in res.ranking[:5]))
+    print(
+        json.dumps(
+            {
+                "benchmark": "montecarlo",
+                "samples": args.samples,
+                "frames": K,
+                "workers": args.workers,
+                "wall_seconds": round(wall, 2),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

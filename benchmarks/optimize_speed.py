@@ -1,7 +1,8 @@
-"""Frames per second of symbio.optimize on a SYNTHETIC 360-frame task.
+"""Frames per second of symbio.optimize on the SYNTHETIC 360-frame task of the bundled upper
+limb, with the problems ``symbio solve`` builds (from the kernels; the NLPs from the emitted
+CasADi functions).
 
-Joint form: 2 dof, 8 muscles (``symbio.optimize.synthetic.flexion_task``); natural form:
-6 coordinates, 4 constraints, built from it by an exactly equivalent random construction.
+Joint form (absolute angles): 2 dof, 8 muscles; natural form: 6 coordinates, 4 constraints.
 Each entry is the best of ``--repeat`` timed solves after one warm-up solve (which builds and
 caches the CasADi solvers; its time is shown separately as "first"). The machine's other load
 makes single timings noisy; the best-of is the figure to compare.
@@ -12,12 +13,16 @@ makes single timings noisy; the best-of is the figure to compare.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
 
+from symbio.kernels import casadi_functions, kernel_package
+from symbio.model import load_model
+from symbio.motion import load_motion, synthetic_trajectory
 from symbio.optimize import Cost, PseudoInverse, StaticOptimization, check_kkt
-from symbio.optimize.synthetic import flexion_task, natural_from_joint
+from symbio.solve import build_problem
 
 CASES = [
     ("stress p=1", Cost("stress", 1)),
@@ -49,9 +54,19 @@ def main() -> None:
     ap.add_argument("--kkt", action="store_true", help="also run check_kkt on every result")
     ap.add_argument("--sqp", action="store_true", help="add per-frame p=3 with sqpmethod")
     args = ap.parse_args()
-    joint = flexion_task(args.frames)
-    natural = natural_from_joint(joint, N=6)
-    K = args.frames
+    model = load_model("upper_limb")
+    if args.frames == 360:  # the paper's K = 90 samples refit on 360 points
+        traj = load_motion(model, "synthetic")
+    else:
+        traj = synthetic_trajectory(model, frames=args.frames)
+    problems = {}
+    for name, coords in (("joint", "absolute_angles"), ("natural", "natural")):
+        pkg = kernel_package(model, (coords,))
+        problems[name] = build_problem(
+            model, traj, coords, pkg.load("auto"), functions=casadi_functions(pkg)
+        )
+    joint, natural = problems["joint"], problems["natural"]
+    K = len(traj)
     print(f"SYNTHETIC task: {K} frames; joint form 2 dof × 8 muscles; natural form 6 coords, "
           f"4 constraints; best of {args.repeat} (first call incl. solver build)\n")
     head = (f"{'cost':14s} {'problem':8s} {'form':10s} {'solver':22s} {'frames/s':>10s} "
@@ -61,6 +76,7 @@ def main() -> None:
     print(head)
     print("-" * len(head))
     cases = list(CASES)
+    results: dict[str, float] = {}
     for label, cost in cases:
         for pname, pb in (("joint", joint), ("natural", natural)):
             forms = [("per_frame", "auto"), ("trajectory", "auto")]
@@ -77,6 +93,7 @@ def main() -> None:
                     rep = check_kkt(pb, cost, sol, tol=1e-6)
                     line += f" {np.nanmax(rep.max_violation):9.1e}"
                 print(line, flush=True)
+                results[f"{label}|{pname}|{form}|{solver}|frames_per_s"] = round(K / best, 1)
     pi = PseudoInverse()
     sol, first, best = timed(lambda: pi.solve(joint), args.repeat)
     print(f"{'pseudoinverse':14s} {'joint':8s} {'per_frame':10s} {'numpy (eq. 25 + clip)':22s} "
@@ -85,6 +102,9 @@ def main() -> None:
     qp = StaticOptimization(Cost("stress", 2)).solve(joint)
     same = np.all(np.abs(sol.sigma - qp.sigma) <= 1e-7 * joint.sigma_max, axis=1)
     print(f"\npseudoinverse == QP p=2 (to 1e-7 σ_max) on {int(same.sum())}/{K} frames")
+    results["pseudoinverse|joint|per_frame|frames_per_s"] = round(K / best, 1)
+    results["pseudoinverse_equals_qp_frames"] = int(same.sum())
+    print(json.dumps({"benchmark": "optimize_speed", "frames": K, **results}))
 
 
 if __name__ == "__main__":

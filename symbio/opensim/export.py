@@ -33,10 +33,9 @@ import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
-
+from symbio.geometry.constants import ModelConstants
 from symbio.geometry.posture import path_length
-from symbio.model import Model, Point, Segment, load_model
+from symbio.model import Model, Point, load_model
 
 MUSCLE_KINDS = ("path_actuator", "rigid_tendon")
 
@@ -71,18 +70,6 @@ def _frame_point(model: Model, body: str, at) -> tuple[float, float, float]:
     return (float(eta), float(-xi), 0.0)
 
 
-def _lumped(model: Model, seg: Segment) -> tuple[float, np.ndarray, float]:
-    """Mass, CoM (ξ, η) and inertia about the CoM of a segment with its point masses."""
-    masses = [(seg.mass, np.asarray(seg.com, float), seg.inertia)]
-    masses += [
-        (pm.mass, np.asarray(pm.at, float), 0.0) for pm in model.point_masses if pm.body == seg.name
-    ]
-    m = sum(mi for mi, _, _ in masses)
-    c = sum(mi * ci for mi, ci, _ in masses) / m
-    j = sum(ji + mi * float((ci - c) @ (ci - c)) for mi, ci, ji in masses)
-    return m, c, j
-
-
 def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuator") -> list[str]:
     """Write ``model`` as an .osim file at ``path``; return the names of the skipped
     muscles (those whose paths are not path points: effective paths). Imports
@@ -105,8 +92,10 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
         warnings.warn(f"{len(model.loads)} external load(s) not exported", stacklevel=2)
 
     bodies = {model.support.name: om.getGround()}
+    constants = ModelConstants.numeric(model)
     for seg in model.segments:
-        m, c, j = _lumped(model, seg)
+        m, xi, eta, j = constants.lumped_inertia(seg.name)
+        c = (xi, eta)
         body = osim.Body(
             seg.name,
             m,

@@ -6,7 +6,7 @@ import pytest
 from symbio.optimize import Cost, JointProblem, StaticOptimization, check_kkt
 from symbio.optimize import backends as bk
 from symbio.optimize._standard import standardize
-from symbio.optimize.synthetic import flexion_task, natural_from_joint
+from tests.optimize.synthetic_arm import flexion_task, natural_from_joint
 
 from ._problems import SIGMA_MAX, random_joint
 

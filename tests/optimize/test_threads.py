@@ -5,7 +5,7 @@ import threading
 import numpy as np
 
 from symbio.optimize import Cost, StaticOptimization
-from symbio.optimize.synthetic import natural_from_joint
+from tests.optimize.synthetic_arm import natural_from_joint
 
 from ._problems import random_joint
 

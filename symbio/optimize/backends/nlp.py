@@ -36,7 +36,7 @@ the per-frame loop unchanged, its time being IPOPT's own). Why:
 the CasADi functions exist for the NLPs (../shared/DESIGN.md) — one derivation printed
 for every consumer, the NLP evaluating the model's equations itself rather than a copy
 of their numbers. A problem without a source (built from arrays: tests, benchmarks,
-:mod:`symbio.optimize.synthetic`) gets the numeric NLP, the same problem with A and rhs
+the synthetic arm of the tests) gets the numeric NLP, the same problem with A and rhs
 as parameters. ``NlpData.symbolic`` says which was built.
 """
 
