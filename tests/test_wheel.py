@@ -8,6 +8,7 @@ model. The package comes from the wheel: its templates and bundled models are pa
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -110,7 +111,9 @@ def test_leg_montecarlo(installed):
 
 
 def test_leg_export_osim(installed):
-    pytest.importorskip("opensim")
+    # OpenSim runs in the subprocess: importing it here would clash with CasADi (DESIGN.md)
+    if importlib.util.find_spec("opensim") is None:
+        pytest.skip("the opensim extra is not installed")
     _, work, _ = installed
     done = symbio(installed, "export-osim", "leg.toml", "-o", "leg.osim")
     assert (work / "leg.osim").stat().st_size > 0
