@@ -121,6 +121,22 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0
 
 
+def _note_stale_package(model, args: argparse.Namespace) -> None:
+    """Say so when generated/<model> exists but does not match the model (then the kernel
+    cache serves instead)."""
+    from symbio.formulations import canonical
+    from symbio.kernels.store import local_package, package_problem
+
+    local = local_package(model)
+    if args.kernels is None and local.is_dir():
+        problem = package_problem(local, model, (canonical(args.coords),))
+        if problem:
+            print(
+                f"symbio: note: {local} is not used ({problem}); kernels from the cache",
+                file=sys.stderr,
+            )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
     from symbio.solve import SolveError, solve_motion
@@ -131,6 +147,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.noise < 0 or (args.lowpass is not None and not args.lowpass > 0):
         raise UsageError("--noise must be >= 0 and --lowpass > 0")
     model = load_model(args.file)
+    _note_stale_package(model, args)
     options = {}
     if args.motion == "synthetic":
         options["noise_std"] = args.noise
@@ -177,11 +194,11 @@ def _print_conclusions(results) -> None:
 def cmd_study(args: argparse.Namespace) -> int:
     from symbio.motion import load_motion
     from symbio.studies import (
-        coordinates_study,
-        costs_study,
-        decomposition_study,
+        CoordinatesStudy,
+        CostsStudy,
+        DecompositionStudy,
+        PathsStudy,
         oi_variant_path,
-        paths_study,
         write_report,
     )
 
@@ -192,28 +209,11 @@ def cmd_study(args: argparse.Namespace) -> int:
     )
     results = []
     for name in which:
-        if name == "coordinates":
-            results.append(coordinates_study(model, traj))
-        elif name == "paths":
-            oi_file = args.oi or oi_variant_path(args.file)
-            if not os.path.exists(oi_file):
-                raise UsageError(
-                    f"the paths study needs an origin-insertion variant: {oi_file} does not "
-                    "exist (give one with --oi FILE)"
-                )
-            results.append(paths_study(model, load_model(oi_file), traj))
-        elif name == "decomposition":
-            if args.muscle is not None and args.muscle not in {m.name for m in model.muscles}:
-                names = ", ".join(m.name for m in model.muscles)
-                raise UsageError(f"--muscle {args.muscle!r}: no such muscle; the model has {names}")
-            if args.into < 2:
-                raise UsageError(f"--into {args.into}: expected 2 or more sub-muscles")
-            results.append(
-                decomposition_study(model, traj, muscle=args.muscle, into=args.into, pcsa=args.pcsa)
-            )
-        elif name == "montecarlo":
+        if name == "montecarlo":
             from symbio.studies.montecarlo import montecarlo_study, parse_perturbation
 
+            if args.samples < 1:
+                raise UsageError(f"--samples {args.samples}: expected 1 or more")
             try:
                 perts = [parse_perturbation(x) for x in args.perturb] if args.perturb else None
                 res = montecarlo_study(
@@ -226,12 +226,31 @@ def cmd_study(args: argparse.Namespace) -> int:
             print("parameter ranking (|Spearman rho| with time-averaged force):")
             for pname, score in res.ranking[:10]:
                 print(f"  {pname:<12} {score:.3f}")
+            continue
+        if name == "coordinates":
+            study = CoordinatesStudy()
+        elif name == "paths":
+            oi_file = args.oi or oi_variant_path(args.file)
+            if not os.path.exists(oi_file):
+                raise UsageError(
+                    f"the paths study needs an origin-insertion variant: {oi_file} does not "
+                    "exist (give one with --oi FILE)"
+                )
+            study = PathsStudy(load_model(oi_file))
+        elif name == "decomposition":
+            if args.muscle is not None and args.muscle not in {m.name for m in model.muscles}:
+                names = ", ".join(m.name for m in model.muscles)
+                raise UsageError(f"--muscle {args.muscle!r}: no such muscle; the model has {names}")
+            if args.into < 2:
+                raise UsageError(f"--into {args.into}: expected 2 or more sub-muscles")
+            study = DecompositionStudy(args.muscle, args.into, args.pcsa)
         else:
             if args.P < 1:
                 raise UsageError(f"--P {args.P}: expected a highest power of 1 or more")
             if args.joint is not None and args.joint not in {j.name for j in model.joints}:
                 raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
-            results.append(costs_study(model, traj, P=args.P, joint=args.joint))
+            study = CostsStudy(args.P, args.joint)
+        results.append(study.run(model, traj, kernels_dir=args.kernels))
     report = write_report(results, args.output, traj=traj if args.study == "all" else None)
     print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
     _print_conclusions(results)
@@ -447,6 +466,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scheduler", metavar="ADDRESS", help="Dask scheduler address, or 'local' (LocalCluster)"
     )
+    p.add_argument(
+        "--kernels",
+        metavar="DIR",
+        help="kernel package of the model for its own runs (as written by `symbio compile`)",
+    )
 
     p = sub.add_parser("reproduce", help="run all four studies of seed 004 §6 and write a report")
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
@@ -528,6 +552,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("symbio: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader (e.g. `| head`) stopped reading: stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except Exception as exc:  # never show a user a traceback unless asked to
         if os.environ.get("SYMBIO_DEBUG"):
             raise

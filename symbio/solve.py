@@ -245,8 +245,9 @@ def solve_motion(
     if cost == "pseudoinverse":
         if not isinstance(problem, JointProblem):
             raise SolveError(
-                f"the pseudoinverse method (eq. 25) needs minimal coordinates; {fm.name} "
-                "coordinates carry multipliers (use absolute_angles, joint_angles or matrix_r)"
+                f"the pseudoinverse method (eq. 25) solves B σ = τ; the static-optimization "
+                f"equations of {fm.name} coordinates carry multipliers (use a set of minimal "
+                "coordinates)"
             )
         sol = PseudoInverse().solve(problem)
     else:

@@ -195,3 +195,28 @@ def test_bad_command_line_values_exit_2(args):
     )
     assert done.returncode == 2, done.stderr
     assert "symbio: error:" in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize(
+    "coords", ["absolute_angles", "joint", "joint_angles", "natural", "absolute", "matrix_r"]
+)
+def test_equations_lists_every_set(coords, capsys):
+    assert main(["equations", "upper_limb", "--coords", coords, "--matrix", "mass_matrix"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# model upper_limb, coordinates: ")
+    assert "# q: [" in out and "mass_matrix: " in out
+
+
+def test_equations_default_set_and_constraints(capsys):
+    assert main(["equations", "upper_limb"]) == 0
+    assert "coordinates: absolute_angles" in capsys.readouterr().out
+    assert main(["equations", "upper_limb", "--coords", "natural"]) == 0
+    assert "# constraints: length_S1, length_S2, S_x, S_y" in capsys.readouterr().out
+
+
+def test_output_into_a_closed_pipe_is_not_an_error():
+    done = subprocess.run(
+        f"{sys.executable} -m symbio.cli equations upper_limb | head -1",
+        shell=True, capture_output=True, text=True, cwd=ROOT, timeout=120,
+    )
+    assert done.stdout.startswith("# model upper_limb") and done.stderr == ""

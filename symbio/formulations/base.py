@@ -163,6 +163,14 @@ class Equations:
         joints = [j.name for j in self.model.joints]
         return sp.Matrix([[g.moment_arms.get(j, 0) for g in self.muscles] for j in joints])
 
+    def describe(self) -> list[tuple[str, str]]:
+        """What the symbols are, for listings: (label, text) pairs."""
+        items = [("q", f"[{', '.join(self.coordinate_names)}]  (qd, qdd: *_d, *_dd)")]
+        if self.support.inputs:
+            items.append(("support inputs", ", ".join(s.name for s in self.support.inputs)))
+        items.append(("sigma", f"[{', '.join(s.name for s in self.sigma)}]"))
+        return items
+
     def matrices(self) -> dict[str, Any]:
         """The named matrices of this form, for printing and emission."""
         return {
@@ -208,6 +216,12 @@ class ConstrainedEquations(Equations):
     @property
     def multipliers(self) -> list:
         return self.lambdas
+
+    def describe(self) -> list[tuple[str, str]]:
+        return super().describe() + [
+            ("multipliers", f"[{', '.join(s.name for s in self.lambdas)}]"),
+            ("constraints", ", ".join(self.constraint_names)),
+        ]
 
     def matrices(self) -> dict[str, Any]:
         out = super().matrices()
@@ -282,8 +296,6 @@ class Formulation(ABC):
     aliases: ClassVar[tuple[str, ...]] = ()
     title: ClassVar[str] = ""
     order: ClassVar[int] = 100
-    #: True when the equations carry multipliers (dependent coordinates)
-    constrained: ClassVar[bool] = False
 
     def __init__(self, model: Model) -> None:
         self.model = model
@@ -513,27 +525,31 @@ class Formulation(ABC):
         return v[:, :, 0]
 
     def reactions(
-        self, kernels, trajectory, sigma: np.ndarray, multipliers: np.ndarray | None = None
+        self,
+        kernels,
+        trajectory,
+        sigma: np.ndarray,
+        multipliers: np.ndarray | None = None,
+        params=None,
     ) -> dict[str, np.ndarray]:
         """Force on each segment from its parent at its proximal joint, (K, 2) per joint
         (global x, y), for stresses ``sigma`` (K, m) (and multipliers, where there are)."""
         q, qd, qdd = self.coordinates(trajectory)
         s = trajectory.support_inputs()
-        R = self._reaction_rows(kernels, q, qd, qdd, s, sigma, multipliers)
+        R = self._reaction_rows(kernels, q, qd, qdd, s, sigma, multipliers, params)
         return {
             self.model.parent_joint(seg.name).name: R[:, 2 * i : 2 * i + 2, 0]
             for i, seg in enumerate(self.model.segments)
         }
 
-    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers) -> np.ndarray:
-        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma)
+    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers, params) -> np.ndarray:
+        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma, params=params)
 
 
 class ConstrainedFormulation(Formulation):
     """Dependent coordinates with multipliers (:class:`ConstrainedEquations`): the
     constraint kernels, and eq. (21) B σ − Cᵀλ = M q̈ − f_g for static optimization."""
 
-    constrained = True
 
     def _static_extra(self, eq: ConstrainedEquations) -> list[tuple[str, Any]]:
         return [("C", eq.constraint_jacobian)]
@@ -571,5 +587,5 @@ class ConstrainedFormulation(Formulation):
         )
         return FrameEquations(B, b[:, :, 0], C)
 
-    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers) -> np.ndarray:
-        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma, multipliers)
+    def _reaction_rows(self, kernels, q, qd, qdd, s, sigma, multipliers, params) -> np.ndarray:
+        return self.kernel(kernels, "reactions")(q, qd, qdd, s, sigma, multipliers, params=params)

@@ -16,14 +16,7 @@ def format_equations(eq: Equations, latex: bool = False, only: list[str] | None 
         else f"# model {eq.model.name}, coordinates: {eq.name}",
     ]
     c = "%" if latex else "#"
-    lines.append(f"{c} q = [{', '.join(eq.coordinate_names)}]  (qd, qdd: *_d, *_dd)")
-    if eq.support.inputs:
-        lines.append(f"{c} support inputs: {', '.join(s.name for s in eq.support.inputs)}")
-    lines.append(f"{c} sigma = [{', '.join(s.name for s in eq.sigma)}]")
-    if eq.multipliers:
-        lines.append(f"{c} multipliers = [{', '.join(s.name for s in eq.multipliers)}]")
-    if eq.constraint_names:
-        lines.append(f"{c} constraints: {', '.join(eq.constraint_names)}")
+    lines += [f"{c} {label}: {text}" for label, text in eq.describe()]
     lines.append(
         f"{c} parameters: "
         + ", ".join(f"{p.name}={p.value:g} {p.unit}" for p in eq.symbols.parameters)

@@ -18,6 +18,7 @@ d_C = r_C − r_P and absolute angle φ (ω = φ̇, α = φ̈)::
     τ_i     = J_C α + d_C × m (a_C − g) − M_loads + Σ_children (d_c × F_c + τ_c)
 
 τ_i is the generalized force on the joint angle θ_i; on absolute angles, τ_φ = Tᵀ τ_θ.
+The two sets differ only in φ(q), its rates and that last projection.
 """
 
 from __future__ import annotations
@@ -31,21 +32,28 @@ from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
 from symbio.geometry.frames import frames_from_angles
-from symbio.geometry.tree import relative_matrix
 from symbio.model.names import identifier
 
 __all__ = ["ProjectiveFormulation"]
 
 
 class ProjectiveFormulation(Formulation):
-    """One angle per segment (in model order); subclasses say which angle."""
-
-    #: True: q are absolute angles φ (B̄ = Tᵀ B̄_θ); False: joint angles θ
-    absolute_angles: bool = True
+    """One angle per segment (in model order); subclasses say which angle: its absolute
+    angle φ (:meth:`segment_angles`), its rates (:meth:`segment_rates`), and how a
+    generalized force on the joint angles θ becomes one on q (:meth:`from_joint_angles`)."""
 
     @abstractmethod
     def segment_angles(self, q: list) -> dict[str, Any]:
         """The absolute angle φ of every body (the support: 0) as an expression of q."""
+
+    @abstractmethod
+    def segment_rates(self, i: int, omega_parent, alpha_parent, qd: list, qdd: list, let):
+        """(φ̇, φ̈) of segment ``i`` from its parent's and q̇, q̈ (``let`` names an
+        intermediate)."""
+
+    @abstractmethod
+    def from_joint_angles(self, tau_theta: Any) -> Any:
+        """A generalized force on q from one on the joint angles θ (θ = Tφ ⇒ τ_φ = Tᵀτ_θ)."""
 
     # ------------------------------------------------------------------------ derivation
     def _derive(
@@ -140,7 +148,7 @@ class ProjectiveFormulation(Formulation):
 
     def _moment_arm_distribution(self, symbols: ModelSymbols, muscles) -> Any:
         """B̄ with column j = A_j × (signed moment arms of muscle j about each segment's
-        parent joint); for absolute angles, pre-multiplied by Tᵀ (θ = Tφ)."""
+        parent joint), the generalized force on θ, brought to q."""
         model = self.model
         n, m = len(model.segments), len(model.muscles)
         B_rel = sp.zeros(n, m)
@@ -149,10 +157,7 @@ class ProjectiveFormulation(Formulation):
             for j, (mus, geo) in enumerate(zip(model.muscles, muscles, strict=True)):
                 if joint in geo.moment_arms:
                     B_rel[i, j] = symbols.muscles[mus.name].A * geo.moment_arms[joint]
-        if not self.absolute_angles:
-            return B_rel
-        T = sp.Matrix(relative_matrix(model))
-        return T.T * B_rel
+        return self.from_joint_angles(B_rel)
 
     # -------------------------------------------------------- recursive inverse dynamics
     def inverse_dynamics_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
@@ -188,11 +193,9 @@ class ProjectiveFormulation(Formulation):
 
         for i, seg in enumerate(model.segments):
             j = model.parent_joint(seg.name)
-            if self.absolute_angles:
-                omega[seg.name], alpha[seg.name] = eq.qd[i], eq.qdd[i]
-            else:
-                omega[seg.name] = let(f"w_{seg.name}", omega[j.parent] + eq.qd[i])
-                alpha[seg.name] = let(f"al_{seg.name}", alpha[j.parent] + eq.qdd[i])
+            omega[seg.name], alpha[seg.name] = self.segment_rates(
+                i, omega[j.parent], alpha[j.parent], eq.qd, eq.qdd, let
+            )
             parent = frames[j.parent]
             d = alg.sub(parent.point(symbols.joint_at[j.name]), parent.origin)
             d_joint[seg.name] = d = let2(f"dj_{seg.name}", d)
@@ -230,12 +233,5 @@ class ProjectiveFormulation(Formulation):
             force[seg.name] = let2(f"F_{seg.name}", F)
             torque[seg.name] = let(f"tau_{seg.name}", tau)
 
-        out = []
-        for seg in model.segments:
-            t = torque[seg.name]
-            if self.absolute_angles:
-                for child in model.segments:
-                    if model.parent_joint(child.name).parent == seg.name:
-                        t = t - torque[child.name]
-            out.append(t)
-        return sp.Matrix(out), steps
+        tau_theta = sp.Matrix([torque[seg.name] for seg in model.segments])
+        return self.from_joint_angles(tau_theta), steps

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from symbio.geometry.algebra import NUMERIC, Algebra
+from symbio.geometry.tree import absolute_angles
 from symbio.model import Model
 
 __all__ = [
@@ -141,12 +142,3 @@ def frames_from_relative_angles(
     phi = absolute_angles(model, theta)
     origin = support_origin if support_origin is not None else model.support.position
     return frames_from_angles(model, phi, origin, alg=alg)
-
-
-def absolute_angles(model: Model, theta: Mapping[str, Any]) -> dict[str, Any]:
-    """Absolute angles φ of every body from relative joint angles θ (φ_support = 0)."""
-    phi: dict[str, Any] = {model.support.name: 0}
-    for seg in model.segments:  # topological order: the parent is already known
-        j = model.parent_joint(seg.name)
-        phi[seg.name] = phi[j.parent] + theta.get(j.name, 0.0)
-    return phi

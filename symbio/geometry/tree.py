@@ -11,7 +11,9 @@ relative angles (θ = T φ) and the basic points of the natural coordinates.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,8 +21,10 @@ from symbio.model import Model
 
 __all__ = [
     "NaturalLayout",
+    "absolute_angles",
     "absolute_from_relative",
     "natural_layout",
+    "relative_angles",
     "relative_from_absolute",
     "relative_matrix",
 ]
@@ -39,24 +43,35 @@ def relative_matrix(model: Model) -> list[list[int]]:
     return T
 
 
+def absolute_angles(model: Model, theta: Mapping[str, Any]) -> dict[str, Any]:
+    """φ of every body from the joint angles θ (by joint name; missing joints 0): φ_child =
+    φ_parent + θ_J, φ_support = 0. Numbers, arrays or SymPy expressions alike."""
+    phi: dict[str, Any] = {model.support.name: 0}
+    for seg in model.segments:  # topological order: the parent is already known
+        j = model.parent_joint(seg.name)
+        phi[seg.name] = phi[j.parent] + theta.get(j.name, 0)
+    return phi
+
+
+def relative_angles(model: Model, phi: Mapping[str, Any]) -> dict[str, Any]:
+    """θ of every joint from the absolute angles φ (by segment name): θ_J = φ_child − φ_parent."""
+    return {
+        j.name: phi[j.child] - (0 if j.parent == model.support.name else phi[j.parent])
+        for j in model.joints
+    }
+
+
 def relative_from_absolute(model: Model, phi: np.ndarray) -> np.ndarray:
-    """θ (K, n), one column per segment's parent joint, from φ (K, n)."""
-    index = {s.name: i for i, s in enumerate(model.segments)}
-    theta = np.empty_like(phi)
-    for i, seg in enumerate(model.segments):
-        parent = model.parent_joint(seg.name).parent
-        theta[:, i] = phi[:, i] - (phi[:, index[parent]] if parent in index else 0.0)
-    return theta
+    """θ (K, n), one column per segment's parent joint, from φ (K, n) (segment order)."""
+    by_joint = relative_angles(model, {s.name: phi[:, i] for i, s in enumerate(model.segments)})
+    return np.column_stack([by_joint[model.parent_joint(s.name).name] for s in model.segments])
 
 
 def absolute_from_relative(model: Model, theta: np.ndarray) -> np.ndarray:
     """φ (K, n) from θ (K, n) (columns in segment order, each its parent joint's θ)."""
-    index = {s.name: i for i, s in enumerate(model.segments)}
-    phi = np.empty_like(theta)
-    for i, seg in enumerate(model.segments):
-        parent = model.parent_joint(seg.name).parent
-        phi[:, i] = theta[:, i] + (phi[:, index[parent]] if parent in index else 0.0)
-    return phi
+    by_joint = {model.parent_joint(s.name).name: theta[:, i] for i, s in enumerate(model.segments)}
+    phi = absolute_angles(model, by_joint)
+    return np.column_stack([phi[s.name] for s in model.segments])
 
 
 @dataclass

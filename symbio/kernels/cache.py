@@ -163,18 +163,26 @@ def entries() -> list[CacheEntry]:
     return sorted(out, key=lambda e: e.modified)
 
 
+#: a build folder left this long is taken for the leftover of an interrupted build
+STALE_BUILD_SECONDS = 3600.0
+
+
 def clean(model: str | None = None) -> tuple[int, int]:
-    """Remove the cached packages (of ``model`` only, if given) and leftovers of
-    interrupted builds; returns (entries removed, bytes freed)."""
+    """Remove the cached packages (of ``model`` only, if given) and the leftovers of
+    interrupted builds (temporary folders older than :data:`STALE_BUILD_SECONDS`: a build
+    in progress is left alone); returns (entries removed, bytes freed)."""
     root = kernels_root()
     n = freed = 0
+    now = time.time()
     for path in list(root.iterdir()):
         leftover = path.name.startswith(".")
-        if not leftover:
-            if model is not None:
-                entry_model = path.name.rsplit("-", 1)[0]
-                if entry_model != model:
-                    continue
+        name = path.name.lstrip(".").split(".build-")[0]
+        if model is not None and name.rsplit("-", 1)[0] != model:
+            continue
+        if leftover:
+            if now - path.stat().st_mtime < STALE_BUILD_SECONDS:
+                continue
+        else:
             n += 1
         freed += _size(path) if path.is_dir() else path.stat().st_size
         if path.is_dir():

@@ -47,6 +47,7 @@ __all__ = [
     "import_package",
     "kernel_package",
     "load_kernels",
+    "local_package",
     "package_problem",
 ]
 
@@ -184,10 +185,15 @@ def find_package(
         if problem:
             raise KernelsError(f"{kernels_dir}: {problem}")
         return Path(kernels_dir)
-    local = Path("generated") / identifier(model.name)
+    local = local_package(model)
     if local.is_dir() and package_problem(local, model, sets) is None:
         return local
     return _cached(model, sets)
+
+
+def local_package(model: Model) -> Path:
+    """Where ``symbio compile`` writes the package of ``model`` by default."""
+    return Path("generated") / identifier(model.name)
 
 
 def compile_into_cache(

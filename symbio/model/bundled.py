@@ -43,4 +43,6 @@ def resolve_model_file(name: str | os.PathLike) -> Path:
     path = Path(name)
     if path.exists():
         return path
+    if path.parent.name == "models" and bundled_path(path.name):  # the checkout's old place
+        return bundled_path(path.name) or path
     return bundled_path(name) or path

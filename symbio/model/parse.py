@@ -2,7 +2,8 @@
 
 The file format (see the bundled symbio/models/upper_limb.toml for a commented example)::
 
-    [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions
+    [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions,
+                 synthetic_task = { JOINT = [start, peak] }
     [support]    name, motion = "fixed" | "prescribed", position = [x, y]
     [segments.NAME]            mass, length, com = [ξ, η], inertia
     [joints.NAME]              parent, child, at = [ξ, η] (on the parent)
@@ -100,6 +101,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     posture_table.finish()
     for jname in joint_names:
         posture.setdefault(jname, 0.0)
+    task = _synthetic_task(meta.table("synthetic_task", {}), joints)
 
     meta.finish()
     root.finish()
@@ -114,12 +116,34 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
         point_masses=tuple(point_masses),
         loads=tuple(loads),
         reference_posture=posture,
+        synthetic_task=task,
         stress_min=stress_min,
         stress_max=stress_max,
         markers=markers,
         source=source,
         assumptions=assumptions,
     )
+
+
+def _synthetic_task(t: Table, joints: list[Joint]) -> dict[str, tuple[float, float]]:
+    """``JOINT = [start, peak]``: the joint angle θ of the synthetic task at its start (and
+    end) and at its middle, inside the joint's range."""
+    by_name = {j.name: j for j in joints}
+    out: dict[str, tuple[float, float]] = {}
+    for jname in list(t.data):
+        if jname not in by_name:
+            raise t.error(jname, f"unknown joint '{jname}'{did_you_mean(jname, list(by_name))}")
+        start, peak = t.vector(jname, "angle")
+        lo, hi = by_name[jname].range
+        if not (lo <= min(start, peak) and max(start, peak) <= hi):
+            raise t.error(
+                jname,
+                f"the synthetic task's angles {math.degrees(start):g}, {math.degrees(peak):g} "
+                f"deg leave the joint's range {math.degrees(lo):g}..{math.degrees(hi):g} deg",
+            )
+        out[jname] = (start, peak)
+    t.finish()
+    return out
 
 
 def _strings(t: Table, name: str) -> list[str]:

@@ -28,6 +28,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
     meta["stress_max"] = model.stress_max
     if model.reference_posture:
         meta["reference_posture"] = dict(model.reference_posture)
+    if model.synthetic_task:
+        meta["synthetic_task"] = {j: list(v) for j, v in model.synthetic_task.items()}
     if model.assumptions:
         meta["assumptions"] = list(model.assumptions)
     doc: dict[str, Any] = {
@@ -91,7 +93,7 @@ def content_hash(model: Model) -> str:
 
     doc = model_to_document(model)
     # what Model equality ignores (report posture, assumptions) does not change the hash
-    for k in ("reference_posture", "assumptions"):
+    for k in ("reference_posture", "assumptions", "synthetic_task"):
         doc["model"].pop(k, None)
     blob = json.dumps(canon(doc), sort_keys=True, ensure_ascii=True)
     return hashlib.sha256(blob.encode()).hexdigest()

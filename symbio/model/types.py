@@ -153,6 +153,8 @@ class Model:
     point_masses: tuple[PointMass, ...] = ()
     loads: tuple[Load, ...] = ()
     reference_posture: dict[str, float] = field(default_factory=dict, compare=False)
+    #: joint → (start, peak) θ [rad] of the synthetic task (joints not given move generically)
+    synthetic_task: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False)
     title: str = ""
     stress_min: float = 0.0
     stress_max: float = math.inf

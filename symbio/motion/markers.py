@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 
+from symbio.geometry.algebra import NUMERIC
 from symbio.model import Model
 from symbio.motion.data import AngleData, MarkerData
 from symbio.motion.errors import MotionError
@@ -61,9 +62,8 @@ def fit_rotation(local: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, n
     dot = np.sum(a[None, :, 0] * p[..., 0] + a[None, :, 1] * p[..., 1], axis=1)
     beta = np.arctan2(cross, dot)
     phi = beta + np.pi / 2
-    s, c = np.sin(phi), np.cos(phi)
     am = local.mean(axis=0)
-    origin = p_mean - np.stack([am[0] * s + am[1] * c, -am[0] * c + am[1] * s], axis=1)
+    origin = p_mean - np.stack(NUMERIC.rotate(phi, am), axis=1)
     return phi, origin
 
 
@@ -125,13 +125,8 @@ def angles_from_markers(
             )
         measured = np.stack([data.markers[n] for n, _ in usable], axis=1)  # (K, m, 2)
         angle, origin = fit_rotation(local, measured)
-        s, c = np.sin(angle), np.cos(angle)
         fitted = origin[:, None, :] + np.stack(
-            [
-                local[None, :, 0] * s[:, None] + local[None, :, 1] * c[:, None],
-                -local[None, :, 0] * c[:, None] + local[None, :, 1] * s[:, None],
-            ],
-            axis=-1,
+            NUMERIC.rotate(angle[:, None], (local[None, :, 0], local[None, :, 1])), axis=-1
         )
         rms = np.sqrt(np.mean(np.sum((fitted - measured) ** 2, axis=-1), axis=1))
         worst = int(np.argmax(rms))

@@ -36,11 +36,12 @@ SUPPORT_DRIFT: tuple[float, float] = (0.004, 0.002)
 def joint_profiles(
     model: Model, profiles: Mapping[str, tuple[float, float]] | None = None
 ) -> dict[str, tuple[float, float]]:
-    """(start, peak) θ [rad] of every joint: from ``profiles`` (default
-    :data:`SEED004_PROFILES`) when given for the joint and inside its ``range``; otherwise
-    a generic excursion inside the range: start at the point of [lo + m, hi − m] nearest 0
-    (m = 10 % of the range), peak halfway from there to the farther end of that interval."""
-    given = SEED004_PROFILES if profiles is None else dict(profiles)
+    """(start, peak) θ [rad] of every joint: from ``profiles`` (default: the model's
+    ``synthetic_task``, e.g. :data:`SEED004_PROFILES` in the upper limb's file) when given for
+    the joint and inside its ``range``; otherwise a generic excursion inside the range: start
+    at the point of [lo + m, hi − m] nearest 0 (m = 10 % of the range), peak halfway from
+    there to the farther end of that interval."""
+    given = dict(model.synthetic_task) if profiles is None else dict(profiles)
     out: dict[str, tuple[float, float]] = {}
     for j in model.joints:
         lo, hi = (max(j.range[0], -math.pi), min(j.range[1], math.pi))

@@ -81,10 +81,6 @@ class StandardForm:
     def p(self) -> float:
         return self.cost.p
 
-    @property
-    def reserve_power(self) -> int:
-        return 1 if self.cost.is_linear else 2
-
     def unscale(self, z: np.ndarray):
         """Physical (σ, λ̂ or None, R or None) from z (K, nz)."""
         m, L = self.m, self.L

@@ -10,6 +10,7 @@ one new module with one :class:`Study` subclass.
 
 from __future__ import annotations
 
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from symbio.model import Model
 from symbio.model.processor import ModelProcessor
 from symbio.motion import Trajectory
 from symbio.solve import MotionSolution, solve_motion
-from symbio.studies.criteria import Conclusion, Criterion
+from symbio.studies.criteria import Conclusion, Criterion, Restated
 from symbio.studies.measures import SYNTHETIC_NOTE
 from symbio.studies.tables import write_table
 
@@ -74,6 +75,7 @@ class StudyResult:
     draw: Callable[[Path], list[Path]] = field(repr=False)
     notes: list[str] = field(default_factory=list)
     values: dict[str, float] = field(default_factory=dict)
+    final: list[Conclusion] = field(default_factory=list)
 
     def write_csv(self, out_dir: str | Path) -> list[Path]:
         """Write the per-frame table and the summary table as CSV; return the paths."""
@@ -97,6 +99,9 @@ class Study(ABC):
 
     name: ClassVar[str]
     criteria: ClassVar[tuple[Criterion, ...]] = ()
+    #: the paper's final conclusions (§7) this study bears on: judged on its numbers, or
+    #: restating one of its conclusions
+    final: ClassVar[tuple[Criterion | Restated, ...]] = ()
 
     @property
     @abstractmethod
@@ -117,22 +122,40 @@ class Study(ABC):
         """The numbers of the study (see :class:`Measurements`)."""
 
     @abstractmethod
-    def draw(
-        self, m: Measurements, sols: dict[str, MotionSolution], out_dir: Path
-    ) -> list[Path]:
+    def draw(self, m: Measurements, sols: dict[str, MotionSolution], out_dir: Path) -> list[Path]:
         """The study's figure(s), saved into ``out_dir``."""
 
-    def run(self, model: Model, traj: Trajectory, **solve_options: Any) -> StudyResult:
-        """Build the variants, solve the runs, measure and judge."""
+    def run(
+        self,
+        model: Model,
+        traj: Trajectory,
+        kernels_dir: str | Path | None = None,
+        **solve_options: Any,
+    ) -> StudyResult:
+        """Build the variants, solve the runs, measure and judge; ``kernels_dir`` is a kernel
+        package of ``model`` for its own runs (the variants' kernels come from the cache)."""
         models = {name: proc(model) for name, proc in self.variants(model).items()}
-        sols = {
-            r.name: solve_motion(
-                models[r.variant], traj, cost=r.cost, p=r.p, coords=r.coords, **solve_options
+        sols = {}
+        for r in self.runs(model):
+            own = kernels_dir if r.variant == "model" else None
+            sols[r.name] = solve_motion(
+                models[r.variant],
+                traj,
+                cost=r.cost,
+                p=r.p,
+                coords=r.coords,
+                kernels_dir=own,
+                **solve_options,
             )
-            for r in self.runs(model)
-        }
-        m = self.measure(models, sols, traj)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # frames without a solution are NaN: their statistics are NaN, and judged so
+            warnings.simplefilter("ignore", RuntimeWarning)
+            m = self.measure(models, sols, traj)
         conclusions = [c.judge(m.values, m.context) for c in self.criteria]
+        final = [
+            f.conclude(conclusions) if isinstance(f, Restated) else f.judge(m.values, m.context)
+            for f in self.final
+        ]
         return StudyResult(
             name=self.name,
             title=self.title,
@@ -144,4 +167,5 @@ class Study(ABC):
             draw=lambda out: self.draw(m, sols, Path(out)),
             notes=m.notes,
             values=m.values,
+            final=final,
         )

@@ -13,7 +13,16 @@ from symbio.model import Model
 from symbio.motion import Trajectory
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
-from symbio.studies.criteria import THRESHOLDS, And, Below, Criterion, NonZero, Premise, Zero
+from symbio.studies.criteria import (
+    THRESHOLDS,
+    And,
+    Below,
+    Criterion,
+    NonZero,
+    Premise,
+    Restated,
+    Zero,
+)
 from symbio.studies.figures import figure_axes, save_figure
 from symbio.studies.measures import f_max, infeasible
 from symbio.studies.tables import fmt_num
@@ -40,6 +49,15 @@ class CoordinatesStudy(Study):
             "{reaction_text}",
             Below("max_dR_over_F_max", "equal"),
             Premise(NonZero("frames_both_solved"), "no frame has a solution in both sets"),
+        ),
+    )
+
+    final = (
+        Restated(
+            "§7",
+            0,
+            "Optimization solutions do not depend on the choice of coordinate system (for this "
+            "simple model)",
         ),
     )
 

@@ -18,6 +18,7 @@ from symbio.studies.criteria import (
     Criterion,
     NonZero,
     Premise,
+    Restated,
     Tiered,
     threshold,
 )
@@ -89,6 +90,15 @@ class CostsStudy(Study):
         ),
     )
 
+    final = (
+        Restated(
+            "§7",
+            2,
+            "The choice of the cost function is of great importance",
+            also=(0, "recruitment p = 1 vs p = 2"),
+        ),
+    )
+
     def __init__(self, P: int = 3, joint: str | None = None) -> None:
         if int(P) != P or P < 1:
             raise ValueError(f"P must be a positive integer, got {P!r}")
@@ -157,7 +167,7 @@ class CostsStudy(Study):
         f_spread = _spread([runs[k].force for k in p_keys])
         f_peak = np.nanmax(np.stack([runs[k].force for k in p_keys]), axis=(0, 1))
         f_rel_per = np.nanmax(f_spread, axis=0) / np.maximum(f_peak, 1e-12)
-        iw = int(np.nanargmax(f_rel_per))
+        iw = int(np.nanargmax(f_rel_per)) if np.isfinite(f_rel_per).any() else 0
         # other costs (23), (24) versus (22) p = 2
         other = {
             k: float(np.nanmax(np.abs(runs[k].force - ref.force) / fmax))

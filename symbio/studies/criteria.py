@@ -30,6 +30,7 @@ __all__ = [
     "Criterion",
     "NonZero",
     "Premise",
+    "Restated",
     "Threshold",
     "Tiered",
     "Zero",
@@ -85,6 +86,10 @@ class Rule(ABC):
 
     @abstractmethod
     def describe(self) -> str: ...
+
+    def metrics(self) -> tuple[str, ...]:
+        """The values the rule reads."""
+        return (self.metric,)  # type: ignore[attr-defined]
 
 
 def _finite(values: Mapping[str, float], key: str) -> float:
@@ -160,6 +165,9 @@ class And(Rule):
     def describe(self) -> str:
         return " and ".join(r.describe() for r in self.rules)
 
+    def metrics(self) -> tuple[str, ...]:
+        return tuple(m for r in self.rules for m in r.metrics())
+
 
 @dataclass(frozen=True)
 class AllOf:
@@ -177,6 +185,9 @@ class AllOf:
 
     def describe(self) -> str:
         return f"all {self.total} ({self.count} = {self.total}); some: partly"
+
+    def metrics(self) -> tuple[str, ...]:
+        return (self.count, self.total)
 
 
 @dataclass(frozen=True)
@@ -196,6 +207,9 @@ class Tiered:
     def describe(self) -> str:
         text = self.supported.describe()
         return text + (f"; partly: {self.partly.describe()}" if self.partly else "")
+
+    def metrics(self) -> tuple[str, ...]:
+        return self.supported.metrics() + (self.partly.metrics() if self.partly else ())
 
 
 @dataclass(frozen=True)
@@ -247,6 +261,10 @@ class Criterion:
             reason = self.premise.reason.format(**fields)
             verdict = f"{NOT_TESTED}: {reason}"
             return Conclusion(self.section, claim, evidence, verdict, self.describe())
+        unmeasured = [m for m in self.rule.metrics() if not math.isfinite(float(values[m]))]
+        if unmeasured:  # nothing to judge: never "contradicted" for want of a number
+            verdict = f"{NOT_TESTED}: {', '.join(unmeasured)} could not be measured"
+            return Conclusion(self.section, claim, evidence, verdict, self.describe())
         if isinstance(self.rule, (AllOf, Tiered)):
             verdict = self.rule.verdict(values)
         else:
@@ -258,3 +276,23 @@ class Criterion:
         if self.premise is not None:
             text = f"premise {self.premise.rule.describe()}; " + text
         return text
+
+
+@dataclass(frozen=True)
+class Restated:
+    """A conclusion (the paper's §7) that restates conclusion ``index`` of the same study in
+    other words: the same evidence, verdict and criterion; ``also`` appends the verdict of
+    another of its conclusions to the evidence."""
+
+    section: str
+    index: int
+    claim: str
+    also: tuple[int, str] | None = None
+
+    def conclude(self, conclusions: list[Conclusion]) -> Conclusion:
+        c = conclusions[self.index]
+        evidence = c.evidence
+        if self.also is not None:
+            k, label = self.also
+            evidence += f"; {label}: {conclusions[k].verdict}"
+        return Conclusion(self.section, self.claim, evidence, c.verdict, c.criterion)

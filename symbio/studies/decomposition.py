@@ -12,7 +12,7 @@ from symbio.model.processor import ModelProcessor, SplitMuscle
 from symbio.motion import Trajectory
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
-from symbio.studies.criteria import AllOf, Criterion, NonZero, Premise
+from symbio.studies.criteria import Above, AllOf, Criterion, NonZero, Premise, threshold
 from symbio.studies.figures import figure_axes, save_figure
 from symbio.studies.measures import active_mask, f_max, infeasible
 from symbio.studies.tables import fmt_num
@@ -46,6 +46,17 @@ class DecompositionStudy(Study):
             "role",
             "increase: {takers_text}",
             NonZero("takers"),
+            Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
+        ),
+    )
+
+    final = (
+        Criterion(
+            "§7",
+            "Results are very sensitive to the number of muscles (decomposing a muscle)",
+            "split muscle loses up to {shortfall_percent:.1f} % of its force; {top_muscle} "
+            "changes by up to {top_change_percent:.1f} % of its F_max",
+            Above("largest_change", "sensitive"),
             Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
         ),
     )
@@ -118,7 +129,7 @@ class DecompositionStudy(Study):
             if n_act
             else np.nan
         )
-        takers = [n for n in rank if np.nanmax(dF[n]) > 1e-6 * fmax[n]]
+        takers = [n for n in rank if np.nanmax(dF[n]) > threshold("equal") * fmax[n]]
         metrics: dict[str, tuple[float, str]] = {
             f"frames with {muscle} active (sigma > sigma_min)": (
                 float(n_act),
@@ -143,6 +154,10 @@ class DecompositionStudy(Study):
             "shortfall_percent": 100 * rel_short,
             "takers": float(len(takers)),
             "top_change_over_F_max": summary["max_abs_change_over_F_max"][0] if rank else 0.0,
+            "top_change_percent": 100 * (summary["max_abs_change_over_F_max"][0] if rank else 0.0),
+            "largest_change": max(
+                rel_short, summary["max_abs_change_over_F_max"][0] if rank else 0.0
+            ),
             "p": self.p,
         }
         context = {

@@ -189,12 +189,14 @@ def _evaluate(
     coords: str = "absolute_angles",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Forces (n, K, m) and statuses (n, K) of ``n`` samples (rows of ``values``)."""
-    from symbio.kernels import kernel_package
+    from symbio.kernels import casadi_functions, kernel_package
 
     fm = formulation(coords, model)
     with _KERNELS_LOCK:
         pkg = kernel_package(model, (fm.name,))
         kern = pkg.load("auto")
+        # the NLP costs are built from the emitted CasADi functions, as in symbio solve
+        functions = None if cost.is_linear or cost.is_quadratic else casadi_functions(pkg)
     n = len(values)
     if noise is None:
         trajs = [traj] * n
@@ -206,11 +208,11 @@ def _evaluate(
             for s in values[:, col]
         ]
     K = len(trajs[0].t)
-    p = np.tile(np.asarray(pkg.DEFAULT_PARAMETERS, dtype=float), (n, 1))
+    per_sample = np.tile(np.asarray(pkg.DEFAULT_PARAMETERS, dtype=float), (n, 1))
     for c, i in enumerate(index):
         if i >= 0:
-            p[:, i] = values[:, c]
-    P = np.repeat(p, K, axis=0)  # (n·K, k): one parameter row per frame
+            per_sample[:, i] = values[:, c]
+    P = np.repeat(per_sample, K, axis=0)  # (n·K, k): one parameter row per frame
     A = P[:, _muscle_index(pkg, model, "pcsa")]
     smin = P[:, _muscle_index(pkg, model, "stress_min")]
     smax = P[:, _muscle_index(pkg, model, "stress_max")]
@@ -218,8 +220,8 @@ def _evaluate(
     if cost.kind == "stress" or np.all(A == A[0]):
         # the stress cost does not use A (B is per unit stress and includes it): one batch
         pb = build_problem(
-            model, Trajectory.stack(trajs), fm, kern, params=P, pcsa=A[0], sigma_min=smin,
-            sigma_max=smax,
+            model, Trajectory.stack(trajs), fm, kern, params=P, functions=functions,
+            pcsa=A[0], sigma_min=smin, sigma_max=smax,
         )
         sol = opt.solve(pb)
         sigma, status = sol.sigma, sol.status
@@ -229,8 +231,8 @@ def _evaluate(
         for j in range(n):
             sl = slice(j * K, (j + 1) * K)
             pb = build_problem(
-                model, trajs[j], fm, kern, params=P[sl], pcsa=A[sl][0], sigma_min=smin[sl],
-                sigma_max=smax[sl],
+                model, trajs[j], fm, kern, params=P[sl], functions=functions, pcsa=A[sl][0],
+                sigma_min=smin[sl], sigma_max=smax[sl],
             )
             sol = opt.solve(pb)
             sigma[sl], status[sl] = sol.sigma, sol.status

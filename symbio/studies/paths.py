@@ -15,7 +15,7 @@ from symbio.model.processor import ModelProcessor, ReplacePath
 from symbio.motion import Trajectory
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
-from symbio.studies.criteria import Above, Below, Criterion, NonZero, Premise
+from symbio.studies.criteria import Above, Criterion, NonZero, Premise, Restated
 from symbio.studies.figures import figure_axes, save_figure
 from symbio.studies.measures import f_max, infeasible
 from symbio.studies.tables import fmt_num
@@ -62,10 +62,20 @@ class PathsStudy(Study):
             "{infeasible_oi:.0f} of {frames:.0f} frames infeasible ({lever_text})",
             NonZero("infeasible_oi"),
             Premise(
-                Below("min_abs_arm_oi", "lost_lever"),
-                "the origin-insertion paths keep a moment arm of at least "
-                "{min_abs_arm_oi_mm:.2g} mm about {joints} over the whole motion",
+                NonZero("frames_lever_lost_under_demand"),
+                "no frame needs torque at a joint in a direction that, with origin-insertion "
+                "paths, no muscle can give any more (lever below the lost_lever threshold): "
+                "{demand_text}",
             ),
+        ),
+    )
+
+    final = (
+        Restated(
+            "§7",
+            0,
+            "Force sharing is very sensitive to the path model near the joints (effective "
+            "paths, non-vanishing moment arms)",
         ),
     )
 
@@ -154,6 +164,9 @@ class PathsStudy(Study):
             )
             metrics[f"|r_{j}| of {m}, model path, min over frames"] = (1e3 * min_e[(m, j)], "mm")
         min_abs = min(min_oi.values()) if min_oi else np.nan
+        testable, demand_text = _lost_levers_under_demand(
+            model, oi_model, traj, muscles, joints, arms_e, arms_o, jindex
+        )
         values = {
             "max_dF_over_F_max": rel,
             "max_dF_percent": 100 * rel,
@@ -162,12 +175,14 @@ class PathsStudy(Study):
             "frames": float(len(so.time)),
             "min_abs_arm_oi": min_abs,
             "min_abs_arm_oi_mm": 1e3 * min_abs,
+            "frames_lever_lost_under_demand": float(testable.sum()),
         }
         context = {
             "muscles": ", ".join(muscles),
             "joints": ", ".join(joints),
             "worst_muscle": names[worst],
             "max_dF_text": fmt_num(float(max_d[worst]), "N"),
+            "demand_text": demand_text,
             "lever_text": "min |r| with origin-insertion paths: "
             + ", ".join(f"{m} about {j} {1e3 * v:.1f} mm" for (m, j), v in min_oi.items()),
         }
@@ -216,6 +231,41 @@ class PathsStudy(Study):
                 synthetic=se.synthetic,
             )
         ]
+
+
+def _lost_levers_under_demand(model, oi_model, traj, muscles, joints, arms_e, arms_o, jindex):
+    """Frames on which the claim can be tested: some joint J needs torque in a direction s
+    (s·τ_J > 0, τ the joint-angle inverse dynamics of the motion) that a changed muscle gives
+    with the model's paths (s·r > lost_lever) but no muscle gives with the origin–insertion
+    paths. Returns the (K,) mask and a sentence per (joint, direction) saying what the task
+    needs."""
+    from symbio.studies.criteria import threshold
+
+    lever = threshold("lost_lever")
+    kern = load_kernels(model, "joint_angles")
+    t = traj.for_model(model)
+    tau = kern.joint_angles_inverse_dynamics(t.theta, t.theta_d, t.theta_dd, t.support_inputs())
+    tau = tau[:, :, 0]
+    column = {j: k for k, j in enumerate(t.joint_names)}
+    names = [m.name for m in model.muscles]
+    changed = [names.index(m) for m in muscles]
+    testable = np.zeros(len(t), bool)
+    parts = []
+    for j in joints:
+        r_e, r_o = arms_e[:, jindex[j], :], arms_o[:, jindex[j], :]
+        for sign, word in ((1.0, "flexor"), (-1.0, "extensor")):
+            served = np.any(sign * r_e[:, changed] > lever, axis=1)  # the changed paths act so
+            if not served.any():
+                continue
+            demand = sign * tau[:, column[j]] > 0
+            lost = ~np.any(sign * r_o > lever, axis=1)
+            hit = demand & served & lost
+            testable |= hit
+            parts.append(
+                f"{j} {word} torque needed on {int(demand.sum())} of {len(t)} frames, "
+                f"{int(hit.sum())} of them with no muscle left to give it"
+            )
+    return testable, "; ".join(parts) or "the changed paths act at no joint"
 
 
 def _moment_arms(model: Model, traj: Trajectory) -> np.ndarray:

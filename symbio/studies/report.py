@@ -5,7 +5,6 @@ written whole: built in a temporary sibling and renamed into place."""
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 from symbio.atomic import replacing_dir
@@ -15,7 +14,7 @@ from symbio.motion import Trajectory, load_motion
 from symbio.studies.base import StudyResult
 from symbio.studies.coordinates import coordinates_study
 from symbio.studies.costs import costs_study
-from symbio.studies.criteria import THRESHOLDS, Above, Conclusion, Criterion
+from symbio.studies.criteria import THRESHOLDS, Conclusion
 from symbio.studies.decomposition import decomposition_study
 from symbio.studies.measures import SYNTHETIC_NOTE
 from symbio.studies.motion import motion_figure
@@ -40,73 +39,16 @@ def oi_variant_path(model_path: str | Path) -> Path:
     return p.with_name(f"{p.stem}_oi{p.suffix}")
 
 
-@dataclass(frozen=True)
-class Restated:
-    """A §7 conclusion that restates conclusion ``index`` of ``study`` in §7's words."""
-
-    study: str
-    index: int
-    claim: str
-
-    def conclude(self, by_name: Mapping[str, StudyResult]) -> Conclusion:
-        c = by_name[self.study].conclusions[self.index]
-        evidence = c.evidence
-        if self.study == "costs":  # §7 on costs also recalls the recruitment verdict
-            evidence += (
-                f"; recruitment p = 1 vs p = 2: {by_name[self.study].conclusions[0].verdict}"
-            )
-        return Conclusion("§7", self.claim, evidence, c.verdict, c.criterion)
-
-
-def _decomposition_sensitivity(r: StudyResult) -> Conclusion:
-    """§7: results are very sensitive to the number of muscles, judged on the largest of the
-    split muscle's relative shortfall and the largest change of another muscle (× F_max)."""
-    v = dict(r.values)
-    v["top_change_percent"] = 100 * v.get("top_change_over_F_max", 0.0)
-    v["decomposition_change"] = max(
-        v.get("shortfall_relative", 0.0), v.get("top_change_over_F_max", 0.0)
-    )
-    criterion = Criterion(
-        "§7",
-        "Results are very sensitive to the number of muscles (decomposing a muscle)",
-        "split muscle loses up to {shortfall_percent:.1f} % of its force; {top_muscle} "
-        "changes by up to {top_change_percent:.1f} % of its F_max",
-        Above("decomposition_change", "sensitive"),
-    )
-    top = r.summary["muscle"][0] if r.summary["muscle"] else "-"
-    return criterion.judge(v, {"top_muscle": top})
+#: the order of the paper's §7 conclusions, by the study that bears on each
+FINAL_ORDER = ("paths", "decomposition", "costs", "coordinates")
 
 
 def _final_conclusions(by_name: Mapping[str, StudyResult]) -> list[Conclusion]:
     """§7 of the paper, each beside the number of the study that bears on it."""
-    out: list[Conclusion] = []
-    if "paths" in by_name:
-        out.append(
-            Restated(
-                "paths",
-                0,
-                "Force sharing is very sensitive to the path model near the joints (effective "
-                "paths, non-vanishing moment arms)",
-            ).conclude(by_name)
-        )
-    if "decomposition" in by_name:
-        out.append(_decomposition_sensitivity(by_name["decomposition"]))
-    if "costs" in by_name:
-        out.append(
-            Restated("costs", 2, "The choice of the cost function is of great importance").conclude(
-                by_name
-            )
-        )
-    if "coordinates" in by_name:
-        out.append(
-            Restated(
-                "coordinates",
-                0,
-                "Optimization solutions do not depend on the choice of coordinate system (for "
-                "this simple model)",
-            ).conclude(by_name)
-        )
-    return out
+    order = [n for n in FINAL_ORDER if n in by_name] + [
+        n for n in by_name if n not in FINAL_ORDER
+    ]
+    return [c for n in order for c in by_name[n].final]
 
 
 def _thresholds_table() -> list[str]:
@@ -139,6 +81,7 @@ def write_report(
     _check_replaceable(out)
     items = list(results.values()) if isinstance(results, Mapping) else list(results)
     by_name = {r.name: r for r in items}
+    final = _final_conclusions(by_name)
     synthetic = any(r.synthetic for r in items) or bool(traj is not None and traj.synthetic)
     with replacing_dir(out) as tmp:
         lines = ["# Sensitivity studies: the four comparisons of seed 004 (§6, Figs. 9–13)", ""]
@@ -163,7 +106,7 @@ def write_report(
             "| section | the paper's conclusion | number | verdict | criterion |",
             "|---|---|---|---|---|",
         ]
-        for c in [c for r in items for c in r.conclusions] + _final_conclusions(by_name):
+        for c in [c for r in items for c in r.conclusions] + final:
             lines.append(c.line()[:-1] + f" {md_cell(c.criterion)} |")
         lines.append("")
         if traj is not None:

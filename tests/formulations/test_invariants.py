@@ -30,11 +30,13 @@ def cross2(a, b):
     return a[0] * b[1] - a[1] * b[0]
 
 
-def fd_moment_arm(model, theta, muscle, joint, h=1e-6):
-    """−∂l/∂θ_joint by central differences of the numeric path length."""
-    plus = dict(theta, **{joint: theta[joint] + h})
-    minus = dict(theta, **{joint: theta[joint] - h})
-    return -(path_length(model, plus, muscle) - path_length(model, minus, muscle)) / (2 * h)
+def fd_moment_arm(model, theta, muscle, joint, h=1e-3):
+    """−∂l/∂θ_joint by fourth-order central differences of the numeric path length."""
+
+    def length(dt: float) -> float:
+        return path_length(model, dict(theta, **{joint: theta[joint] + dt}), muscle)
+
+    return -(8 * (length(h) - length(-h)) - (length(2 * h) - length(-2 * h))) / (12 * h)
 
 MODELS = {
     "upper_limb": "upper_limb",
@@ -129,7 +131,7 @@ def test_moment_arms_match_independent_kinematics_and_B(name):
                 for j in model.joints
             ]
         )
-        np.testing.assert_allclose(got, expect, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(got, expect, rtol=1e-9, atol=1e-11)
         for i, j in enumerate(model.joints):  # effective paths: the model's own polynomial
             for k, m in enumerate(model.muscles):
                 if isinstance(m.path, EffectivePath) and j.name in model.crossed_joints(m):

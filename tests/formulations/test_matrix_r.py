@@ -21,8 +21,16 @@ from symbio.motion import Trajectory, synthetic_trajectory
 from symbio.solve import solve_motion
 from tests.formulations._states import random_angles
 
+
+def _off_distal():
+    from tests.formulations.test_consistency import _off_distal as model
+
+    return model()  # point masses, loads, a fixed support, a joint off its parent's end
+
+
 MODELS = {
     "upper_limb": lambda: load_model("upper_limb"),
+    "chain3_off_distal": _off_distal,
     "chain10": lambda: planar_chain(10, muscles_per_segment=3, moving_support=True, seed=10),
 }
 CASES = [
@@ -50,7 +58,7 @@ def _rel(a, b) -> float:
     return float((np.abs(a - b).reshape(b.shape[0], -1).max(axis=1) / scale).max())
 
 
-@pytest.mark.parametrize("name", CASES)
+@pytest.mark.parametrize("name", [*CASES, pytest.param("chain3_off_distal")])
 def test_projected_dynamics_equal_the_joint_angles(name):
     model = MODELS[name]()
     kern = kernel_package(model, ("joint_angles", "matrix_r")).load("auto")

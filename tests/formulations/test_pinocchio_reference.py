@@ -256,7 +256,7 @@ def test_two_link_mass_matrix_from_kinetic_energy():
 
 
 # =======================================================================================
-# (b) forward kinematics against symbio.model.kinematics
+# (b) forward kinematics against symbio.geometry
 # =======================================================================================
 @pytest.mark.parametrize("which", ["chain5", "upper_limb", "offset_chain"])
 def test_forward_kinematics_matches_symbio(which):

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symbio.formulations import formulation
-from symbio.geometry.algebra import NUMERIC
 from symbio.geometry.frames import frames_from_relative_angles
 from symbio.geometry.posture import point_position
 from symbio.geometry.tree import natural_layout
@@ -110,7 +111,15 @@ def test_positions_match_model_kinematics(name):
         theta = dict(zip(traj.joint_names, traj.theta[k], strict=True))
         f = frames_from_relative_angles(model, theta, traj.r_S[k])
         for i, (pname, body, at) in enumerate(layout.points):
-            want = np.add(f[body].origin, NUMERIC.rotate(f[body].angle, at))  # seed 004 eq. 3
+            # seed 004 eq. 3, written out: x = x_P + ξ sin φ + η cos φ, y = y_P − ξ cos φ + η sin φ
+            phi, (xi, eta) = f[body].angle, at
+            want = np.add(
+                f[body].origin,
+                (
+                    xi * math.sin(phi) + eta * math.cos(phi),
+                    -xi * math.cos(phi) + eta * math.sin(phi),
+                ),
+            )
             np.testing.assert_allclose(x[k, 2 * i : 2 * i + 2], want, atol=1e-14)
             assert layout.point_names[i] == pname
         assert np.allclose([f[s].angle for s in traj.segment_names], traj.phi[k], atol=1e-14)

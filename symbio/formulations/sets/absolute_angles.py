@@ -12,7 +12,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from symbio.formulations._sympy import sp
 from symbio.formulations.projective import ProjectiveFormulation
+from symbio.geometry.tree import relative_matrix
 
 __all__ = ["AbsoluteAngles"]
 
@@ -24,7 +26,6 @@ class AbsoluteAngles(ProjectiveFormulation):
     aliases = ("joint",)
     title = "absolute angles φ (the paper's joint coordinates, seed 004 §3.1)"
     order = 10
-    absolute_angles = True
 
     def coordinate_names(self) -> list[str]:
         return [f"phi_{s.name}" for s in self.model.segments]
@@ -33,6 +34,12 @@ class AbsoluteAngles(ProjectiveFormulation):
         phi: dict[str, Any] = {self.model.support.name: 0}
         phi.update({s.name: q[i] for i, s in enumerate(self.model.segments)})
         return phi
+
+    def segment_rates(self, i, omega_parent, alpha_parent, qd, qdd, let):
+        return qd[i], qdd[i]
+
+    def from_joint_angles(self, tau_theta: Any) -> Any:
+        return sp.Matrix(relative_matrix(self.model)).T * tau_theta
 
     def coordinates(self, trajectory):
         return trajectory.phi, trajectory.phi_d, trajectory.phi_dd

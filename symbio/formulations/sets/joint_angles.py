@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from symbio.formulations.projective import ProjectiveFormulation
+from symbio.geometry.tree import absolute_angles
 
 __all__ = ["JointAngles"]
 
@@ -23,17 +24,22 @@ class JointAngles(ProjectiveFormulation):
     aliases = ("relative",)
     title = "joint (relative) angles θ"
     order = 20
-    absolute_angles = False
 
     def coordinate_names(self) -> list[str]:
         return [f"theta_{self.model.parent_joint(s.name).name}" for s in self.model.segments]
 
     def segment_angles(self, q: list) -> dict[str, Any]:
-        sup = self.model.support.name
-        phi: dict[str, Any] = {sup: 0}
-        for i, seg in enumerate(self.model.segments):  # parents first
-            phi[seg.name] = phi[self.model.parent_joint(seg.name).parent] + q[i]
-        return phi
+        theta = {
+            self.model.parent_joint(s.name).name: q[i] for i, s in enumerate(self.model.segments)
+        }
+        return absolute_angles(self.model, theta)
+
+    def segment_rates(self, i, omega_parent, alpha_parent, qd, qdd, let):
+        seg = self.model.segments[i].name
+        return let(f"w_{seg}", omega_parent + qd[i]), let(f"al_{seg}", alpha_parent + qdd[i])
+
+    def from_joint_angles(self, tau_theta: Any) -> Any:
+        return tau_theta
 
     def coordinates(self, trajectory):
         return trajectory.theta, trajectory.theta_d, trajectory.theta_dd

@@ -50,7 +50,11 @@ class MatrixREquations(ConstrainedEquations):
 
     def matrices(self) -> dict[str, Any]:
         out = super().matrices()
-        out.update(velocity_matrix=self.velocity_matrix, acceleration_rhs=self.acceleration_rhs)
+        out.update(
+            joint_angles=self.joint_angles,
+            velocity_matrix=self.velocity_matrix,
+            acceleration_rhs=self.acceleration_rhs,
+        )
         return out
 
 
@@ -115,10 +119,6 @@ class MatrixR(Natural):
         ]
 
     # ------------------------------------------------------------------------ runtime
-    def independent_coordinates(self, trajectory):
-        """z, ż, z̈: the joint angles θ."""
-        return trajectory.theta, trajectory.theta_d, trajectory.theta_dd
-
     def _velocity_transformation(self, A: np.ndarray) -> np.ndarray:
         """R = A⁻¹ [0; I] per frame, (K, N, n)."""
         K, N, _ = A.shape
@@ -184,7 +184,8 @@ class MatrixR(Natural):
         # normal equations (Ĉ Ĉᵀ) λ̂ = Ĉ r: Ĉ has full row rank
         return np.linalg.solve(C @ Ct, np.einsum("kli,ki->kl", C, r)[:, :, None])[:, :, 0]
 
-    def reactions(self, kernels, trajectory, sigma, multipliers=None):
+    def reactions(self, kernels, trajectory, sigma, multipliers=None, params=None):
+        """The natural reactions, with λ̂ from :meth:`multipliers` unless given."""
         if multipliers is None:
-            multipliers = self.multipliers(kernels, trajectory, np.nan_to_num(sigma))
-        return super().reactions(kernels, trajectory, sigma, multipliers)
+            multipliers = self.multipliers(kernels, trajectory, np.nan_to_num(sigma), params)
+        return super().reactions(kernels, trajectory, sigma, multipliers, params)
