@@ -139,6 +139,7 @@ def compile_model(
     bake: bool = False,
     build_c: bool = True,
     progress: Callable[[str], None] | None = None,
+    record_sources: bool = True,
 ) -> CompileReport:
     """Derive ``model`` in each coordinate set (names or aliases; default: every set) and
     write the generated package into ``out_dir``, whole (a temporary sibling renamed into
@@ -146,6 +147,8 @@ def compile_model(
 
     ``bake=True`` substitutes the parameter defaults into the code (faster kernels; the
     ``params`` argument is then ignored). ``build_c`` compiles the C library right away.
+    ``record_sources`` writes the model files' hashes into the manifest, so that the package
+    warns when they change (a cache entry, keyed on the model's content, does not need it).
     """
     sets_ = [formulation(c, model) for c in (coords if coords is not None else names())]
     targets = list(targets)
@@ -219,7 +222,7 @@ def compile_model(
         "generator": f"symbio {__version__}",
         "model": model.name,
         "model_hash": content_hash(model),
-        "source_files": _source_files(model, out),
+        "source_files": _source_files(model, out) if record_sources else {},
         "prefix": prefix,
         "coordinate_sets": sets,
         "targets": targets,

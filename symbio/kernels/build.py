@@ -20,7 +20,10 @@ def compile_package(
     progress: Callable[[str], None] | None = None,
 ):
     """Derive, emit and (where a compiler exists) build the package of ``model`` in
-    ``out``; returns the compile report."""
+    ``out`` for the cache (no source-file record: the entry is keyed on the model's
+    content); returns the compile report."""
     from symbio.codegen.emit import compile_model
 
-    return compile_model(model, out, coordinate_sets, targets, progress=progress)
+    return compile_model(
+        model, out, coordinate_sets, targets, progress=progress, record_sources=False
+    )

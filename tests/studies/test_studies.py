@@ -206,3 +206,14 @@ def test_cli_study_missing_oi_variant_exits_two(tmp_path, capsys):
 def test_cli_study_missing_model_exits_two(tmp_path, capsys):
     assert main(["study", "all", str(tmp_path / "nope.toml")]) == 2
     assert "symbio: error" in capsys.readouterr().err
+
+
+def test_paths_infeasibility_claim_is_judged_only_where_the_task_can_test_it(model, traj):
+    """On the synthetic flexion task no frame needs extensor torque at the elbow (nor at the
+    shoulder, where m7 keeps a lever anyway): the claim that origin–insertion triceps make the
+    problem infeasible cannot be tested there, and the verdict says so, with the counts."""
+    res = paths_study(model, load_model(MODEL_OI), traj)
+    c = res.conclusions[1]
+    assert c.verdict.startswith("not tested on this task")
+    assert "E extensor torque needed on 0 of 360 frames" in c.verdict
+    assert res.values["frames_lever_lost_under_demand"] == 0
