@@ -187,6 +187,16 @@ class _Muscles:
     velocity: np.ndarray | None
     muscle_names: tuple[str, ...]
     time: np.ndarray | None
+    length: np.ndarray | None = None
+
+
+def _check_length(length, K: int, m: int) -> np.ndarray | None:
+    if length is None:
+        return None
+    arr = _per_muscle(length, "length", K, m)
+    if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
+        raise ValueError("length must be finite and positive")
+    return arr
 
 
 def _check_muscles(K, m, pcsa, sigma_min, sigma_max, velocity, muscle_names, time) -> _Muscles:
@@ -234,6 +244,7 @@ class _ProblemBase:
     velocity: np.ndarray | None
     muscle_names: tuple[str, ...]
     time: np.ndarray | None
+    length: np.ndarray | None
 
     def _set_muscles(self, mus: _Muscles) -> None:
         object.__setattr__(self, "pcsa", mus.pcsa)
@@ -322,6 +333,7 @@ class JointProblem(_ProblemBase):
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
     source: SymbolicSource | None = field(default=None, repr=False)
+    length: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         B = _frames(self.B, "B", 3)
@@ -338,6 +350,7 @@ class JointProblem(_ProblemBase):
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
         )
+        object.__setattr__(self, "length", _check_length(self.length, K, m))
 
     @property
     def muscle_matrix(self) -> np.ndarray:
@@ -354,6 +367,7 @@ class JointProblem(_ProblemBase):
             None if self.velocity is None else self.velocity[idx], self.muscle_names,
             None if self.time is None else self.time[idx],
             None if self.source is None else self.source.subset(idx),
+            None if self.length is None else self.length[idx],
         )
 
 
@@ -374,6 +388,7 @@ class NaturalProblem(_ProblemBase):
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
     source: SymbolicSource | None = field(default=None, repr=False)
+    length: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         Bh = _frames(self.B_hat, "B_hat", 3)
@@ -394,6 +409,7 @@ class NaturalProblem(_ProblemBase):
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
         )
+        object.__setattr__(self, "length", _check_length(self.length, K, m))
 
     @property
     def muscle_matrix(self) -> np.ndarray:
@@ -417,6 +433,7 @@ class NaturalProblem(_ProblemBase):
             self.sigma_max[idx], None if self.velocity is None else self.velocity[idx],
             self.muscle_names, None if self.time is None else self.time[idx],
             None if self.source is None else self.source.subset(idx),
+            None if self.length is None else self.length[idx],
         )
 
 
@@ -431,11 +448,13 @@ def problem_from_equations(
     muscle_names=None,
     time=None,
     source: SymbolicSource | None = None,
+    length=None,
 ) -> JointProblem | NaturalProblem:
     """The problem of per-frame equations ``equations`` (``B``, ``rhs`` and, with
     multipliers, ``C``: :class:`symbio.formulations.FrameEquations`): eq. (20) without
     multipliers, eq. (21) with. Muscle data come from ``model`` unless given (e.g. per
-    frame, from a parameter sample); ``source`` is the equations' symbolic source, if any."""
+    frame, from a parameter sample); ``source`` is the equations' symbolic source, if any;
+    ``length`` the muscles' path lengths per frame (for costs weighted by muscle volume)."""
     if model is not None:
         pcsa = np.array([m.pcsa for m in model.muscles]) if pcsa is None else pcsa
         if sigma_min is None:
@@ -447,9 +466,9 @@ def problem_from_equations(
     if equations.C is None:
         return JointProblem(
             equations.B, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-            muscle_names=muscle_names, time=time, source=source,
+            muscle_names=muscle_names, time=time, source=source, length=length,
         )
     return NaturalProblem(
         equations.B, equations.C, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-        muscle_names=muscle_names, time=time, source=source,
+        muscle_names=muscle_names, time=time, source=source, length=length,
     )

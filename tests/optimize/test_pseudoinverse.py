@@ -124,3 +124,38 @@ def test_weighted_pseudoinverse_equals_force_qp():
     free = ~(qp.at_lower.any(axis=1) | qp.at_upper.any(axis=1))
     assert free.sum() >= 3
     np.testing.assert_allclose(pi.sigma[free] / SIGMA_MAX, qp.sigma[free] / SIGMA_MAX, atol=1e-9)
+
+
+@pytest.mark.parametrize("force", [False, True])
+def test_releasing_post_processing_is_the_qp_optimum(force):
+    """With release=True a clipped muscle is released when its bound does not hold the
+    optimum: the result equals the p = 2 QP (an independent solver) on every frame, also
+    those with active bounds where the paper's one-way clipping does not."""
+    rng = np.random.default_rng(45)
+    pb, _ = random_joint(rng, K=120, n=2, m=8, zero_frac=0.3)
+    cost = Cost("force" if force else "stress", 2)
+    qp = StaticOptimization(cost).solve(pb)
+    exact = PseudoInverse(cost, release=True).solve(pb)
+    paper = PseudoInverse(cost).solve(pb)
+    both = qp.optimal & exact.optimal
+    assert both.sum() >= 100 and np.array_equal(qp.status == "infeasible",
+                                               exact.status == "infeasible")
+    np.testing.assert_allclose(exact.sigma[both] / SIGMA_MAX, qp.sigma[both] / SIGMA_MAX,
+                               atol=1e-9)
+    active = both & (qp.at_lower.any(axis=1) | qp.at_upper.any(axis=1))
+    one_way = np.all(np.abs(paper.sigma - qp.sigma) <= 1e-7 * SIGMA_MAX, axis=1)
+    assert active.sum() > 0 and np.sum(active & ~one_way) > 0  # the release is needed
+    assert "releasing" in exact.solver and "p = 2 optimum" in exact.info["note"]
+
+
+def test_release_by_hand():
+    """One joint, two flexors with moment arms 1 and 2 (A = 1): min σ₁² + σ₂², σ₁ + 2σ₂ = 3
+    gives σ = (0.6, 1.2). With σ_max = 1 the one-way clipping fixes σ₂ = 1 and leaves
+    σ₁ = 1; with σ₁ ≥ 0.9 (a lower bound) the first pass clips σ₁ = 0.9, σ₂ = 1.05 exceeds
+    σ_max, clipped — and no free muscle is left; the releasing variant frees σ₁: (1, 1)."""
+    pb = JointProblem(B=[[[1.0, 2.0]]], tau=[[3.0]], pcsa=[1.0, 1.0], sigma_min=[0.9, 0.0],
+                      sigma_max=[2.0, 1.0])
+    exact = PseudoInverse(release=True).solve(pb)
+    np.testing.assert_allclose(exact.sigma[0], [1.0, 1.0], atol=1e-12)
+    qp = StaticOptimization(Cost("stress", 2)).solve(pb)
+    np.testing.assert_allclose(qp.sigma[0], [1.0, 1.0], atol=1e-9)
