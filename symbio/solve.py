@@ -33,7 +33,39 @@ from symbio.optimize import (
     problem_from_equations,
 )
 
-COSTS = ("stress", "force", "power", "relative", "minmax", "pseudoinverse")
+#: the costs by name: the separable costs and min–max (:class:`~symbio.optimize.Cost`), the
+#: pseudoinverse (25) with the paper's one-way post-processing, and with release (exact)
+COSTS = (
+    "stress", "force", "power", "relative", "volume", "minmax", "pseudoinverse",
+    "pseudoinverse_release",
+)
+
+
+def cost_method(cost: str | Cost | PseudoInverse, p: float = 2.0) -> Cost | PseudoInverse:
+    """The method a cost names: a :class:`Cost` of kind ``cost`` and power ``p``, or the
+    pseudoinverse (``"pseudoinverse"``: the paper's post-processing; ``"pseudoinverse_release"``:
+    clipped muscles released, the p = 2 optimum). Objects are returned as they are.
+
+    >>> cost_method("force", 1).label(), cost_method("pseudoinverse_release").release
+    ('force p=1', True)
+    """
+    if isinstance(cost, (Cost, PseudoInverse)):
+        return cost
+    if cost not in COSTS:
+        raise SolveError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    if cost.startswith("pseudoinverse"):
+        return PseudoInverse(release=cost == "pseudoinverse_release")
+    try:
+        return Cost(cost, p)
+    except ValueError as e:
+        raise SolveError(str(e)) from None
+
+
+def cost_label(method: Cost | PseudoInverse) -> str:
+    """The name of a cost method as the outputs write it (``stress``, ``pseudoinverse``…)."""
+    if isinstance(method, PseudoInverse):
+        return "pseudoinverse_release" if method.release else "pseudoinverse"
+    return method.kind + ("_regularized" if method.regularization else "")
 
 
 class SolveError(ValueError):
@@ -216,7 +248,7 @@ def solve_motion(
     model: Model,
     motion: str | Path | Trajectory = "synthetic",
     *,
-    cost: str = "stress",
+    cost: str | Cost | PseudoInverse = "stress",
     p: float = 2.0,
     coords: str = "absolute_angles",
     form: str = "per_frame",
@@ -232,8 +264,7 @@ def solve_motion(
     a kernel package to use (as ``symbio compile`` wrote it); by default one is found or
     compiled (:mod:`symbio.kernels`)."""
     fm = formulation(coords, model)
-    if cost not in COSTS:
-        raise SolveError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    method = cost_method(cost, p)
     traj = (
         motion.for_model(model)
         if isinstance(motion, Trajectory)
@@ -242,18 +273,20 @@ def solve_motion(
     package = kernel_package(model, (fm.name,), kernels_dir=kernels_dir)
     kernels = package.load(backend)
     problem = build_problem(model, traj, fm, kernels, functions=casadi_functions(package))
-    if cost == "pseudoinverse":
+    if isinstance(method, PseudoInverse):
         if not isinstance(problem, JointProblem):
             raise SolveError(
                 f"the pseudoinverse method (eq. 25) solves B σ = τ; the static-optimization "
                 f"equations of {fm.name} coordinates carry multipliers (use a set of minimal "
                 "coordinates)"
             )
-        sol = PseudoInverse().solve(problem)
+        sol = method.solve(problem)
+        p = 2.0
     else:
         sol = StaticOptimization(
-            Cost(cost, p), form=form, reserve=reserve, progress=progress
+            method, form=form, reserve=reserve, progress=progress
         ).solve(problem)
+        p = method.p
     bad = sol.status != "optimal"
     reactions = fm.reactions(
         kernels,
@@ -265,7 +298,7 @@ def solve_motion(
     return MotionSolution(
         model=model.name,
         coords=fm.name,
-        cost=cost,
+        cost=cost_label(method),
         p=float(p),
         time=traj.t,
         muscle_names=tuple(m.name for m in model.muscles),

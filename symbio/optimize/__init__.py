@@ -25,6 +25,7 @@ have none and get the NLP from the numbers. Every returned frame is verified on 
 numbers either way; ``Solution.info["nlp_source"]`` says which NLP was built.
 """
 
+from symbio.optimize.capacity import Capacity, capacity
 from symbio.optimize.cost import COST_KINDS, Cost
 from symbio.optimize.kkt import KKTReport, check_kkt
 from symbio.optimize.problem import (
@@ -41,6 +42,7 @@ from symbio.optimize.static import ACTIVE_TOL, StaticOptimization
 __all__ = [
     "ACTIVE_TOL",
     "COST_KINDS",
+    "Capacity",
     "Cost",
     "JointProblem",
     "KKTReport",
@@ -51,6 +53,7 @@ __all__ = [
     "StaticOptimization",
     "SymbolicEquations",
     "SymbolicSource",
+    "capacity",
     "check_kkt",
     "problem_from_equations",
     "pseudoinverse",

@@ -72,6 +72,7 @@ class StandardForm:
     tie: np.ndarray  # (K,) the tie-breaking floor of coef (0 for the LP costs)
     coef_scale: np.ndarray | None = None  # (K, m) power cost: coef before max(·, tie) / |v|^p
     source: SymbolicSource | None = None  # the problem's symbolic source (for the NLPs)
+    speed_offset: float = 0.0  # power cost: ε v̄ added to |v| (Cost.regularization)
 
     @property
     def nz(self) -> int:
@@ -95,7 +96,7 @@ class StandardForm:
             self.lo[idx], self.hi[idx], self.s, self.rho[idx], self.gam[idx], self.coef[idx],
             self.wres[idx], self.cbar, self.reserve_weight, self.frame_scale[idx],
             self.tie[idx], None if self.coef_scale is None else self.coef_scale[idx],
-            None if self.source is None else self.source.subset(idx),
+            None if self.source is None else self.source.subset(idx), self.speed_offset,
         )
 
 
@@ -133,6 +134,7 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
     w = cost.weights(problem)
     tie = np.zeros((K, 1))
     coef_scale = None
+    speed_offset = 0.0
     if cost.kind == "minmax":
         coef = s / problem.sigma_max
         cbar = 1.0
@@ -153,6 +155,7 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
             top = np.where(top > 0, 1.0, 0.0)
         if cost.kind == "power":
             coef_scale = np.broadcast_to((problem.pcsa * s) ** cost.p, (K, m)) / (cbar * norm)
+            speed_offset = cost.regularization * float(np.max(np.abs(problem.velocity)))
         if not cost.is_linear:
             # muscles that cost (almost) nothing — power cost at v ≈ 0 — make the optimum
             # non-unique and H singular: their weight is raised to TIE_BREAK × the frame's
@@ -166,5 +169,5 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
     return StandardForm(
         cost, K, m, L, nr, nres, A, rhs, lo, hi, s, rho, gam, coef, wres, cbar,
         None if reserve is None else float(reserve), frame_scale, tie[:, 0], coef_scale,
-        getattr(problem, "source", None),
+        getattr(problem, "source", None), speed_offset,
     )

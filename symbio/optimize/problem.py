@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from symbio.geometry.posture import path_length
+
 __all__ = [
     "JointProblem",
     "NaturalProblem",
@@ -187,15 +189,16 @@ class _Muscles:
     velocity: np.ndarray | None
     muscle_names: tuple[str, ...]
     time: np.ndarray | None
-    length: np.ndarray | None = None
 
 
-def _check_length(length, K: int, m: int) -> np.ndarray | None:
+def _check_reference_length(length, m: int) -> np.ndarray | None:
     if length is None:
         return None
-    arr = _per_muscle(length, "length", K, m)
+    arr = np.array(length, dtype=float)
+    if arr.shape != (m,):
+        raise ValueError(f"reference_length must have shape ({m},), got {arr.shape}")
     if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
-        raise ValueError("length must be finite and positive")
+        raise ValueError("reference_length must be finite and positive")
     return arr
 
 
@@ -244,7 +247,7 @@ class _ProblemBase:
     velocity: np.ndarray | None
     muscle_names: tuple[str, ...]
     time: np.ndarray | None
-    length: np.ndarray | None
+    reference_length: np.ndarray | None
 
     def _set_muscles(self, mus: _Muscles) -> None:
         object.__setattr__(self, "pcsa", mus.pcsa)
@@ -333,7 +336,7 @@ class JointProblem(_ProblemBase):
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
     source: SymbolicSource | None = field(default=None, repr=False)
-    length: np.ndarray | None = field(default=None, repr=False)
+    reference_length: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         B = _frames(self.B, "B", 3)
@@ -350,7 +353,9 @@ class JointProblem(_ProblemBase):
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
         )
-        object.__setattr__(self, "length", _check_length(self.length, K, m))
+        object.__setattr__(
+            self, "reference_length", _check_reference_length(self.reference_length, m)
+        )
 
     @property
     def muscle_matrix(self) -> np.ndarray:
@@ -367,7 +372,7 @@ class JointProblem(_ProblemBase):
             None if self.velocity is None else self.velocity[idx], self.muscle_names,
             None if self.time is None else self.time[idx],
             None if self.source is None else self.source.subset(idx),
-            None if self.length is None else self.length[idx],
+            self.reference_length,
         )
 
 
@@ -388,7 +393,7 @@ class NaturalProblem(_ProblemBase):
     muscle_names: Sequence[str] | None = None
     time: np.ndarray | None = field(default=None)
     source: SymbolicSource | None = field(default=None, repr=False)
-    length: np.ndarray | None = field(default=None, repr=False)
+    reference_length: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         Bh = _frames(self.B_hat, "B_hat", 3)
@@ -409,7 +414,9 @@ class NaturalProblem(_ProblemBase):
             _check_muscles(K, m, self.pcsa, self.sigma_min, self.sigma_max, self.velocity,
                            self.muscle_names, self.time)
         )
-        object.__setattr__(self, "length", _check_length(self.length, K, m))
+        object.__setattr__(
+            self, "reference_length", _check_reference_length(self.reference_length, m)
+        )
 
     @property
     def muscle_matrix(self) -> np.ndarray:
@@ -433,7 +440,7 @@ class NaturalProblem(_ProblemBase):
             self.sigma_max[idx], None if self.velocity is None else self.velocity[idx],
             self.muscle_names, None if self.time is None else self.time[idx],
             None if self.source is None else self.source.subset(idx),
-            None if self.length is None else self.length[idx],
+            self.reference_length,
         )
 
 
@@ -448,13 +455,14 @@ def problem_from_equations(
     muscle_names=None,
     time=None,
     source: SymbolicSource | None = None,
-    length=None,
+    reference_length=None,
 ) -> JointProblem | NaturalProblem:
     """The problem of per-frame equations ``equations`` (``B``, ``rhs`` and, with
     multipliers, ``C``: :class:`symbio.formulations.FrameEquations`): eq. (20) without
     multipliers, eq. (21) with. Muscle data come from ``model`` unless given (e.g. per
     frame, from a parameter sample); ``source`` is the equations' symbolic source, if any;
-    ``length`` the muscles' path lengths per frame (for costs weighted by muscle volume)."""
+    ``reference_length`` (m,) the muscles' path lengths at the model's reference posture
+    (the volume cost's V = A l; from ``model`` where every length is positive)."""
     if model is not None:
         pcsa = np.array([m.pcsa for m in model.muscles]) if pcsa is None else pcsa
         if sigma_min is None:
@@ -463,12 +471,25 @@ def problem_from_equations(
             sigma_max = np.array([m.stress_max for m in model.muscles])
         if muscle_names is None:
             muscle_names = tuple(m.name for m in model.muscles)
+        if reference_length is None:
+            reference_length = _reference_lengths(model)
     if equations.C is None:
         return JointProblem(
             equations.B, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-            muscle_names=muscle_names, time=time, source=source, length=length,
+            muscle_names=muscle_names, time=time, source=source,
+            reference_length=reference_length,
         )
     return NaturalProblem(
         equations.B, equations.C, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
-        muscle_names=muscle_names, time=time, source=source, length=length,
+        muscle_names=muscle_names, time=time, source=source,
+            reference_length=reference_length,
     )
+
+
+def _reference_lengths(model) -> np.ndarray | None:
+    """Path lengths at the model's reference posture, or None if one is not positive (an
+    effective path's length offset is a default, not a measured length)."""
+    theta = dict(model.reference_posture)
+    lengths = np.array([path_length(model, theta, m) for m in model.muscles], float)
+    return lengths if np.all(np.isfinite(lengths)) and np.all(lengths > 0) else None
+

@@ -13,9 +13,10 @@ muscle free and move others), and it may run out of free muscles on a frame that
 feasible. With ``release=True`` a clipped muscle is released again when its bound multiplier
 has the wrong sign — the bound does not hold the optimum there —, until the free muscles are
 within their bounds and every clipped one is held by its bound (the KKT conditions of the
-p = 2 problem): that result *is* the QP optimum (a primal–dual active-set method). Frames where it ends with a residual
-are checked with the phase-1 LP: "infeasible" if no σ within the bounds satisfies the
-equations, "failed" if the problem is feasible but the heuristic did not find a point.
+p = 2 problem): that result *is* the QP optimum (a primal–dual active-set method). Frames
+where it ends with a residual are checked with the phase-1 LP: "infeasible" if no σ within
+the bounds satisfies the equations, "failed" if the problem is feasible but the heuristic
+did not find a point.
 On frames where no bound is active it equals the p = 2 QP exactly.
 """
 

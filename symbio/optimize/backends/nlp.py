@@ -19,7 +19,7 @@ over z = [u; λ̃; r̃] of the scaled standard form (:mod:`.._standard`), with B
 M = −Cᵀ (the constrained sets) from the source's equations — the coordinate set's
 ``<set>_static_terms`` CasADi Function, matrix-R's projection B̄ = RᵀB̂ included — at the
 frame's kernel arguments θ = (q, q̇, q̈, s, params), and the power cost's weights from
-``<set>_muscle_velocities``: c_j = max(coef_scale_j |v_j(θ)|^p, tie). θ, the scalings
+``<set>_muscle_velocities``: c_j = max(coef_scale_j (|v_j(θ)| + ε v̄)^p, tie). θ, the scalings
 s, ρ, γ and the cost coefficients are the NLP's parameters, so one solver serves every
 frame (and every call with the same kernel package). The frame's equations are two
 CasADi functions of its parameter vector (:func:`_terms_functions`: the scaled A, b, and
@@ -150,6 +150,7 @@ class _Structure:
     rows: int
     p: float
     power: bool
+    speed_offset: float = 0.0  # the power cost's ε v̄ (Cost.regularization)
 
     @property
     def nz(self) -> int:
@@ -226,7 +227,7 @@ def symbolic_nlp_data(std: StandardForm) -> SymbolicNlpData:
     """The NLP of ``std`` from its symbolic source (a non-LP cost)."""
     eqs = std.source.equations
     power = std.coef_scale is not None and eqs.velocities is not None
-    st = _Structure(eqs, std.m, std.L, std.nres, std.nr, std.p, power)
+    st = _Structure(eqs, std.m, std.L, std.nres, std.nr, std.p, power, std.speed_offset)
     return SymbolicNlpData(
         st, std.source.theta(), np.broadcast_to(std.s, (std.K, std.m)), std.rho, std.gam,
         std.coef_scale if power else std.coef, std.tie, std.wres, std.lo, std.hi,
@@ -273,7 +274,7 @@ def _build_terms_functions(st: _Structure):
     b = ca.mtimes(inv_rho, rhs)
     if st.power:
         v = st.equations.shortening_velocities(theta)
-        coef = ca.fmax(c * ca.fabs(v) ** st.p, tie)
+        coef = ca.fmax(c * (ca.fabs(v) + st.speed_offset) ** st.p, tie)
     else:
         coef = c
     constraint = ca.Function("constraint_terms", [par], [ca.vec(A), b], ["par"], ["A", "b"])
