@@ -38,15 +38,39 @@ def _posture(items: list[str] | None) -> dict[str, float]:
             out[name.strip()] = math.radians(float(value))
         except ValueError:
             raise UsageError(f"--posture {item!r}: {value!r} is not a number") from None
+        if not math.isfinite(out[name.strip()]):
+            raise UsageError(f"--posture {item!r}: expected a finite angle in degrees")
     return out
 
 
+def _need_muscles(model, what: str) -> None:
+    """A model without muscles is valid (``check``, ``equations``: inverse dynamics) but
+    has nothing for static optimization to solve."""
+    if not model.muscles:
+        raise ModelError(
+            f"model '{model.name}' has no muscles: {what} needs at least one "
+            "[muscles.NAME] (symbio check and symbio equations work without)",
+            file=model.source,
+        )
+
+
 def cmd_check(args: argparse.Namespace) -> int:
+    from symbio.formulations.identifiers import check_identifiers
+
     model = load_model(args.file)
+    check_identifiers(model)  # two names making one kernel identifier
     posture = _posture(args.posture)
     unknown = [j for j in posture if j not in {j.name for j in model.joints}]
     if unknown:
         raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
+    for joint in model.joints:
+        lo, hi = joint.range
+        if joint.name in posture and not lo <= posture[joint.name] <= hi:
+            raise UsageError(
+                f"--posture {joint.name}={math.degrees(posture[joint.name]):g}: outside the "
+                f"joint's range {math.degrees(lo):g}..{math.degrees(hi):g} deg (moment arms "
+                "there would be extrapolated)"
+            )
     print(summary(model, posture))
     print(f"\nOK: {args.file} is a valid model.")
     return 0
@@ -85,6 +109,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from symbio.model.names import identifier
 
     model = load_model(args.file)
+    _need_muscles(model, "symbio compile (the kernels include the muscles' matrix B)")
     try:
         coords = sets.select(args.coords)
     except ValueError as exc:
@@ -143,22 +168,44 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.p) and args.p >= 1):
         raise UsageError(f"--p {args.p:g}: expected a power p >= 1")
+    if not (math.isfinite(args.regularization) and args.regularization >= 0):
+        raise UsageError(f"--regularization {args.regularization:g}: expected a number >= 0")
 
-    if args.noise < 0 or (args.lowpass is not None and not args.lowpass > 0):
+    if not (math.isfinite(args.noise) and args.noise >= 0) or (
+        args.lowpass is not None and not (math.isfinite(args.lowpass) and args.lowpass > 0)
+    ):
         raise UsageError("--noise must be >= 0 and --lowpass > 0")
+    if args.reserve is not None and not (math.isfinite(args.reserve) and args.reserve > 0):
+        raise UsageError(
+            f"--reserve {args.reserve:g}: expected the reserve actuators' cost weight, a "
+            "positive number (leave --reserve out for none)"
+        )
+    if args.seed < 0:
+        raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
     model = load_model(args.file)
+    _need_muscles(model, "symbio solve (static optimization shares torques among muscles)")
     _note_stale_package(model, args)
-    options = {}
+    options = {"allow_out_of_range": args.allow_out_of_range}
     if args.motion == "synthetic":
         options["noise_std"] = args.noise
         options["seed"] = args.seed
+        options["task"] = args.task
+    elif args.task is not None:
+        raise UsageError("--task names a synthetic task: give it with --motion synthetic")
     if args.lowpass:
         options["lowpass"] = args.lowpass
     try:
+        cost = args.cost
+        if args.regularization:
+            if cost != "power":
+                raise UsageError("--regularization applies to --cost power only")
+            from symbio.optimize import Cost
+
+            cost = Cost("power", args.p, regularization=args.regularization)
         res = solve_motion(
             model,
             args.motion,
-            cost=args.cost,
+            cost=cost,
             p=args.p,
             coords=args.coords,
             form=args.form,
@@ -180,6 +227,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
+#: symbio.solve.COSTS, spelled here so that parsing the command line imports no solver
+SOLVE_COSTS = (
+    "stress", "force", "power", "relative", "volume", "minmax", "pseudoinverse",
+    "pseudoinverse_release",
+)
 
 
 def _print_conclusions(results) -> None:
@@ -191,8 +243,33 @@ def _print_conclusions(results) -> None:
         print(f"  {c.section} {c.verdict}: {c.claim} ({c.evidence})")
 
 
+def _print_task_verdicts(by_task) -> None:
+    """Each claim with its verdict on every task (the numbers are in report.md)."""
+    from symbio.studies.report import _final_conclusions
+
+    rows: dict[tuple[str, str], list[str]] = {}
+    claims: dict[tuple[str, str], str] = {}
+    for task, results in by_task.items():
+        items = list(results.values())
+        for c in [c for r in items for c in r.conclusions] + _final_conclusions(results):
+            k = (c.section, c.key or c.claim)
+            claims.setdefault(k, f"{c.section} {c.claim}")
+            rows.setdefault(k, []).append(f"{task}: {c.verdict.split(':')[0]}")
+    for k, verdicts in rows.items():
+        print(f"  {claims[k]}")
+        print("      " + "; ".join(verdicts))
+
+
+def _cannot_write(exc: OSError, default: str) -> UsageError:
+    """The error of an output that could not be written, naming the file."""
+    if exc.errno is None:  # a message of symbio's own (e.g. a CacheError)
+        return UsageError(str(exc))
+    where = exc.filename if exc.filename is not None else default
+    return UsageError(f"cannot write {where}: {exc.strerror or exc}")
+
+
 def cmd_study(args: argparse.Namespace) -> int:
-    from symbio.motion import load_motion
+    from symbio.motion import MotionError, load_motion
     from symbio.studies import (
         CoordinatesStudy,
         CostsStudy,
@@ -203,7 +280,11 @@ def cmd_study(args: argparse.Namespace) -> int:
     )
 
     model = load_model(args.file)
-    traj = load_motion(model, "synthetic")
+    _need_muscles(model, "symbio study (every study compares muscle forces)")
+    try:
+        traj = load_motion(model, "synthetic", task=args.task)
+    except MotionError as exc:
+        raise UsageError(str(exc)) from None
     which = (
         ("coordinates", "paths", "decomposition", "costs") if args.study == "all" else (args.study,)
     )
@@ -214,6 +295,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
             if args.samples < 1:
                 raise UsageError(f"--samples {args.samples}: expected 1 or more")
+            if args.seed < 0:
+                raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
             try:
                 perts = [parse_perturbation(x) for x in args.perturb] if args.perturb else None
                 res = montecarlo_study(
@@ -251,7 +334,10 @@ def cmd_study(args: argparse.Namespace) -> int:
                 raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
             study = CostsStudy(args.P, args.joint)
         results.append(study.run(model, traj, kernels_dir=args.kernels))
-    report = write_report(results, args.output, traj=traj if args.study == "all" else None)
+    try:
+        report = write_report(results, args.output, traj=traj if args.study == "all" else None)
+    except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
+        raise _cannot_write(exc, args.output) from None
     print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
     _print_conclusions(results)
     print(f"wrote {report} and its CSV and PNG files to {args.output}/")
@@ -259,12 +345,26 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from symbio.motion import MotionError
     from symbio.studies import reproduce
 
-    results = reproduce(args.output, args.model, oi_path=args.oi)
+    def progress(text: str) -> None:
+        print(f"  {text}", file=sys.stderr, flush=True)
+
+    _need_muscles(load_model(resolve_model_file(args.model)), "symbio reproduce")
+    try:
+        results = reproduce(
+            args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
+            progress=progress,
+        )
+    except MotionError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
+        raise _cannot_write(exc, args.output) from None
     report = os.path.join(args.output, "report.md")
-    print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
-    _print_conclusions(results)
+    if args.motion is None or args.task:
+        print("SYNTHETIC tasks (stand in for the paper's unavailable recording)")
+    _print_task_verdicts(results)
     print(f"wrote {report} and its CSV and PNG files to {args.output}/")
     return 0
 
@@ -285,10 +385,20 @@ def cmd_cache(args: argparse.Namespace) -> int:
     return 0
 
 
+def _output_file(path: str, flag: str = "-o") -> None:
+    """A file to write must go into an existing folder and must not be a folder."""
+    folder = os.path.dirname(path) or "."
+    if os.path.isdir(path):
+        raise UsageError(f"{flag} {path}: is a folder; expected a file name")
+    if not os.path.isdir(folder):
+        raise UsageError(f"{flag} {path}: no such folder {folder}/ (create it first)")
+
+
 def cmd_export_osim(args: argparse.Namespace) -> int:
     import subprocess
 
     load_model(args.file)  # report model errors here, cleanly
+    _output_file(args.output)
     # OpenSim bundles its own CasADi and clashes with ours: export in a fresh process
     cmd = [sys.executable, "-m", "symbio.opensim.export", args.file, args.output,
            "--muscle-kind", args.muscle_kind]
@@ -302,6 +412,12 @@ def cmd_export_osim(args: argparse.Namespace) -> int:
 def cmd_import_osim(args: argparse.Namespace) -> int:
     import subprocess
 
+    if not os.path.isfile(args.file):
+        what = "is not a file" if os.path.exists(args.file) else "no such file"
+        raise UsageError(f"{args.file}: {what} (expected an OpenSim model, .osim)")
+    _output_file(args.output)
+    if not (math.isfinite(args.sigma_max) and args.sigma_max > 0):
+        raise UsageError(f"--sigma-max {args.sigma_max:g}: expected a stress > 0 [MPa]")
     # OpenSim bundles its own CasADi and clashes with ours: import in a fresh process
     cmd = [sys.executable, "-m", "symbio.opensim.importer", args.file, args.output,
            "--sigma-max", repr(args.sigma_max), "--support-name", args.support_name]
@@ -392,11 +508,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--cost",
         default="stress",
-        choices=("stress", "force", "power", "relative", "minmax", "pseudoinverse"),
-        help="stress (eq. 22), force (23), power (24), relative F/F_max, minmax, or the "
-        "pseudoinverse (25); default stress",
+        choices=SOLVE_COSTS,
+        help="stress (eq. 22), force (23), power (24), relative F/F_max, volume (stress "
+        "weighted by muscle volume: decomposition-invariant), minmax, or the pseudoinverse "
+        "(25) with the paper's post-processing, or with clipped muscles released "
+        "(pseudoinverse_release: the p = 2 optimum); default stress",
     )
     p.add_argument("--p", type=float, default=2.0, help="power of the cost (default 2)")
+    p.add_argument(
+        "--regularization",
+        type=float,
+        default=0.0,
+        metavar="EPS",
+        help="power cost only: weights A (|v| + EPS max|v|), which determine the forces where "
+        "v = 0 (default 0: eq. 24 as written)",
+    )
     p.add_argument(
         "--coords",
         default="absolute_angles",
@@ -406,6 +532,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
     p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")
+    p.add_argument(
+        "--task", help="with --motion synthetic: the model file's task (default: its first)"
+    )
     p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic noise")
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
@@ -418,6 +547,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
+    )
+    p.add_argument(
+        "--allow-out-of-range",
+        action="store_true",
+        help="warn, instead of stopping, when the motion leaves a joint's range (moment arms "
+        "are then extrapolated) or its angles do not look like the unit its file declares",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
@@ -433,6 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
     p.add_argument(
         "--oi", help="origin-insertion variant for the paths study (default <stem>_oi.toml)"
+    )
+    p.add_argument(
+        "--task", help="the model file's synthetic task to study (default: its first task)"
     )
     p.add_argument(
         "--muscle",
@@ -480,6 +618,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="model file or bundled model name (default: the bundled upper_limb)",
     )
     p.add_argument("--oi", help="origin-insertion variant (default <stem>_oi.toml)")
+    p.add_argument(
+        "--task",
+        action="append",
+        metavar="NAME",
+        help="a synthetic task of the model file (repeat for several; default: every task)",
+    )
+    p.add_argument(
+        "--motion",
+        help="also (or, without --task, only) run on this marker or angle file",
+    )
 
     p = sub.add_parser("cache", help="show or free the kernel cache")
     p.add_argument(
@@ -526,6 +674,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _run(args: argparse.Namespace) -> int:
+    """Run the command; a motion used despite a failed check (``--allow-out-of-range``)
+    is reported as ``symbio: warning: …`` on stderr, like symbio's other warnings."""
+    import warnings
+
+    from symbio.motion import MotionWarning
+
+    default = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, MotionWarning):
+            print(f"symbio: warning: {message}", file=sys.stderr)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", MotionWarning)
+        warnings.showwarning = show
+        return COMMANDS[args.command](args)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     args = build_parser().parse_args(argv)
@@ -537,7 +706,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command in FILE_COMMANDS:
             args.file = str(resolve_model_file(args.file))
-        return COMMANDS[args.command](args)
+        return _run(args)
     except (
         ModelError,
         UsageError,

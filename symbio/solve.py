@@ -17,9 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from symbio.atomic import replacing_file
 from symbio.formulations import formulation
 from symbio.kernels import casadi_functions, kernel_package
 from symbio.model import Model
+from symbio.model.text import one_line
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import (
     Cost,
@@ -135,7 +137,9 @@ class MotionSolution:
         return cols
 
     def header(self) -> list[str]:
-        return [
+        """The description of the run: comment lines of the CSV, notes of the .sto (each
+        on one line, without tabs or control characters)."""
+        lines = [
             f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
             f"coordinates {self.coords}, solver {self.solution.solver}",
             "units: time s, sigma Pa, F N, R N (force on the child from the parent, global "
@@ -150,12 +154,13 @@ class MotionSolution:
             ),
             *(self.notes.splitlines() if self.notes else []),
         ]
+        return [text for text in map(one_line, lines) if text]
 
     def to_csv(self, path: str | Path) -> None:
         """Write time, status, σ and F per muscle, reactions and residual (SI) as CSV,
         with '#' comment lines describing the run."""
         cols = self.columns()
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with replacing_file(path, "w", newline="") as fh:  # whole or not at all
             for line in self.header():
                 fh.write(f"# {line}\n")
             w = csv.writer(fh)

@@ -135,3 +135,13 @@ def test_cli_solve_writes_csv_and_sto(tmp_path):
     assert table.meta["synthetic"] == "yes" and table.meta["inDegrees"] == "no"
     cols = table.columns
     assert len(cols["F_m4"]) == 360 and np.all(cols["status"] == 0)
+
+
+def test_command_line_costs_are_the_solver_costs():
+    """The command line spells the costs without importing the solver: the same list."""
+    from symbio.cli import SOLVE_COSTS
+    from symbio.solve import COSTS, cost_method
+
+    assert SOLVE_COSTS == COSTS
+    for name in COSTS:
+        assert cost_method(name) is not None

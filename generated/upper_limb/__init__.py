@@ -8,7 +8,9 @@
 Targets: ``load("c")``, ``load("numpy")``, ``load("casadi")`` (needs casadi).
 Parameters: ``k.PARAMETERS`` (names, in order), ``k.DEFAULT_PARAMETERS`` and
 ``k.parameters(S1_m=3.3)`` for a modified vector. See manifest.json.
-Depends on NumPy only (plus the system C compiler for the C kernels).
+Depends on NumPy only (plus the system C compiler for the C kernels). Every generated
+file is checked against the sha256 its manifest records before it is imported, built or
+loaded: an edited or half-written file raises ``PackageModifiedError``.
 """
 
 import hashlib
@@ -18,10 +20,42 @@ from pathlib import Path
 
 import numpy
 
-from . import numpy_kernels
-
 _HERE = Path(__file__).resolve().parent
 MANIFEST = json.loads((_HERE / "manifest.json").read_text(encoding="utf-8"))
+
+
+class PackageModifiedError(RuntimeError):
+    """A file of this package does not match its manifest: edited or half-written."""
+
+
+def _verify(here, manifest, name):
+    """Refuse file ``name`` of the package in folder ``here`` unless its sha256 is the one
+    the manifest records (checked before the file is built, imported or loaded)."""
+    path = Path(here) / name
+    recorded = manifest.get("files", {}).get(name)
+    try:
+        now = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise PackageModifiedError(
+            f"{path}: cannot be read ({exc.strerror or exc}); run `symbio compile` again"
+        ) from None
+    if now != recorded:
+        was = f"{recorded[:16]}…" if isinstance(recorded, str) else "no hash"
+        raise PackageModifiedError(
+            f"{path}: modified or half-written: its sha256 is {now[:16]}…, the manifest "
+            f"records {was}; not loaded (run `symbio compile` again)"
+        )
+
+
+def verify(name):
+    """Raise ``PackageModifiedError`` unless generated file ``name`` (``"kernels.c"``, …)
+    matches the manifest."""
+    _verify(_HERE, MANIFEST, name)
+
+
+verify("numpy_kernels.py")
+from . import numpy_kernels  # noqa: E402  (checked first)
+
 PARAMETERS = [p["name"] for p in MANIFEST["parameters"]]
 DEFAULT_PARAMETERS = numpy_kernels.DEFAULT_PARAMETERS
 FUNCTIONS = [f["name"] for f in MANIFEST["functions"]]
@@ -83,10 +117,13 @@ def load(backend="auto"):
     if backend == "numpy":
         return _NumpyKernels()
     if backend == "casadi":
+        verify("casadi_kernels.py")
         from . import casadi_kernels
 
         return casadi_kernels.functions()
     if backend in ("c", "auto"):
+        for name in ("_c.py", "kernels.h", "kernels.c"):
+            verify(name)
         from ._c import CKernels, CompilerError
 
         try:

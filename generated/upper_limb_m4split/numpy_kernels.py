@@ -2,9 +2,12 @@
 """NumPy kernels of model 'upper_limb_m4split' (content hash 5b273b3f1acc3a66e3eb0be21a8699baa883ed0dcdb56b4ec7232a86c46ee4c0).
 
 Vectorized over frames: every argument is an array of shape (N, k) — or (k,) for one
-frame, which returns arrays without the leading frame axis. ``params`` defaults to the
-model's parameter values (``DEFAULT_PARAMETERS``, in the manifest's order) and may be
-(k,) shared by all frames or (N, k) per frame. Imports nothing but NumPy.
+frame, which applies to every frame; when all are (k,) the results have no leading frame
+axis. ``params`` defaults to the model's parameter values (``DEFAULT_PARAMETERS``, in the
+manifest's order) and may be (k,) shared by all frames or (N, k) per frame. ``out=``
+takes the output arrays to fill (float64, C-contiguous, writable, of the outputs' shapes
+with the frame axis). Arguments are checked exactly as the C kernels check them (_c.py).
+Imports nothing but NumPy.
 """
 
 import math  # noqa: F401
@@ -113,22 +116,113 @@ DEFAULT_PARAMETERS = numpy.array([
 ])
 
 
-def _frames(*arrays):
-    single = arrays[0].ndim == 1
-    out = [numpy.atleast_2d(numpy.asarray(a, dtype=float)) for a in arrays]
-    n = max(a.shape[0] for a in out)
-    out = [numpy.broadcast_to(a, (n, a.shape[1])) for a in out]
-    return single, n, out
+def _real(fn, name, value):
+    """``value`` as an array of floats; complex numbers and non-numbers are refused."""
+    arr = numpy.asarray(value)
+    if numpy.iscomplexobj(arr):
+        raise TypeError(f"{fn}: {name} is complex ({arr.dtype}); the kernels take real numbers")
+    if arr.dtype.kind not in "biuf":
+        try:
+            return arr.astype(float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{fn}: {name}: expected real numbers, got an array of {arr.dtype}"
+            ) from None
+    return arr.astype(float, copy=False)
 
 
-def absolute_angles_mass_matrix(q, params=None):
+def _arguments(fn, names, sizes, values):
+    """The arguments checked: real, (k,) for one frame or (N, k) for N frames (k their
+    size; ``params`` last). Returns (single, n, arrays): whether every argument is one
+    frame (then the results have no frame axis), the number of frames n (arguments of
+    one frame apply to all) and the arrays as given (not broadcast)."""
+    arrays = []
+    for name, size, value in zip(names, sizes, values):
+        arr = _real(fn, name, value)
+        if arr.ndim not in (1, 2) or arr.shape[-1] != size:
+            what = f"{size} parameters" if name == "params" else f"{size} columns"
+            raise ValueError(
+                f"{fn}: {name}: expected {what}, shape ({size},) or (N, {size}); "
+                f"got shape {arr.shape}"
+            )
+        arrays.append(arr)
+    frames = {a.shape[0] for a in arrays if a.ndim == 2}
+    if len(frames - {1}) > 1:
+        counts = ", ".join(f"{m} {a.shape[0]}" for m, a in zip(names, arrays) if a.ndim == 2)
+        raise ValueError(f"{fn}: the arguments have different numbers of frames ({counts})")
+    n = max(frames - {1}, default=1)
+    return not frames, n, arrays
+
+
+def _outputs(fn, outputs, single, n, out, inputs):
+    """The output buffers: new ones, or those of ``out`` (one array per output, in order)
+    checked: shape (n, *shape) — or the output's shape alone for one frame — float64,
+    C-contiguous, aligned, writable, and sharing no memory with each other or the inputs."""
+    if out is None:
+        return [numpy.empty((n, *o["shape"])) for o in outputs]
+    if isinstance(out, numpy.ndarray):
+        out = [out]
+    try:
+        out = list(out)
+    except TypeError:
+        raise TypeError(
+            f"{fn}: out: expected a sequence of arrays, got {type(out).__name__}"
+        ) from None
+    names = ", ".join(o["name"] for o in outputs)
+    if len(out) != len(outputs):
+        raise TypeError(f"{fn}: out: expected {len(outputs)} arrays ({names}), got {len(out)}")
+    for spec, o in zip(outputs, out):
+        what = f"{fn}: out {spec['name']}"
+        if not isinstance(o, numpy.ndarray):
+            raise TypeError(f"{what}: expected a numpy array, got {type(o).__name__}")
+        want = (n, *spec["shape"])
+        if o.shape != want and not (single and o.shape == tuple(spec["shape"])):
+            raise ValueError(f"{what}: expected shape {want}, got {o.shape}")
+        if o.dtype != numpy.dtype(numpy.float64):
+            raise TypeError(f"{what}: expected dtype float64, got {o.dtype}")
+        if not (o.flags.c_contiguous and o.flags.aligned):
+            raise ValueError(f"{what}: expected a C-contiguous array (numpy.ascontiguousarray)")
+        if not o.flags.writeable:
+            raise ValueError(f"{what}: the array is read-only")
+    for i, o in enumerate(out):
+        others = [(outputs[j]["name"], x) for j, x in enumerate(out) if j != i]
+        for name, x in others + list(inputs):
+            if numpy.may_share_memory(o, x):
+                raise ValueError(f"{fn}: out {outputs[i]['name']} shares memory with {name}")
+    return out
+
+
+def _results(outs, single):
+    """What a kernel returns: one array or a tuple, without the frame axis for one frame."""
+    res = [o[0] if single and o.ndim == 3 else o for o in outs]
+    return res[0] if len(res) == 1 else tuple(res)
+
+
+def _frames(fn, spec, *values):
+    """The checked arguments of kernel ``fn`` broadcast to (n, k)."""
+    single, n, arrays = _arguments(fn, [a for a, _ in spec], [k for _, k in spec], values)
+    return single, n, [numpy.broadcast_to(a, (n, a.shape[-1])) for a in arrays]
+
+
+def _store(fn, outputs, single, n, out, inputs, results):
+    """The results, written into ``out`` when given (checked as the C kernels check it)."""
+    if out is None:
+        return _results(results, single)
+    buffers = _outputs(fn, outputs, single, n, out, inputs)
+    for o, r in zip(buffers, results):
+        o[...] = r.reshape(o.shape)
+    return _results(buffers, single)
+
+
+def absolute_angles_mass_matrix(q, params=None, out=None):
     """mass matrix (M̄ = DᵀMD, M̂ or M)
 
     Returns M (2, 2).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("absolute_angles_mass_matrix", (('q', 2), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_1 = params[:, 1]
@@ -154,18 +248,20 @@ def absolute_angles_mass_matrix(q, params=None):
     M[:, 0, 1] = t8
     M[:, 1, 0] = t8
     M[:, 1, 1] = params_10 + params_6*t5**2 + params_6*t7**2
-    if single:
-        return M[0]
-    return M
+    return _store(
+        "absolute_angles_mass_matrix", ({'name': 'M', 'shape': (2, 2)},), single, n, out,
+        list(zip(('q', 'params'), given)), [M],
+    )
 
-def absolute_angles_velocity_terms(q, qd, s, params=None):
+def absolute_angles_velocity_terms(q, qd, s, params=None, out=None):
     """velocity terms d̄ = DᵀMγ (zero in the DAE forms)
 
     Returns d (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("absolute_angles_velocity_terms", (('q', 2), ('qd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -195,18 +291,20 @@ def absolute_angles_velocity_terms(q, qd, s, params=None):
     d = numpy.zeros((n, 2, 1))
     d[:, 0, 0] = params_2*t0*t12 + params_2*t1*t10 + params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4)
     d[:, 1, 0] = t10*t11 + t12*t9
-    if single:
-        return d[0]
-    return d
+    return _store(
+        "absolute_angles_velocity_terms", ({'name': 'd', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [d],
+    )
 
-def absolute_angles_gravity(q, params=None):
+def absolute_angles_gravity(q, params=None, out=None):
     """generalized gravity and external loads f_g
 
     Returns f_g (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("absolute_angles_gravity", (('q', 2), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_0 = params[:, 0]
@@ -222,18 +320,20 @@ def absolute_angles_gravity(q, params=None):
     f_g = numpy.zeros((n, 2, 1))
     f_g[:, 0, 0] = -params_2*t0*t1 - params_1*params_0*(params_4*numpy.cos(q_0) + params_3*t0)
     f_g[:, 1, 0] = -t1*(params_9*numpy.cos(q_1) + params_8*numpy.sin(q_1))
-    if single:
-        return f_g[0]
-    return f_g
+    return _store(
+        "absolute_angles_gravity", ({'name': 'f_g', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'params'), given)), [f_g],
+    )
 
-def absolute_angles_muscle_matrix(q, s, params=None):
+def absolute_angles_muscle_matrix(q, s, params=None, out=None):
     """muscle distribution matrix B (per unit stress, F = Aσ)
 
     Returns B (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_angles_muscle_matrix", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_11 = params[:, 11]
@@ -303,18 +403,20 @@ def absolute_angles_muscle_matrix(q, s, params=None):
     B[:, 1, 4] = t5
     B[:, 1, 5] = t6
     B[:, 1, 6] = t7
-    if single:
-        return B[0]
-    return B
+    return _store(
+        "absolute_angles_muscle_matrix", ({'name': 'B', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [B],
+    )
 
-def absolute_angles_inverse_dynamics(q, qd, qdd, s, params=None):
+def absolute_angles_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     """M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
 
     Returns tau (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("absolute_angles_inverse_dynamics", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -365,18 +467,20 @@ def absolute_angles_inverse_dynamics(q, qd, qdd, s, params=None):
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1 - rne_tau_S2
     tau[:, 1, 0] = rne_tau_S2
-    if single:
-        return tau[0]
-    return tau
+    return _store(
+        "absolute_angles_inverse_dynamics", ({'name': 'tau', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau],
+    )
 
-def absolute_angles_static_terms(q, qd, qdd, s, params=None):
+def absolute_angles_static_terms(q, qd, qdd, s, params=None, out=None):
     """all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
 
     Returns tau (2, 1), B (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("absolute_angles_static_terms", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -494,18 +598,20 @@ def absolute_angles_static_terms(q, qd, qdd, s, params=None):
     B[:, 1, 4] = t16
     B[:, 1, 5] = t17
     B[:, 1, 6] = t18
-    if single:
-        return tau[0], B[0]
-    return tau, B
+    return _store(
+        "absolute_angles_static_terms", ({'name': 'tau', 'shape': (2, 1)}, {'name': 'B', 'shape': (2, 9)}), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau, B],
+    )
 
-def absolute_angles_muscle_lengths(q, s, params=None):
+def absolute_angles_muscle_lengths(q, s, params=None, out=None):
     """muscle lengths l
 
     Returns l (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_angles_muscle_lengths", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_16 = params[:, 16]
@@ -582,18 +688,20 @@ def absolute_angles_muscle_lengths(q, s, params=None):
     l[:, 6, 0] = params_83 - t3*(params_82 + t3*(t19 + t3*(t20 + t21*t3))) + numpy.pi*(params_82 + numpy.pi*(t19 + numpy.pi*(t20 + numpy.pi*t21)))
     l[:, 7, 0] = params_89*q_0 + params_90
     l[:, 8, 0] = -params_96*q_0 + params_97
-    if single:
-        return l[0]
-    return l
+    return _store(
+        "absolute_angles_muscle_lengths", ({'name': 'l', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [l],
+    )
 
-def absolute_angles_muscle_velocities(q, qd, s, params=None):
+def absolute_angles_muscle_velocities(q, qd, s, params=None, out=None):
     """muscle shortening velocities v = −dl/dt (eq. 24)
 
     Returns v (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("absolute_angles_muscle_velocities", (('q', 2), ('qd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -677,18 +785,20 @@ def absolute_angles_muscle_velocities(q, qd, s, params=None):
     v[:, 6, 0] = -qd_0*(-t0*(t0*t33 + t34) - t35) - qd_1*(-t0*(-t0*t33 - t34) + t35)
     v[:, 7, 0] = -params_89*qd_0
     v[:, 8, 0] = params_96*qd_0
-    if single:
-        return v[0]
-    return v
+    return _store(
+        "absolute_angles_muscle_velocities", ({'name': 'v', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [v],
+    )
 
-def absolute_angles_moment_arms(q, s, params=None):
+def absolute_angles_moment_arms(q, s, params=None, out=None):
     """signed moment arms −∂l/∂θ, rows joints S, E
 
     Returns r (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_angles_moment_arms", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_16 = params[:, 16]
@@ -738,18 +848,20 @@ def absolute_angles_moment_arms(q, s, params=None):
     r[:, 1, 4] = params_61 + t0*(params_60 + t0*(params_59 + params_58*t0))
     r[:, 1, 5] = -params_72 - t0*(params_71 + t0*(params_70 + params_69*t0))
     r[:, 1, 6] = -params_82 - t0*(params_81 + t0*(params_80 + params_79*t0))
-    if single:
-        return r[0]
-    return r
+    return _store(
+        "absolute_angles_moment_arms", ({'name': 'r', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [r],
+    )
 
-def absolute_angles_reactions(q, qd, qdd, s, sigma, params=None):
+def absolute_angles_reactions(q, qd, qdd, s, sigma, params=None, out=None):
     """force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
 
     Returns R (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, sigma, params,) = _frames(q, qd, qdd, s, sigma, params)
+    given = (q, qd, qdd, s, sigma, params,)
+    single, n, (q, qd, qdd, s, sigma, params,) = _frames("absolute_angles_reactions", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('sigma', 9), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -949,18 +1061,20 @@ def absolute_angles_reactions(q, qd, qdd, s, sigma, params=None):
     R[:, 1, 0] = params_1*params_0 + params_1*(qdd_0*t4 + t2*t3 + s_5) - t107*t79 - t108 - t17*t97 - t27*t98 - t37*t99 - t52*(params_45*t40 + params_44*t41 + t101 - t103) - t60*(params_56*t55 + params_55*t56 + t104 - t105) - t69*(params_67*t64*t65 - params_66*t63 - t106) - t84*(params_88*t83 - params_87*t82) - t90*(params_95*t88*t89 + params_94*t87)
     R[:, 2, 0] = -t96
     R[:, 3, 0] = -t108
-    if single:
-        return R[0]
-    return R
+    return _store(
+        "absolute_angles_reactions", ({'name': 'R', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'sigma', 'params'), given)), [R],
+    )
 
-def joint_angles_mass_matrix(q, params=None):
+def joint_angles_mass_matrix(q, params=None, out=None):
     """mass matrix (M̄ = DᵀMD, M̂ or M)
 
     Returns M (2, 2).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("joint_angles_mass_matrix", (('q', 2), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_1 = params[:, 1]
@@ -988,18 +1102,20 @@ def joint_angles_mass_matrix(q, params=None):
     M[:, 0, 1] = t10
     M[:, 1, 0] = t10
     M[:, 1, 1] = params_10 + params_6*t5**2 + params_6*t9**2
-    if single:
-        return M[0]
-    return M
+    return _store(
+        "joint_angles_mass_matrix", ({'name': 'M', 'shape': (2, 2)},), single, n, out,
+        list(zip(('q', 'params'), given)), [M],
+    )
 
-def joint_angles_velocity_terms(q, qd, s, params=None):
+def joint_angles_velocity_terms(q, qd, s, params=None, out=None):
     """velocity terms d̄ = DᵀMγ (zero in the DAE forms)
 
     Returns d (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("joint_angles_velocity_terms", (('q', 2), ('qd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -1034,18 +1150,20 @@ def joint_angles_velocity_terms(q, qd, s, params=None):
     d = numpy.zeros((n, 2, 1))
     d[:, 0, 0] = params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4) + t13*t17 + t14*t9
     d[:, 1, 0] = t11*t17 + t14*t8
-    if single:
-        return d[0]
-    return d
+    return _store(
+        "joint_angles_velocity_terms", ({'name': 'd', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [d],
+    )
 
-def joint_angles_gravity(q, params=None):
+def joint_angles_gravity(q, params=None, out=None):
     """generalized gravity and external loads f_g
 
     Returns f_g (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("joint_angles_gravity", (('q', 2), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_0 = params[:, 0]
@@ -1063,18 +1181,20 @@ def joint_angles_gravity(q, params=None):
     f_g = numpy.zeros((n, 2, 1))
     f_g[:, 0, 0] = -params_1*params_0*(params_4*numpy.cos(q_0) + params_3*t0) - t3*(params_2*t0 + t2)
     f_g[:, 1, 0] = -t2*t3
-    if single:
-        return f_g[0]
-    return f_g
+    return _store(
+        "joint_angles_gravity", ({'name': 'f_g', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'params'), given)), [f_g],
+    )
 
-def joint_angles_muscle_matrix(q, s, params=None):
+def joint_angles_muscle_matrix(q, s, params=None, out=None):
     """muscle distribution matrix B (per unit stress, F = Aσ)
 
     Returns B (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("joint_angles_muscle_matrix", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_1 = q[:, 1]
     params_11 = params[:, 11]
     params_16 = params[:, 16]
@@ -1132,18 +1252,20 @@ def joint_angles_muscle_matrix(q, s, params=None):
     B[:, 1, 4] = params_52*(params_61 + t0*(params_60 + t0*(params_59 + params_58*t0)))
     B[:, 1, 5] = params_63*(-params_72 - t0*(params_71 + t0*(params_70 + params_69*t0)))
     B[:, 1, 6] = params_74*(-params_82 - t0*(params_81 + t0*(params_80 + params_79*t0)))
-    if single:
-        return B[0]
-    return B
+    return _store(
+        "joint_angles_muscle_matrix", ({'name': 'B', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [B],
+    )
 
-def joint_angles_inverse_dynamics(q, qd, qdd, s, params=None):
+def joint_angles_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     """M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
 
     Returns tau (2, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("joint_angles_inverse_dynamics", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -1197,18 +1319,20 @@ def joint_angles_inverse_dynamics(q, qd, qdd, s, params=None):
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1
     tau[:, 1, 0] = rne_tau_S2
-    if single:
-        return tau[0]
-    return tau
+    return _store(
+        "joint_angles_inverse_dynamics", ({'name': 'tau', 'shape': (2, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau],
+    )
 
-def joint_angles_static_terms(q, qd, qdd, s, params=None):
+def joint_angles_static_terms(q, qd, qdd, s, params=None, out=None):
     """all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
 
     Returns tau (2, 1), B (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("joint_angles_static_terms", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -1318,18 +1442,20 @@ def joint_angles_static_terms(q, qd, qdd, s, params=None):
     B[:, 1, 4] = params_52*(params_61 + t12*(params_60 + t12*(params_59 + params_58*t12)))
     B[:, 1, 5] = params_63*(-params_72 - t12*(params_71 + t12*(params_70 + params_69*t12)))
     B[:, 1, 6] = params_74*(-params_82 - t12*(params_81 + t12*(params_80 + params_79*t12)))
-    if single:
-        return tau[0], B[0]
-    return tau, B
+    return _store(
+        "joint_angles_static_terms", ({'name': 'tau', 'shape': (2, 1)}, {'name': 'B', 'shape': (2, 9)}), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau, B],
+    )
 
-def joint_angles_muscle_lengths(q, s, params=None):
+def joint_angles_muscle_lengths(q, s, params=None, out=None):
     """muscle lengths l
 
     Returns l (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("joint_angles_muscle_lengths", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     params_16 = params[:, 16]
@@ -1406,18 +1532,20 @@ def joint_angles_muscle_lengths(q, s, params=None):
     l[:, 6, 0] = params_83 - t3*(params_82 + t3*(t19 + t3*(t20 + t21*t3))) + numpy.pi*(params_82 + numpy.pi*(t19 + numpy.pi*(t20 + numpy.pi*t21)))
     l[:, 7, 0] = params_89*q_0 + params_90
     l[:, 8, 0] = -params_96*q_0 + params_97
-    if single:
-        return l[0]
-    return l
+    return _store(
+        "joint_angles_muscle_lengths", ({'name': 'l', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [l],
+    )
 
-def joint_angles_muscle_velocities(q, qd, s, params=None):
+def joint_angles_muscle_velocities(q, qd, s, params=None, out=None):
     """muscle shortening velocities v = −dl/dt (eq. 24)
 
     Returns v (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("joint_angles_muscle_velocities", (('q', 2), ('qd', 2), ('s', 6), ('params', 98)), *given)
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
     qd_1 = qd[:, 1]
@@ -1486,18 +1614,20 @@ def joint_angles_muscle_velocities(q, qd, s, params=None):
     v[:, 6, 0] = -qd_1*(params_82 + t0*t21 - t0*(t0*(-t19 - 1/2*t20) - t21))
     v[:, 7, 0] = -params_89*qd_0
     v[:, 8, 0] = params_96*qd_0
-    if single:
-        return v[0]
-    return v
+    return _store(
+        "joint_angles_muscle_velocities", ({'name': 'v', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [v],
+    )
 
-def joint_angles_moment_arms(q, s, params=None):
+def joint_angles_moment_arms(q, s, params=None, out=None):
     """signed moment arms −∂l/∂θ, rows joints S, E
 
     Returns r (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("joint_angles_moment_arms", (('q', 2), ('s', 6), ('params', 98)), *given)
     q_1 = q[:, 1]
     params_16 = params[:, 16]
     params_17 = params[:, 17]
@@ -1546,18 +1676,20 @@ def joint_angles_moment_arms(q, s, params=None):
     r[:, 1, 4] = params_61 + t0*(params_60 + t0*(params_59 + params_58*t0))
     r[:, 1, 5] = -params_72 - t0*(params_71 + t0*(params_70 + params_69*t0))
     r[:, 1, 6] = -params_82 - t0*(params_81 + t0*(params_80 + params_79*t0))
-    if single:
-        return r[0]
-    return r
+    return _store(
+        "joint_angles_moment_arms", ({'name': 'r', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [r],
+    )
 
-def joint_angles_reactions(q, qd, qdd, s, sigma, params=None):
+def joint_angles_reactions(q, qd, qdd, s, sigma, params=None, out=None):
     """force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
 
     Returns R (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, sigma, params,) = _frames(q, qd, qdd, s, sigma, params)
+    given = (q, qd, qdd, s, sigma, params,)
+    single, n, (q, qd, qdd, s, sigma, params,) = _frames("joint_angles_reactions", (('q', 2), ('qd', 2), ('qdd', 2), ('s', 6), ('sigma', 9), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     qd_0 = qd[:, 0]
@@ -1763,18 +1895,20 @@ def joint_angles_reactions(q, qd, qdd, s, sigma, params=None):
     R[:, 1, 0] = params_1*params_0 + params_1*(t2*t3 + t4*qdd_0 + s_5) - t102*t18 - t103*t28 - t104*t38 - t112*t79 - t114 - t52*(params_45*t41 + params_44*t42 + t106 - t108) - t60*(params_56*t55 + params_55*t56 + t109 - t110) - t69*(params_67*t64*t65 - params_66*t63 - t111) - t84*(params_88*t83 - params_87*t82) - t90*(params_95*t88*t89 + params_94*t87)
     R[:, 2, 0] = -t101
     R[:, 3, 0] = -t114
-    if single:
-        return R[0]
-    return R
+    return _store(
+        "joint_angles_reactions", ({'name': 'R', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'sigma', 'params'), given)), [R],
+    )
 
-def natural_mass_matrix(q, params=None):
+def natural_mass_matrix(q, params=None, out=None):
     """mass matrix (M̄ = DᵀMD, M̂ or M)
 
     Returns M (6, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("natural_mass_matrix", (('q', 6), ('params', 98)), *given)
     params_1 = params[:, 1]
     params_2 = params[:, 2]
     params_3 = params[:, 3]
@@ -1829,31 +1963,35 @@ def natural_mass_matrix(q, params=None):
     M[:, 5, 2] = t18
     M[:, 5, 3] = t16
     M[:, 5, 5] = t20
-    if single:
-        return M[0]
-    return M
+    return _store(
+        "natural_mass_matrix", ({'name': 'M', 'shape': (6, 6)},), single, n, out,
+        list(zip(('q', 'params'), given)), [M],
+    )
 
-def natural_velocity_terms(q, qd, s, params=None):
+def natural_velocity_terms(q, qd, s, params=None, out=None):
     """velocity terms d̄ = DᵀMγ (zero in the DAE forms)
 
     Returns d (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("natural_velocity_terms", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     d = numpy.zeros((n, 6, 1))
-    if single:
-        return d[0]
-    return d
+    return _store(
+        "natural_velocity_terms", ({'name': 'd', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [d],
+    )
 
-def natural_gravity(q, params=None):
+def natural_gravity(q, params=None, out=None):
     """generalized gravity and external loads f_g
 
     Returns f_g (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("natural_gravity", (('q', 6), ('params', 98)), *given)
     params_0 = params[:, 0]
     params_1 = params[:, 1]
     params_2 = params[:, 2]
@@ -1878,18 +2016,20 @@ def natural_gravity(q, params=None):
     f_g[:, 3, 0] = -t1*t3 - t5*(1 - t7)
     f_g[:, 4, 0] = t6
     f_g[:, 5, 0] = -t5*t7
-    if single:
-        return f_g[0]
-    return f_g
+    return _store(
+        "natural_gravity", ({'name': 'f_g', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'params'), given)), [f_g],
+    )
 
-def natural_muscle_matrix(q, s, params=None):
+def natural_muscle_matrix(q, s, params=None, out=None):
     """muscle distribution matrix B (per unit stress, F = Aσ)
 
     Returns B (6, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("natural_muscle_matrix", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -2290,18 +2430,20 @@ def natural_muscle_matrix(q, s, params=None):
     B[:, 5, 4] = params_52*(t123*t15*t254 - t276)
     B[:, 5, 5] = params_63*(t15*t150*t262 - t277)
     B[:, 5, 6] = params_74*(t265*t270 - t278)
-    if single:
-        return B[0]
-    return B
+    return _store(
+        "natural_muscle_matrix", ({'name': 'B', 'shape': (6, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [B],
+    )
 
-def natural_inverse_dynamics(q, qd, qdd, s, params=None):
+def natural_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     """M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
 
     Returns tau (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("natural_inverse_dynamics", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     qdd_0 = qdd[:, 0]
     qdd_1 = qdd[:, 1]
     qdd_2 = qdd[:, 2]
@@ -2355,18 +2497,20 @@ def natural_inverse_dynamics(q, qd, qdd, s, params=None):
     tau[:, 3, 0] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0
     tau[:, 4, 0] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4
     tau[:, 5, 0] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5
-    if single:
-        return tau[0]
-    return tau
+    return _store(
+        "natural_inverse_dynamics", ({'name': 'tau', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau],
+    )
 
-def natural_static_terms(q, qd, qdd, s, params=None):
+def natural_static_terms(q, qd, qdd, s, params=None, out=None):
     """all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
 
     Returns tau (6, 1), B (6, 9), C (4, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("natural_static_terms", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -2833,18 +2977,20 @@ def natural_static_terms(q, qd, qdd, s, params=None):
     C[:, 1, 5] = -t311
     C[:, 2, 0] = 1
     C[:, 3, 1] = 1
-    if single:
-        return tau[0], B[0], C[0]
-    return tau, B, C
+    return _store(
+        "natural_static_terms", ({'name': 'tau', 'shape': (6, 1)}, {'name': 'B', 'shape': (6, 9)}, {'name': 'C', 'shape': (4, 6)}), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau, B, C],
+    )
 
-def natural_muscle_lengths(q, s, params=None):
+def natural_muscle_lengths(q, s, params=None, out=None):
     """muscle lengths l
 
     Returns l (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("natural_muscle_lengths", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -2936,18 +3082,20 @@ def natural_muscle_lengths(q, s, params=None):
     l[:, 6, 0] = params_83 - t11*(params_82 + t11*(t11*(t11*t30 + t29) + t28)) + numpy.pi*(params_82 + numpy.pi*(t28 + numpy.pi*(t29 + numpy.pi*t30)))
     l[:, 7, 0] = params_89*t21 + params_90
     l[:, 8, 0] = -params_96*t21 + params_97
-    if single:
-        return l[0]
-    return l
+    return _store(
+        "natural_muscle_lengths", ({'name': 'l', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [l],
+    )
 
-def natural_muscle_velocities(q, qd, s, params=None):
+def natural_muscle_velocities(q, qd, s, params=None, out=None):
     """muscle shortening velocities v = −dl/dt (eq. 24)
 
     Returns v (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("natural_muscle_velocities", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3073,18 +3221,20 @@ def natural_muscle_velocities(q, qd, s, params=None):
     v[:, 6, 0] = -qd_2*(-t11*(t11*(t26*t60 + t26*t61) + t26*t62) - t26*t63) - qd_4*(-t11*(t11*(t23*t60 + t23*t61) + t23*t62) - t23*t63) - qd_0*(-t11*(t11*(t22*t60 + t22*t61) + t22*t62) - t22*t63) - qd_3*(-t11*(t11*(t27*t60 + t27*t61) + t27*t62) - t27*t63) - qd_5*(-t11*(t11*(t25*t60 + t25*t61) + t25*t62) - t25*t63) - qd_1*(-t11*(t11*(t24*t60 + t24*t61) + t24*t62) - t24*t63)
     v[:, 7, 0] = t65*qd_2 - t65*qd_0 - t66*qd_3 + t66*qd_1
     v[:, 8, 0] = params_96*t1*t40*t41*qd_3 + params_96*t40*t41*t6*qd_0 - t1*t67*qd_1 - t6*t67*qd_2
-    if single:
-        return v[0]
-    return v
+    return _store(
+        "natural_muscle_velocities", ({'name': 'v', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [v],
+    )
 
-def natural_moment_arms(q, s, params=None):
+def natural_moment_arms(q, s, params=None, out=None):
     """signed moment arms −∂l/∂θ, rows joints S, E
 
     Returns r (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("natural_moment_arms", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3145,18 +3295,20 @@ def natural_moment_arms(q, s, params=None):
     r[:, 1, 4] = params_61 + t5*(params_60 + t5*(params_59 + params_58*t5))
     r[:, 1, 5] = -params_72 - t5*(params_71 + t5*(params_70 + params_69*t5))
     r[:, 1, 6] = -params_82 - t5*(params_81 + t5*(params_80 + params_79*t5))
-    if single:
-        return r[0]
-    return r
+    return _store(
+        "natural_moment_arms", ({'name': 'r', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [r],
+    )
 
-def natural_constraints(q, s, params=None):
+def natural_constraints(q, s, params=None, out=None):
     """constraint residuals Φ
 
     Returns Phi (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("natural_constraints", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3172,18 +3324,20 @@ def natural_constraints(q, s, params=None):
     Phi[:, 1, 0] = -params_7**2 + (-q_2 + q_4)**2 + (-q_3 + q_5)**2
     Phi[:, 2, 0] = -s_0 + q_0
     Phi[:, 3, 0] = -s_1 + q_1
-    if single:
-        return Phi[0]
-    return Phi
+    return _store(
+        "natural_constraints", ({'name': 'Phi', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [Phi],
+    )
 
-def natural_constraint_jacobian(q, s, params=None):
+def natural_constraint_jacobian(q, s, params=None, out=None):
     """constraint Jacobian C = ∂Φ/∂x
 
     Returns C (4, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("natural_constraint_jacobian", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3207,18 +3361,20 @@ def natural_constraint_jacobian(q, s, params=None):
     C[:, 1, 5] = -t5
     C[:, 2, 0] = 1
     C[:, 3, 1] = 1
-    if single:
-        return C[0]
-    return C
+    return _store(
+        "natural_constraint_jacobian", ({'name': 'C', 'shape': (4, 6)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [C],
+    )
 
-def natural_constraint_rhs(q, qd, s, params=None):
+def natural_constraint_rhs(q, qd, s, params=None, out=None):
     """right-hand side of C ẍ = rhs
 
     Returns rhs (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("natural_constraint_rhs", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     qd_0 = qd[:, 0]
     qd_1 = qd[:, 1]
     qd_2 = qd[:, 2]
@@ -3238,18 +3394,20 @@ def natural_constraint_rhs(q, qd, s, params=None):
     rhs[:, 1, 0] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5
     rhs[:, 2, 0] = s_4
     rhs[:, 3, 0] = s_5
-    if single:
-        return rhs[0]
-    return rhs
+    return _store(
+        "natural_constraint_rhs", ({'name': 'rhs', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [rhs],
+    )
 
-def natural_reactions(q, qd, qdd, s, sigma, lam, params=None):
+def natural_reactions(q, qd, qdd, s, sigma, lam, params=None, out=None):
     """force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
 
     Returns R (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames(q, qd, qdd, s, sigma, lam, params)
+    given = (q, qd, qdd, s, sigma, lam, params,)
+    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames("natural_reactions", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('sigma', 9), ('lam', 4), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3595,18 +3753,20 @@ def natural_reactions(q, qd, qdd, s, sigma, lam, params=None):
     R[:, 1, 0] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t195 + 2*q_1) - t101*(t100*t97 + t95*t98) - t119*(t113*t116 + t115*t118) - t137*(t131*t134 + t133*t136) - t156*(t150*t153 + t152*t155) - t29*(t14*t28 + t26*t27) - t29*(t166*t172 + t167*t171) - t41*(t177*t183 + t178*t182) - t41*(t34*t40 + t38*t39) - t53*(t46*t52 + t50*t51) - t66*(t188*t194 + t189*t193) - t66*(t58*t65 + t59*t64) - t77*(t71*t76 + t72*t75) + t8*qdd_1 + t9*qdd_3
     R[:, 2, 0] = -params_6*params_0*t196 - params_6*t199*qdd_5 + lam_1*(t2 - 2*q_4) - t101*(-t221*t225 + t226*t99) - t119*(t117*t232 - t227*t231) - t137*(t135*t238 - t233*t237) - t156*(t154*t243 - t239*t242) + t202*qdd_2 + t203*qdd_4 - t29*(-t169*t207 + t208*t209) - t41*(-t180*t213 + t214*t215) - t66*(-t191*t218 + t219*t220)
     R[:, 3, 0] = params_6*params_0*t198 + params_6*t199*qdd_4 + lam_1*(t195 - 2*q_5) - t101*(t221*t226 + t225*t99) - t119*(t117*t231 + t227*t232) - t137*(t135*t237 + t233*t238) - t156*(t154*t242 + t239*t243) + t202*qdd_3 + t203*qdd_5 - t29*(t169*t209 + t207*t208) - t41*(t180*t215 + t213*t214) - t66*(t191*t220 + t218*t219)
-    if single:
-        return R[0]
-    return R
+    return _store(
+        "natural_reactions", ({'name': 'R', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'sigma', 'lam', 'params'), given)), [R],
+    )
 
-def absolute_mass_matrix(q, params=None):
+def absolute_mass_matrix(q, params=None, out=None):
     """mass matrix (M̄ = DᵀMD, M̂ or M)
 
     Returns M (6, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("absolute_mass_matrix", (('q', 6), ('params', 98)), *given)
     params_1 = params[:, 1]
     params_5 = params[:, 5]
     params_6 = params[:, 6]
@@ -3618,49 +3778,55 @@ def absolute_mass_matrix(q, params=None):
     M[:, 3, 3] = params_6
     M[:, 4, 4] = params_6
     M[:, 5, 5] = params_10
-    if single:
-        return M[0]
-    return M
+    return _store(
+        "absolute_mass_matrix", ({'name': 'M', 'shape': (6, 6)},), single, n, out,
+        list(zip(('q', 'params'), given)), [M],
+    )
 
-def absolute_velocity_terms(q, qd, s, params=None):
+def absolute_velocity_terms(q, qd, s, params=None, out=None):
     """velocity terms d̄ = DᵀMγ (zero in the DAE forms)
 
     Returns d (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("absolute_velocity_terms", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     d = numpy.zeros((n, 6, 1))
-    if single:
-        return d[0]
-    return d
+    return _store(
+        "absolute_velocity_terms", ({'name': 'd', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [d],
+    )
 
-def absolute_gravity(q, params=None):
+def absolute_gravity(q, params=None, out=None):
     """generalized gravity and external loads f_g
 
     Returns f_g (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("absolute_gravity", (('q', 6), ('params', 98)), *given)
     params_0 = params[:, 0]
     params_1 = params[:, 1]
     params_6 = params[:, 6]
     f_g = numpy.zeros((n, 6, 1))
     f_g[:, 1, 0] = -params_1*params_0
     f_g[:, 4, 0] = -params_6*params_0
-    if single:
-        return f_g[0]
-    return f_g
+    return _store(
+        "absolute_gravity", ({'name': 'f_g', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'params'), given)), [f_g],
+    )
 
-def absolute_muscle_matrix(q, s, params=None):
+def absolute_muscle_matrix(q, s, params=None, out=None):
     """muscle distribution matrix B (per unit stress, F = Aσ)
 
     Returns B (6, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_muscle_matrix", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -3936,18 +4102,20 @@ def absolute_muscle_matrix(q, s, params=None):
     B[:, 5, 4] = params_52*(t137*(-t137*t154 - t150) - t142*(-t136*t154 - t149))
     B[:, 5, 5] = params_63*(t140*(-t140*t89 - t150) - t143*(-t149 - t89*t92))
     B[:, 5, 6] = params_74*(-t106*(-t101*t107 - t149) + t147*(-t101*t147 - t150))
-    if single:
-        return B[0]
-    return B
+    return _store(
+        "absolute_muscle_matrix", ({'name': 'B', 'shape': (6, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [B],
+    )
 
-def absolute_inverse_dynamics(q, qd, qdd, s, params=None):
+def absolute_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     """M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
 
     Returns tau (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("absolute_inverse_dynamics", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     qdd_0 = qdd[:, 0]
     qdd_1 = qdd[:, 1]
     qdd_2 = qdd[:, 2]
@@ -3966,18 +4134,20 @@ def absolute_inverse_dynamics(q, qd, qdd, s, params=None):
     tau[:, 3, 0] = params_6*qdd_3
     tau[:, 4, 0] = params_6*params_0 + params_6*qdd_4
     tau[:, 5, 0] = params_10*qdd_5
-    if single:
-        return tau[0]
-    return tau
+    return _store(
+        "absolute_inverse_dynamics", ({'name': 'tau', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau],
+    )
 
-def absolute_static_terms(q, qd, qdd, s, params=None):
+def absolute_static_terms(q, qd, qdd, s, params=None, out=None):
     """all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
 
     Returns tau (6, 1), B (6, 9), C (4, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("absolute_static_terms", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -4288,18 +4458,20 @@ def absolute_static_terms(q, qd, qdd, s, params=None):
     C[:, 3, 2] = -t57
     C[:, 3, 4] = -1
     C[:, 3, 5] = params_9*t156 + params_8*t155
-    if single:
-        return tau[0], B[0], C[0]
-    return tau, B, C
+    return _store(
+        "absolute_static_terms", ({'name': 'tau', 'shape': (6, 1)}, {'name': 'B', 'shape': (6, 9)}, {'name': 'C', 'shape': (4, 6)}), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau, B, C],
+    )
 
-def absolute_muscle_lengths(q, s, params=None):
+def absolute_muscle_lengths(q, s, params=None, out=None):
     """muscle lengths l
 
     Returns l (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_muscle_lengths", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_2 = q[:, 2]
     q_5 = q[:, 5]
     params_16 = params[:, 16]
@@ -4376,18 +4548,20 @@ def absolute_muscle_lengths(q, s, params=None):
     l[:, 6, 0] = params_83 - t3*(params_82 + t3*(t19 + t3*(t20 + t21*t3))) + numpy.pi*(params_82 + numpy.pi*(t19 + numpy.pi*(t20 + numpy.pi*t21)))
     l[:, 7, 0] = params_89*q_2 + params_90
     l[:, 8, 0] = -params_96*q_2 + params_97
-    if single:
-        return l[0]
-    return l
+    return _store(
+        "absolute_muscle_lengths", ({'name': 'l', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [l],
+    )
 
-def absolute_muscle_velocities(q, qd, s, params=None):
+def absolute_muscle_velocities(q, qd, s, params=None, out=None):
     """muscle shortening velocities v = −dl/dt (eq. 24)
 
     Returns v (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("absolute_muscle_velocities", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     q_2 = q[:, 2]
     q_5 = q[:, 5]
     qd_2 = qd[:, 2]
@@ -4471,18 +4645,20 @@ def absolute_muscle_velocities(q, qd, s, params=None):
     v[:, 6, 0] = -qd_2*(-t0*(t0*t33 + t34) - t35) - qd_5*(-t0*(-t0*t33 - t34) + t35)
     v[:, 7, 0] = -params_89*qd_2
     v[:, 8, 0] = params_96*qd_2
-    if single:
-        return v[0]
-    return v
+    return _store(
+        "absolute_muscle_velocities", ({'name': 'v', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [v],
+    )
 
-def absolute_moment_arms(q, s, params=None):
+def absolute_moment_arms(q, s, params=None, out=None):
     """signed moment arms −∂l/∂θ, rows joints S, E
 
     Returns r (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_moment_arms", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_2 = q[:, 2]
     q_5 = q[:, 5]
     params_16 = params[:, 16]
@@ -4532,18 +4708,20 @@ def absolute_moment_arms(q, s, params=None):
     r[:, 1, 4] = params_61 + t0*(params_60 + t0*(params_59 + params_58*t0))
     r[:, 1, 5] = -params_72 - t0*(params_71 + t0*(params_70 + params_69*t0))
     r[:, 1, 6] = -params_82 - t0*(params_81 + t0*(params_80 + params_79*t0))
-    if single:
-        return r[0]
-    return r
+    return _store(
+        "absolute_moment_arms", ({'name': 'r', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [r],
+    )
 
-def absolute_constraints(q, s, params=None):
+def absolute_constraints(q, s, params=None, out=None):
     """constraint residuals Φ
 
     Returns Phi (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_constraints", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -4569,18 +4747,20 @@ def absolute_constraints(q, s, params=None):
     Phi[:, 1, 0] = t4 + s_1
     Phi[:, 2, 0] = params_2*t2 + params_9*t5 + params_8*t6 - t1 - t3 + q_0 - q_3
     Phi[:, 3, 0] = -params_2*t0 + params_9*t6 - params_8*t5 - t4 - q_4
-    if single:
-        return Phi[0]
-    return Phi
+    return _store(
+        "absolute_constraints", ({'name': 'Phi', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [Phi],
+    )
 
-def absolute_constraint_jacobian(q, s, params=None):
+def absolute_constraint_jacobian(q, s, params=None, out=None):
     """constraint Jacobian C = ∂Φ/∂x
 
     Returns C (4, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("absolute_constraint_jacobian", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_2 = q[:, 2]
     q_5 = q[:, 5]
     params_2 = params[:, 2]
@@ -4607,18 +4787,20 @@ def absolute_constraint_jacobian(q, s, params=None):
     C[:, 3, 2] = params_2*t0 - t3
     C[:, 3, 4] = -1
     C[:, 3, 5] = params_9*t5 + params_8*t4
-    if single:
-        return C[0]
-    return C
+    return _store(
+        "absolute_constraint_jacobian", ({'name': 'C', 'shape': (4, 6)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [C],
+    )
 
-def absolute_constraint_rhs(q, qd, s, params=None):
+def absolute_constraint_rhs(q, qd, s, params=None, out=None):
     """right-hand side of C ẍ = rhs
 
     Returns rhs (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("absolute_constraint_rhs", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     q_2 = q[:, 2]
     q_5 = q[:, 5]
     qd_2 = qd[:, 2]
@@ -4643,18 +4825,20 @@ def absolute_constraint_rhs(q, qd, s, params=None):
     rhs[:, 1, 0] = t0*t4 - s_5
     rhs[:, 2, 0] = -t0*(-params_2*t2 + t3) - t5*(-params_9*t6 - params_8*t7)
     rhs[:, 3, 0] = -t0*(params_2*t1 + t4) - t5*(-params_9*t7 + params_8*t6)
-    if single:
-        return rhs[0]
-    return rhs
+    return _store(
+        "absolute_constraint_rhs", ({'name': 'rhs', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [rhs],
+    )
 
-def absolute_reactions(q, qd, qdd, s, sigma, lam, params=None):
+def absolute_reactions(q, qd, qdd, s, sigma, lam, params=None, out=None):
     """force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
 
     Returns R (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames(q, qd, qdd, s, sigma, lam, params)
+    given = (q, qd, qdd, s, sigma, lam, params,)
+    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames("absolute_reactions", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('sigma', 9), ('lam', 4), ('params', 98)), *given)
     lam_0 = lam[:, 0]
     lam_1 = lam[:, 1]
     lam_2 = lam[:, 2]
@@ -4664,18 +4848,20 @@ def absolute_reactions(q, qd, qdd, s, sigma, lam, params=None):
     R[:, 1, 0] = lam_1
     R[:, 2, 0] = lam_2
     R[:, 3, 0] = lam_3
-    if single:
-        return R[0]
-    return R
+    return _store(
+        "absolute_reactions", ({'name': 'R', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'sigma', 'lam', 'params'), given)), [R],
+    )
 
-def matrix_r_mass_matrix(q, params=None):
+def matrix_r_mass_matrix(q, params=None, out=None):
     """mass matrix (M̄ = DᵀMD, M̂ or M)
 
     Returns M (6, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("matrix_r_mass_matrix", (('q', 6), ('params', 98)), *given)
     params_1 = params[:, 1]
     params_2 = params[:, 2]
     params_3 = params[:, 3]
@@ -4730,31 +4916,35 @@ def matrix_r_mass_matrix(q, params=None):
     M[:, 5, 2] = t18
     M[:, 5, 3] = t16
     M[:, 5, 5] = t20
-    if single:
-        return M[0]
-    return M
+    return _store(
+        "matrix_r_mass_matrix", ({'name': 'M', 'shape': (6, 6)},), single, n, out,
+        list(zip(('q', 'params'), given)), [M],
+    )
 
-def matrix_r_velocity_terms(q, qd, s, params=None):
+def matrix_r_velocity_terms(q, qd, s, params=None, out=None):
     """velocity terms d̄ = DᵀMγ (zero in the DAE forms)
 
     Returns d (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("matrix_r_velocity_terms", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     d = numpy.zeros((n, 6, 1))
-    if single:
-        return d[0]
-    return d
+    return _store(
+        "matrix_r_velocity_terms", ({'name': 'd', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [d],
+    )
 
-def matrix_r_gravity(q, params=None):
+def matrix_r_gravity(q, params=None, out=None):
     """generalized gravity and external loads f_g
 
     Returns f_g (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, params,) = _frames(q, params)
+    given = (q, params,)
+    single, n, (q, params,) = _frames("matrix_r_gravity", (('q', 6), ('params', 98)), *given)
     params_0 = params[:, 0]
     params_1 = params[:, 1]
     params_2 = params[:, 2]
@@ -4779,18 +4969,20 @@ def matrix_r_gravity(q, params=None):
     f_g[:, 3, 0] = -t1*t3 - t5*(1 - t7)
     f_g[:, 4, 0] = t6
     f_g[:, 5, 0] = -t5*t7
-    if single:
-        return f_g[0]
-    return f_g
+    return _store(
+        "matrix_r_gravity", ({'name': 'f_g', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'params'), given)), [f_g],
+    )
 
-def matrix_r_muscle_matrix(q, s, params=None):
+def matrix_r_muscle_matrix(q, s, params=None, out=None):
     """muscle distribution matrix B (per unit stress, F = Aσ)
 
     Returns B (6, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_muscle_matrix", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -5191,18 +5383,20 @@ def matrix_r_muscle_matrix(q, s, params=None):
     B[:, 5, 4] = params_52*(t123*t15*t254 - t276)
     B[:, 5, 5] = params_63*(t15*t150*t262 - t277)
     B[:, 5, 6] = params_74*(t265*t270 - t278)
-    if single:
-        return B[0]
-    return B
+    return _store(
+        "matrix_r_muscle_matrix", ({'name': 'B', 'shape': (6, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [B],
+    )
 
-def matrix_r_inverse_dynamics(q, qd, qdd, s, params=None):
+def matrix_r_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     """M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
 
     Returns tau (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("matrix_r_inverse_dynamics", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     qdd_0 = qdd[:, 0]
     qdd_1 = qdd[:, 1]
     qdd_2 = qdd[:, 2]
@@ -5256,18 +5450,20 @@ def matrix_r_inverse_dynamics(q, qd, qdd, s, params=None):
     tau[:, 3, 0] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0
     tau[:, 4, 0] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4
     tau[:, 5, 0] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5
-    if single:
-        return tau[0]
-    return tau
+    return _store(
+        "matrix_r_inverse_dynamics", ({'name': 'tau', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau],
+    )
 
-def matrix_r_static_terms(q, qd, qdd, s, params=None):
+def matrix_r_static_terms(q, qd, qdd, s, params=None, out=None):
     """all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
 
     Returns tau (6, 1), B (6, 9), C (4, 6), A (6, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, params,) = _frames(q, qd, qdd, s, params)
+    given = (q, qd, qdd, s, params,)
+    single, n, (q, qd, qdd, s, params,) = _frames("matrix_r_static_terms", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -5772,18 +5968,20 @@ def matrix_r_static_terms(q, qd, qdd, s, params=None):
     A[:, 5, 3] = t326*(-t327 - t45) + t328*(t0*t14*t44 - t47)
     A[:, 5, 4] = -t326*t47 + t328*t45
     A[:, 5, 5] = t326*t45 + t328*t47
-    if single:
-        return tau[0], B[0], C[0], A[0]
-    return tau, B, C, A
+    return _store(
+        "matrix_r_static_terms", ({'name': 'tau', 'shape': (6, 1)}, {'name': 'B', 'shape': (6, 9)}, {'name': 'C', 'shape': (4, 6)}, {'name': 'A', 'shape': (6, 6)}), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'params'), given)), [tau, B, C, A],
+    )
 
-def matrix_r_muscle_lengths(q, s, params=None):
+def matrix_r_muscle_lengths(q, s, params=None, out=None):
     """muscle lengths l
 
     Returns l (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_muscle_lengths", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -5875,18 +6073,20 @@ def matrix_r_muscle_lengths(q, s, params=None):
     l[:, 6, 0] = params_83 - t11*(params_82 + t11*(t11*(t11*t30 + t29) + t28)) + numpy.pi*(params_82 + numpy.pi*(t28 + numpy.pi*(t29 + numpy.pi*t30)))
     l[:, 7, 0] = params_89*t21 + params_90
     l[:, 8, 0] = -params_96*t21 + params_97
-    if single:
-        return l[0]
-    return l
+    return _store(
+        "matrix_r_muscle_lengths", ({'name': 'l', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [l],
+    )
 
-def matrix_r_muscle_velocities(q, qd, s, params=None):
+def matrix_r_muscle_velocities(q, qd, s, params=None, out=None):
     """muscle shortening velocities v = −dl/dt (eq. 24)
 
     Returns v (9, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("matrix_r_muscle_velocities", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6012,18 +6212,20 @@ def matrix_r_muscle_velocities(q, qd, s, params=None):
     v[:, 6, 0] = -qd_2*(-t11*(t11*(t26*t60 + t26*t61) + t26*t62) - t26*t63) - qd_4*(-t11*(t11*(t23*t60 + t23*t61) + t23*t62) - t23*t63) - qd_0*(-t11*(t11*(t22*t60 + t22*t61) + t22*t62) - t22*t63) - qd_3*(-t11*(t11*(t27*t60 + t27*t61) + t27*t62) - t27*t63) - qd_5*(-t11*(t11*(t25*t60 + t25*t61) + t25*t62) - t25*t63) - qd_1*(-t11*(t11*(t24*t60 + t24*t61) + t24*t62) - t24*t63)
     v[:, 7, 0] = t65*qd_2 - t65*qd_0 - t66*qd_3 + t66*qd_1
     v[:, 8, 0] = params_96*t1*t40*t41*qd_3 + params_96*t40*t41*t6*qd_0 - t1*t67*qd_1 - t6*t67*qd_2
-    if single:
-        return v[0]
-    return v
+    return _store(
+        "matrix_r_muscle_velocities", ({'name': 'v', 'shape': (9, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [v],
+    )
 
-def matrix_r_moment_arms(q, s, params=None):
+def matrix_r_moment_arms(q, s, params=None, out=None):
     """signed moment arms −∂l/∂θ, rows joints S, E
 
     Returns r (2, 9).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_moment_arms", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6084,18 +6286,20 @@ def matrix_r_moment_arms(q, s, params=None):
     r[:, 1, 4] = params_61 + t5*(params_60 + t5*(params_59 + params_58*t5))
     r[:, 1, 5] = -params_72 - t5*(params_71 + t5*(params_70 + params_69*t5))
     r[:, 1, 6] = -params_82 - t5*(params_81 + t5*(params_80 + params_79*t5))
-    if single:
-        return r[0]
-    return r
+    return _store(
+        "matrix_r_moment_arms", ({'name': 'r', 'shape': (2, 9)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [r],
+    )
 
-def matrix_r_constraints(q, s, params=None):
+def matrix_r_constraints(q, s, params=None, out=None):
     """constraint residuals Φ
 
     Returns Phi (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_constraints", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6111,18 +6315,20 @@ def matrix_r_constraints(q, s, params=None):
     Phi[:, 1, 0] = -params_7**2 + (-q_2 + q_4)**2 + (-q_3 + q_5)**2
     Phi[:, 2, 0] = -s_0 + q_0
     Phi[:, 3, 0] = -s_1 + q_1
-    if single:
-        return Phi[0]
-    return Phi
+    return _store(
+        "matrix_r_constraints", ({'name': 'Phi', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [Phi],
+    )
 
-def matrix_r_constraint_jacobian(q, s, params=None):
+def matrix_r_constraint_jacobian(q, s, params=None, out=None):
     """constraint Jacobian C = ∂Φ/∂x
 
     Returns C (4, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_constraint_jacobian", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6146,18 +6352,20 @@ def matrix_r_constraint_jacobian(q, s, params=None):
     C[:, 1, 5] = -t5
     C[:, 2, 0] = 1
     C[:, 3, 1] = 1
-    if single:
-        return C[0]
-    return C
+    return _store(
+        "matrix_r_constraint_jacobian", ({'name': 'C', 'shape': (4, 6)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [C],
+    )
 
-def matrix_r_constraint_rhs(q, qd, s, params=None):
+def matrix_r_constraint_rhs(q, qd, s, params=None, out=None):
     """right-hand side of C ẍ = rhs
 
     Returns rhs (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("matrix_r_constraint_rhs", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     qd_0 = qd[:, 0]
     qd_1 = qd[:, 1]
     qd_2 = qd[:, 2]
@@ -6177,18 +6385,20 @@ def matrix_r_constraint_rhs(q, qd, s, params=None):
     rhs[:, 1, 0] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5
     rhs[:, 2, 0] = s_4
     rhs[:, 3, 0] = s_5
-    if single:
-        return rhs[0]
-    return rhs
+    return _store(
+        "matrix_r_constraint_rhs", ({'name': 'rhs', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [rhs],
+    )
 
-def matrix_r_velocity_matrix(q, s, params=None):
+def matrix_r_velocity_matrix(q, s, params=None, out=None):
     """A = [C; dTheta/dx] of the velocity problem A xd = [-Phi_t; zd] (R = A^-1 [0; I])
 
     Returns A (6, 6).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, s, params,) = _frames(q, s, params)
+    given = (q, s, params,)
+    single, n, (q, s, params,) = _frames("matrix_r_velocity_matrix", (('q', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6243,18 +6453,20 @@ def matrix_r_velocity_matrix(q, s, params=None):
     A[:, 5, 3] = t23*(-t17 - t20) + t24*(t12*t13*t14 - t18)
     A[:, 5, 4] = -t18*t23 + t20*t24
     A[:, 5, 5] = t18*t24 + t20*t23
-    if single:
-        return A[0]
-    return A
+    return _store(
+        "matrix_r_velocity_matrix", ({'name': 'A', 'shape': (6, 6)},), single, n, out,
+        list(zip(('q', 's', 'params'), given)), [A],
+    )
 
-def matrix_r_acceleration_rhs(q, qd, s, params=None):
+def matrix_r_acceleration_rhs(q, qd, s, params=None, out=None):
     """[c; -(dTheta/dx)' xd] of the acceleration problem (A^-1 of it: Rd zd)
 
     Returns a (6, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, s, params,) = _frames(q, qd, s, params)
+    given = (q, qd, s, params,)
+    single, n, (q, qd, s, params,) = _frames("matrix_r_acceleration_rhs", (('q', 6), ('qd', 6), ('s', 6), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6391,18 +6603,20 @@ def matrix_r_acceleration_rhs(q, qd, s, params=None):
     a[:, 3, 0] = s_5
     a[:, 4, 0] = -qd_2*(t17*qd_2 - t17*qd_0 - t18*qd_3 + t18*qd_1 + t20) - qd_0*(t10*t14*t7*t8*qd_1 - t10*t21*qd_3 + t14*t6*t7*t8*qd_2 - t20 - t21*t6*qd_0) - qd_3*(t10*t14*t23*t8*qd_1 - t10*t24*qd_3 + t14*t23*t6*t8*qd_2 - t24*t6*qd_0 - t25) - qd_1*(t25 + t27*qd_2 - t27*qd_0 - t28*qd_3 + t28*qd_1)
     a[:, 5, 0] = -qd_2*(qd_2*(t106 + t107*t63 + t110*t60 + t111*t62 + t60*t63) + qd_4*(-t110*t38 + t111*t32 + t112*t32 + t57 - t64) + qd_0*(-t110*t56 - t111*t35 - t112*t35 - t80 - t83) + qd_3*(t107*t66 + t110*t69 + t111*t65 + t63*t69) + qd_5*(t110*t32 + t111*t38 + t112*t38 + t55 + t92) + qd_1*(t108*t29*t30*t34*t39*t41 - t111*t56 - t112*t56 - t55 + t99)) - qd_4*(qd_2*(t44*t62 + t45*t60 + t57 + t60*t61 + t64) + qd_4*(t32*t44 - t38*t45) + qd_0*(-t35*t44 - t45*t56 - t59) + qd_3*(t44*t65 + t45*t69 + t61*t69 + t67 + t70) + qd_5*(t32*t45 + t38*t44 + t48) + qd_1*(t35*t45 - t44*t56 + t51 - t53 + t55)) - qd_0*(qd_2*(t57 + t60*t75 - t60*t82 + t62*t76 + t83) + qd_4*(t32*t76 - t38*t75 + t81) + qd_0*(-t35*t76 - t56*t75) + qd_3*(t55 + t65*t76 + t69*t75 - t69*t82 + t84) + qd_5*(t32*t75 + t38*t76 + t70 + t79) + qd_1*(t29*t30*t34*t39*t41*t73 - t56*t76 - t77 - t78)) - qd_3*(qd_2*(t103*t60 + t104*t62 + t60*t66 + t63*t68) + qd_4*(t10*t101*t29*t30*t37*t41 + t10*t29*t30*t46*t68 - t103*t38 - t55 - t67) + qd_0*(-t103*t56 - t104*t35 - t68*t82 - t70 - t84) + qd_3*(t103*t69 + t104*t65 + t106 + t66*t68 + t66*t69) + qd_5*(t103*t32 + t104*t38 + t105*t38 + t57 + t93) + qd_1*(t100 + t103*t35 - t104*t56 - t105*t56 + t57)) - qd_5*(qd_2*(t55 + t60*t88 + t60*t91 + t62*t89 - t92) + qd_4*(t10*t29*t30*t37*t41*t86 - t38*t88 - t48) + qd_0*(-t35*t89 - t56*t88 - t90) + qd_3*(t57 + t65*t89 + t69*t88 + t69*t91 - t93) + qd_5*(t32*t88 + t38*t89) + qd_1*(t35*t88 - t56*t89 + t81)) - qd_1*(qd_2*(t37*t41*t62*t94 + t39*t41*t60*t94 - t55 - t60*t98 - t99) + qd_4*(t32*t97 - t38*t96 + t90) + qd_0*(-t35*t97 - t56*t96 + t77 + t78) + qd_3*(-t100 + t57 + t65*t97 + t69*t96 - t69*t98) + qd_5*(t10*t29*t30*t39*t41*t94 + t29*t30*t37*t41*t6*t94 - t59) + qd_1*(t35*t96 - t56*t97))
-    if single:
-        return a[0]
-    return a
+    return _store(
+        "matrix_r_acceleration_rhs", ({'name': 'a', 'shape': (6, 1)},), single, n, out,
+        list(zip(('q', 'qd', 's', 'params'), given)), [a],
+    )
 
-def matrix_r_reactions(q, qd, qdd, s, sigma, lam, params=None):
+def matrix_r_reactions(q, qd, qdd, s, sigma, lam, params=None, out=None):
     """force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
 
     Returns R (4, 1).
     """
     if params is None:
         params = DEFAULT_PARAMETERS
-    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames(q, qd, qdd, s, sigma, lam, params)
+    given = (q, qd, qdd, s, sigma, lam, params,)
+    single, n, (q, qd, qdd, s, sigma, lam, params,) = _frames("matrix_r_reactions", (('q', 6), ('qd', 6), ('qdd', 6), ('s', 6), ('sigma', 9), ('lam', 4), ('params', 98)), *given)
     q_0 = q[:, 0]
     q_1 = q[:, 1]
     q_2 = q[:, 2]
@@ -6748,6 +6962,7 @@ def matrix_r_reactions(q, qd, qdd, s, sigma, lam, params=None):
     R[:, 1, 0] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t195 + 2*q_1) - t101*(t100*t97 + t95*t98) - t119*(t113*t116 + t115*t118) - t137*(t131*t134 + t133*t136) - t156*(t150*t153 + t152*t155) - t29*(t14*t28 + t26*t27) - t29*(t166*t172 + t167*t171) - t41*(t177*t183 + t178*t182) - t41*(t34*t40 + t38*t39) - t53*(t46*t52 + t50*t51) - t66*(t188*t194 + t189*t193) - t66*(t58*t65 + t59*t64) - t77*(t71*t76 + t72*t75) + t8*qdd_1 + t9*qdd_3
     R[:, 2, 0] = -params_6*params_0*t196 - params_6*t199*qdd_5 + lam_1*(t2 - 2*q_4) - t101*(-t221*t225 + t226*t99) - t119*(t117*t232 - t227*t231) - t137*(t135*t238 - t233*t237) - t156*(t154*t243 - t239*t242) + t202*qdd_2 + t203*qdd_4 - t29*(-t169*t207 + t208*t209) - t41*(-t180*t213 + t214*t215) - t66*(-t191*t218 + t219*t220)
     R[:, 3, 0] = params_6*params_0*t198 + params_6*t199*qdd_4 + lam_1*(t195 - 2*q_5) - t101*(t221*t226 + t225*t99) - t119*(t117*t231 + t227*t232) - t137*(t135*t237 + t233*t238) - t156*(t154*t242 + t239*t243) + t202*qdd_3 + t203*qdd_5 - t29*(t169*t209 + t207*t208) - t41*(t180*t215 + t213*t214) - t66*(t191*t220 + t218*t219)
-    if single:
-        return R[0]
-    return R
+    return _store(
+        "matrix_r_reactions", ({'name': 'R', 'shape': (4, 1)},), single, n, out,
+        list(zip(('q', 'qd', 'qdd', 's', 'sigma', 'lam', 'params'), given)), [R],
+    )

@@ -4,9 +4,11 @@ compiler (-O2) on first use and calls the batched entry points."""
 
 import ctypes
 import hashlib
+import json
 import os
 import shutil
 import subprocess
+import uuid
 from pathlib import Path
 
 import numpy
@@ -66,6 +68,9 @@ def build(here, prefix, flags=("-O2",)):
     else compiled (-O2) next to the sources (``_build/``) or, when the package folder is
     read-only, in this user's cache. Returns its path."""
     here = Path(here)
+    manifest = json.loads((here / "manifest.json").read_text(encoding="utf-8"))
+    for name in ("kernels.h", "kernels.c"):  # compile only the sources the manifest records
+        _verify(here, manifest, name)
     src = here / "kernels.c"
     digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:12]
     name = f"lib{prefix}-{digest}.so"
@@ -77,15 +82,23 @@ def build(here, prefix, flags=("-O2",)):
             if lib.exists() and _trusted(lib):
                 return lib
             folder.mkdir(parents=True, exist_ok=True)
-            tmp = folder / f".{name}.{os.getpid()}.tmp"
-            cmd = [_compiler(), *flags, "-shared", "-fPIC", "-o", str(tmp), str(src), "-lm"]
-            done = subprocess.run(cmd, capture_output=True, text=True)
-            if done.returncode != 0:
-                raise CompilerError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
-            record = folder / f".{name}.sha256.{os.getpid()}.tmp"
-            record.write_text(_sha256(tmp) + "\n", encoding="ascii")
-            os.replace(tmp, lib)
-            os.replace(record, lib.with_name(name + ".sha256"))
+            # temporary names unique per process and per thread: builds never share one
+            tag = f"{os.getpid()}-{uuid.uuid4().hex[:12]}"
+            tmp, record = folder / f".{name}.{tag}.tmp", folder / f".{name}.sha256.{tag}.tmp"
+            try:
+                cmd = [_compiler(), *flags, "-shared", "-fPIC", "-o", str(tmp), str(src), "-lm"]
+                done = subprocess.run(cmd, capture_output=True, text=True)
+                if done.returncode != 0:
+                    raise CompilerError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+                record.write_text(_sha256(tmp) + "\n", encoding="ascii")
+                os.replace(tmp, lib)
+                os.replace(record, lib.with_name(name + ".sha256"))
+            finally:
+                for leftover in (tmp, record):
+                    try:
+                        leftover.unlink(missing_ok=True)
+                    except OSError:
+                        pass
             return lib
         except CompilerError:
             raise
@@ -137,39 +150,127 @@ class CKernels:
         if len(args) != len(inputs):
             names = ", ".join(a["name"] for a in spec["args"])
             raise TypeError(f"{spec['name']}({names}): expected {len(inputs)} arrays")
-        arrays, single, n = [], True, 1
-        for a, spec_a in zip(args, inputs):
-            arr = numpy.asarray(a, dtype=float)
-            if arr.ndim == 2:
-                single = False
-                n = max(n, arr.shape[0])
-            arrays.append(arr)
-        prepared = []
-        for arr, spec_a in zip(arrays, inputs):
-            if arr.shape[-1] != spec_a["size"] or arr.ndim not in (1, 2):
-                raise ValueError(
-                    f"{spec['name']}: {spec_a['name']} must have {spec_a['size']} columns, "
-                    f"got shape {arr.shape}"
-                )
-            arr = numpy.ascontiguousarray(numpy.broadcast_to(arr, (n, spec_a["size"])))
-            prepared.append(arr)
-        pv = self._defaults if params is None else numpy.asarray(params, dtype=float)
-        if pv.ndim not in (1, 2) or pv.shape[-1] != len(self._defaults):
-            raise ValueError(
-                f"params: expected {len(self._defaults)} parameters (or (N, {len(self._defaults)})), "
-                f"got shape {pv.shape}"
-            )
-        p_stride = 0
+        names = [a["name"] for a in inputs] + ["params"]
+        sizes = [a["size"] for a in inputs] + [len(self._defaults)]
+        given = [*args, self._defaults if params is None else params]
+        single, n, arrays = _arguments(spec["name"], names, sizes, given)
+        prepared = [
+            numpy.ascontiguousarray(numpy.broadcast_to(a, (n, a.shape[-1]))) for a in arrays[:-1]
+        ]
+        pv, p_stride = arrays[-1], 0
         if pv.ndim == 2:
             pv = numpy.ascontiguousarray(numpy.broadcast_to(pv, (n, pv.shape[1])))
             p_stride = pv.shape[1]
-            single = False
         else:
             pv = numpy.ascontiguousarray(pv)
-        outs = out or [numpy.empty((n, *o["shape"])) for o in spec["outputs"]]
+        outs = _outputs(spec["name"], spec["outputs"], single, n, out, list(zip(names, given)))
         ptrs = [x.ctypes.data_as(_DOUBLE_P) for x in prepared]
         if any(a["name"] == "params" for a in spec["args"]):
             ptrs.append(pv.ctypes.data_as(_DOUBLE_P))
         fn(n, *ptrs, p_stride, *[o.ctypes.data_as(_DOUBLE_P) for o in outs])
-        res = [o[0] if single else o for o in outs]
-        return res[0] if len(res) == 1 else tuple(res)
+        return _results(outs, single)
+
+
+def _real(fn, name, value):
+    """``value`` as an array of floats; complex numbers and non-numbers are refused."""
+    arr = numpy.asarray(value)
+    if numpy.iscomplexobj(arr):
+        raise TypeError(f"{fn}: {name} is complex ({arr.dtype}); the kernels take real numbers")
+    if arr.dtype.kind not in "biuf":
+        try:
+            return arr.astype(float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{fn}: {name}: expected real numbers, got an array of {arr.dtype}"
+            ) from None
+    return arr.astype(float, copy=False)
+
+
+def _arguments(fn, names, sizes, values):
+    """The arguments checked: real, (k,) for one frame or (N, k) for N frames (k their
+    size; ``params`` last). Returns (single, n, arrays): whether every argument is one
+    frame (then the results have no frame axis), the number of frames n (arguments of
+    one frame apply to all) and the arrays as given (not broadcast)."""
+    arrays = []
+    for name, size, value in zip(names, sizes, values):
+        arr = _real(fn, name, value)
+        if arr.ndim not in (1, 2) or arr.shape[-1] != size:
+            what = f"{size} parameters" if name == "params" else f"{size} columns"
+            raise ValueError(
+                f"{fn}: {name}: expected {what}, shape ({size},) or (N, {size}); "
+                f"got shape {arr.shape}"
+            )
+        arrays.append(arr)
+    frames = {a.shape[0] for a in arrays if a.ndim == 2}
+    if len(frames - {1}) > 1:
+        counts = ", ".join(f"{m} {a.shape[0]}" for m, a in zip(names, arrays) if a.ndim == 2)
+        raise ValueError(f"{fn}: the arguments have different numbers of frames ({counts})")
+    n = max(frames - {1}, default=1)
+    return not frames, n, arrays
+
+
+def _outputs(fn, outputs, single, n, out, inputs):
+    """The output buffers: new ones, or those of ``out`` (one array per output, in order)
+    checked: shape (n, *shape) — or the output's shape alone for one frame — float64,
+    C-contiguous, aligned, writable, and sharing no memory with each other or the inputs."""
+    if out is None:
+        return [numpy.empty((n, *o["shape"])) for o in outputs]
+    if isinstance(out, numpy.ndarray):
+        out = [out]
+    try:
+        out = list(out)
+    except TypeError:
+        raise TypeError(
+            f"{fn}: out: expected a sequence of arrays, got {type(out).__name__}"
+        ) from None
+    names = ", ".join(o["name"] for o in outputs)
+    if len(out) != len(outputs):
+        raise TypeError(f"{fn}: out: expected {len(outputs)} arrays ({names}), got {len(out)}")
+    for spec, o in zip(outputs, out):
+        what = f"{fn}: out {spec['name']}"
+        if not isinstance(o, numpy.ndarray):
+            raise TypeError(f"{what}: expected a numpy array, got {type(o).__name__}")
+        want = (n, *spec["shape"])
+        if o.shape != want and not (single and o.shape == tuple(spec["shape"])):
+            raise ValueError(f"{what}: expected shape {want}, got {o.shape}")
+        if o.dtype != numpy.dtype(numpy.float64):
+            raise TypeError(f"{what}: expected dtype float64, got {o.dtype}")
+        if not (o.flags.c_contiguous and o.flags.aligned):
+            raise ValueError(f"{what}: expected a C-contiguous array (numpy.ascontiguousarray)")
+        if not o.flags.writeable:
+            raise ValueError(f"{what}: the array is read-only")
+    for i, o in enumerate(out):
+        others = [(outputs[j]["name"], x) for j, x in enumerate(out) if j != i]
+        for name, x in others + list(inputs):
+            if numpy.may_share_memory(o, x):
+                raise ValueError(f"{fn}: out {outputs[i]['name']} shares memory with {name}")
+    return out
+
+
+def _results(outs, single):
+    """What a kernel returns: one array or a tuple, without the frame axis for one frame."""
+    res = [o[0] if single and o.ndim == 3 else o for o in outs]
+    return res[0] if len(res) == 1 else tuple(res)
+
+
+class PackageModifiedError(RuntimeError):
+    """A file of this package does not match its manifest: edited or half-written."""
+
+
+def _verify(here, manifest, name):
+    """Refuse file ``name`` of the package in folder ``here`` unless its sha256 is the one
+    the manifest records (checked before the file is built, imported or loaded)."""
+    path = Path(here) / name
+    recorded = manifest.get("files", {}).get(name)
+    try:
+        now = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise PackageModifiedError(
+            f"{path}: cannot be read ({exc.strerror or exc}); run `symbio compile` again"
+        ) from None
+    if now != recorded:
+        was = f"{recorded[:16]}…" if isinstance(recorded, str) else "no hash"
+        raise PackageModifiedError(
+            f"{path}: modified or half-written: its sha256 is {now[:16]}…, the manifest "
+            f"records {was}; not loaded (run `symbio compile` again)"
+        )

@@ -21,6 +21,7 @@ import jinja2
 
 from symbio import __version__
 from symbio.atomic import replacing_dir
+from symbio.codegen.escape import FILTERS
 from symbio.codegen.functions import Kernel, kernels_for
 from symbio.codegen.options import C_FLAGS, TARGETS, PackageFolderError
 from symbio.codegen.printers import StraightLine, c_body, casadi_body, numpy_body, straight_line
@@ -54,13 +55,23 @@ class CompileReport:
 
 
 def _env() -> jinja2.Environment:
-    return jinja2.Environment(
+    """The templates' environment, with the escapes of free text (c_comment, py_text:
+    :mod:`symbio.codegen.escape`)."""
+    env = jinja2.Environment(
         loader=jinja2.PackageLoader("symbio.codegen", "templates"),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
     )
+    env.filters.update(FILTERS)
+    return env
+
+
+def _py_float(value: float) -> str:
+    """A float as Python source (``float('inf')`` for the ones repr does not spell so)."""
+    text = repr(float(value))
+    return text if text not in ("inf", "-inf", "nan") else f"float({text!r})"
 
 
 def _c_signature(k: Kernel) -> tuple[str, str, str]:
@@ -75,8 +86,10 @@ def _c_signature(k: Kernel) -> tuple[str, str, str]:
     return single, batch, ", ".join(calls)
 
 
-def _kernel_context(sl: StraightLine) -> dict:
+def _kernel_context(sl: StraightLine, n_params: int | None = None) -> dict:
     k = sl.kernel
+    sizes = {a: len(s) for a, s in k.args.items()}
+    sizes.setdefault("params", len(k.args.get("params", [])) if n_params is None else n_params)
     c_args, c_batch, c_call = _c_signature(k)
     arrays = [a for a in k.args if a != "params"]
     returns = ", ".join(f"{o.name} {o.shape}" for o in k.outputs)
@@ -98,6 +111,11 @@ def _kernel_context(sl: StraightLine) -> dict:
         "returns": returns,
         "py_return": ", ".join(outs),
         "py_return_single": ", ".join(f"{o}[0]" for o in outs),
+        "py_spec": repr(tuple((a, sizes[a]) for a in [*arrays, "params"])),
+        "py_spec_names": repr(tuple([*arrays, "params"])),
+        "py_outputs": repr(
+            tuple({"name": o.name, "shape": tuple(o.shape)} for o in k.outputs)
+        ),
         "ca_args": ", ".join(k.args),
         "ca_outputs": ", ".join(outs),
         "ca_sizes": ", ".join(str(len(s)) for s in k.args.values()) + ",",
@@ -176,7 +194,7 @@ def compile_model(
             say(f"  CSE {k.name}")
             sl = straight_line(k, subs)
             report.kernels.append(k)
-            contexts.append(_kernel_context(sl))
+            contexts.append(_kernel_context(sl, len(params)))
         t_emit += time.perf_counter() - t0
         sets.append(
             {
@@ -202,7 +220,7 @@ def compile_model(
         "n_params": len(params),
         "n_muscles": len(model.muscles),
         "coordinate_sets": sets,
-        "param_values": [repr(p.value) for p in params],
+        "param_values": [_py_float(p.value) for p in params],
     }
 
     def render(template: str, body_key: str | None = None) -> str:
@@ -231,6 +249,12 @@ def compile_model(
         "support_inputs": list(SUPPORT_INPUTS),
         "muscles": [m.name for m in model.muscles],
         "joints": [j.name for j in model.joints],
+        # sha256 of every other file: a loaded package is checked against them (a file
+        # edited or half-written is refused: store.package_problem, the package's load)
+        "files": {
+            name: hashlib.sha256(text.encode("utf-8")).hexdigest()
+            for name, text in sorted(files.items())
+        },
         "parameters": [
             {
                 "name": p.name,
@@ -258,7 +282,7 @@ def compile_model(
     _check_replaceable(out)
     with replacing_dir(out) as tmp:
         for name, text in files.items():
-            (tmp / name).write_text(text, encoding="utf-8")
+            (tmp / name).write_bytes(text.encode("utf-8"))  # the bytes the hashes are of
         report.files = [out / name for name in files]
         report.emit_seconds = t_emit + time.perf_counter() - t0
         if build_c and "c" in targets:

@@ -64,6 +64,8 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     names: dict[sp.Symbol, str] = {}
     for vec, syms in kernel.args.items():
         for i, s in enumerate(syms):
+            if s in names:  # symbio.formulations.identifiers keeps names apart
+                raise ValueError(f"{kernel.name}: symbol {s} is both {names[s]} and {vec}_{i}")
             names[s] = f"{vec}_{i}"
     for t, _ in replacements:
         names[t] = t.name

@@ -32,6 +32,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from symbio.formulations._sympy import sp
+from symbio.formulations.identifiers import Identifier, check_unique
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.frames import Frames
 from symbio.model import Model
@@ -305,11 +306,39 @@ class Formulation(ABC):
 
     # ================================================================ derivation (SymPy)
     def derive(self, symbols: ModelSymbols | None = None) -> Equations:
-        """The equations of the model in this coordinate set (timed)."""
+        """The equations of the model in this coordinate set (timed). Raises
+        :class:`~symbio.model.ModelError` when two of its symbols would share a name
+        (:mod:`symbio.formulations.identifiers`)."""
         t0 = time.perf_counter()
-        eq = self._derive(symbols or ModelSymbols(self.model))
+        symbols = symbols or ModelSymbols(self.model)
+        params = [(p.name, p.key, "kernel parameter") for p in symbols.parameters]
+        check_unique(self.model, [*params, *self.identifiers()], self.name)
+        eq = self._derive(symbols)
+        extra = [(s.name, "", f"multiplier {s.name}") for s in eq.multipliers]
+        check_unique(self.model, [*params, *self.identifiers(), *extra], self.name)
         eq.derivation_seconds = time.perf_counter() - t0
         return eq
+
+    def identifiers(self) -> list[Identifier]:
+        """The symbols this set makes from model names, as (name, model key, what):
+        coordinates, their rates (``_d``, ``_dd``), muscle stresses and the support
+        inputs (:func:`symbio.formulations.identifiers.check_identifiers`)."""
+        out: list[Identifier] = []
+        names, keys = self.coordinate_names(), self.coordinate_keys()
+        for n, key in zip(names, keys, strict=True):
+            for suffix, what in (("", "coordinate"), ("_d", "velocity"), ("_dd", "acceleration")):
+                out.append((n + suffix, key, f"{what} {n + suffix}"))
+        out += [
+            (f"sigma_{m.name}", f"muscles.{m.name}", f"stress sigma_{m.name}")
+            for m in self.model.muscles
+        ]
+        if self.model.support.motion != "fixed":
+            out += [(n, "support.motion", f"support input {n}") for n in SUPPORT_INPUTS]
+        return out
+
+    def coordinate_keys(self) -> list[str]:
+        """The model key each coordinate is named after (for messages); default none."""
+        return [""] * len(self.coordinate_names())
 
     @abstractmethod
     def _derive(self, symbols: ModelSymbols) -> Equations: ...
@@ -463,6 +492,12 @@ class Formulation(ABC):
     @abstractmethod
     def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, q̇, q̈) of this set, each (K, n), for a :class:`~symbio.motion.Trajectory`."""
+
+    def point_coordinates(self) -> list[tuple[str, tuple[float, float]]] | None:
+        """The body points ``(body, (ξ, η))`` whose positions are this set's coordinates,
+        all of them (the natural coordinates' basic points), or None when the
+        coordinates are not points alone (angles; centres of mass with angles)."""
+        return None
 
     def kernel(self, kernels, name: str):
         """This set's kernel ``name`` from a loaded kernel package."""

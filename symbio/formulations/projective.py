@@ -32,6 +32,7 @@ from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
 from symbio.geometry.frames import frames_from_angles
+from symbio.model import ModelError
 from symbio.model.names import identifier
 
 __all__ = ["ProjectiveFormulation"]
@@ -114,7 +115,8 @@ class ProjectiveFormulation(Formulation):
         E_star = sp.Matrix.hstack(*cols) if cols else sp.zeros(len(p_rows), 0)
         sigma = self.sigma_symbols()
         pdd = D * sp.Matrix(qdd) + gamma
-        lambda_star = E_star.T * (fg_p + B_p * sp.Matrix(sigma) - M * pdd)  # eq. (11)
+        sigma_col = sp.Matrix(len(sigma), 1, list(sigma))  # (m, 1), also without muscles
+        lambda_star = E_star.T * (fg_p + B_p * sigma_col - M * pdd)  # eq. (11)
         # λ* is the generalized force along z* of everything but the joint: minus the force
         # the parent exerts on the child subtree.
         reactions = {
@@ -167,12 +169,23 @@ class ProjectiveFormulation(Formulation):
         model, symbols, frames = eq.model, eq.symbols, eq.frames
         alg = frames.alg
         steps: list[tuple[Any, Any]] = []
+        taken = {p.name: f"'{p.key}' (kernel parameter)" for p in symbols.parameters}
+        taken.update({n: f"'{k}' ({what})" if k else what for n, k, what in self.identifiers()})
 
         def let(name: str, expr: Any) -> Any:
             expr = sp.sympify(expr)
             if expr.is_Atom:
                 return expr
-            s = sp.Symbol(f"rne_{identifier(name)}", real=True)
+            ident = f"rne_{identifier(name)}"
+            if ident in taken:  # one name, one symbol: it would merge two quantities
+                raise ModelError(
+                    f"{taken[ident]} and an intermediate of the {self.name} inverse dynamics "
+                    f"({name}) both make the identifier '{ident}'; rename one of the names "
+                    "they are made of",
+                    file=model.source,
+                )
+            taken[ident] = f"intermediate {name}"
+            s = sp.Symbol(ident, real=True)
             steps.append((s, expr))
             return s
 

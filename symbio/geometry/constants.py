@@ -16,16 +16,53 @@ from typing import Any
 
 from symbio.geometry.algebra import NUMERIC
 from symbio.geometry.frames import frames_from_angles
-from symbio.model import Model
+from symbio.model import Model, ModelError
 from symbio.model.names import identifier
 from symbio.model.paths import Leaf
 
-__all__ = ["ModelConstants", "MuscleConstants", "SegmentConstants", "numeric_leaf"]
+__all__ = [
+    "ModelConstants",
+    "MuscleConstants",
+    "SegmentConstants",
+    "numeric_leaf",
+    "parameter_keys",
+]
 
 
 def numeric_leaf(name: str, key: str, value: float, unit: str, description: str = "") -> float:
     """The leaf of numeric geometry: the value itself."""
     return float(value)
+
+
+def _recording(leaf: Leaf, keys: dict[str, str], source: str | None) -> Leaf:
+    """``leaf``, recording each constant's name → key in ``keys``; two constants of one
+    name (two model names that join into one identifier: muscle ``a`` crossing joint
+    ``b_c`` and muscle ``a_b`` crossing joint ``c`` both make ``a_b_c_c0``) are a
+    :class:`~symbio.model.ModelError` naming both keys."""
+
+    def record(name: str, key: str, value: float, unit: str, description: str = "") -> Any:
+        if name in keys:
+            raise ModelError(
+                f"'{key}' and '{keys[name]}' both make the kernel parameter '{name}': "
+                "rename one of the names they are made of",
+                key=key,
+                file=source,
+            )
+        keys[name] = key
+        return leaf(name, key, value, unit, description)
+
+    return record
+
+
+def parameter_keys(model: Model) -> dict[str, str]:
+    """The names of the model's kernel parameters (in order) and the document key of
+    each; raises :class:`~symbio.model.ModelError` when two constants share a name.
+
+    >>> from symbio.model import load_model
+    >>> list(parameter_keys(load_model("upper_limb")).items())[:2]
+    [('g', 'model.gravity'), ('S1_m', 'segments.S1.mass')]
+    """
+    return dict(ModelConstants.numeric(model).keys)
 
 
 @dataclass
@@ -59,6 +96,9 @@ class ModelConstants:
 
     def __init__(self, model: Model, leaf: Leaf) -> None:
         self.model = model
+        #: parameter name → document key, in order (names are unique: see _recording)
+        self.keys: dict[str, str] = {}
+        leaf = _recording(leaf, self.keys, model.source)
         self.g = leaf("g", "model.gravity", model.gravity, "m/s^2", "gravity (along -Y)")
         self.segments: dict[str, SegmentConstants] = {}
         for s in model.segments:

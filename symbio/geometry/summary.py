@@ -6,6 +6,7 @@ import math
 
 from symbio.geometry.posture import path_geometry
 from symbio.model import Model, content_hash
+from symbio.model.text import one_line
 
 
 def summary(model: Model, posture: dict[str, float] | None = None) -> str:
@@ -16,9 +17,10 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     wm = max([6] + [len(m.name) + 2 for m in model.muscles])
     theta = dict(model.reference_posture)
     theta.update(posture or {})
-    lines = [f"model {model.name}" + (f": {model.title}" if model.title else "")]
+    # free text on one line, without control characters (no terminal escapes)
+    lines = [f"model {model.name}" + (f": {one_line(model.title)}" if model.title else "")]
     if model.source:
-        lines.append(f"  file {model.source}")
+        lines.append(f"  file {one_line(model.source)}")
     lines.append(f"  content hash {content_hash(model)[:16]}")
     lines.append(
         f"  support {model.support.name} ({model.support.motion}), gravity {model.gravity:g} m/s^2"
@@ -72,7 +74,7 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
         lines.append(
             f"  {m.name:<{wm}}{m.path.type:<11}{m.pcsa * 1e6:>10.5g}{m.force_max:>9.5g}  "
             f"{m.stress_min / 1e6:g}..{m.stress_max / 1e6:g}{'':<4}{'; '.join(arms)}"
-            + (f"   [{m.full_name}]" if m.full_name else "")
+            + (f"   [{one_line(m.full_name)}]" if m.full_name else "")
         )
     if model.markers:
         lines.append("")
@@ -85,5 +87,5 @@ def summary(model: Model, posture: dict[str, float] | None = None) -> str:
     if model.assumptions:
         lines.append("")
         lines.append("assumptions")
-        lines.extend(f"  - {a}" for a in model.assumptions)
+        lines.extend(f"  - {one_line(a)}" for a in model.assumptions)
     return "\n".join(lines)

@@ -32,6 +32,7 @@ from symbio.model.types import (
     PointMass,
     Segment,
     Support,
+    Task,
 )
 
 __all__ = [
@@ -52,6 +53,7 @@ __all__ = [
     "PolynomialMomentArm",
     "Segment",
     "Support",
+    "Task",
     "build_model",
     "content_hash",
     "load_model",

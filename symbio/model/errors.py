@@ -4,7 +4,27 @@ from __future__ import annotations
 
 import difflib
 import re
+import unicodedata
 from pathlib import Path
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks, tabs and other control or format characters escaped
+    (``\\n``, ``\\x00``, ``\\u2028``): an error message echoes what a file holds, and
+    stays one line that cannot pose as another."""
+    out = []
+    for ch in text:
+        cat = unicodedata.category(ch)
+        if ch == " " or cat[0] not in "CZ":
+            out.append(ch)
+        elif ch in "\n\t\r":
+            out.append({"\n": "\\n", "\t": "\\t", "\r": "\\r"}[ch])
+        else:
+            n = ord(ch)
+            out.append(
+                f"\\x{n:02x}" if n < 0x100 else f"\\u{n:04x}" if n < 0x10000 else f"\\U{n:08x}"
+            )
+    return "".join(out)
 
 
 class ModelError(Exception):
@@ -35,7 +55,7 @@ class ModelError(Exception):
             where += f": {self.key}"
         if self.line is not None:
             where += f" (line {self.line})"
-        return f"{where}: {self.message}"
+        return one_line(f"{where}: {self.message}")
 
     def located(self, file: str | Path | None, text: str | None) -> ModelError:
         """A copy with the file filled in and the line looked up in ``text``."""

@@ -9,12 +9,15 @@ from typing import Any
 
 from symbio.model.bundled import bundled_models, resolve_model_file
 from symbio.model.errors import ModelError
+from symbio.model.inputs import InputFileError, read_input_text
 from symbio.model.parse import build_model
 from symbio.model.processor import apply_change
 from symbio.model.reader import Table
 from symbio.model.types import Model
 
 NO_SUCH_FILE = "no such file"
+#: the largest model file read (the bundled ones have about 10 kB)
+MAX_MODEL_BYTES = 1_000_000
 
 
 def load_model(path: str | Path) -> Model:
@@ -43,13 +46,15 @@ def loads_model(text: str, file: str = "<string>", base_dir: str | Path = ".") -
 
 def _load(path: Path, chain: tuple[Path, ...]) -> Model:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_input_text(path, MAX_MODEL_BYTES, "TOML model file")
+    except InputFileError as exc:
+        raise ModelError(str(exc), file=path) from None
     except FileNotFoundError:
         hint = f" (bundled models, by name: {', '.join(bundled_models())})"
         raise ModelError(NO_SUCH_FILE + hint, file=path) from None
     except IsADirectoryError:
         raise ModelError("is a directory, expected a TOML model file", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # ValueError: a NUL in the name
         raise ModelError(f"cannot read: {exc}", file=path) from None
     return _load_text(text, str(path), path.parent, chain + (path.resolve(),))
 
@@ -84,7 +89,12 @@ def _load_text(text: str, file: str, base_dir: Path, chain: tuple[Path, ...]) ->
 def _variant(doc: dict[str, Any], file: str, base_dir: Path, chain: tuple[Path, ...]) -> Model:
     root = Table(doc)
     base = root.string("base")
-    base_path = (base_dir / base).resolve()
+    if not base.strip() or "\x00" in base or len(base) > 4096:
+        raise root.error("base", f"expected the path of the base model file, got {base!r:.80}")
+    try:
+        base_path = (base_dir / base).resolve()
+    except (OSError, ValueError, RuntimeError) as exc:  # a loop of symbolic links, …
+        raise root.error("base", f"base model file '{base}': {exc}") from None
     if base_path in chain:
         raise root.error("base", f"'{base}' is already being loaded: variants form a loop")
     try:

@@ -25,9 +25,11 @@ import math
 from typing import Any, Literal
 
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.names import check_name
 from symbio.model.parse import build_model
 from symbio.model.serialize import model_to_document
 from symbio.model.types import Model
+from symbio.model.units import shown
 
 
 def _rebuild(model: Model, doc: dict[str, Any]) -> Model:
@@ -99,6 +101,7 @@ def split_muscle(
         raise ModelError(
             f"expected an integer ≥ 2 (and ≤ {MAX_SPLIT}) sub-muscles, got {into!r}", key="into"
         )
+    given = names is not None
     if names is None:
         if into > 26:
             names = [f"{muscle}_{i + 1}" for i in range(into)]
@@ -111,6 +114,8 @@ def split_muscle(
         or len(set(names)) != into
     ):
         raise ModelError(f"expected {into} distinct names, got {names!r}", key="names")
+    for i, n in enumerate(names):
+        check_name(n, f"names[{i}]" if given else "muscle", "sub-muscle")
     if isinstance(pcsa, str):
         if pcsa not in ("divide", "copy"):
             raise ModelError(
@@ -247,7 +252,7 @@ def scale_model(
         if isinstance(f, bool) or not isinstance(f, (int, float)):
             raise ModelError(f"expected a positive scale factor, got {f!r}", key=what)
         if not (f > 0 and math.isfinite(f)):
-            raise ModelError(f"expected a positive scale factor, got {f!r}", key=what)
+            raise ModelError(f"expected a positive scale factor, got {shown(f)}", key=what)
         return float(f)
 
     support = model.support.name

@@ -2,8 +2,9 @@
 
 The file format (see the bundled symbio/models/upper_limb.toml for a commented example)::
 
-    [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions,
-                 synthetic_task = { JOINT = [start, peak] }
+    [model]      name, title, gravity, stress_min, stress_max, reference_posture, assumptions
+    [tasks.NAME]               angles = { JOINT = [start, peak] }, description, duration,
+                               frames, rate (synthetic tasks; the first is the default)
     [support]    name, motion = "fixed" | "prescribed", position = [x, y]
     [segments.NAME]            mass, length, com = [ξ, η], inertia
     [joints.NAME]              parent, child, at = [ξ, η] (on the parent)
@@ -30,6 +31,7 @@ import math
 from typing import Any
 
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.names import check_name
 from symbio.model.paths import PATH_TYPES, PathBase
 from symbio.model.reader import Table, parse_point
 from symbio.model.types import (
@@ -41,6 +43,7 @@ from symbio.model.types import (
     PointMass,
     Segment,
     Support,
+    Task,
 )
 
 __all__ = ["build_model", "default_markers"]
@@ -57,9 +60,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     """
     root = Table(doc)
     meta = root.table("model", {})
-    name = meta.string("name", "model")
-    if not name.strip():
-        raise meta.error("name", "expected a non-empty model name")
+    name = check_name(meta.string("name", "model"), meta.key("name"), "model")
     title = meta.string("title", "")
     gravity = meta.quantity("gravity", "acceleration", 9.81, nonnegative=True)
     stress_min = meta.quantity("stress_min", "stress", 0.0, nonnegative=True)
@@ -98,10 +99,23 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
                 jname, f"unknown joint '{jname}'{did_you_mean(jname, joint_names)}"
             )
         posture[jname] = posture_table.quantity(jname, "angle")
+        lo, hi = next(j.range for j in joints if j.name == jname)
+        if not lo <= posture[jname] <= hi:  # the moment arms there would be extrapolated
+            raise posture_table.error(
+                jname,
+                f"{math.degrees(posture[jname]):g} deg is outside the joint's range "
+                f"{math.degrees(lo):g}..{math.degrees(hi):g} deg",
+            )
     posture_table.finish()
-    for jname in joint_names:
-        posture.setdefault(jname, 0.0)
-    task = _synthetic_task(meta.table("synthetic_task", {}), joints)
+    for j in joints:  # 0, or the nearest end of the range
+        posture.setdefault(j.name, min(max(0.0, j.range[0]), j.range[1]))
+    if meta.has("synthetic_task"):
+        raise meta.error(
+            "synthetic_task",
+            "the synthetic task is a table of its own now: [tasks.NAME] with angles = "
+            "{ JOINT = [start, peak] } (and optional description, duration, frames, rate)",
+        )
+    tasks = _tasks(root.table("tasks", {}), joints)
 
     meta.finish()
     root.finish()
@@ -116,7 +130,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
         point_masses=tuple(point_masses),
         loads=tuple(loads),
         reference_posture=posture,
-        synthetic_task=task,
+        tasks=tasks,
         stress_min=stress_min,
         stress_max=stress_max,
         markers=markers,
@@ -125,25 +139,47 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     )
 
 
-def _synthetic_task(t: Table, joints: list[Joint]) -> dict[str, tuple[float, float]]:
-    """``JOINT = [start, peak]``: the joint angle θ of the synthetic task at its start (and
-    end) and at its middle, inside the joint's range."""
+def _tasks(t: Table, joints: list[Joint]) -> tuple[Task, ...]:
+    """``[tasks.NAME]``: the synthetic tasks, in file order (the first is the default)."""
+    out = []
+    for name in list(t.data):
+        check_name(name, t.key(name), "task")
+        out.append(_task(t.table(name), name, joints))
+    t.finish()
+    return tuple(out)
+
+
+def _task(t: Table, name: str, joints: list[Joint]) -> Task:
+    """``angles = { JOINT = [start, peak] }``: the joint angle θ at the task's start (and
+    end) and at its middle, inside the joint's range; description, duration, frames, rate."""
     by_name = {j.name: j for j in joints}
-    out: dict[str, tuple[float, float]] = {}
-    for jname in list(t.data):
+    table = t.table("angles")
+    angles: dict[str, tuple[float, float]] = {}
+    for jname in list(table.data):
         if jname not in by_name:
-            raise t.error(jname, f"unknown joint '{jname}'{did_you_mean(jname, list(by_name))}")
-        start, peak = t.vector(jname, "angle")
+            raise table.error(jname, f"unknown joint '{jname}'{did_you_mean(jname, list(by_name))}")
+        start, peak = table.vector(jname, "angle")
         lo, hi = by_name[jname].range
         if not (lo <= min(start, peak) and max(start, peak) <= hi):
-            raise t.error(
+            raise table.error(
                 jname,
-                f"the synthetic task's angles {math.degrees(start):g}, {math.degrees(peak):g} "
-                f"deg leave the joint's range {math.degrees(lo):g}..{math.degrees(hi):g} deg",
+                f"the task's angles {math.degrees(start):g}, {math.degrees(peak):g} deg leave "
+                f"the joint's range {math.degrees(lo):g}..{math.degrees(hi):g} deg",
             )
-        out[jname] = (start, peak)
+        angles[jname] = (start, peak)
+    table.finish()
+    task = Task(
+        name=name,
+        angles=angles,
+        description=t.string("description", ""),
+        duration=t.quantity("duration", "time", 1.79, positive=True),
+        frames=t.integer("frames", 90, minimum=4),
+        rate=t.quantity("rate", "frequency", 50.0, positive=True),
+    )
+    if task.frames > 100_000:
+        raise t.error("frames", f"at most 100000 frames, got {task.frames}")
     t.finish()
-    return out
+    return task
 
 
 def _strings(t: Table, name: str) -> list[str]:
@@ -155,7 +191,7 @@ def _strings(t: Table, name: str) -> list[str]:
 
 
 def _support(t: Table) -> Support:
-    name = t.string("name", "S0")
+    name = check_name(t.string("name", "S0"), t.key("name"), "support")
     motion = t.string("motion", "fixed", choices=("fixed", "prescribed"))
     position = t.vector("position", "length", [0.0, 0.0])
     t.finish()
@@ -167,6 +203,7 @@ def _segments(t: Table, support: Support) -> list[Segment]:
         raise ModelError("expected at least one segment", key=t.path)
     out = []
     for name in list(t.data):
+        check_name(name, t.key(name), "segment")
         s = t.table(name)
         if name == support.name:
             raise ModelError(
@@ -190,6 +227,7 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
     out: list[Joint] = []
     children: dict[str, str] = {}
     for name in list(t.data):
+        check_name(name, t.key(name), "joint")
         j = t.table(name)
         parent = j.string("parent")
         if parent not in bodies:
@@ -271,6 +309,7 @@ def _path(t: Table, model: Model) -> PathBase:
 def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:
     out = []
     for name in list(t.data):
+        check_name(name, t.key(name), "muscle")
         m = t.table(name)
         if name in model.body_names:
             raise ModelError(f"duplicate name '{name}': a body is called so too", key=m.path)
@@ -299,10 +338,20 @@ def default_markers(model: Model) -> tuple[Marker, ...]:
 
 def _markers(t: Table, model: Model) -> tuple[Marker, ...]:
     if not t.data:
-        return default_markers(model)
+        markers = default_markers(model)
+        names = [j.name for j in model.joints]
+        for mk in markers[len(names) :]:
+            if mk.name in names:
+                raise ModelError(
+                    f"joint '{mk.name}' and the end of segment '{mk.body}' would both name "
+                    f"the default marker '{mk.name}'; rename one, or declare [markers]",
+                    key=f"joints.{mk.name}",
+                )
+        return markers
     bodies = list(model.body_names)
     out = []
     for name in list(t.data):
+        check_name(name, t.key(name), "marker")
         p = parse_point(t.raw(name), t.key(name), bodies)
         out.append(Marker(name, p.body, p.at))
     t.finish()

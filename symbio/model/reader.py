@@ -11,7 +11,7 @@ from typing import Any
 
 from symbio.model.errors import ModelError, did_you_mean
 from symbio.model.types import Point
-from symbio.model.units import UnitError, to_si
+from symbio.model.units import UnitError, shown, to_si
 
 _MISSING = object()
 
@@ -143,12 +143,24 @@ def check_quantity(
     except UnitError as exc:
         raise ModelError(str(exc), key=key) from None
     if not math.isfinite(x):
-        raise ModelError(f"expected a finite {dimension}, got {value!r}", key=key)
+        raise ModelError(f"expected a finite {dimension}, got {shown(value)}", key=key)
     if positive and not x > 0:
-        raise ModelError(f"expected a positive {dimension}, got {value!r}", key=key)
+        raise ModelError(f"expected a positive {dimension}, got {shown(value)}", key=key)
     if nonnegative and not x >= 0:
-        raise ModelError(f"expected a non-negative {dimension}, got {value!r}", key=key)
+        raise ModelError(f"expected a non-negative {dimension}, got {shown(value)}", key=key)
+    if abs(x) > MAX_MAGNITUDE or (positive and x < 1 / MAX_MAGNITUDE):
+        raise ModelError(
+            f"expected a {dimension} between {1 / MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g} in "
+            f"magnitude (SI units), got {shown(value)}: a value so far out makes the "
+            "computations overflow",
+            key=key,
+        )
     return x
+
+
+#: the largest magnitude of a quantity in SI units (and, inverted, the smallest of a
+#: positive one): far beyond any body, and far from overflowing when squared or inverted
+MAX_MAGNITUDE = 1e15
 
 
 def check_vector(value: Any, dimension: str, key: str) -> tuple[float, float]:

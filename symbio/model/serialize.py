@@ -28,8 +28,6 @@ def model_to_document(model: Model) -> dict[str, Any]:
     meta["stress_max"] = model.stress_max
     if model.reference_posture:
         meta["reference_posture"] = dict(model.reference_posture)
-    if model.synthetic_task:
-        meta["synthetic_task"] = {j: list(v) for j, v in model.synthetic_task.items()}
     if model.assumptions:
         meta["assumptions"] = list(model.assumptions)
     doc: dict[str, Any] = {
@@ -75,6 +73,17 @@ def model_to_document(model: Model) -> dict[str, Any]:
         doc["loads"] = [
             {"body": ld.body, "at": _vec(ld.at), "force": _vec(ld.force)} for ld in model.loads
         ]
+    if model.tasks:
+        doc["tasks"] = {
+            t.name: {
+                **({"description": t.description} if t.description else {}),
+                "angles": {j: list(v) for j, v in t.angles.items()},
+                "duration": t.duration,
+                "frames": t.frames,
+                "rate": t.rate,
+            }
+            for t in model.tasks
+        }
     return doc
 
 
@@ -93,7 +102,8 @@ def content_hash(model: Model) -> str:
 
     doc = model_to_document(model)
     # what Model equality ignores (report posture, assumptions) does not change the hash
-    for k in ("reference_posture", "assumptions", "synthetic_task"):
+    for k in ("reference_posture", "assumptions"):
         doc["model"].pop(k, None)
+    doc.pop("tasks", None)
     blob = json.dumps(canon(doc), sort_keys=True, ensure_ascii=True)
     return hashlib.sha256(blob.encode()).hexdigest()

@@ -139,6 +139,22 @@ class Marker:
 
 
 @dataclass(frozen=True)
+class Task:
+    """A synthetic task declared in the model file (``[tasks.NAME]``): each listed joint's
+    angle θ [rad] at the start and end, and at the middle (``angles``: joint → (start,
+    peak)); the other joints move generically inside their ranges. ``duration`` [s],
+    ``frames`` samples (np.linspace), nominal camera ``rate`` [Hz]; ``description`` says
+    what the task is and why it is there."""
+
+    name: str
+    angles: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False)
+    description: str = ""
+    duration: float = 1.79
+    frames: int = 90
+    rate: float = 50.0
+
+
+@dataclass(frozen=True)
 class Model:
     """A planar musculoskeletal tree: a support, segments connected by hinge joints, and
     muscles. Segments are stored in topological order (every parent before its children);
@@ -153,8 +169,8 @@ class Model:
     point_masses: tuple[PointMass, ...] = ()
     loads: tuple[Load, ...] = ()
     reference_posture: dict[str, float] = field(default_factory=dict, compare=False)
-    #: joint → (start, peak) θ [rad] of the synthetic task (joints not given move generically)
-    synthetic_task: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False)
+    #: the synthetic tasks of the model file, the first one the default
+    tasks: tuple[Task, ...] = field(default=(), compare=False)
     title: str = ""
     stress_min: float = 0.0
     stress_max: float = math.inf
@@ -163,6 +179,17 @@ class Model:
     assumptions: tuple[str, ...] = field(default=(), compare=False)
 
     # -- look-ups -------------------------------------------------------------------------
+    @property
+    def synthetic_task(self) -> dict[str, tuple[float, float]]:
+        """joint → (start, peak) θ [rad] of the default (first) task; {} without tasks."""
+        return dict(self.tasks[0].angles) if self.tasks else {}
+
+    def task(self, name: str) -> Task:
+        for t in self.tasks:
+            if t.name == name:
+                return t
+        raise KeyError(name)
+
     def segment(self, name: str) -> Segment:
         for s in self.segments:
             if s.name == name:

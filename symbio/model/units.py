@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
 
 import pint
@@ -16,6 +17,8 @@ DIMENSIONS: dict[str, tuple[str, str]] = {
     "acceleration": ("[length] / [time] ** 2", "m / s ** 2"),
     "force": ("[mass] * [length] / [time] ** 2", "N"),
     "angle": ("", "rad"),
+    "time": ("[time]", "s"),
+    "frequency": ("1 / [time]", "Hz"),
 }
 
 
@@ -29,6 +32,66 @@ class UnitError(ValueError):
     """A value that is not a quantity of the expected dimension."""
 
 
+# -- what a quantity string may be, checked before pint sees it ---------------------------------
+# pint evaluates what it parses: "10**10**10 kg" computes a number with ten billion digits and
+# never returns. Only this grammar reaches it: a number, then unit names with small integer
+# powers (no chained powers, no numbers inside the unit), '*', '/', '·' or spaces between them
+# and one level of parentheses.
+
+#: longest quantity or unit string read (the longest a model needs is about 30 characters)
+MAX_QUANTITY_LENGTH = 100
+
+_S = "[ \t]*"  # spaces and tabs only: no line breaks or control characters reach pint
+_NUMBER = r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,3})?|(?i:nan|inf))"
+_NAME = r"(?:°|%|[^\W\d_])\w*"
+#: a power of one name or group: an integer of at most two digits (no chained powers)
+_POWER = (
+    rf"(?:{_S}(?:\^|\*\*){_S}(?:[+-]?[0-9]{{1,2}}|\({_S}[+-]?[0-9]{{1,2}}{_S}\))"
+    "|⁻?[⁰¹²³⁴⁵⁶⁷⁸⁹]{1,2})"
+)
+_OP = rf"(?:{_S}[*/·]{_S}|[ \t]+)"
+_FACTOR = rf"{_NAME}{_POWER}?"
+_PLAIN = rf"{_FACTOR}(?:{_OP}{_FACTOR})*"
+_TERM = rf"(?:{_FACTOR}|\({_S}{_PLAIN}{_S}\){_POWER}?)"  # one level of parentheses
+_UNITS = rf"{_TERM}(?:{_OP}{_TERM})*"
+_UNIT_RE = re.compile(rf"{_S}(?:/{_S})?{_UNITS}{_S}")
+_QUANTITY_RE = re.compile(rf"{_S}{_NUMBER}(?:{_S}/{_S}{_UNITS}|{_S}(?:[*·]{_S})?{_UNITS})?{_S}")
+
+QUANTITY_FORM = (
+    "a quantity is a number and a unit, such as '150 mm^2', '0.75 MPa', '9.81 m/s^2', "
+    "'0.035 kg m^2' or '1.0 mm/deg^3' (unit names with integer powers ^2 or **2, "
+    "joined by spaces, '*' or '/')"
+)
+
+
+def check_quantity_text(value: str) -> None:
+    """Raise :class:`UnitError` unless ``value`` has the form of a quantity: a number (with
+    an optional exponent) and unit names with small integer powers — checked before the
+    units library evaluates anything (see :data:`QUANTITY_FORM`)."""
+    _check_form(value, _QUANTITY_RE, "quantity", QUANTITY_FORM)
+
+
+def check_unit_text(value: str) -> None:
+    """Raise :class:`UnitError` unless ``value`` has the form of a unit (``'mm'``,
+    ``'deg'``, ``'m/s^2'``): unit names with small integer powers, no numbers."""
+    _check_form(
+        value,
+        _UNIT_RE,
+        "unit",
+        "a unit is unit names with integer powers, such as 'mm', 'deg', 'm/s^2' or 'kg m^2'",
+    )
+
+
+def _check_form(value: str, pattern: re.Pattern[str], what: str, form: str) -> None:
+    if len(value) > MAX_QUANTITY_LENGTH:
+        raise UnitError(
+            f"cannot read a string of {len(value)} characters as a {what} (at most "
+            f"{MAX_QUANTITY_LENGTH}): {form}"
+        )
+    if not pattern.fullmatch(value):
+        raise UnitError(f"cannot read {value!r} as a {what}: {form}")
+
+
 def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
     """Convert ``value`` (a number meaning SI, or a string like ``"150 mm^2"``) to a float
     in the SI unit of ``dimension`` (a key of :data:`DIMENSIONS`).
@@ -37,12 +100,20 @@ def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
     mm/degᵏ), returned in SI/radᵏ.
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise UnitError(f"expected a {dimension} (a number in SI or a string with units)")
+        raise UnitError(f"expected {_a(dimension)} (a number in SI or a string with units)")
     if not isinstance(value, str):
         try:
             return float(value)
         except OverflowError:
             raise UnitError(f"expected a finite {dimension}, got {value!r}") from None
+    return _string_to_si(value, dimension, per_angle_power)
+
+
+@lru_cache(maxsize=4096)
+def _string_to_si(value: str, dimension: str, per_angle_power: int) -> float:
+    """:func:`to_si` of a string (cached: a model file repeats its units, and pint is slow;
+    a string that is no quantity raises each time)."""
+    check_quantity_text(value)
     ureg = registry()
     try:
         q = ureg.Quantity(value)
@@ -64,17 +135,43 @@ def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
             f"expected a {what} (e.g. {_example(dimension, per_angle_power)}), "
             f"got {value!r} with dimension {q.dimensionality or 'dimensionless'}"
         )
-    if per_angle_power and _angle_power(q) != -per_angle_power:
-        # pint treats angles as dimensionless: check the power of the angle units here
+    # pint treats angles as dimensionless: check the power of the angle units here ("25 mm/deg"
+    # is no length, "50 %" no angle); a bare number ("65") is in SI
+    angle_power = -per_angle_power if per_angle_power else int(dimension == "angle")
+    if dict(q.unit_items()) and _angle_power(q) != angle_power:
+        what = f"{dimension} per angle^{per_angle_power}" if per_angle_power else dimension
+        units = f" (its unit has angle^{_angle_power(q):g})"
         raise UnitError(
-            f"expected a {dimension} per angle^{per_angle_power} "
-            f"(e.g. {_example(dimension, per_angle_power)}), got {value!r}"
+            f"expected {_a(what)} (e.g. {_example(dimension, per_angle_power)}), got {value!r}"
+            + units
         )
     try:
         out = float(q.to(target).magnitude)
     except Exception as exc:
         raise UnitError(f"cannot convert {value!r} to {target}: {exc}") from None
     return out
+
+
+def shown(value: object) -> str:
+    """``repr`` of a value for a message, numbers as plain Python numbers: ``-0.4``, not
+    NumPy's ``np.float64(-0.4)``."""
+    if hasattr(value, "item") and type(value).__module__ == "numpy":
+        value = value.item()  # a NumPy scalar
+    if isinstance(value, float):
+        return repr(float(value))
+    if isinstance(value, int) and not isinstance(value, bool):
+        return repr(int(value))
+    if isinstance(value, (list, tuple)):
+        inner = ", ".join(shown(v) for v in value)
+        if isinstance(value, list):
+            return f"[{inner}]"
+        return f"({inner},)" if len(value) == 1 else f"({inner})"
+    return repr(value)
+
+
+def _a(what: str) -> str:
+    """``what`` with its indefinite article: "a mass", "an angle", "an area"."""
+    return ("an " if what[:1] in "aeiou" else "a ") + what
 
 
 def _angle_power(q: pint.Quantity) -> float:

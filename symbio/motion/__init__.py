@@ -9,6 +9,7 @@ unavailable recording of seed 004), smoothed with cubic splines as in seed 004 Â
 (True, (360, 2), ['S', 'E'])
 """
 
+from symbio.motion.checks import MotionWarning, check_motion
 from symbio.motion.data import AngleData, MarkerData, check_time
 from symbio.motion.errors import MotionError
 from symbio.motion.io import (
@@ -31,6 +32,7 @@ from symbio.motion.io import (
     write_trc,
 )
 from symbio.motion.markers import angles_from_markers, fit_rotation, segment_markers
+from symbio.motion.measured import MeasuredTrajectory, SmoothedMarkers, smooth_markers
 from symbio.motion.pipeline import load_motion, save_trajectory, trajectory_from_data
 from symbio.motion.smoothing import Smoothing, butterworth, smooth, spline_fit
 from symbio.motion.synthetic import (
@@ -48,13 +50,17 @@ __all__ = [
     "SYNTHETIC_NOTE",
     "AngleData",
     "MarkerData",
+    "MeasuredTrajectory",
     "MotionError",
+    "MotionWarning",
+    "SmoothedMarkers",
     "Smoothing",
     "Table",
     "Trajectory",
     "angles_from_markers",
     "angles_from_table",
     "butterworth",
+    "check_motion",
     "check_time",
     "fit_rotation",
     "joint_profiles",
@@ -71,6 +77,7 @@ __all__ = [
     "save_trajectory",
     "segment_markers",
     "smooth",
+    "smooth_markers",
     "spline_fit",
     "synthetic_motion",
     "synthetic_task",

@@ -34,13 +34,16 @@ def check_time(
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
         k = int(bad[0])
-        raise MotionError(f"time sample {k} is {t[k]}", file=source, column="time", line=line(k))
+        raise MotionError(
+            f"time sample {k} is {float(t[k])}", file=source, column="time", line=line(k)
+        )
     step = np.diff(t)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
         k = int(bad[0]) + 1
         raise MotionError(
-            f"time must increase strictly: sample {k} has t = {t[k]!r} after {t[k - 1]!r}",
+            f"time must increase strictly: sample {k} has t = {float(t[k])!r} after "
+            f"{float(t[k - 1])!r}",
             file=source,
             column="time",
             line=line(k),
@@ -73,8 +76,8 @@ class MarkerData:
             if bad.size:
                 k, c = (int(v) for v in bad[0])
                 raise MotionError(
-                    f"missing value (NaN) at t = {self.t[k]!r} (sample {k}); a marker must be "
-                    "visible in every frame (fill gaps before loading)",
+                    f"missing value (NaN) at t = {float(self.t[k])!r} (sample {k}); a marker "
+                    "must be visible in every frame (fill gaps before loading)",
                     file=self.source,
                     column=f"{name}_{'xy'[c]}",
                 )
@@ -101,7 +104,8 @@ class AngleData:
     θ per joint name or ``absolute`` φ per segment name; ``support`` (K, 2) the support
     origin r_S [m] when known (None: the model's nominal ``support.position``).
     ``residuals`` (segment → (K,) RMS marker residual [m]) when the angles came from
-    markers."""
+    markers; ``in_degrees`` the angle unit the file declared (None: not read from a file),
+    which :func:`symbio.motion.checks.check_motion` holds the values against."""
 
     t: np.ndarray
     angles: dict[str, np.ndarray]
@@ -111,6 +115,7 @@ class AngleData:
     source: str = ""
     notes: str = ""
     residuals: dict[str, np.ndarray] = field(default_factory=dict)
+    in_degrees: bool | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("relative", "absolute"):

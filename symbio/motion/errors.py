@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from symbio.model.errors import one_line
+
 
 class MotionError(ValueError):
     """Motion data that cannot be used: a malformed file, a missing or unknown column,
@@ -34,4 +36,4 @@ class MotionError(ValueError):
             where += f": column '{self.column}'"
         if self.line is not None:
             where += f" (line {self.line})"
-        return f"{where}: {self.message}"
+        return one_line(f"{where}: {self.message}")

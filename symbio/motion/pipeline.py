@@ -11,6 +11,7 @@ from typing import Literal
 import numpy as np
 
 from symbio.model import Model
+from symbio.motion.checks import check_motion
 from symbio.motion.data import AngleData, MarkerData
 from symbio.motion.errors import MotionError
 from symbio.motion.io import (
@@ -27,7 +28,7 @@ from symbio.motion.smoothing import Output, Smoothing
 from symbio.motion.synthetic import synthetic_task
 from symbio.motion.trajectory import Trajectory, trajectory_from_angles
 
-SYNTHETIC_OPTIONS = ("duration", "rate", "frames", "noise_std", "seed", "profiles")
+SYNTHETIC_OPTIONS = ("task", "duration", "rate", "frames", "noise_std", "seed", "profiles")
 
 
 def trajectory_from_data(
@@ -37,12 +38,20 @@ def trajectory_from_data(
     *,
     support_from: Literal["marker", "fit"] = "marker",
     max_residual: float = 0.05,
+    allow_out_of_range: bool = False,
+    check: bool = True,
 ) -> Trajectory:
-    """Angles from markers (if ``data`` are markers), then smoothing and the trajectory."""
+    """Angles from markers (if ``data`` are markers), then smoothing and the trajectory.
+
+    The angles must stay inside the joints' ranges and look like the unit their file
+    declared (:func:`symbio.motion.checks.check_motion`: a :class:`MotionError`, or with
+    ``allow_out_of_range`` a warning; ``check=False``: the caller has checked)."""
     if isinstance(data, MarkerData):
         data = angles_from_markers(
             model, data, support_from=support_from, max_residual=max_residual
         )
+    if check:
+        check_motion(model, data, allow_out_of_range=allow_out_of_range)
     phi = data.absolute(model)
     r_S = data.support  # None: held at the nominal position (checked if the support is fixed)
     return trajectory_from_angles(
@@ -73,16 +82,23 @@ def load_motion(
     ignore: Iterable[str] = (),
     support_from: Literal["marker", "fit"] = "marker",
     max_residual: float = 0.05,
+    allow_out_of_range: bool = False,
     **synthetic_options,
 ) -> Trajectory:
     """The motion of ``model`` from ``source``: a marker file (.csv, .trc, .c3d), an angle
     file (.csv, .sto, .mot) or ``"synthetic"`` (:func:`symbio.motion.synthetic_task`, which
-    takes ``duration``, ``rate``, ``frames``, ``noise_std``, ``seed``, ``profiles``).
+    takes ``task`` — one of the model's tasks, default its first —, ``duration``, ``rate``,
+    ``frames``, ``noise_std``, ``seed``, ``profiles``).
 
     Markers give the absolute angles per segment (and the support motion); angles and
     support motion are smoothed with cubic splines refit on ``resample``·K points
     (optionally after a zero-lag Butterworth ``lowpass`` [Hz] of ``order``) and evaluated
     at ``output`` (default: the K′ = resample·K points); θ and x follow exactly.
+
+    The motion must stay inside the joints' ranges, and a file's angles must look like the
+    unit it declares (``inDegrees``): else a :class:`MotionError` naming the joint, frame
+    and range (or the rule), or with ``allow_out_of_range=True`` a warning
+    (:mod:`symbio.motion.checks`).
     """
     smoothing = Smoothing(
         resample=resample, lowpass=lowpass, order=order, bc_type=bc_type, output=output
@@ -90,8 +106,15 @@ def load_motion(
     unknown = sorted(set(synthetic_options) - set(SYNTHETIC_OPTIONS))
     if unknown:
         raise TypeError(f"load_motion() got unexpected keyword argument(s) {unknown}")
+    check = True
     if isinstance(source, str) and source == "synthetic":
         data: MarkerData | AngleData = synthetic_task(model, **synthetic_options)
+        if synthetic_options.get("noise_std"):
+            # the task is checked, not its noise (which may cross a range end it reaches)
+            clean = synthetic_task(model, **{**synthetic_options, "noise_std": 0.0})
+            check_motion(model, angles_from_markers(model, clean, support_from=support_from),
+                         allow_out_of_range=allow_out_of_range)
+            check = False
     else:
         if synthetic_options:
             raise TypeError(
@@ -110,7 +133,13 @@ def load_motion(
                 file=path,
             )
     return trajectory_from_data(
-        model, data, smoothing, support_from=support_from, max_residual=max_residual
+        model,
+        data,
+        smoothing,
+        support_from=support_from,
+        max_residual=max_residual,
+        allow_out_of_range=allow_out_of_range,
+        check=check,
     )
 
 

@@ -96,6 +96,10 @@ def spline_fit(
     return CubicSpline(t2, first(t2), axis=0, bc_type=bc_type)
 
 
+#: the most frames a smoothed motion may have (each takes about 3.5 kB once solved)
+MAX_SMOOTHED_FRAMES = 200_000
+
+
 def smooth(
     t: np.ndarray, y: np.ndarray, smoothing: Smoothing | None = None, *, source: str = ""
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -114,9 +118,18 @@ def smooth(
         raise MotionError(f"need at least 4 samples for cubic splines, got {t.size}", file=source)
     if not np.all(np.isfinite(y)):
         k = int(np.argwhere(~np.isfinite(y))[0][0])
-        raise MotionError(f"missing value (NaN) at sample {k} (t = {t[k]!r})", file=source)
+        raise MotionError(f"missing value (NaN) at sample {k} (t = {float(t[k])!r})", file=source)
     if s.resample is not None and (int(s.resample) != s.resample or s.resample < 1):
         raise MotionError(f"resample must be a positive integer, got {s.resample!r}", file=source)
+    fit = int(s.resample or 1) * t.size
+    n_out = fit if isinstance(s.output, str) else np.size(s.output)
+    if max(fit, n_out) > MAX_SMOOTHED_FRAMES:
+        raise MotionError(
+            f"{max(fit, n_out)} frames after smoothing ({t.size} samples, resample "
+            f"{s.resample}): at most {MAX_SMOOTHED_FRAMES} frames are solved at once (about "
+            "3.5 kB each); resample less or split the motion",
+            file=source,
+        )
     if s.lowpass is not None:
         y = butterworth(t, y, s.lowpass, s.order, source=source)
     spline = spline_fit(t, y, s.resample, s.bc_type)

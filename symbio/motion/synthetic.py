@@ -17,8 +17,9 @@ import numpy as np
 
 from symbio.geometry.motion import body_motions, point_motion
 from symbio.geometry.tree import absolute_from_relative
-from symbio.model import Model
+from symbio.model import Model, Task
 from symbio.motion.data import MarkerData
+from symbio.motion.errors import MotionError
 from symbio.motion.trajectory import Trajectory
 
 SYNTHETIC_NOTE = "SYNTHETIC: stands in for the recorded motion of seed 004, which is not available"
@@ -106,9 +107,41 @@ def synthetic_motion(
     return phi, phi_d, phi_dd, r, rd, rdd
 
 
-def _times(duration: float, rate: float, frames: int | None) -> np.ndarray:
-    if frames is None:
-        frames = int(round(duration * rate)) + 1
+def resolve_task(model: Model, task: str | Task | None) -> Task | None:
+    """The model's task ``task`` (a name, or a :class:`~symbio.model.Task` as it is; None:
+    the model's first task, or None if it declares none)."""
+    if isinstance(task, Task):
+        return task
+    if task is None:
+        return model.tasks[0] if model.tasks else None
+    try:
+        return model.task(task)
+    except KeyError:
+        names = ", ".join(t.name for t in model.tasks) or "none"
+        raise MotionError(
+            f"model '{model.name}' has no task '{task}' (its tasks: {names})",
+            file=model.source,
+        ) from None
+
+
+def task_options(
+    model: Model, task: str | Task | None, duration, rate, frames, profiles
+) -> tuple[Task | None, float, float, int | None, Mapping | None]:
+    """(task, duration, rate, frames, profiles): a task's own values where the caller gave
+    none (a given value wins)."""
+    t = resolve_task(model, task)
+    if t is None:
+        return None, duration or 1.79, rate or 50.0, frames, profiles
+    return (
+        t,
+        t.duration if duration is None else duration,
+        t.rate if rate is None else rate,
+        t.frames if frames is None else frames,
+        dict(t.angles) if profiles is None else profiles,
+    )
+
+
+def _times(duration: float, rate: float, frames: int) -> np.ndarray:
     # seed 004 gives K = 90 frames at 50 Hz for t_K = 1.79 s; 90 frames at exactly 50 Hz
     # would span 1.78 s. We follow the paper's t_K = 1.79 s with K = 90, i.e.
     # np.linspace(0, 1.79, 90): a step of 1.79/89 s = 20.1 ms (49.7 Hz); ``rate`` is then
@@ -117,7 +150,8 @@ def _times(duration: float, rate: float, frames: int | None) -> np.ndarray:
 
 
 def _notes(
-    model: Model, duration: float, rate: float, t: np.ndarray, noise_std: float, seed: int, profiles
+    model: Model, duration: float, rate: float, t: np.ndarray, noise_std: float, seed: int,
+    profiles, task: Task | None = None,
 ) -> str:
     prof = joint_profiles(model, profiles)
     moves = ", ".join(
@@ -127,8 +161,9 @@ def _notes(
     drift = ""
     if model.support.motion == "prescribed":
         drift = f"; shoulder drift {SUPPORT_DRIFT[0] * 1e3:g}/{SUPPORT_DRIFT[1] * 1e3:g} mm x/y"
+    what = f"task '{task.name}'" if task is not None else "flexion-extension task"
     return (
-        f"{SYNTHETIC_NOTE}. Flexion-extension task of model '{model.name}': {moves} "
+        f"{SYNTHETIC_NOTE}. Synthetic {what} of model '{model.name}': {moves} "
         f"(raised cosine){drift}; K = {t.size} frames on linspace(0, {duration:g} s) "
         f"(nominal {rate:g} Hz); marker noise std {noise_std:g} m, seed {seed}"
     )
@@ -137,14 +172,18 @@ def _notes(
 def synthetic_trajectory(
     model: Model,
     *,
-    duration: float = 1.79,
-    rate: float = 50.0,
-    frames: int | None = 90,
+    task: str | Task | None = None,
+    duration: float | None = None,
+    rate: float | None = None,
+    frames: int | None = None,
     profiles: Mapping[str, tuple[float, float]] | None = None,
 ) -> Trajectory:
-    """The exact (analytic φ, φ̇, φ̈, r_S, …) trajectory of the synthetic task at its K
+    """The exact (analytic φ, φ̇, φ̈, r_S, …) trajectory of a synthetic task at its K
     sample times — the ground truth behind :func:`synthetic_task`. Labelled synthetic."""
-    t = _times(duration, rate, frames)
+    task, duration, rate, frames, profiles = task_options(
+        model, task, duration, rate, frames, profiles
+    )
+    t = _times(duration, rate, frames if frames is not None else 90)
     motion = synthetic_motion(model, t, profiles=profiles)
     return Trajectory.from_angles(
         model,
@@ -152,29 +191,35 @@ def synthetic_trajectory(
         *motion,
         synthetic=True,
         source="synthetic",
-        notes=_notes(model, duration, rate, t, 0.0, 0, profiles) + " (exact, no smoothing)",
+        notes=_notes(model, duration, rate, t, 0.0, 0, profiles, task) + " (exact, no smoothing)",
     )
 
 
 def synthetic_task(
     model: Model,
     *,
-    duration: float = 1.79,
-    rate: float = 50.0,
-    frames: int | None = 90,
+    task: str | Task | None = None,
+    duration: float | None = None,
+    rate: float | None = None,
+    frames: int | None = None,
     noise_std: float = 0.0,
     seed: int = 0,
     profiles: Mapping[str, tuple[float, float]] | None = None,
 ) -> MarkerData:
-    """SYNTHETIC marker trajectories of a flexion–extension task (stands in for the
-    unavailable recording of seed 004): the model's markers by forward kinematics of
-    :func:`synthetic_motion` at ``frames`` times np.linspace(0, duration, frames) (None:
-    ``duration·rate + 1`` frames), plus Gaussian measurement noise of std ``noise_std`` [m]
-    (seeded by ``seed``, reproducible). Works for any model whose markers give every
-    segment's angle; a generic chain moves smoothly inside each joint's ``range``."""
+    """SYNTHETIC marker trajectories of a task (stands in for the unavailable recording of
+    seed 004): ``task`` names one of the model's ``[tasks.NAME]`` (default: its first; a
+    model without tasks gets the generic one), whose angles, duration, frames and rate
+    apply where not given here. The model's markers by forward kinematics of
+    :func:`synthetic_motion` at ``frames`` times np.linspace(0, duration, frames), plus
+    Gaussian measurement noise of std ``noise_std`` [m] (seeded by ``seed``,
+    reproducible). Works for any model whose markers give every segment's angle; joints a
+    task does not list move smoothly inside their ``range``."""
     if noise_std < 0:
         raise ValueError(f"noise_std must be >= 0, got {noise_std!r}")
-    t = _times(duration, rate, frames)
+    task, duration, rate, frames, profiles = task_options(
+        model, task, duration, rate, frames, profiles
+    )
+    t = _times(duration, rate, frames if frames is not None else 90)
     bodies = body_motions(model, *synthetic_motion(model, t, profiles=profiles))
     rng = np.random.default_rng(seed)
     markers = {}
@@ -188,5 +233,5 @@ def synthetic_task(
         markers=markers,
         synthetic=True,
         source="synthetic",
-        notes=_notes(model, duration, rate, t, noise_std, seed, profiles),
+        notes=_notes(model, duration, rate, t, noise_std, seed, profiles, task),
     )

@@ -223,7 +223,7 @@ def _support(model: Model, K: int, r, rd, rdd, source: str):
         if np.max(np.abs(out[0] - nominal)) > 1e-9 or np.max(np.abs(out[1:])) > 1e-9:
             raise MotionError(
                 f"support '{model.support.name}' of model '{model.name}' is fixed at "
-                f"{tuple(nominal)} but the data move it",
+                f"{tuple(float(v) for v in nominal)} but the data move it",
                 file=source,
             )
     return tuple(out)

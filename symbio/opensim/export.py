@@ -28,7 +28,9 @@ Mapping (../shared/DESIGN.md conventions):
 from __future__ import annotations
 
 import argparse
+import errno
 import math
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -77,6 +79,7 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
     ``python -m symbio.opensim.export``)."""
     import opensim as osim
 
+    no_log_file()  # before anything logs (every entry point does so: no opensim.log in cwd)
     if muscle_kind not in MUSCLE_KINDS:
         raise ValueError(f"muscle_kind {muscle_kind!r}: expected one of {', '.join(MUSCLE_KINDS)}")
     om = osim.Model()
@@ -165,8 +168,33 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
 
     om.finalizeConnections()
     om.initSystem()
-    om.printToXML(str(path))
+    _print_model(om, path)
     return skipped
+
+
+def _print_model(om, path: str | Path) -> None:
+    """``om.printToXML`` into a temporary sibling of ``path``, renamed into place once it
+    is complete (OpenSim gives no errno: a failed or short write is an OSError naming
+    ``path``)."""
+    from symbio.atomic import replacing_path
+
+    with replacing_path(path, suffix=".osim") as tmp:
+        open(tmp, "xb").close()  # a missing folder, no permission, ...: a real errno here
+        try:
+            ok = om.printToXML(str(tmp))
+        except RuntimeError as exc:  # OpenSim's exceptions
+            detail = " ".join(str(exc).split())
+            raise OSError(
+                errno.EIO, f"OpenSim could not write the model (disk full?): {detail}",
+                os.fspath(path),
+            ) from None
+        with open(tmp, "rb") as fh:
+            fh.seek(max(0, os.fstat(fh.fileno()).st_size - 64))
+            complete = fh.read().rstrip().endswith(b"</OpenSimDocument>")
+        if ok is False or not complete:
+            raise OSError(
+                errno.EIO, "OpenSim wrote an incomplete model (disk full?)", os.fspath(path)
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -182,7 +210,11 @@ def main(argv: list[str] | None = None) -> int:
     no_log_file()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        export_osim(model, args.out, args.muscle_kind)
+        try:
+            export_osim(model, args.out, args.muscle_kind)
+        except OSError as exc:  # the old file, if any, is left as it was
+            print(f"symbio: error: cannot write {args.out}: {exc}", file=sys.stderr)
+            return 2
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     print(f"wrote {args.out}")

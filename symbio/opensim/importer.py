@@ -48,6 +48,22 @@ class OsimImportError(Exception):
     """The OpenSim model is outside the planar subset symbio can import."""
 
 
+def _name(name: str, what: str) -> str:
+    """An OpenSim name that is also a symbio name (:data:`symbio.model.names.NAME_RULE`),
+    else an :class:`OsimImportError` naming the component."""
+    from symbio.model.names import NAME_RULE, is_name
+
+    if not is_name(name):
+        shown = repr(name) if len(name) <= 40 else repr(name[:30]) + "…"
+        raise OsimImportError(f"{what}: the name {shown} is not a symbio name: {NAME_RULE}")
+    return name
+
+
+def _one_line(text: object) -> str:
+    """``text`` on one line without control characters (a TOML comment)."""
+    return "".join(c if c.isprintable() else " " for c in str(text))
+
+
 def _vec(v) -> tuple[float, float, float]:
     return (float(v.get(0)), float(v.get(1)), float(v.get(2)))
 
@@ -89,6 +105,8 @@ def read_osim(
     state = om.initSystem()
     ground = om.getGround().getName()
     notes: list[str] = []
+    _name(om.getName(), "Model")
+    _name(support_name, "--support-name")
 
     g = _vec(om.getGravity())
     if abs(g[0]) > PLANE_TOL or abs(g[2]) > PLANE_TOL or g[1] > 0:
@@ -103,6 +121,7 @@ def read_osim(
         j = jset.get(i)
         kind = j.getConcreteClassName()
         what = f"{kind} '{j.getName()}'"
+        _name(j.getName(), what)
         if kind != "PinJoint":
             raise OsimImportError(f"{what}: only PinJoints (about z) are planar")
         pbody, pt = _frame_in_body(osim, j.getParentFrame(), what)
@@ -117,6 +136,7 @@ def read_osim(
         raw_joints.append((j, pbody, pt, cbody))
     bset = om.getBodySet()
     for i in range(bset.getSize()):
+        _name(bset.get(i).getName(), f"Body '{bset.get(i).getName()}'")
         if bset.get(i).getName() not in offset:
             raise OsimImportError(f"Body '{bset.get(i).getName()}' has no parent joint")
 
@@ -149,6 +169,7 @@ def read_osim(
     for i in range(mset.getSize()):
         mk = mset.get(i)
         what = f"Marker '{mk.getName()}'"
+        _name(mk.getName(), what)
         body, t = _frame_in_body(osim, mk.getParentFrame(), what)
         p = t + np.array(_vec(mk.get_location()))
         markers[mk.getName()] = {"body": name(body), "at": local(body, p, what)}
@@ -166,6 +187,7 @@ def read_osim(
         if act is None:
             notes.append(f"skipped {what}: not a path actuator")
             continue
+        _name(f.getName(), what)
         mus = osim.Muscle.safeDownCast(f)
         fmax = mus.getMaxIsometricForce() if mus is not None else act.getOptimalForce()
         gp = act.getGeometryPath()
@@ -319,17 +341,27 @@ def _fit(osim, om, state, doc, coords, paths, posture) -> list[str]:
     return lines
 
 
-def write_toml(doc: dict, notes: list[str], source: str | Path, out: str | Path) -> None:
-    """Write the document as TOML with a header and fit errors as comments."""
+def write_toml(
+    doc: dict, notes: list[str], source: str | Path, out: str | Path, *, check=None
+) -> None:
+    """Write the document as TOML with a header and fit errors as comments, atomically;
+    ``check`` (called with the text, raising when it is not a valid model) runs before the
+    file replaces ``out``, so that a failed import leaves the old file as it was."""
     import tomlkit
+
+    from symbio.atomic import write_text
 
     d = copy.deepcopy(doc)
     fits = d.pop("_fit", {})
     out_doc = tomlkit.document()
-    out_doc.add(tomlkit.comment(f"Imported from the OpenSim model {source} by symbio import-osim."))
+    out_doc.add(
+        tomlkit.comment(
+            f"Imported from the OpenSim model {_one_line(source)} by symbio import-osim."
+        )
+    )
     out_doc.add(tomlkit.comment("Units are SI (m, kg, kg m^2, rad, m^2, Pa) unless stated."))
     for n in notes:
-        out_doc.add(tomlkit.comment(n))
+        out_doc.add(tomlkit.comment(_one_line(n)))
     out_doc.add(tomlkit.nl())
     for key in ("model", "support", "segments", "joints"):
         out_doc[key] = d[key]
@@ -380,7 +412,10 @@ def write_toml(doc: dict, notes: list[str], source: str | Path, out: str | Path)
             it.update(v)
             mk[n] = it
         out_doc["markers"] = mk
-    Path(out).write_text(tomlkit.dumps(out_doc), encoding="utf-8")
+    text = tomlkit.dumps(out_doc)
+    if check is not None:
+        check(text)
+    write_text(out, text)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -412,13 +447,18 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:  # OpenSim cannot read the file
         print(f"symbio: error: {args.file}: OpenSim: {exc}", file=sys.stderr)
         return 2
-    from symbio.model import ModelError, load_model
+    from symbio.model import ModelError, loads_model
 
-    write_toml(doc, notes, Path(args.file).name, args.out)
+    def check(text: str) -> None:
+        loads_model(text, file=str(args.out), base_dir=Path(args.out).parent)
+
     try:
-        load_model(args.out)
-    except ModelError as exc:
+        write_toml(doc, notes, Path(args.file).name, args.out, check=check)
+    except ModelError as exc:  # not written: the old file, if any, is left as it was
         print(f"symbio: error: the imported model is invalid: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"symbio: error: cannot write {args.out}: {exc}", file=sys.stderr)
         return 2
     for n in notes:
         print(n)

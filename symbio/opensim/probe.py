@@ -59,8 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     with open(args[1]) as fh:
         postures = json.load(fh)
     result = probe(args[0], postures)
-    with open(args[2], "w") as fh:
-        json.dump(result, fh)
+    from symbio.atomic import write_text
+
+    write_text(args[2], json.dumps(result))
     return 0
 
 

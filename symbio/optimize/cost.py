@@ -158,8 +158,9 @@ class Cost:
     def undetermined(self, problem, rtol: float = 1e-6) -> np.ndarray:
         """(K, m) mask: the muscles whose force the cost does not determine on each frame.
 
-        A muscle is *free* on a frame when its weight is at most ``rtol`` × the frame's
-        largest weight (its force costs nothing; the power cost at v = 0). The cost then
+        A muscle is *free* on a frame when its weight is at most ``rtol`` × the largest
+        weight of the problem (its force costs nothing; the power cost at v = 0 — or at
+        v ~ 1e-16, the rounding of a velocity that is zero). The cost then
         leaves its force undetermined if the equations let it change with every costed
         muscle held: some (Δσ, Δλ) with Δσ on the free muscles only and Δσ_j ≠ 0 solves
         B Δσ (− Cᵀ Δλ) = 0 (a null vector of [B_free, M], M the multiplier columns, if
@@ -179,8 +180,8 @@ class Cost:
         if self.kind == "minmax":
             return out
         w = np.abs(self.weights(problem))
-        top = w.max(axis=1, keepdims=True)
-        free = w <= rtol * np.where(top > 0, top, 1.0)
+        top = float(w.max(initial=0.0))
+        free = w <= rtol * (top if top > 0 else 1.0)
         A = problem.muscle_matrix
         M = problem.multiplier_matrix() if problem.n_multipliers else None
         for k in np.flatnonzero(free.any(axis=1)):

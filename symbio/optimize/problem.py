@@ -472,7 +472,7 @@ def problem_from_equations(
         if muscle_names is None:
             muscle_names = tuple(m.name for m in model.muscles)
         if reference_length is None:
-            reference_length = _reference_lengths(model)
+            reference_length = reference_lengths(model)
     if equations.C is None:
         return JointProblem(
             equations.B, equations.rhs, pcsa, sigma_min, sigma_max, velocity=velocity,
@@ -486,7 +486,7 @@ def problem_from_equations(
     )
 
 
-def _reference_lengths(model) -> np.ndarray | None:
+def reference_lengths(model) -> np.ndarray | None:
     """Path lengths at the model's reference posture, or None if one is not positive (an
     effective path's length offset is a default, not a measured length)."""
     theta = dict(model.reference_posture)

@@ -55,7 +55,9 @@ class Solution:
         objective normalisation, reserve weight, and ``nlp_source``: "casadi" when the NLP
         was built from the problem's symbolic source (the emitted CasADi functions; then
         ``nlp_equations`` names them), "numeric" when from the numbers, None when no NLP
-        was solved (LP/QP).
+        was solved (LP/QP); ``bound_violation`` (K,): how far [Pa] the solver's σ lay
+        outside its bounds (within the verified tolerance) before it was clipped onto
+        them — 0 where the solver kept them, NaN on frames without a solution.
     """
 
     sigma: np.ndarray

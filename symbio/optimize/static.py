@@ -329,7 +329,14 @@ class StaticOptimization:
         m, L = std.m, std.L
         opt = status == "optimal"
         sig, lam, res = std.unscale(np.where(opt[:, None], z, np.nan))
-        sig = np.clip(sig, problem.sigma_min, problem.sigma_max)  # NaN stays NaN
+        # the solver's σ may lie outside a bound within the verified tolerance: say by how
+        # much (Pa, per frame; 0 where it kept the bounds), then clip (NaN stays NaN)
+        with np.errstate(invalid="ignore"):
+            outside = np.maximum(problem.sigma_min - sig, sig - problem.sigma_max)
+            info["bound_violation"] = np.where(
+                opt, np.nanmax(np.maximum(outside, 0.0), axis=1, initial=0.0), np.nan
+            )
+        sig = np.clip(sig, problem.sigma_min, problem.sigma_max)
         # point describing each frame: solution, least-violation point, or last iterate
         sig_pt = np.where(opt[:, None], sig, np.nan)
         infeas = status == "infeasible"

@@ -5,7 +5,7 @@ A study is data (:mod:`symbio.studies.base`): the model variants it compares (ch
 model operations), its runs, what it measures, and the criteria that turn the numbers into
 verdicts (:mod:`symbio.studies.criteria`, every threshold in one table). Each returns a
 :class:`StudyResult`; :func:`write_report` writes CSVs, figures and report.md, and
-:func:`reproduce` runs the four comparisons on the synthetic task.
+:func:`reproduce` runs the four comparisons on every synthetic task of the model.
 """
 
 from symbio.studies.base import Measurements, Run, Study, StudyResult
@@ -16,7 +16,13 @@ from symbio.studies.decomposition import DecompositionStudy, decomposition_study
 from symbio.studies.montecarlo import Perturbation, montecarlo_study
 from symbio.studies.motion import motion_figure
 from symbio.studies.paths import PathsStudy, paths_study
-from symbio.studies.report import oi_variant_path, reproduce, write_report
+from symbio.studies.report import (
+    TaskReport,
+    oi_variant_path,
+    reproduce,
+    run_studies,
+    write_report,
+)
 
 __all__ = [
     "THRESHOLDS",
@@ -31,6 +37,7 @@ __all__ = [
     "Run",
     "Study",
     "StudyResult",
+    "TaskReport",
     "coordinates_study",
     "costs_study",
     "decomposition_study",
@@ -39,5 +46,6 @@ __all__ = [
     "oi_variant_path",
     "paths_study",
     "reproduce",
+    "run_studies",
     "write_report",
 ]

@@ -22,6 +22,7 @@ import numpy as np
 from symbio.model import Model
 from symbio.model.processor import ModelProcessor
 from symbio.motion import Trajectory
+from symbio.optimize import Cost
 from symbio.solve import MotionSolution, solve_motion
 from symbio.studies.criteria import Conclusion, Criterion, Restated
 from symbio.studies.measures import SYNTHETIC_NOTE
@@ -32,13 +33,16 @@ __all__ = ["Measurements", "Run", "Study", "StudyResult"]
 
 @dataclass(frozen=True)
 class Run:
-    """One solve of a study: a variant (by name), a coordinate set and a cost."""
+    """One solve of a study: a variant (by name), a motion (by name, :meth:`Study.motions`),
+    a coordinate set and a cost (a name of :data:`symbio.solve.COSTS` with ``p``, or a
+    :class:`~symbio.optimize.Cost`)."""
 
     name: str
     variant: str = "model"
     coords: str = "absolute_angles"
-    cost: str = "stress"
+    cost: str | Cost = "stress"
     p: float = 2.0
+    motion: str = "task"
 
 
 @dataclass
@@ -76,6 +80,7 @@ class StudyResult:
     notes: list[str] = field(default_factory=list)
     values: dict[str, float] = field(default_factory=dict)
     final: list[Conclusion] = field(default_factory=list)
+    context: dict[str, Any] = field(default_factory=dict)
 
     def write_csv(self, out_dir: str | Path) -> list[Path]:
         """Write the per-frame table and the summary table as CSV; return the paths."""
@@ -111,6 +116,10 @@ class Study(ABC):
         """The models compared, as operations on the base model (default: itself)."""
         return {"model": ModelProcessor()}
 
+    def motions(self, model: Model, traj: Trajectory) -> dict[str, Trajectory]:
+        """The motions solved, by name (default: the task's, ``"task"``)."""
+        return {"task": traj}
+
     @abstractmethod
     def runs(self, model: Model) -> list[Run]:
         """The solves of the study."""
@@ -135,12 +144,13 @@ class Study(ABC):
         """Build the variants, solve the runs, measure and judge; ``kernels_dir`` is a kernel
         package of ``model`` for its own runs (the variants' kernels come from the cache)."""
         models = {name: proc(model) for name, proc in self.variants(model).items()}
+        motions = self.motions(model, traj)
         sols = {}
         for r in self.runs(model):
             own = kernels_dir if r.variant == "model" else None
             sols[r.name] = solve_motion(
                 models[r.variant],
-                traj,
+                motions[r.motion],
                 cost=r.cost,
                 p=r.p,
                 coords=r.coords,
@@ -168,4 +178,5 @@ class Study(ABC):
             notes=m.notes,
             values=m.values,
             final=final,
+            context=m.context,
         )

@@ -8,6 +8,7 @@ import numpy as np
 
 from symbio.model import Model
 from symbio.motion import Trajectory
+from symbio.optimize import Cost
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
 from symbio.studies.criteria import (
@@ -61,60 +62,88 @@ class CostsStudy(Study):
                 And((NonZero("only_in_p2"), NonZero("recruitment_differs"))),
                 NonZero("frames_active_set_differs"),
             ),
+            key="recruitment",
         ),
         Criterion(
             "§6.4",
             "The reaction in joint {joint} does not change considerably across p = 1…{P}",
-            "spread of |R_{joint}| = {reaction_spread_percent:.1f} % of its peak "
-            "({reaction_spread_text}) vs up to {force_spread_percent:.0f} % for the muscle "
-            "forces ({widest_muscle})",
-            Below("reaction_over_force_spread", "steady_reaction"),
+            "largest spread of |R_{joint}| over p = 1…{P}: {reaction_local_percent:.0f} % of "
+            "its local value ({reaction_local_text}); {reaction_spread_percent:.1f} % of its "
+            "peak",
+            Below("reaction_local_spread", "steady_reaction"),
+            Premise(NonZero("reaction_frames"), "{joint} carries no reaction on any frame"),
+            key="reaction",
         ),
         Criterion(
             "§6.4",
             "The force (23) and power (24) costs give considerably different results",
             "max |ΔF| vs stress p = 2: force cost {force_cost_percent:.1f} %, power cost "
-            "{power_cost_percent:.1f} % of F_max",
+            "{power_cost_percent:.1f} % of F_max (regularized, ε = {epsilon_text}; as written, "
+            "{power_raw_percent:.1f} %, its forces undetermined on {power_undetermined:.0f} "
+            "of {frames:.0f} frames; {power_determined_percent:.1f} % on the others)",
             Tiered(
                 Above("smaller_cost_change", "sensitive"), Above("larger_cost_change", "sensitive")
             ),
+            key="cost_sensitive",
         ),
         Criterion(
             "§6.4",
             "The pseudoinverse (25) with bound post-processing is identical to the p = 2 stress "
-            "optimum",
+            "optimum — post-processing as the paper describes it (clipped muscles stay "
+            "clipped)",
             "equal (to {equal_text} F_max) on {pinv_equal:.0f} of {frames:.0f} frames; "
             "max |ΔF| = {pinv_max_text}",
             AllOf("pinv_equal", "frames"),
             Premise(NonZero("frames"), "no frames"),
+            key="pinv",
+        ),
+        Criterion(
+            "§6.4",
+            "The same, with post-processing that releases clipped muscles until the bounds "
+            "and the equations hold",
+            "equal (to {equal_text} F_max) on {pinv_release_equal:.0f} of {frames:.0f} "
+            "frames; max |ΔF| = {pinv_release_max_text}",
+            AllOf("pinv_release_equal", "frames"),
+            Premise(NonZero("frames"), "no frames"),
+            key="pinv_release",
         ),
     )
 
     final = (
         Restated(
             "§7",
-            2,
+            "cost_sensitive",
             "The choice of the cost function is of great importance",
-            also=(0, "recruitment p = 1 vs p = 2"),
+            also=("recruitment", "recruitment p = 1 vs p = 2"),
         ),
     )
 
-    def __init__(self, P: int = 3, joint: str | None = None) -> None:
+    def __init__(
+        self, P: int = 3, joint: str | None = None, regularization: float = 1e-3
+    ) -> None:
         if int(P) != P or P < 1:
             raise ValueError(f"P must be a positive integer, got {P!r}")
         self.P, self.joint = int(P), joint
+        self.power = Cost("power", 2.0, regularization=regularization)
 
     @property
     def title(self) -> str:
         return (
             f"cost functions: stress p = 1..{self.P}, force and power p = 2, pseudoinverse "
-            "(seed 004 §6.4, Fig. 13)"
+            "as the paper post-processes it and with release (seed 004 §6.4, Fig. 13)"
         )
 
     def runs(self, model: Model) -> list[Run]:
         runs = [Run(f"stress_p{p}", p=p) for p in range(1, self.P + 1)]
-        runs += [Run("force_p2", cost="force"), Run("power_p2", cost="power")]
-        return runs + [Run("pseudoinverse", cost="pseudoinverse")]
+        runs += [
+            Run("force_p2", cost="force"),
+            Run("power_p2", cost="power"),
+            Run("power_p2_regularized", cost=self.power),
+        ]
+        return runs + [
+            Run("pseudoinverse", cost="pseudoinverse"),
+            Run("pseudoinverse_release", cost="pseudoinverse_release"),
+        ]
 
     def measure(self, models, sols, traj: Trajectory) -> Measurements:
         model = models["model"]
@@ -159,28 +188,56 @@ class CostsStudy(Study):
         a2 = active_mask(model, ref)
         frames_diff_set = int(np.sum(np.any(a1 != a2, axis=1)))
         only2 = [n for n in recruited.get("stress_p2", []) if n not in recruited["stress_p1"]]
-        # variation across p = 1…P: the reaction vs the muscle forces (relative to their peaks)
+        # variation across p = 1…P: the reaction's spread on each frame against its value
+        # there (frames where it is at least reaction_floor × its peak)
         p_keys = [f"stress_p{p}" for p in range(1, self.P + 1)]
-        r_spread = _spread([reaction_magnitude(runs[k], joint) for k in p_keys])
-        r_peak = float(np.nanmax(reaction_magnitude(ref, joint)))
+        r_all = np.stack([reaction_magnitude(runs[k], joint) for k in p_keys])
+        r_spread = np.nanmax(r_all, axis=0) - np.nanmin(r_all, axis=0)
+        r_local = np.nanmax(r_all, axis=0)
+        r_peak = float(np.nanmax(r_local))
+        counted = r_local >= threshold("reaction_floor") * r_peak
+        local = np.where(counted, r_spread / np.where(counted, r_local, 1.0), np.nan)
+        kr = int(np.nanargmax(local)) if np.isfinite(local).any() else 0
+        r_local_rel = float(local[kr]) if np.isfinite(local).any() else float("nan")
         r_rel = float(np.nanmax(r_spread)) / r_peak
+        frames[f"R_{joint}_spread_over_local"] = local
         f_spread = _spread([runs[k].force for k in p_keys])
         f_peak = np.nanmax(np.stack([runs[k].force for k in p_keys]), axis=(0, 1))
         f_rel_per = np.nanmax(f_spread, axis=0) / np.maximum(f_peak, 1e-12)
         iw = int(np.nanargmax(f_rel_per)) if np.isfinite(f_rel_per).any() else 0
-        # other costs (23), (24) versus (22) p = 2
+        lo_p = p_keys[int(np.nanargmin(r_all[:, kr]))] if np.isfinite(local).any() else p_keys[0]
+        hi_p = p_keys[int(np.nanargmax(r_all[:, kr]))] if np.isfinite(local).any() else p_keys[0]
+        # other costs (23), (24) versus (22) p = 2; the power cost as written leaves forces
+        # undetermined where the muscles do not move (Cost.undetermined)
         other = {
             k: float(np.nanmax(np.abs(runs[k].force - ref.force) / fmax))
-            for k in ("force_p2", "power_p2")
+            for k in ("force_p2", "power_p2", "power_p2_regularized")
         }
-        # pseudoinverse versus the p = 2 QP
+        undetermined = (
+            Cost("power", 2.0)
+            .undetermined(runs["power_p2"].problem, rtol=threshold("free_weight"))
+            .any(axis=1)
+        )
+        frames["power_undetermined"] = undetermined
+        d_raw = np.abs(runs["power_p2"].force - ref.force) / fmax
+        determined_change = (
+            float(np.nanmax(d_raw[~undetermined])) if (~undetermined).any() else float("nan")
+        )
+        d_reg = np.abs(runs["power_p2"].force - runs["power_p2_regularized"].force) / fmax
+        # pseudoinverse (the paper's post-processing, and with release) versus the p = 2 QP
         equal_tol = threshold("equal")
-        dpi = np.abs(runs["pseudoinverse"].force - ref.force) / fmax
-        per_frame = np.nanmax(dpi, axis=1)
-        both = (runs["pseudoinverse"].status == "optimal") & (ref.status == "optimal")
-        n_equal = int(np.sum(both & (per_frame < equal_tol)))
-        pi_max = float(np.nanmax(np.abs(runs["pseudoinverse"].force - ref.force)))
-        frames["pseudoinverse_equals_qp"] = both & (per_frame < equal_tol)
+        pinv = {}
+        for key in ("pseudoinverse", "pseudoinverse_release"):
+            sol = runs[key]
+            per_frame = np.nanmax(np.abs(sol.force - ref.force) / fmax, axis=1)
+            both = (sol.status == "optimal") & (ref.status == "optimal")
+            frames[f"{key}_equals_qp"] = both & (per_frame < equal_tol)
+            pinv[key] = (
+                int(np.sum(both & (per_frame < equal_tol))),
+                float(np.nanmax(np.abs(sol.force - ref.force))),
+            )
+        n_equal, pi_max = pinv["pseudoinverse"]
+        n_equal_r, pi_max_r = pinv["pseudoinverse_release"]
         K = len(ref.time)
         metrics: dict[str, tuple[float, str]] = {
             "muscles above lower bound, p = 1": (
@@ -192,15 +249,34 @@ class CostsStudy(Study):
                 f"({' '.join(recruited.get('stress_p2', []))})",
             ),
             "frames whose active set differs, p = 1 vs 2": (float(frames_diff_set), f"of {K}"),
+            f"largest spread of |R_{joint}| over p = 1..{self.P} / its local value": (
+                r_local_rel,
+                f"(t = {ref.time[kr]:.3g} s)",
+            ),
             f"spread of |R_{joint}| over p = 1..{self.P} / peak |R_{joint}|": (r_rel, ""),
             f"spread of F over p = 1..{self.P} / peak F, largest ({names[iw]})": (
                 float(f_rel_per[iw]),
                 "",
             ),
             "max |F_force - F_stress| / F_max (p = 2)": (other["force_p2"], ""),
-            "max |F_power - F_stress| / F_max (p = 2)": (other["power_p2"], ""),
-            f"frames pseudoinverse == QP ({_short(equal_tol)} F_max)": (float(n_equal), f"of {K}"),
-            "max |F_pinv - F_QP|": (pi_max, "N"),
+            "max |F_power - F_stress| / F_max (p = 2, eq. 24 as written)": (
+                other["power_p2"],
+                "",
+            ),
+            f"max |F_power - F_stress| / F_max (p = 2, regularized eps = "
+            f"{_short(self.power.regularization)})": (other["power_p2_regularized"], ""),
+            "frames where the power cost leaves forces undetermined": (
+                float(undetermined.sum()),
+                f"of {K}",
+            ),
+            "max |F_power - F_power,regularized| / F_max": (float(np.nanmax(d_reg)), ""),
+            f"frames pseudoinverse == QP ({_short(equal_tol)} F_max), paper's post-processing": (
+                float(n_equal),
+                f"of {K}",
+            ),
+            "frames pseudoinverse == QP, with release": (float(n_equal_r), f"of {K}"),
+            "max |F_pinv - F_QP|, paper's post-processing": (pi_max, "N"),
+            "max |F_pinv - F_QP|, with release": (pi_max_r, "N"),
         }
         values = {
             "only_in_p2": float(len(only2)),
@@ -211,13 +287,19 @@ class CostsStudy(Study):
             "frames": float(K),
             "reaction_spread": r_rel,
             "reaction_spread_percent": 100 * r_rel,
+            "reaction_local_spread": r_local_rel,
+            "reaction_local_percent": 100 * r_local_rel,
+            "reaction_frames": float(counted.sum()),
             "force_spread_percent": 100 * float(f_rel_per[iw]),
-            "reaction_over_force_spread": r_rel / max(float(f_rel_per[iw]), 1e-300),
             "force_cost_percent": 100 * other["force_p2"],
-            "power_cost_percent": 100 * other["power_p2"],
-            "smaller_cost_change": min(other.values()),
-            "larger_cost_change": max(other.values()),
+            "power_cost_percent": 100 * other["power_p2_regularized"],
+            "power_raw_percent": 100 * other["power_p2"],
+            "power_determined_percent": 100 * determined_change,
+            "power_undetermined": float(undetermined.sum()),
+            "smaller_cost_change": min(other["force_p2"], other["power_p2_regularized"]),
+            "larger_cost_change": max(other["force_p2"], other["power_p2_regularized"]),
             "pinv_equal": float(n_equal),
+            "pinv_release_equal": float(n_equal_r),
             "equal_threshold": equal_tol,
         }
         context = {
@@ -225,10 +307,16 @@ class CostsStudy(Study):
             "P": self.P,
             "recruited_p1": ", ".join(recruited["stress_p1"]),
             "recruited_p2": ", ".join(recruited.get("stress_p2", [])),
-            "reaction_spread_text": fmt_num(float(np.nanmax(r_spread)), "N"),
+            "reaction_local_text": (
+                f"t = {ref.time[kr]:.3g} s: {fmt_num(float(np.nanmin(r_all[:, kr])), 'N')} at "
+                f"{lo_p.replace('stress_', '')}, {fmt_num(float(np.nanmax(r_all[:, kr])), 'N')} "
+                f"at {hi_p.replace('stress_', '')}"
+            ),
             "widest_muscle": names[iw],
             "pinv_max_text": fmt_num(pi_max, "N"),
+            "pinv_release_max_text": fmt_num(pi_max_r, "N"),
             "equal_text": _short(equal_tol),
+            "epsilon_text": _short(self.power.regularization),
         }
         notes = [
             f"units: time s, F N, R_<joint> N (magnitude); active = sigma > sigma_min + "
@@ -243,7 +331,10 @@ class CostsStudy(Study):
         names = list(next(iter(sols.values())).muscle_names)
         joint = self.joint
         fig, axes = figure_axes(len(self._show) + 1, height=2.4)
-        styles = {"force_p2": "--", "power_p2": "-.", "pseudoinverse": ":"}
+        styles = {
+            "force_p2": "--", "power_p2": "-.", "power_p2_regularized": (0, (3, 1, 1, 1, 1, 1)),
+            "pseudoinverse": ":", "pseudoinverse_release": (0, (1, 3)),
+        }
         for ax, mu in zip(axes, self._show, strict=False):
             i = names.index(mu)
             for k, sol in sols.items():
@@ -269,7 +360,8 @@ class CostsStudy(Study):
 
 
 def costs_study(
-    model: Model, traj: Trajectory, P: int = 3, joint: str | None = None
+    model: Model, traj: Trajectory, P: int = 3, joint: str | None = None,
+    regularization: float = 1e-3,
 ) -> StudyResult:
     """Compare the cost functions (see :class:`CostsStudy`)."""
-    return CostsStudy(P, joint).run(model, traj)
+    return CostsStudy(P, joint, regularization).run(model, traj)

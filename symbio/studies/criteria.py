@@ -57,19 +57,47 @@ class Threshold:
 #: every threshold of every verdict, in one place (report.md prints this table)
 THRESHOLDS: dict[str, Threshold] = {
     "equal": Threshold(1e-6, "× F_max", "two force histories (or reactions) are called equal"),
+    "practically_equal": Threshold(
+        0.01,
+        "× F_max",
+        "two independent pipelines' force histories are called practically equivalent "
+        "(a difference below the resolution of a force plot such as Fig. 10)",
+    ),
     "sensitive": Threshold(
         0.05, "× F_max", "a force change counts as 'very' / 'considerably' sensitive"
     ),
     "steady_reaction": Threshold(
-        0.5,
-        "× the largest relative spread of a muscle force",
-        "a joint reaction 'does not change considerably' across costs",
+        0.1,
+        "× the reaction's local magnitude",
+        "a joint reaction 'does not change considerably' across costs: its largest spread "
+        "over the costs on any frame, relative to its largest magnitude on that frame",
+    ),
+    "reaction_floor": Threshold(
+        0.1,
+        "× the reaction's peak",
+        "frames where a reaction is smaller than this are left out of its relative spread",
     ),
     "lost_lever": Threshold(
-        1e-3, "m", "a path has lost its lever about a joint (|moment arm| below this)"
+        5e-3,
+        "m",
+        "a path has (all but) lost its lever about a joint (|moment arm| below this; the "
+        "elbow's muscles have 20–50 mm)",
+    ),
+    "free_weight": Threshold(
+        1e-3,
+        "× the largest cost weight",
+        "a cost leaves a muscle's force (nearly) undetermined where its weight is below this "
+        "and the equations let it trade force with other such muscles (the power cost near "
+        "rest)",
     ),
     "active": Threshold(
         1e-3, "× (σ_max − σ_min) above σ_min", "a muscle counts as recruited (active)"
+    ),
+    "similar_share": Threshold(
+        0.5,
+        "of the increase",
+        "the muscles with a similar role take up 'the reduced effort' when they take more "
+        "than this share of the other muscles' total force increase",
     ),
 }
 
@@ -230,6 +258,7 @@ class Conclusion:
     evidence: str
     verdict: str
     criterion: str = ""
+    key: str = ""
 
     def line(self) -> str:
         """The conclusion as one Markdown table row."""
@@ -242,13 +271,15 @@ class Conclusion:
 @dataclass(frozen=True)
 class Criterion:
     """A claim of the paper, the evidence shown beside it (a format string over the
-    study's values and context), the rule that decides it and its premise."""
+    study's values and context), the rule that decides it and its premise; ``key`` names
+    it (for :class:`Restated`)."""
 
     section: str
     claim: str
     evidence: str
     rule: Rule | AllOf | Tiered
     premise: Premise | None = None
+    key: str = ""
 
     def judge(
         self, values: Mapping[str, float], context: Mapping[str, object] | None = None
@@ -260,16 +291,16 @@ class Criterion:
         if self.premise is not None and not self.premise.rule.holds(values):
             reason = self.premise.reason.format(**fields)
             verdict = f"{NOT_TESTED}: {reason}"
-            return Conclusion(self.section, claim, evidence, verdict, self.describe())
+            return Conclusion(self.section, claim, evidence, verdict, self.describe(), self.key)
         unmeasured = [m for m in self.rule.metrics() if not math.isfinite(float(values[m]))]
         if unmeasured:  # nothing to judge: never "contradicted" for want of a number
             verdict = f"{NOT_TESTED}: {', '.join(unmeasured)} could not be measured"
-            return Conclusion(self.section, claim, evidence, verdict, self.describe())
+            return Conclusion(self.section, claim, evidence, verdict, self.describe(), self.key)
         if isinstance(self.rule, (AllOf, Tiered)):
             verdict = self.rule.verdict(values)
         else:
             verdict = SUPPORTED if self.rule.holds(values) else CONTRADICTED
-        return Conclusion(self.section, claim, evidence, verdict, self.describe())
+        return Conclusion(self.section, claim, evidence, verdict, self.describe(), self.key)
 
     def describe(self) -> str:
         text = self.rule.describe()
@@ -280,19 +311,24 @@ class Criterion:
 
 @dataclass(frozen=True)
 class Restated:
-    """A conclusion (the paper's §7) that restates conclusion ``index`` of the same study in
-    other words: the same evidence, verdict and criterion; ``also`` appends the verdict of
-    another of its conclusions to the evidence."""
+    """A conclusion (the paper's §7) that restates the conclusion of criterion ``of`` (its
+    key) of the same study in other words: the same evidence, verdict and criterion;
+    ``also`` = (key, label) appends the verdict of another of its conclusions."""
 
     section: str
-    index: int
+    of: str
     claim: str
-    also: tuple[int, str] | None = None
+    also: tuple[str, str] | None = None
 
     def conclude(self, conclusions: list[Conclusion]) -> Conclusion:
-        c = conclusions[self.index]
+        by_key = {c.key: c for c in conclusions if c.key}
+        c = by_key[self.of]
         evidence = c.evidence
         if self.also is not None:
             k, label = self.also
-            evidence += f"; {label}: {conclusions[k].verdict}"
-        return Conclusion(self.section, self.claim, evidence, c.verdict, c.criterion)
+            evidence += f"; {label}: {by_key[k].verdict}"
+        return Conclusion(self.section, self.claim, evidence, c.verdict, c.criterion, self.key)
+
+    @property
+    def key(self) -> str:
+        return f"{self.section}:{self.of}"

@@ -10,11 +10,22 @@ import numpy as np
 from symbio.model import Model
 from symbio.model.processor import ModelProcessor, SplitMuscle
 from symbio.motion import Trajectory
+from symbio.optimize import Cost
+from symbio.optimize.problem import reference_lengths
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
-from symbio.studies.criteria import Above, AllOf, Criterion, NonZero, Premise, threshold
+from symbio.studies.criteria import (
+    Above,
+    AllOf,
+    And,
+    Below,
+    Criterion,
+    NonZero,
+    Premise,
+    threshold,
+)
 from symbio.studies.figures import figure_axes, save_figure
-from symbio.studies.measures import active_mask, f_max, infeasible
+from symbio.studies.measures import active_mask, f_max, infeasible, moment_arms, similar_role
 from symbio.studies.tables import fmt_num
 
 
@@ -39,14 +50,36 @@ class DecompositionStudy(Study):
             "({shortfall_percent:.1f} % of the original's force), PCSA sharing '{sharing}'",
             AllOf("below", "active"),
             Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
+            key="smaller_sum",
         ),
         Criterion(
             "§6.3",
             "The reduced effort is compensated by increased effort of the muscles with a similar "
             "role",
-            "increase: {takers_text}",
-            NonZero("takers"),
-            Premise(NonZero("active"), "{muscle} is not active (above σ_min) on any frame"),
+            "muscles with a role similar to {muscle}'s (crossing only joints it crosses, with "
+            "its action there): {similar_text}; they take {similar_percent:.0f} % of the other "
+            "muscles' force increase ({takers_text})",
+            And((NonZero("similar_takers"), Above("similar_share_of_increase", "similar_share"))),
+            Premise(
+                And((NonZero("below"), NonZero("similar_muscles"))),
+                "the split leaves no effort to compensate ({below:.0f} frames with a smaller "
+                "sum, PCSA sharing '{sharing}') or no muscle has a role similar to {muscle}'s "
+                "({similar_muscles:.0f})",
+            ),
+            key="similar_role",
+        ),
+        Criterion(
+            "H&K 2012",
+            "With the volume-weighted stress cost (Holmberg & Klarbring 2012) the sum of the "
+            "sub-muscle forces equals the original muscle's force",
+            "largest |{muscle} − sum| = {volume_shortfall_text} ({volume_shortfall_rel:.2g} of "
+            "the original's peak force) over {volume_frames:.0f} frames",
+            Below("volume_shortfall_rel", "equal"),
+            Premise(
+                And((NonZero("volume_frames"), NonZero("pcsa_conserved"))),
+                "{volume_reason}",
+            ),
+            key="volume",
         ),
     )
 
@@ -84,7 +117,14 @@ class DecompositionStudy(Study):
         return {"model": ModelProcessor(), "split": ModelProcessor((split,))}
 
     def runs(self, model: Model) -> list[Run]:
-        return [Run("original", p=self.p), Run("split", variant="split", p=self.p)]
+        runs = [Run("original", p=self.p), Run("split", variant="split", p=self.p)]
+        if reference_lengths(model) is not None:  # the volume cost needs the muscles' lengths
+            volume = Cost("volume", self.p)
+            runs += [
+                Run("original_volume", cost=volume),
+                Run("split_volume", variant="split", cost=volume),
+            ]
+        return runs
 
     def measure(self, models, sols, traj: Trajectory) -> Measurements:
         model = models["model"]
@@ -130,6 +170,40 @@ class DecompositionStudy(Study):
             else np.nan
         )
         takers = [n for n in rank if np.nanmax(dF[n]) > threshold("equal") * fmax[n]]
+        sub_pcsa = sum(models["split"].muscle(n).pcsa for n in subs)
+        pcsa_conserved = bool(np.isclose(sub_pcsa, model.muscle(muscle).pcsa, rtol=1e-12))
+        sharing = (
+            self.pcsa
+            if isinstance(self.pcsa, str)
+            else "fractions " + ", ".join(map(str, self.pcsa))
+        )
+        # similar role: crossing only joints the split muscle crosses, with its action there
+        similar = similar_role(model, muscle, moment_arms(model, traj))
+        rise = {n: np.where(active, np.maximum(dF[n], 0.0), 0.0) for n in others}
+        total_rise = float(sum(np.nansum(r) for r in rise.values()))
+        similar_rise = float(sum(np.nansum(rise[n]) for n in similar))
+        share = similar_rise / total_rise if total_rise > 0 else float("nan")
+        similar_takers = [n for n in similar if n in takers]
+        # the volume-weighted cost (decomposition-invariant)
+        if "original_volume" in sols:
+            v0, v1 = sols["original_volume"], sols["split_volume"]
+            ok = (v0.status == "optimal") & (v1.status == "optimal")
+            v_sum = np.sum(v1.force[:, [names1.index(n) for n in subs]], axis=1)
+            v_orig = v0.force[:, i0]
+            frames[f"F_{muscle}_original_volume_cost"] = v_orig
+            frames[f"F_{muscle}_sum_of_subs_volume_cost"] = v_sum
+            v_short = float(np.max(np.abs(v_orig - v_sum)[ok])) if ok.any() else float("nan")
+            v_peak = float(np.nanmax(v_orig)) if ok.any() else float("nan")
+            volume_frames, volume_reason = float(ok.sum()), "no frame solved with both models"
+            if not pcsa_conserved:
+                volume_reason = (
+                    f"PCSA sharing '{sharing}' does not decompose {muscle}: the sub-muscles' "
+                    "PCSA do not add up to the original's"
+                )
+        else:
+            v_short = v_peak = float("nan")
+            volume_frames = 0.0
+            volume_reason = "a muscle path has no positive length at the reference posture"
         metrics: dict[str, tuple[float, str]] = {
             f"frames with {muscle} active (sigma > sigma_min)": (
                 float(n_act),
@@ -142,11 +216,9 @@ class DecompositionStudy(Study):
         }
         for n in takers[:3]:
             metrics[f"largest increase of {n}"] = (float(np.nanmax(dF[n])), "N")
-        sharing = (
-            self.pcsa
-            if isinstance(self.pcsa, str)
-            else "fractions " + ", ".join(map(str, self.pcsa))
-        )
+        metrics[f"share of the force increase taken by {', '.join(similar) or '-'}"] = (share, "")
+        if "original_volume" in sols:
+            metrics[f"volume cost: largest |{muscle} - sum of sub-muscles|"] = (v_short, "N")
         values = {
             "active": float(n_act),
             "below": float(below),
@@ -159,6 +231,13 @@ class DecompositionStudy(Study):
                 rel_short, summary["max_abs_change_over_F_max"][0] if rank else 0.0
             ),
             "p": self.p,
+            "similar_muscles": float(len(similar)),
+            "similar_takers": float(len(similar_takers)),
+            "similar_share_of_increase": share,
+            "similar_percent": 100 * share,
+            "volume_frames": volume_frames,
+            "pcsa_conserved": float(pcsa_conserved),
+            "volume_shortfall_rel": v_short / v_peak if v_peak > 0 else float("nan"),
         }
         context = {
             "muscle": muscle,
@@ -169,6 +248,9 @@ class DecompositionStudy(Study):
             )
             or "none",
             "top_muscle": rank[0] if rank else "-",
+            "similar_text": ", ".join(similar) or "none",
+            "volume_shortfall_text": fmt_num(v_short, "N"),
+            "volume_reason": volume_reason,
         }
         notes = ["units: time s, F N; summary ranks the other muscles by max |change|"]
         self._plot = (f_orig, f_sum, subs, rank, dF, names0, names1, sharing)

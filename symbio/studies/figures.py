@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from symbio.atomic import replacing_path
+
 __all__ = ["figure_axes", "save_figure"]
 
 
@@ -23,8 +25,6 @@ def figure_axes(nrows: int, ncols: int = 1, height: float = 2.6, width: float = 
 
 def save_figure(fig, path: Path, title: str, synthetic: bool = True) -> Path:
     """Title the figure (marked SYNTHETIC when it is), save it as PNG, atomically."""
-    import os
-
     suffix = "\n(SYNTHETIC motion; the paper's recording is not available)" if synthetic else ""
     fig.suptitle(f"{title}{suffix}")
     for ax in fig.axes:  # a nearly constant curve (a muscle at its bound) gets a 1 N window
@@ -36,11 +36,6 @@ def save_figure(fig, path: Path, title: str, synthetic: bool = True) -> Path:
             ax.set_ylim(mid - 1.0, mid + 1.0)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
-    try:
+    with replacing_path(path) as tmp:  # a temporary name unique per process and thread
         fig.savefig(tmp, dpi=110, format="png")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path

@@ -4,15 +4,27 @@ from __future__ import annotations
 
 import numpy as np
 
+from symbio.kernels import load_kernels
 from symbio.model import Model
-from symbio.solve import MotionSolution
+from symbio.motion import Trajectory
+from symbio.optimize import Capacity, capacity
+from symbio.solve import MotionSolution, build_problem
 from symbio.studies.criteria import threshold
 
-__all__ = ["SYNTHETIC_NOTE", "active_mask", "f_max", "infeasible", "reaction_magnitude"]
+__all__ = [
+    "SYNTHETIC_NOTE",
+    "active_mask",
+    "f_max",
+    "infeasible",
+    "joint_capacity",
+    "moment_arms",
+    "reaction_magnitude",
+    "similar_role",
+]
 
 SYNTHETIC_NOTE = (
-    "SYNTHETIC motion: a flexion-extension task standing in for the recorded motion of "
-    "seed 004, which is not available"
+    "SYNTHETIC motion: synthetic tasks standing in for the recorded motion of seed 004, "
+    "which is not available"
 )
 
 
@@ -48,3 +60,50 @@ def busiest_joint(model: Model) -> str:
         for j in model.crossed_joints(m):
             counts[j] += 1
     return max(reversed(list(counts)), key=lambda j: counts[j])
+
+
+def joint_capacity(model: Model, traj: Trajectory) -> Capacity:
+    """Per frame and joint, the torque the motion demands (the joint-angle inverse dynamics)
+    and the largest flexor and extensor torque the muscles give within their bounds
+    (:func:`symbio.optimize.capacity`), from the model's joint-angle kernels."""
+    kernels = load_kernels(model, "joint_angles")
+    problem = build_problem(model, traj.for_model(model), "joint_angles", kernels)
+    return capacity(problem, traj.for_model(model).joint_names)
+
+
+def moment_arms(model: Model, traj: Trajectory) -> np.ndarray:
+    """(K, joints, muscles) signed moment arms (+ flexor) over the motion, from the kernels."""
+    kernels = load_kernels(model, "joint_angles")
+    t = traj.for_model(model)
+    return kernels.joint_angles_moment_arms(t.theta, t.support_inputs())
+
+
+def actions(model: Model, arms: np.ndarray) -> dict[str, dict[str, str]]:
+    """Per muscle, its action at each joint it crosses over the motion: ``flexor`` (moment
+    arm > 0 on every frame), ``extensor`` (< 0 on every frame) or ``mixed``; ``arms`` as
+    :func:`moment_arms` gives them."""
+    joints = [j.name for j in model.joints]
+    out: dict[str, dict[str, str]] = {}
+    for i, m in enumerate(model.muscles):
+        acts = {}
+        for j in model.crossed_joints(m):
+            r = arms[:, joints.index(j), i]
+            acts[j] = "flexor" if np.all(r > 0) else "extensor" if np.all(r < 0) else "mixed"
+        out[m.name] = acts
+    return out
+
+
+def similar_role(model: Model, muscle: str, arms: np.ndarray) -> list[str]:
+    """The muscles with a role similar to ``muscle``'s: each crosses only joints that
+    ``muscle`` crosses, and has ``muscle``'s action at every one of them (flexor or
+    extensor over the whole motion; ``arms`` from :func:`moment_arms`)."""
+    acts = actions(model, arms)
+    own = acts[muscle]
+    return [
+        name
+        for name, a in acts.items()
+        if name != muscle
+        and a
+        and all(j in own and own[j] == act and act != "mixed" for j, act in a.items())
+    ]
+

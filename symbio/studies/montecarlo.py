@@ -26,6 +26,7 @@ are noise realisations), so it is listed but not ranked.
 from __future__ import annotations
 
 import fnmatch
+import math
 import os
 import threading
 import warnings
@@ -49,6 +50,8 @@ DISTS = ("normal", "uniform", "lognormal")
 MARKER_NOISE = "marker_noise"
 #: Samples per RNG chunk (fixed, so the draw does not depend on the number of workers).
 CHUNK = 50
+#: seconds to wait for a Dask scheduler to answer
+SCHEDULER_TIMEOUT = 10.0
 
 
 @dataclass(frozen=True)
@@ -85,17 +88,32 @@ class Perturbation:
 def parse_perturbation(spec: str) -> Perturbation:
     """``NAME=SCALE`` or ``NAME=DIST:SCALE[:abs]`` (e.g. ``m4_A=normal:0.1``,
     ``S1_l=uniform:0.005:abs``, ``marker_noise=0.002``)."""
+    form = (
+        "expected NAME=SCALE or NAME=DIST:SCALE[:abs], DIST one of "
+        f"{', '.join(DISTS)}, SCALE a number >= 0"
+    )
     if "=" not in spec:
-        raise ValueError(f"perturbation {spec!r}: expected NAME=SPEC")
+        raise ValueError(f"perturbation {spec!r}: expected NAME=SPEC ({form})")
     name, rhs = (s.strip() for s in spec.split("=", 1))
-    parts = rhs.split(":")
+    if not name:
+        raise ValueError(f"perturbation {spec!r}: no NAME before '=' ({form})")
+    parts = [p.strip() for p in rhs.split(":")]
     dist = "normal"
     if parts[0] in DISTS:
         dist, parts = parts[0], parts[1:]
-    if not parts:
-        raise ValueError(f"perturbation {spec!r}: no scale")
-    relative = not (len(parts) > 1 and parts[1] == "abs")
-    return Perturbation(name, dist, float(parts[0]), relative)
+    if not parts or not parts[0]:
+        raise ValueError(f"perturbation {spec!r}: no scale ({form})")
+    if len(parts) > 2 or (len(parts) == 2 and parts[1] != "abs"):
+        raise ValueError(f"perturbation {spec!r}: unexpected {':'.join(parts[1:])!r} ({form})")
+    try:
+        scale = float(parts[0])
+    except ValueError:
+        raise ValueError(
+            f"perturbation {spec!r}: {parts[0]!r} is neither a distribution nor a scale ({form})"
+        ) from None
+    if not (math.isfinite(scale) and scale >= 0):
+        raise ValueError(f"perturbation {spec!r}: the scale must be finite and >= 0 ({form})")
+    return Perturbation(name, dist, scale, len(parts) == 1)
 
 
 def default_perturbations(model: Model) -> list[Perturbation]:
@@ -304,6 +322,12 @@ def montecarlo_study(
     """
     from symbio.kernels import kernel_package
 
+    if isinstance(n_samples, bool) or not isinstance(n_samples, (int, np.integer)) or n_samples < 1:
+        raise ValueError(f"n_samples {n_samples!r}: expected an integer of 1 or more")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed {seed!r}: expected an integer >= 0")
+    if scheduler not in (None, "local"):
+        _connect(scheduler).close()  # fail now, not after compiling and drawing
     cost = cost or Cost("stress", 2)
     perturbations = list(perturbations or default_perturbations(model))
     pkg = kernel_package(model, (formulation(coords, model).name,))
@@ -349,6 +373,21 @@ def montecarlo_study(
     return _result(model, traj, names, resolved, pkg, samples, force, status, cost, seed, how)
 
 
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler``, or a ValueError saying it cannot be
+    reached (within :data:`SCHEDULER_TIMEOUT`)."""
+    from dask.distributed import Client
+
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except Exception as exc:  # OSError, TimeoutError, ValueError for a bad address, …
+        raise ValueError(
+            f"--scheduler {scheduler!r}: cannot reach a Dask scheduler there within "
+            f"{SCHEDULER_TIMEOUT:g} s ({type(exc).__name__}: {exc}); start one (dask "
+            "scheduler) or use 'local'"
+        ) from None
+
+
 def _run_dask(tasks, scheduler: str, n_workers: int):
     from dask.distributed import Client, LocalCluster
 
@@ -359,7 +398,7 @@ def _run_dask(tasks, scheduler: str, n_workers: int):
         )
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        client = _connect(scheduler)
     try:
         futures = client.map(_evaluate_star, tasks, pure=False)
         return client.gather(futures)

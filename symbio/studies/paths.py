@@ -9,15 +9,22 @@ from pathlib import Path
 
 import numpy as np
 
-from symbio.kernels import load_kernels
 from symbio.model import Model
 from symbio.model.processor import ModelProcessor, ReplacePath
 from symbio.motion import Trajectory
 from symbio.solve import MotionSolution
 from symbio.studies.base import Measurements, Run, Study, StudyResult
-from symbio.studies.criteria import Above, Criterion, NonZero, Premise, Restated
+from symbio.studies.criteria import (
+    Above,
+    And,
+    Criterion,
+    NonZero,
+    Premise,
+    Restated,
+    threshold,
+)
 from symbio.studies.figures import figure_axes, save_figure
-from symbio.studies.measures import f_max, infeasible
+from symbio.studies.measures import f_max, infeasible, joint_capacity, moment_arms
 from symbio.studies.tables import fmt_num
 
 
@@ -53,27 +60,33 @@ class PathsStudy(Study):
             "largest change {max_dF_text} in {worst_muscle} ({max_dF_percent:.1f} % of its "
             "F_max) on the {frames_both_solved:.0f} frames both solve",
             Above("max_dF_over_F_max", "sensitive"),
-            Premise(NonZero("frames_both_solved"), "no frame has a solution with both paths"),
+            Premise(
+                And((NonZero("frames_both_solved"), NonZero("frames_changed_direction_demanded"))),
+                "the task never needs the torque {muscles} give, or no frame has a solution "
+                "with both paths: {demand_text}; {frames_both_solved:.0f} frames solved with both",
+            ),
+            key="sensitive",
         ),
         Criterion(
             "§6.2",
             "With origin–insertion paths {muscles} cannot decelerate the motion and the "
             "optimization has no feasible solution",
-            "{infeasible_oi:.0f} of {frames:.0f} frames infeasible ({lever_text})",
+            "{infeasible_oi:.0f} of {frames:.0f} frames infeasible, {infeasible_explained:.0f} "
+            "of them beyond a joint's capacity (worst: {capacity_text}); {lever_text}",
             NonZero("infeasible_oi"),
             Premise(
                 NonZero("frames_lever_lost_under_demand"),
-                "no frame needs torque at a joint in a direction that, with origin-insertion "
-                "paths, no muscle can give any more (lever below the lost_lever threshold): "
-                "{demand_text}",
+                "no frame needs torque at a joint in a direction whose muscles lose their lever "
+                "with origin-insertion paths: {demand_text}",
             ),
+            key="infeasible",
         ),
     )
 
     final = (
         Restated(
             "§7",
-            0,
+            "sensitive",
             "Force sharing is very sensitive to the path model near the joints (effective "
             "paths, non-vanishing moment arms)",
         ),
@@ -106,7 +119,7 @@ class PathsStudy(Study):
             if any(j.name in oi_model.crossed_joints(m) for m in muscles)
         ]
         fmax = f_max(model)
-        arms_e, arms_o = _moment_arms(model, traj), _moment_arms(oi_model, traj)
+        arms_e, arms_o = moment_arms(model, traj), moment_arms(oi_model, traj)
         jindex = {j.name: k for k, j in enumerate(model.joints)}
         frames: dict[str, np.ndarray] = {
             "time": se.time,
@@ -164,9 +177,29 @@ class PathsStudy(Study):
             )
             metrics[f"|r_{j}| of {m}, model path, min over frames"] = (1e3 * min_e[(m, j)], "mm")
         min_abs = min(min_oi.values()) if min_oi else np.nan
-        testable, demand_text = _lost_levers_under_demand(
-            model, oi_model, traj, muscles, joints, arms_e, arms_o, jindex
+        cap_e, cap_o = joint_capacity(model, traj), joint_capacity(oi_model, traj)
+        testable, demanded, demand_text = _lost_levers_under_demand(
+            model, traj, muscles, joints, arms_e, arms_o, jindex, cap_e.demand
         )
+        bad = so.status != "optimal"
+        out_of_reach = cap_o.exceeded.any(axis=1)
+        explained = bad & out_of_reach
+        for j, name in enumerate(cap_o.names):
+            frames[f"demand_{name}"] = cap_e.demand[:, j]
+            frames[f"capacity_flexor_{name}_effective"] = cap_e.flexor[:, j]
+            frames[f"capacity_extensor_{name}_effective"] = cap_e.extensor[:, j]
+            frames[f"capacity_flexor_{name}_oi"] = cap_o.flexor[:, j]
+            frames[f"capacity_extensor_{name}_oi"] = cap_o.extensor[:, j]
+        metrics["infeasible frames with oi paths whose demand exceeds a joint's capacity"] = (
+            float(explained.sum()),
+            f"of {int(bad.sum())}",
+        )
+        worst_k = int(np.argmax(np.abs(cap_o.shortfall).max(axis=1))) if explained.any() else -1
+        if worst_k >= 0:
+            metrics[f"largest capacity shortfall with oi paths (t = {so.time[worst_k]:.3g} s)"] = (
+                float(np.abs(cap_o.shortfall[worst_k]).max()),
+                "N·m",
+            )
         values = {
             "max_dF_over_F_max": rel,
             "max_dF_percent": 100 * rel,
@@ -176,6 +209,8 @@ class PathsStudy(Study):
             "min_abs_arm_oi": min_abs,
             "min_abs_arm_oi_mm": 1e3 * min_abs,
             "frames_lever_lost_under_demand": float(testable.sum()),
+            "frames_changed_direction_demanded": float(demanded.sum()),
+            "infeasible_explained": float(explained.sum()),
         }
         context = {
             "muscles": ", ".join(muscles),
@@ -183,6 +218,9 @@ class PathsStudy(Study):
             "worst_muscle": names[worst],
             "max_dF_text": fmt_num(float(max_d[worst]), "N"),
             "demand_text": demand_text,
+            "capacity_text": (
+                cap_o.explain(worst_k) if worst_k >= 0 else "no demand beyond a joint's capacity"
+            ),
             "lever_text": "min |r| with origin-insertion paths: "
             + ", ".join(f"{m} about {j} {1e3 * v:.1f} mm" for (m, j), v in min_oi.items()),
         }
@@ -192,6 +230,7 @@ class PathsStudy(Study):
             "units: time s, F N, r m; F is NaN on frames without a feasible solution",
         ]
         self._arms = (arms_e, arms_o, muscles, joints, jindex)
+        self._capacity = (cap_e, cap_o)
         return Measurements(frames, summary, metrics, values, context, notes)
 
     def draw(self, m: Measurements, sols: dict[str, MotionSolution], out_dir: Path):
@@ -223,56 +262,78 @@ class PathsStudy(Study):
         axes[2].set_xlabel("time t [s]")
         axes[2].set_title("moment arms (+ flexor, − extensor)")
         axes[2].legend(ncol=4, fontsize=7)
-        return [
-            save_figure(
-                fig,
-                out_dir / "fig11_paths.png",
-                f"Fig. 11: model vs origin–insertion paths of {', '.join(muscles)} (p = 2)",
-                synthetic=se.synthetic,
-            )
-        ]
+        first = save_figure(
+            fig,
+            out_dir / "fig11_paths.png",
+            f"Fig. 11: model vs origin–insertion paths of {', '.join(muscles)} (p = 2)",
+            synthetic=se.synthetic,
+        )
+        return [first, self._draw_capacity(se, so, out_dir)]
+
+    def _draw_capacity(self, se: MotionSolution, so: MotionSolution, out_dir: Path) -> Path:
+        """Demand against capacity: per joint the torque the motion needs and the range the
+        muscles can give within their bounds, with the model's and the origin–insertion
+        paths; infeasible frames marked."""
+        cap_e, cap_o = self._capacity
+        fig, axes = figure_axes(len(cap_e.names), height=2.6)
+        t = se.time
+        bad = so.status != "optimal"
+        for j, (ax, name) in enumerate(zip(axes, cap_e.names, strict=True)):
+            ax.fill_between(t, cap_e.extensor[:, j], cap_e.flexor[:, j], color="0.85",
+                            label="capacity, model paths")
+            ax.plot(t, cap_o.flexor[:, j], "--", color="C1", label="capacity, origin–insertion")
+            ax.plot(t, cap_o.extensor[:, j], "--", color="C1", label="_nolegend_")
+            ax.plot(t, cap_e.demand[:, j], color="k", lw=1.6, label="demand (inverse dynamics)")
+            if bad.any():
+                ax.plot(t[bad], cap_e.demand[bad, j], "rx", ms=4,
+                        label="infeasible with origin–insertion")
+            ax.axhline(0.0, color="0.6", lw=0.8)
+            ax.set_ylabel(f"torque at {name} [N·m]")
+            ax.set_title(f"joint {name}: + flexor, − extensor")
+        axes[0].legend(ncol=2, fontsize=7)
+        axes[-1].set_xlabel("time t [s]")
+        return save_figure(
+            fig,
+            out_dir / "fig11_capacity.png",
+            "Demand against capacity: the torque each joint needs and what the muscles can give",
+            synthetic=se.synthetic,
+        )
 
 
-def _lost_levers_under_demand(model, oi_model, traj, muscles, joints, arms_e, arms_o, jindex):
+def _lost_levers_under_demand(model, traj, muscles, joints, arms_e, arms_o, jindex, demand):
     """Frames on which the claim can be tested: some joint J needs torque in a direction s
-    (s·τ_J > 0, τ the joint-angle inverse dynamics of the motion) that a changed muscle gives
-    with the model's paths (s·r > lost_lever) but no muscle gives with the origin–insertion
-    paths. Returns the (K,) mask and a sentence per (joint, direction) saying what the task
+    (s·τ_J > 0, τ the joint-angle inverse dynamics of the motion, ``demand`` (K, joints))
+    that changed muscles give with the model's paths (s·r > lost_lever) while every one of
+    them has, with the origin–insertion paths, a lever below lost_lever. Returns the (K,)
+    mask, the (K,) mask of frames that need torque in a direction the changed muscles give
+    (with the model's paths) and a sentence per (joint, direction) saying what the task
     needs."""
-    from symbio.studies.criteria import threshold
-
     lever = threshold("lost_lever")
-    kern = load_kernels(model, "joint_angles")
     t = traj.for_model(model)
-    tau = kern.joint_angles_inverse_dynamics(t.theta, t.theta_d, t.theta_dd, t.support_inputs())
-    tau = tau[:, :, 0]
     column = {j: k for k, j in enumerate(t.joint_names)}
     names = [m.name for m in model.muscles]
     changed = [names.index(m) for m in muscles]
     testable = np.zeros(len(t), bool)
+    demanded = np.zeros(len(t), bool)
     parts = []
     for j in joints:
         r_e, r_o = arms_e[:, jindex[j], :], arms_o[:, jindex[j], :]
         for sign, word in ((1.0, "flexor"), (-1.0, "extensor")):
-            served = np.any(sign * r_e[:, changed] > lever, axis=1)  # the changed paths act so
-            if not served.any():
+            serving = [i for i in changed if np.any(sign * r_e[:, i] > lever)]
+            if not serving:
                 continue
-            demand = sign * tau[:, column[j]] > 0
-            lost = ~np.any(sign * r_o > lever, axis=1)
-            hit = demand & served & lost
+            need = sign * demand[:, column[j]] > 0
+            lost = np.all(sign * r_o[:, serving] < lever, axis=1)
+            hit = need & lost
             testable |= hit
+            demanded |= need
+            who = ", ".join(names[i] for i in serving)
             parts.append(
-                f"{j} {word} torque needed on {int(demand.sum())} of {len(t)} frames, "
-                f"{int(hit.sum())} of them with no muscle left to give it"
+                f"{j} {word} torque needed on {int(need.sum())} of {len(t)} frames, on "
+                f"{int(hit.sum())} of them {who} keep less than {1e3 * lever:g} mm of lever "
+                "with origin-insertion paths"
             )
-    return testable, "; ".join(parts) or "the changed paths act at no joint"
-
-
-def _moment_arms(model: Model, traj: Trajectory) -> np.ndarray:
-    """(K, joints, muscles) signed moment arms over the motion, from the kernels."""
-    kern = load_kernels(model, "joint_angles")
-    t = traj.for_model(model)
-    return kern.joint_angles_moment_arms(t.theta, t.support_inputs())
+    return testable, demanded, "; ".join(parts) or "the changed paths act at no joint"
 
 
 def paths_study(model_effective: Model, model_oi: Model, traj: Trajectory) -> StudyResult:

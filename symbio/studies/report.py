@@ -1,27 +1,40 @@
 """The report: CSV per study, PNG figures and report.md with the paper's conclusions, each
-beside its number, and the table of every threshold the verdicts use. The report folder is
+beside its number, and the table of every threshold the verdicts use — for one motion, or
+for every synthetic task of the model (each claim on every task). The report folder is
 written whole: built in a temporary sibling and renamed into place."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from symbio.atomic import replacing_dir
-from symbio.model import load_model
+from symbio.model import Model, load_model
 from symbio.model.bundled import resolve_model_file
-from symbio.motion import Trajectory, load_motion
+from symbio.model.names import identifier
+from symbio.motion import MarkerData, Trajectory, load_motion, read_markers, synthetic_task
+from symbio.motion.io import MARKER_SUFFIXES, csv_holds_markers
+from symbio.motion.pipeline import trajectory_from_data
+from symbio.motion.synthetic import resolve_task
 from symbio.studies.base import StudyResult
-from symbio.studies.coordinates import coordinates_study
-from symbio.studies.costs import costs_study
+from symbio.studies.coordinates import CoordinatesStudy
+from symbio.studies.costs import CostsStudy
 from symbio.studies.criteria import THRESHOLDS, Conclusion
-from symbio.studies.decomposition import decomposition_study
+from symbio.studies.decomposition import DecompositionStudy
 from symbio.studies.measures import SYNTHETIC_NOTE
 from symbio.studies.motion import motion_figure
-from symbio.studies.paths import paths_study
+from symbio.studies.paths import PathsStudy
 from symbio.studies.tables import fmt_num, md_cell
 
-__all__ = ["ReportFolderError", "oi_variant_path", "reproduce", "write_report"]
+__all__ = [
+    "ReportFolderError",
+    "TaskReport",
+    "oi_variant_path",
+    "reproduce",
+    "run_studies",
+    "write_report",
+]
 
 
 class ReportFolderError(ValueError):
@@ -68,21 +81,105 @@ def _check_replaceable(out: Path) -> None:
         )
 
 
+@dataclass
+class TaskReport:
+    """The studies of one motion: a synthetic task of the model file or the user's motion
+    (``name``, ``description``), its trajectory and the results by study name."""
+
+    name: str
+    results: dict[str, StudyResult]
+    traj: Trajectory | None = None
+    description: str = ""
+
+
+def _as_tasks(results, traj: Trajectory | None) -> list[TaskReport]:
+    if isinstance(results, TaskReport):
+        return [results]
+    items = list(results.values()) if isinstance(results, Mapping) else list(results)
+    if items and all(isinstance(r, TaskReport) for r in items):
+        return items
+    return [TaskReport("task", {r.name: r for r in items}, traj)]
+
+
+def _verdict_cell(c: Conclusion) -> str:
+    return f"**{md_cell(c.verdict)}**: {md_cell(c.evidence)}"
+
+
+def _conclusion_rows(tasks: list[TaskReport]) -> list[str]:
+    """One row per claim: its verdict and number on every task (claims in study order)."""
+    per_task = []
+    for t in tasks:
+        items = list(t.results.values())
+        cs = [c for r in items for c in r.conclusions] + _final_conclusions(t.results)
+        per_task.append({(c.section, c.key or c.claim): c for c in cs})
+    order: list[tuple[str, str]] = []
+    for table in per_task:
+        order += [k for k in table if k not in order]
+    if len(tasks) == 1:
+        head = ["| section | the paper's conclusion | number | verdict | criterion |",
+                "|---|---|---|---|---|"]
+        rows = []
+        for k in order:
+            c = per_task[0][k]
+            rows.append(c.line()[:-1] + f" {md_cell(c.criterion)} |")
+        return head + rows
+    head = [
+        "| section | the paper's conclusion | "
+        + " | ".join(f"task {md_cell(t.name)}" for t in tasks)
+        + " | criterion |",
+        "|---|---|" + "---|" * len(tasks) + "---|",
+    ]
+    rows = []
+    for k in order:
+        first = next(table[k] for table in per_task if k in table)
+        cells = [_verdict_cell(table[k]) if k in table else "—" for table in per_task]
+        rows.append(
+            f"| {md_cell(first.section)} | {md_cell(first.claim)} | "
+            + " | ".join(cells)
+            + f" | {md_cell(first.criterion)} |"
+        )
+    return head + rows
+
+
+def _study_sections(t: TaskReport, folder: Path, prefix: str, level: str) -> list[str]:
+    """The motion figure and, per study, its key numbers, tables and figures (written into
+    ``folder``, linked as ``prefix``/file)."""
+    lines: list[str] = []
+    if t.traj is not None:
+        fig9 = motion_figure(t.traj, folder / "fig9_motion.png")
+        lines += [f"{level} Motion (Fig. 9)", "", f"![Fig. 9]({prefix}{fig9.name})", ""]
+    for r in t.results.values():
+        csvs = r.write_csv(folder)
+        figs = r.draw(folder)
+        lines += [f"{level} {r.name}: {md_cell(r.title)}", "", "| quantity | value |", "|---|---|"]
+        for k, (v, unit) in r.metrics.items():
+            lines.append(f"| {md_cell(k)} | {md_cell(fmt_num(v, unit))} |")
+        lines.append("")
+        lines.append("Tables: " + ", ".join(f"[{p.name}]({prefix}{p.name})" for p in csvs))
+        lines.append("")
+        lines += [f"![{p.stem}]({prefix}{p.name})" for p in figs]
+        lines.append("")
+    return lines
+
+
 def write_report(
-    results: Iterable[StudyResult] | Mapping[str, StudyResult],
+    results: Iterable[StudyResult] | Mapping[str, StudyResult] | Iterable[TaskReport],
     out_dir: str | Path = "report",
     traj: Trajectory | None = None,
     notes: Iterable[str] = (),
 ) -> Path:
     """Write one CSV (and a summary CSV) per study, its PNG figure(s), the motion figure
-    (Fig. 9, when ``traj`` is given) and ``report.md`` into ``out_dir`` (replaced whole);
-    return the path of report.md."""
+    (Fig. 9, when the trajectory is given) and ``report.md`` into ``out_dir`` (replaced
+    whole); return the path of report.md. ``results`` are the studies of one motion, or
+    several :class:`TaskReport` (each task's files then go into a folder of its name, and
+    the conclusions table shows every claim on every task)."""
     out = Path(out_dir)
     _check_replaceable(out)
-    items = list(results.values()) if isinstance(results, Mapping) else list(results)
-    by_name = {r.name: r for r in items}
-    final = _final_conclusions(by_name)
-    synthetic = any(r.synthetic for r in items) or bool(traj is not None and traj.synthetic)
+    tasks = _as_tasks(results, traj)
+    notes = list(notes)
+    synthetic = any(
+        r.synthetic for t in tasks for r in t.results.values()
+    ) or any(t.traj is not None and t.traj.synthetic for t in tasks)
     with replacing_dir(out) as tmp:
         lines = ["# Sensitivity studies: the four comparisons of seed 004 (§6, Figs. 9–13)", ""]
         if synthetic:
@@ -101,54 +198,102 @@ def write_report(
             "",
             *_thresholds_table(),
             "",
-            "## Conclusions",
-            "",
-            "| section | the paper's conclusion | number | verdict | criterion |",
-            "|---|---|---|---|---|",
         ]
-        for c in [c for r in items for c in r.conclusions] + final:
-            lines.append(c.line()[:-1] + f" {md_cell(c.criterion)} |")
-        lines.append("")
-        if traj is not None:
-            fig9 = motion_figure(traj, tmp / "fig9_motion.png")
-            lines += ["## Motion (Fig. 9)", "", f"![Fig. 9]({fig9.name})", ""]
-        for r in items:
-            csvs = r.write_csv(tmp)
-            figs = r.draw(tmp)
-            lines += [f"## {r.name}: {md_cell(r.title)}", "", "| quantity | value |", "|---|---|"]
-            for k, (v, unit) in r.metrics.items():
-                lines.append(f"| {md_cell(k)} | {md_cell(fmt_num(v, unit))} |")
+        if len(tasks) > 1:
+            lines += ["## Tasks", "", "| task | frames | what it is |", "|---|---|---|"]
+            for t in tasks:
+                n = len(t.traj) if t.traj is not None else 0
+                lines.append(f"| {md_cell(t.name)} | {n} | {md_cell(t.description)} |")
             lines.append("")
-            lines.append("Tables: " + ", ".join(f"[{p.name}]({p.name})" for p in csvs))
-            lines.append("")
-            lines += [f"![{p.stem}]({p.name})" for p in figs]
-            lines.append("")
+        lines += ["## Conclusions", "", *_conclusion_rows(tasks), ""]
+        if len(tasks) == 1:
+            lines += _study_sections(tasks[0], tmp, "", "##")
+        else:
+            for t in tasks:
+                folder = tmp / t.name
+                folder.mkdir()
+                lines += [f"## Task {md_cell(t.name)}", ""]
+                if t.description:
+                    lines += [md_cell(t.description), ""]
+                lines += _study_sections(t, folder, f"{t.name}/", "###")
         (tmp / "report.md").write_text("\n".join(lines), encoding="utf-8")
     return out / "report.md"
+
+
+def run_studies(
+    model: Model,
+    traj: Trajectory,
+    oi_model: Model | None = None,
+    markers: MarkerData | None = None,
+    kernels_dir: str | Path | None = None,
+) -> dict[str, StudyResult]:
+    """The four comparisons on one motion (the paths study only with ``oi_model``);
+    ``markers``: the motion's raw markers, for the coordinates study's two-code comparison."""
+    results = {"coordinates": CoordinatesStudy(markers=markers).run(model, traj, kernels_dir)}
+    if oi_model is not None:
+        results["paths"] = PathsStudy(oi_model).run(model, traj, kernels_dir)
+    results["decomposition"] = DecompositionStudy().run(model, traj, kernels_dir)
+    results["costs"] = CostsStudy().run(model, traj, kernels_dir)
+    return results
 
 
 def reproduce(
     out_dir: str | Path = "report",
     model_path: str | Path = "upper_limb",
     oi_path: str | Path | None = None,
-) -> dict[str, StudyResult]:
-    """Run the four studies on the synthetic task and write the report into ``out_dir``.
-    The paths study needs an origin–insertion variant (``oi_path``, default
-    ``<stem>_oi.toml`` beside the model); without one it is left out and the report says so."""
+    *,
+    tasks: Sequence[str] | None = None,
+    motion: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    **motion_options,
+) -> dict[str, dict[str, StudyResult]]:
+    """Run the four studies on every synthetic task of the model (``tasks``: some of them,
+    by name) — or, with ``motion`` (a marker or angle file, read with ``motion_options``),
+    on that motion (and on ``tasks`` only if given too) — and write the report into
+    ``out_dir``. The paths study needs an origin–insertion variant (``oi_path``, default
+    ``<stem>_oi.toml`` beside the model); without one it is left out and the report says
+    so. Returns the results by task (or motion file stem) and study."""
     model_path = resolve_model_path(model_path)
     model = load_model(model_path)
     oi_file = Path(oi_path) if oi_path else oi_variant_path(model_path)
-    traj = load_motion(model, "synthetic")
-    results: dict[str, StudyResult] = {"coordinates": coordinates_study(model, traj)}
+    oi_model = load_model(oi_file) if oi_file.exists() else None
     notes = []
-    if oi_file.exists():
-        results["paths"] = paths_study(model, load_model(oi_file), traj)
-    else:
+    if oi_model is None:
         notes.append(
             f"The paths study (§6.2) is left out: no origin-insertion variant {oi_file.name} "
             "beside the model (give one with --oi FILE)."
         )
-    results["decomposition"] = decomposition_study(model, traj)
-    results["costs"] = costs_study(model, traj)
-    write_report(results, out_dir, traj=traj, notes=notes)
-    return results
+    chosen: list[str | None]
+    if tasks is not None:
+        chosen = list(tasks)
+    elif motion is not None:
+        chosen = []
+    else:
+        chosen = [t.name for t in model.tasks] or [None]
+    reports = []
+    for name in chosen:
+        task = resolve_task(model, name)
+        markers = synthetic_task(model, task=task)
+        traj = trajectory_from_data(model, markers)
+        label = task.name if task is not None else "synthetic"
+        if progress:
+            progress(f"task {label}: {len(traj)} frames")
+        results = run_studies(model, traj, oi_model, markers)
+        reports.append(TaskReport(label, results, traj, task.description if task else ""))
+    if motion is not None:
+        traj = load_motion(model, motion, **motion_options)
+        markers = None
+        if Path(motion).suffix.lower() in MARKER_SUFFIXES and (
+            Path(motion).suffix.lower() != ".csv" or csv_holds_markers(motion, model)
+        ):
+            markers = read_markers(
+                motion, units=motion_options.get("units"),
+                axes=motion_options.get("axes", ("X", "Y")),
+            )
+        label = identifier(Path(motion).stem)
+        if progress:
+            progress(f"motion {Path(motion).name}: {len(traj)} frames")
+        results = run_studies(model, traj, oi_model, markers)
+        reports.append(TaskReport(label, results, traj, f"the motion of {Path(motion).name}"))
+    write_report(reports, out_dir, notes=notes)
+    return {r.name: r.results for r in reports}

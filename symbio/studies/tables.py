@@ -12,13 +12,23 @@ from typing import Any
 import numpy as np
 
 from symbio.atomic import write_text
+from symbio.model.text import one_line
 
 __all__ = ["fmt_num", "md_cell", "write_table"]
 
 
 def md_cell(text: str) -> str:
-    """Escape the characters that would break a Markdown table cell."""
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    r"""``text`` as the content of a Markdown table cell (or a one-line quote): on one line
+    (:func:`symbio.model.text.one_line`), with backslashes, ``|`` (the cell separator),
+    ``<`` (raw HTML) and brackets (links, images) escaped; ``**bold**`` stays.
+
+    >>> print(md_cell("a | b\\|c <script>[x](javascript:y)\n# h"))
+    a \| b\\\|c \<script>\[x\](javascript:y) # h
+    """
+    out = one_line(text)
+    for c in "\\|<[]":
+        out = out.replace(c, "\\" + c)
+    return out
 
 
 def write_table(path: Path, columns: dict[str, Sequence[Any]], header: Sequence[str]) -> None:
@@ -27,7 +37,7 @@ def write_table(path: Path, columns: dict[str, Sequence[Any]], header: Sequence[
     n = len(next(iter(columns.values()))) if columns else 0
     buf = io.StringIO(newline="")
     for line in header:
-        buf.write(f"# {line}\n")
+        buf.write(f"# {one_line(line)}\n")
     w = csv.writer(buf)
     w.writerow(names)
     for k in range(n):

@@ -7,6 +7,7 @@ mass matrix, gravity, Coriolis and load terms rebuilt from point positions and J
 and for the moving support against the equivalent change of gravity.
 """
 
+# ruff: noqa: E402  (the imports follow the skip when Pinocchio is missing)
 from __future__ import annotations
 
 import itertools
@@ -15,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+pytest.importorskip("pinocchio", reason="Pinocchio (PyPI package 'pin') is a test extra")
 
 from symbio.geometry.frames import absolute_angles, frames_from_relative_angles
 from symbio.geometry.posture import moment_arm as symbio_moment_arm

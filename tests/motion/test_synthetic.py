@@ -28,7 +28,9 @@ def test_labelled_and_timed_as_seed004():
     np.testing.assert_array_equal(d.t, np.linspace(0, 1.79, 90))
     assert sorted(d.markers) == ["E", "S", "W"]
     assert synthetic_trajectory(upper()).synthetic
-    assert synthetic_task(upper(), frames=None).n_frames == round(1.79 * 50) + 1
+    # the task's K = 90 applies unless frames are given
+    assert synthetic_task(upper(), frames=None).n_frames == 90
+    assert synthetic_task(upper(), frames=46).n_frames == 46
 
 
 def test_flexion_extension_task():

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from symbio.optimize import Cost, JointProblem, StaticOptimization, check_kkt
+from symbio.optimize._standard import standardize
 
 from ._problems import SIGMA_MAX, natural_equivalent, random_joint
 
@@ -76,4 +77,22 @@ def test_bounds_hold_exactly():
     pb, _ = random_joint(rng, K=10, n=2, m=5, sigma_min=1e4)
     sol = StaticOptimization(Cost("stress", 3)).solve(pb)
     assert sol.ok
-    assert np.all(sol.sigma >= pb.sigma_min) and np.all(sol.sigma <= pb.sigma_max)
+    # what IPOPT returned, before the bounds are enforced on the output
+    np.testing.assert_array_equal(sol.info["bound_violation"], np.zeros(10))
+
+
+def test_bound_violation_reports_what_was_clipped():
+    """The report can fail: a solver iterate outside a bound is measured, not hidden."""
+    rng = np.random.default_rng(23)
+    pb, _ = random_joint(rng, K=4, n=2, m=5, sigma_min=1e4)
+    opt = StaticOptimization(Cost("stress", 3))
+    std = standardize(pb, opt.cost, None)
+    z = np.zeros((4, std.nz))
+    z[:, :5] = pb.sigma_min / std.s
+    z[1, 0] = (pb.sigma_min[1, 0] - 5.0) / std.s[0]  # 5 Pa below the lower bound
+    status = np.array(["optimal"] * 4, dtype=object)
+    info: dict = {}
+    sol = opt._assemble(pb, std, z, np.zeros((4, std.m + std.L)), status, np.zeros(4, int),
+                        "test", info, 0.0)
+    np.testing.assert_allclose(info["bound_violation"], [0.0, 5.0, 0.0, 0.0], atol=1e-9)
+    assert sol.sigma[1, 0] == pb.sigma_min[1, 0]

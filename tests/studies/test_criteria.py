@@ -76,8 +76,10 @@ def test_premise_gives_its_computed_reason():
 
 
 def test_restated_keeps_number_and_verdict():
-    first = Criterion("§6", "a", "x = {x}", NonZero("x")).judge({"x": 1})
-    other = Criterion("§6", "b", "y", NonZero("y")).judge({"y": 0})
-    c = Restated("§7", 0, "the same, in §7's words", also=(1, "and b")).conclude([first, other])
+    first = Criterion("§6", "a", "x = {x}", NonZero("x"), key="a").judge({"x": 1})
+    other = Criterion("§6", "b", "y", NonZero("y"), key="b").judge({"y": 0})
+    c = Restated("§7", "a", "the same, in §7's words", also=("b", "and b")).conclude(
+        [other, first]  # by key, not by position
+    )
     assert (c.section, c.verdict) == ("§7", "supported")
     assert c.evidence == "x = 1; and b: contradicted"

@@ -39,16 +39,19 @@ def serial(model, traj):
     return montecarlo_study(model, traj, PERTS, n_samples=60, seed=7, workers=1)
 
 
-def test_same_numbers_serial_processes_dask(model, traj, serial):
+def test_same_numbers_serial_and_processes(model, traj, serial):
     procs = montecarlo_study(model, traj, PERTS, n_samples=60, seed=7, workers=2)
     np.testing.assert_array_equal(serial.samples, procs.samples)
     np.testing.assert_array_equal(serial.bands, procs.bands)
-    pytest.importorskip("dask.distributed")
+    other = montecarlo_study(model, traj, PERTS, n_samples=60, seed=8, workers=1, batch=7)
+    assert not np.array_equal(serial.samples, other.samples)
+
+
+def test_same_numbers_with_dask(model, traj, serial):
+    pytest.importorskip("dask.distributed", reason="Dask is an optional extra")
     dask = montecarlo_study(model, traj, PERTS, n_samples=60, seed=7, scheduler="local")
     np.testing.assert_array_equal(serial.bands, dask.bands)
     np.testing.assert_array_equal(serial.rho, dask.rho)
-    other = montecarlo_study(model, traj, PERTS, n_samples=60, seed=8, workers=1, batch=7)
-    assert not np.array_equal(serial.samples, other.samples)
 
 
 def test_bands_ordered_and_finite(serial):

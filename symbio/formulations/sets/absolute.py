@@ -34,6 +34,9 @@ class Absolute(ConstrainedFormulation):
     def coordinate_names(self) -> list[str]:
         return body_coordinate_names(self.model)
 
+    def coordinate_keys(self) -> list[str]:
+        return [f"segments.{s.name}" for s in self.model.segments for _ in range(3)]
+
     def _derive(self, symbols: ModelSymbols) -> ConstrainedEquations:
         model = self.model
         support = SupportMotion.of(symbols)

@@ -30,6 +30,9 @@ class AbsoluteAngles(ProjectiveFormulation):
     def coordinate_names(self) -> list[str]:
         return [f"phi_{s.name}" for s in self.model.segments]
 
+    def coordinate_keys(self) -> list[str]:
+        return [f"segments.{s.name}" for s in self.model.segments]
+
     def segment_angles(self, q: list) -> dict[str, Any]:
         phi: dict[str, Any] = {self.model.support.name: 0}
         phi.update({s.name: q[i] for i, s in enumerate(self.model.segments)})

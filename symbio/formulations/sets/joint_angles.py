@@ -28,6 +28,9 @@ class JointAngles(ProjectiveFormulation):
     def coordinate_names(self) -> list[str]:
         return [f"theta_{self.model.parent_joint(s.name).name}" for s in self.model.segments]
 
+    def coordinate_keys(self) -> list[str]:
+        return [f"joints.{self.model.parent_joint(s.name).name}" for s in self.model.segments]
+
     def segment_angles(self, q: list) -> dict[str, Any]:
         theta = {
             self.model.parent_joint(s.name).name: q[i] for i, s in enumerate(self.model.segments)

@@ -74,6 +74,14 @@ class Natural(ConstrainedFormulation):
     def coordinate_names(self) -> list[str]:
         return self.layout.coordinate_names()
 
+    def coordinate_keys(self) -> list[str]:
+        layout = self.layout
+        keys = [
+            f"joints.{name}" if name in layout.tied else f"segments.{body}"
+            for name, body, _ in layout.points
+        ]
+        return [k for k in keys for _ in range(2)]
+
     def frames(self, symbols: ModelSymbols, x: list, support: SupportMotion) -> UnitVectorFrames:
         """Frames from x: origin P, u = (Q − P)/l."""
         alg = symbolic()
@@ -188,5 +196,9 @@ class Natural(ConstrainedFormulation):
 
     # ------------------------------------------------------------------------ runtime
     def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """x, ẋ, ẍ of the basic points, exactly from the trajectory's φ and r_S."""
-        return trajectory.points([(body, at) for _, body, at in self.layout.points])
+        """x, ẋ, ẍ of the basic points, from the trajectory's body points (exactly from φ
+        and r_S, or a :class:`~symbio.motion.measured.MeasuredTrajectory`'s markers)."""
+        return trajectory.points(self.point_coordinates())
+
+    def point_coordinates(self) -> list[tuple[str, tuple[float, float]]]:
+        return [(body, at) for _, body, at in self.layout.points]

@@ -36,6 +36,7 @@ from symbio.model.errors import ModelError
 from symbio.model.paths.base import AppliedForce, Kinematics, Leaf, PathBase, PathGeometry
 from symbio.model.reader import Table, check_quantity, parse_point
 from symbio.model.types import Model, Point
+from symbio.model.units import UnitError, check_unit_text
 
 __all__ = [
     "ACTIONS",
@@ -402,6 +403,11 @@ def _parse_moment_arm(value: Any, key: str) -> MomentArm:
     variable = t.string("variable", "included_angle", choices=ANGLE_VARIABLES)
     variable_unit = t.string("variable_unit", "rad")
     value_unit = t.string("unit", "m")
+    for name, unit in (("variable_unit", variable_unit), ("unit", value_unit)):
+        try:  # before the units library evaluates them (see symbio.model.units)
+            check_unit_text(unit)
+        except UnitError as exc:
+            raise t.error(name, str(exc)) from None
     degree = t.integer("degree", 3, minimum=0)
     coeffs = t.array("coefficients")
     if len(coeffs) != degree + 1:

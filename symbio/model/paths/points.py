@@ -17,9 +17,12 @@ on the distal side moves with ẑ × (P − c_J) per unit θ̇_J::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
+
+import numpy as np
 
 from symbio.model.errors import ModelError
 from symbio.model.paths.base import AppliedForce, Kinematics, Leaf, PathBase, PathGeometry
@@ -92,6 +95,19 @@ class PointsPath(PathBase):
             raise ModelError(
                 "the path crosses no joint (all its points are on one body)", key=table.path
             )
+        names = ["origin"] + [f"via[{i}]" for i in range(len(pts) - 2)] + ["insertion"]
+        for k, (a, b) in enumerate(zip(pts[:-1], pts[1:], strict=True)):
+            gap, where = closest_approach(model, a, b)
+            if gap < MIN_PIECE_LENGTH:
+                posture = ", ".join(f"{j} = {math.degrees(v):.4g} deg" for j, v in where.items())
+                near = "meet" if gap < 1e-9 else f"come within {gap * 1e3:.3g} mm of each other"
+                raise ModelError(
+                    f"path points {names[k]} (on {a.body}) and {names[k + 1]} (on {b.body}) "
+                    f"{near} inside the joints' ranges (at {posture}): there the piece "
+                    "between them has no direction, and the muscle's line of action and "
+                    "moment arms are undefined; move one of the points or narrow the range",
+                    key=table.key(names[k + 1].split("[")[0]),
+                )
         return path
 
     def to_document(self) -> dict[str, Any]:
@@ -140,6 +156,75 @@ class PointsPath(PathBase):
             length = length + L
         arms = {j: _moment_arm(model, kin, pts, j) for j in self.crossed_joints(model)}
         return PathGeometry(forces, length, arms)
+
+
+#: the closest two consecutive points of a path may come inside the joints' ranges [m]
+MIN_PIECE_LENGTH = 1e-6
+
+
+def closest_approach(model: Model, a: Point, b: Point) -> tuple[float, dict[str, float]]:
+    """The smallest distance [m] between body points ``a`` and ``b`` over the ranges of the
+    joints between their bodies, and those joint angles θ where it is smallest.
+
+    Only the joints between the two bodies change their distance; it is searched on a grid
+    over their ranges, refined around the best point (a coincidence is a sharp minimum, and
+    the refinement finds it to far below a micrometre)."""
+    walk = [j for j, _ in model.walk(a.body, b.body)]
+    if not walk:
+        return math.dist(a.at, b.at), {}
+    lo = np.array([model.joint(j).range[0] for j in walk], float)
+    hi = np.array([model.joint(j).range[1] for j in walk], float)
+    n = max(5, int(round(20_000 ** (1 / len(walk))))) if len(walk) > 1 else 361
+    centre, span = (lo + hi) / 2, (hi - lo) / 2
+    best = centre
+    # the distance changes by at most `lever` [m] per radian of any joint angle (each point is
+    # at most that far from any joint centre of its chain)
+    chains = [*model.ancestors(a.body)[:-1], *model.ancestors(b.body)[:-1]]
+    lever = math.hypot(*a.at) + math.hypot(*b.at)
+    lever += sum(math.hypot(*model.parent_joint(body).at) for body in chains)
+    for _ in range(40):
+        axes = [np.linspace(max(c - w, l), min(c + w, h), n) for c, w, l, h in
+                zip(centre, span, lo, hi, strict=True)]
+        grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+        theta = dict(zip(walk, grid.T, strict=True))
+        d = np.hypot(*(_position(model, a, theta) - _position(model, b, theta)))
+        i = int(np.argmin(d))
+        best, gap = grid[i], float(d[i])
+        step = np.array([(ax[-1] - ax[0]) / (n - 1) if n > 1 else 0.0 for ax in axes])
+        if gap < MIN_PIECE_LENGTH / 10 or not np.any(step > 1e-12):
+            break
+        if gap > MIN_PIECE_LENGTH + lever * float(np.sum(step)):
+            break  # no point of the grid's cells can come closer than the threshold
+        centre, span, n = best, 2 * step, 11
+    return gap, {j: float(v) for j, v in zip(walk, best, strict=True)}
+
+
+def _position(model: Model, p: Point, theta: dict[str, np.ndarray]) -> np.ndarray:
+    """Global (2, N) position of body point ``p`` for joint angles ``theta`` (others 0),
+    with seed 004's eq. 3 on segments and plain (x, y) offsets on the support."""
+    chain = list(reversed(model.ancestors(p.body)))  # support first
+    size = len(next(iter(theta.values()))) if theta else 1
+    x = np.full(size, float(model.support.position[0]))
+    y = np.full(size, float(model.support.position[1]))
+    phi = np.zeros(size)
+
+    def local(at, angle):
+        xi, eta = at
+        return xi * np.sin(angle) + eta * np.cos(angle), -xi * np.cos(angle) + eta * np.sin(angle)
+
+    for parent, child in zip(chain[:-1], chain[1:], strict=True):
+        joint = model.parent_joint(child)
+        if parent == model.support.name:
+            dx, dy = joint.at
+        else:
+            dx, dy = local(joint.at, phi)
+        x, y = x + dx, y + dy
+        phi = phi + theta.get(joint.name, 0.0)
+    if p.body == model.support.name:
+        dx, dy = p.at
+    else:
+        dx, dy = local(p.at, phi)
+    return np.stack([x + dx, y + dy])
 
 
 def _moment_arm(model: Model, kin: Kinematics, pts, joint: str) -> Any:

@@ -11,7 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from symbio.model.units import registry
+from symbio.model.inputs import InputFileError, check_input, read_input
+from symbio.model.text import one_line
+from symbio.model.units import check_unit_text, registry
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
 
@@ -19,20 +21,87 @@ PathLike = str | Path
 Axes = tuple[str, str]
 
 
+# -- bounds: what is read at most -------------------------------------------------------------
+# (the whole motion is held in memory: about 14 kB per frame read once it is refit and solved;
+# solving a longer recording in chunks is not implemented — split it into several files)
+
+#: the most frames (time samples) a motion file may hold
+MAX_FRAMES = 50_000
+#: the most columns a motion file may hold (time included; a marker has 2 or 3)
+MAX_COLUMNS = 1_000
+#: the largest text motion file read (CSV, TRC, .sto/.mot)
+MAX_TEXT_BYTES = 128_000_000
+#: the largest C3D file read
+MAX_C3D_BYTES = 512_000_000
+#: header lines allowed besides the frames
+_HEADER_LINES = 10_000
+
+
+def check_frames(
+    n: int, *, file: PathLike, line: int | None = None, what: str = "frames"
+) -> None:
+    """A :class:`MotionError` when ``n`` frames are more than :data:`MAX_FRAMES`."""
+    if n > MAX_FRAMES:
+        raise MotionError(
+            f"{n} {what}: at most {MAX_FRAMES} frames are read (the motion is held in memory "
+            "and solved at once, about 14 kB per frame); split the recording into shorter "
+            "files",
+            file=file,
+            line=line,
+        )
+
+
+def check_columns(n: int, *, file: PathLike, line: int | None = None) -> None:
+    """A :class:`MotionError` when ``n`` columns are more than :data:`MAX_COLUMNS`."""
+    if n > MAX_COLUMNS:
+        raise MotionError(
+            f"{n} columns: at most {MAX_COLUMNS} columns are read", file=file, line=line
+        )
+
+
+def read_motion_bytes(path: PathLike, max_bytes: int) -> bytes:
+    """The bytes of a motion file: a regular file of at most ``max_bytes`` (not a FIFO or a
+    device: they would block or never end), else a :class:`MotionError`."""
+    return _motion_input(read_input, path, max_bytes)
+
+
+def check_motion_file(path: PathLike, max_bytes: int) -> int:
+    """The size of a motion file that a library opens itself (C3D): as
+    :func:`read_motion_bytes`, without reading it."""
+    return _motion_input(check_input, path, max_bytes)
+
+
+def _motion_input(how, path: PathLike, max_bytes: int):
+    try:
+        return how(path, max_bytes, "motion file")
+    except InputFileError as exc:
+        raise MotionError(str(exc), file=path) from None
+    except FileNotFoundError:
+        raise MotionError("no such file", file=path) from None
+    except IsADirectoryError:
+        raise MotionError("is a directory, expected a motion file", file=path) from None
+    except OSError as exc:
+        raise MotionError(f"cannot read: {exc.strerror or exc}", file=path) from None
+
+
 # -- lines, numbers, rows ----------------------------------------------------------------------
 
 
 def _lines(path: PathLike) -> list[str]:
+    data = read_motion_bytes(path, MAX_TEXT_BYTES)
+    lines = data.count(b"\n")
+    if lines > MAX_FRAMES + _HEADER_LINES:  # before splitting it into lines
+        check_frames(lines, file=path, what="lines")
     try:
-        return Path(path).read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise MotionError("no such file", file=path) from None
+        return data.decode("utf-8").splitlines()
     except UnicodeDecodeError as exc:
         raise MotionError(f"not a UTF-8 text file ({exc.reason})", file=path) from None
 
 
 def _one_line(text: str) -> str:
-    return " | ".join(part.strip() for part in str(text).splitlines() if part.strip())
+    """A header value on one line: lines joined by `` | ``, no tabs or other control
+    characters (:func:`symbio.model.text.one_line`)."""
+    return " | ".join(p for p in (one_line(part) for part in str(text).splitlines()) if p)
 
 
 def _yes_no(value: str, *, file: PathLike, line: int | None, key: str) -> bool:
@@ -46,9 +115,10 @@ def length_factor(units: str, *, file: PathLike = "", line: int | None = None) -
     """Metres per ``units`` (``"mm"``, ``"m"``, ``"cm"``, …), with pint."""
     ureg = registry()
     try:
+        check_unit_text(units)  # before pint evaluates it (see symbio.model.units)
         q = ureg.Quantity(1.0, units.strip())
         return float(q.to("m").magnitude)
-    except Exception:
+    except Exception:  # a UnitError, or whatever pint raises
         raise MotionError(
             f"units must be a length such as 'm' or 'mm', got {units!r}", file=file, line=line
         ) from None
@@ -84,6 +154,8 @@ def _rows(path: PathLike, rows: list[tuple[int, list[str]]], columns: list[str])
         raise MotionError(
             f"no data rows after the header (columns {', '.join(columns)})", file=path
         )
+    check_columns(len(columns), file=path)
+    check_frames(len(rows), file=path)
     out = np.empty((len(rows), len(columns)))
     for k, (line, fields) in enumerate(rows):
         if len(fields) != len(columns):

@@ -139,4 +139,5 @@ def angles_from_table(
         synthetic=_flag_meta(tab, "synthetic"),
         source=tab.path,
         notes=notes,
+        in_degrees=deg,
     )

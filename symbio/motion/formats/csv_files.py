@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from symbio.atomic import replacing_file
 from symbio.model import Model
 from symbio.motion.data import AngleData, MarkerData
 from symbio.motion.errors import MotionError
@@ -87,7 +88,7 @@ def write_csv(
         }
     )
     path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as f:
+    with replacing_file(path, "w", newline="") as f:  # whole or not at all
         f.write("# symbio angles\n")
         f.writelines(f"# {h}\n" for h in head)
         f.write(",".join(["time", *cols]) + "\n")
@@ -109,7 +110,7 @@ def write_markers_csv(path: PathLike, data: MarkerData, *, units: str = "m") -> 
         }
     )
     path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as f:
+    with replacing_file(path, "w", newline="") as f:  # whole or not at all
         f.write("# symbio marker data\n")
         f.writelines(f"# {h}\n" for h in head)
         f.write(",".join(["time", *(f"{n}_{a}" for n in data.markers for a in "xy")]) + "\n")

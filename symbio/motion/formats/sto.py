@@ -15,6 +15,7 @@ from typing import Literal
 
 import numpy as np
 
+from symbio.atomic import replacing_file
 from symbio.model import Model
 from symbio.motion.data import AngleData
 from symbio.motion.errors import MotionError
@@ -131,7 +132,7 @@ def write_sto(
         "endheader",
     ]
     path = Path(path)
-    with path.open("w", encoding="utf-8", newline="") as f:
+    with replacing_file(path, "w", newline="") as f:  # whole or not at all
         f.writelines(h + "\n" for h in head)
         f.write("\t".join(["time", *cols]) + "\n")
         for k in range(t.size):

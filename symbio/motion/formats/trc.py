@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symbio.atomic import write_text
 from symbio.motion.data import MarkerData, check_time
 from symbio.motion.errors import MotionError
 from symbio.motion.formats._common import (
@@ -26,7 +27,7 @@ from symbio.motion.formats._common import (
 def _count(text: str) -> int | None:
     try:
         return int(float(text))
-    except ValueError:
+    except (ValueError, OverflowError):  # 'inf' too
         return None
 
 
@@ -71,7 +72,7 @@ def write_trc(
             xyz[iy] = sy * data.markers[n][k, 1] * scale
             vals += xyz
         lines.append("\t".join([str(k + 1), *_fmt([data.t[k], *vals])]))
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_text(path, "\n".join(lines) + "\n")  # whole or not at all
     return path
 
 
