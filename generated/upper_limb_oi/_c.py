@@ -36,7 +36,8 @@ def user_cache():
         "symbio",
     )
     folder = Path(base) / "libs"
-    folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+    Path(base).mkdir(parents=True, exist_ok=True, mode=0o700)
+    folder.mkdir(exist_ok=True, mode=0o700)
     for d in (Path(base), folder):
         st = d.stat()
         if st.st_uid != os.getuid() or st.st_mode & 0o022:
