@@ -7,6 +7,7 @@ import math
 import os
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from symbio import __version__
 from symbio import formulations as sets
@@ -162,6 +163,75 @@ def _note_stale_package(model, args: argparse.Namespace) -> None:
             )
 
 
+def _motion_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`symbio.motion.load_motion` that the motion options
+    of the command line give (``_add_motion_arguments``)."""
+    from symbio.motion import parse_frames
+
+    options: dict = {"allow_out_of_range": args.allow_out_of_range}
+    synthetic = args.motion == "synthetic"
+    if synthetic:
+        options["noise_std"] = args.noise
+        options["seed"] = args.seed
+        options["task"] = args.task
+    else:
+        if args.task is not None:
+            raise UsageError("--task names a synthetic task: give it with --motion synthetic")
+        if args.in_degrees is not None:
+            options["in_degrees"] = args.in_degrees
+        if args.ignore:
+            options["ignore"] = tuple(args.ignore)
+        if args.axes:
+            axes = tuple(a.strip() for a in args.axes.split(","))
+            if len(axes) != 2 or not all(
+                a.lstrip("+-").upper() in ("X", "Y", "Z") and a for a in axes
+            ):
+                raise UsageError(
+                    f"--axes {args.axes}: expected the file's two axes that hold the model's "
+                    "x and y, such as X,Y or X,-Z or Z,Y"
+                )
+            options["axes"] = axes
+    # the paper's K' = 4K for the synthetic task (it stands in for the paper's recording);
+    # a file keeps its own frames
+    spec = args.frames or ("refit:4" if synthetic else "input")
+    try:
+        options["resample"], options["output"] = parse_frames(spec)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.lowpass:
+        options["lowpass"] = args.lowpass
+    return options
+
+
+def _add_motion_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that say how a motion file is read and sampled."""
+    p.add_argument(
+        "--frames",
+        metavar="SPEC",
+        help="where the motion is evaluated: 'input' (the file's own frames; default for "
+        "files), 'refit:N' (the paper's K' = N*K points; default refit:4 for the "
+        "synthetic task) or 'rate:HZ'",
+    )
+    unit = p.add_mutually_exclusive_group()
+    unit.add_argument(
+        "--in-degrees", dest="in_degrees", action="store_const", const=True, default=None,
+        help="the angle file's angles are in degrees (when its header does not say)",
+    )
+    unit.add_argument(
+        "--in-radians", dest="in_degrees", action="store_const", const=False,
+        help="the angle file's angles are in radians (when its header does not say)",
+    )
+    p.add_argument(
+        "--ignore", action="append", metavar="COL", default=[],
+        help="a column of the angle file to leave out (repeat for several)",
+    )
+    p.add_argument(
+        "--axes", metavar="A,B",
+        help="the marker file's axes that hold the model's x and y (default X,Y; e.g. X,Z "
+        "for a Z-up recording, a sign flips an axis: X,-Z)",
+    )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
     from symbio.solve import SolveError, solve_motion
@@ -182,18 +252,16 @@ def cmd_solve(args: argparse.Namespace) -> int:
         )
     if args.seed < 0:
         raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
+    if args.output and Path(args.output).suffix.lower() not in (".csv", ".sto"):
+        suffix = Path(args.output).suffix or "no extension"
+        raise UsageError(
+            f"-o {args.output}: results are written as .csv (with a .json sidecar) or "
+            f"OpenSim .sto, not {suffix}"
+        )
     model = load_model(args.file)
     _need_muscles(model, "symbio solve (static optimization shares torques among muscles)")
     _note_stale_package(model, args)
-    options = {"allow_out_of_range": args.allow_out_of_range}
-    if args.motion == "synthetic":
-        options["noise_std"] = args.noise
-        options["seed"] = args.seed
-        options["task"] = args.task
-    elif args.task is not None:
-        raise UsageError("--task names a synthetic task: give it with --motion synthetic")
-    if args.lowpass:
-        options["lowpass"] = args.lowpass
+    options = _motion_options(args)
     try:
         cost = args.cost
         if args.regularization:
@@ -219,10 +287,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
     print(res.summary())
     if args.output:
         try:
-            res.save(args.output)
+            written = res.save(args.output)
         except OSError as exc:
             raise UsageError(f"cannot write {args.output}: {exc}") from None
-        print(f"wrote {args.output}")
+        print("wrote " + ", ".join(str(w) for w in written))
     return 0 if (res.status == "optimal").all() or args.allow_infeasible else 3
 
 
@@ -538,7 +606,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic noise")
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
-    p.add_argument("-o", "--output", help="results file: .csv or OpenSim .sto")
+    _add_motion_arguments(p)
+    p.add_argument(
+        "-o",
+        "--output",
+        help=(
+            "results file: .csv (plain, with a <file>.json sidecar of metadata and "
+            "units) or OpenSim .sto (forces, and <stem>_activation.sto)"
+        ),
+    )
     p.add_argument(
         "--kernels",
         metavar="DIR",

@@ -12,15 +12,16 @@ model → kernels (generated, C or NumPy) → motion (markers/angles → q, q̇,
 from __future__ import annotations
 
 import csv
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from symbio.atomic import replacing_file
+from symbio.atomic import replacing_file, write_text
 from symbio.formulations import formulation
 from symbio.kernels import casadi_functions, kernel_package
-from symbio.model import Model
+from symbio.model import Model, content_hash
 from symbio.model.text import one_line
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import (
@@ -75,26 +76,45 @@ class SolveError(ValueError):
     set does not support): a bad value, not a failure of the pipeline."""
 
 
+#: the result formats by extension (``-o``): CSV (with a JSON sidecar) and OpenSim storage
+RESULT_SUFFIXES = (".csv", ".sto")
+
+
 @dataclass
 class MotionSolution:
-    """Muscle stresses, forces and joint reactions for every frame of a motion."""
+    """Muscle stresses, forces and joint reactions for every frame of a motion.
+
+    ``theta`` holds the joint angles of the motion [rad] (``joint_names``), ``reserve``
+    the reserve actuators' values per equation row (``coordinate_names``; None without
+    reserves), ``force_max`` each muscle's σ_max·A [N]. Printing one gives
+    :meth:`summary`; :meth:`to_dataframe` the columns as a pandas DataFrame."""
 
     model: str
     coords: str
     cost: str
     p: float
-    time: np.ndarray
+    time: np.ndarray = field(repr=False)
     muscle_names: tuple[str, ...]
     joint_names: tuple[str, ...]
-    sigma: np.ndarray  # (K, m) Pa, NaN where no solution
-    force: np.ndarray  # (K, m) N
-    reactions: dict[str, np.ndarray]  # joint → (K, 2) force on the child from the parent [N]
-    status: np.ndarray  # (K,) "optimal" | "infeasible" | "failed"
-    residual: np.ndarray  # (K,) ‖Bσ − τ‖∞ of the equations of motion
-    solution: Solution
+    sigma: np.ndarray = field(repr=False)  # (K, m) Pa, NaN where no solution
+    force: np.ndarray = field(repr=False)  # (K, m) N
+    reactions: dict[str, np.ndarray] = field(repr=False)  # joint → (K, 2) on the child [N]
+    status: np.ndarray = field(repr=False)  # (K,) "optimal" | "infeasible" | "failed"
+    residual: np.ndarray = field(repr=False)  # (K,) ‖Bσ − τ‖∞ of the equations of motion
+    solution: Solution = field(repr=False)
     synthetic: bool
-    notes: str = ""
+    notes: str = field(default="", repr=False)
     problem: JointProblem | NaturalProblem | None = field(default=None, repr=False)
+    theta: np.ndarray | None = field(default=None, repr=False)  # (K, joints) rad
+    #: names of the equation rows (the reserves'), after their coordinates
+    coordinate_names: tuple[str, ...] = field(default=(), repr=False)
+    reserve: np.ndarray | None = field(default=None, repr=False)  # (K, rows)
+    force_max: np.ndarray | None = field(default=None, repr=False)  # (m,) N
+    model_hash: str = field(default="", repr=False)
+    source: str = field(default="", repr=False)
+
+    def __repr__(self) -> str:
+        return f"<MotionSolution\n{self.summary()}>"
 
     def summary(self) -> str:
         n_ok = int(np.sum(self.status == "optimal"))
@@ -115,6 +135,17 @@ class MotionSolution:
             for j, r in self.reactions.items():
                 mag = np.hypot(r[:, 0], r[:, 1])
                 lines.append(f"  peak reaction at {j}: {np.nanmax(mag):.1f} N")
+            if self.reserve is not None:
+                ok = self.status == "optimal"
+                worst = np.max(np.abs(self.reserve[ok]), axis=0)
+                units = self._reserve_units()
+                lines.append(
+                    "  peak |reserve|: "
+                    + ", ".join(
+                        f"{n} {w:.3g} {u}"
+                        for n, w, u in zip(self.coordinate_names, worst, units, strict=True)
+                    )
+                )
         bad = np.flatnonzero(self.status != "optimal")
         if len(bad):
             lines.append(
@@ -124,8 +155,44 @@ class MotionSolution:
             )
         return "\n".join(lines)
 
+    def _reserve_units(self) -> list[str]:
+        """The unit of each equation row's reserve: N·m for the equation of an angle
+        (``phi_``, ``theta_``, ``th_`` coordinates), N for a point or centre coordinate."""
+        return [
+            "N m" if n.startswith(("phi_", "theta_", "th_")) else "N"
+            for n in self.coordinate_names
+        ]
+
+    def column_units(self) -> dict[str, tuple[str, str]]:
+        """Every column of :meth:`columns` (and ``time``, ``status``): (unit, meaning)."""
+        units: dict[str, tuple[str, str]] = {
+            "time": ("s", "time"),
+            "status": ("", "optimal, infeasible or failed"),
+        }
+        if self.theta is not None:
+            for j in self.joint_names:
+                units[f"theta_{j}"] = ("rad", f"angle of joint {j}: phi_child - phi_parent")
+        for m in self.muscle_names:
+            units[f"sigma_{m}"] = ("Pa", f"stress of muscle {m}")
+        for m in self.muscle_names:
+            units[f"F_{m}"] = ("N", f"force of muscle {m}")
+        for j in self.reactions:
+            for ax in ("x", "y"):
+                units[f"R_{j}_{ax}"] = (
+                    "N", f"reaction at joint {j}: force on the child from the parent, global {ax}"
+                )
+        if self.reserve is not None:
+            for n, u in zip(self.coordinate_names, self._reserve_units(), strict=True):
+                units[f"reserve_{n}"] = (u, f"reserve actuator of the equation of {n}")
+        units["residual"] = ("", "max |B sigma - tau| of the equations of motion (their units)")
+        return units
+
     def columns(self) -> dict[str, np.ndarray]:
+        """The numeric columns, in the order of the outputs (SI units)."""
         cols: dict[str, np.ndarray] = {}
+        if self.theta is not None:
+            for i, j in enumerate(self.joint_names):
+                cols[f"theta_{j}"] = self.theta[:, i]
         for i, m in enumerate(self.muscle_names):
             cols[f"sigma_{m}"] = self.sigma[:, i]
         for i, m in enumerate(self.muscle_names):
@@ -133,69 +200,132 @@ class MotionSolution:
         for j, r in self.reactions.items():
             cols[f"R_{j}_x"] = r[:, 0]
             cols[f"R_{j}_y"] = r[:, 1]
+        if self.reserve is not None:
+            for i, n in enumerate(self.coordinate_names):
+                cols[f"reserve_{n}"] = self.reserve[:, i]
         cols["residual"] = self.residual
         return cols
 
+    def to_dataframe(self):
+        """The columns (``time``, ``status``, angles, σ, F, reactions, reserves, residual)
+        as a :class:`pandas.DataFrame` (pandas must be installed), metadata in ``attrs``."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("to_dataframe() needs pandas (pip install pandas)") from None
+        frame = pd.DataFrame({"time": self.time, "status": self.status, **self.columns()})
+        frame.attrs.update(self.metadata())
+        return frame
+
+    def metadata(self) -> dict:
+        """What the run was: model (name, content hash, file), cost, p, coordinates, solver,
+        the motion (synthetic or not, source, smoothing notes), frame counts by status and
+        each column's unit and meaning — the JSON sidecar of the outputs."""
+        from symbio import __version__
+
+        counts = {k: int(np.sum(self.status == k)) for k in ("optimal", "infeasible", "failed")}
+        return {
+            "written_by": f"symbio {__version__} solve",
+            "model": self.model,
+            "model_hash": self.model_hash,
+            "model_file": self.source,
+            "cost": self.cost,
+            "p": self.p,
+            "coordinates": self.coords,
+            "solver": str(self.solution.solver),
+            "synthetic": self.synthetic,
+            "motion": {
+                "frames": int(len(self.time)),
+                "synthetic": self.synthetic,
+                "notes": [ln for ln in (one_line(x) for x in self.notes.splitlines()) if ln],
+            },
+            "status": counts,
+            "frames_without_solution": [int(k) for k in np.flatnonzero(self.status != "optimal")],
+            "columns": {n: {"unit": u, "meaning": m} for n, (u, m) in self.column_units().items()},
+        }
+
     def header(self) -> list[str]:
-        """The description of the run: comment lines of the CSV, notes of the .sto (each
-        on one line, without tabs or control characters)."""
+        """The description of the run, one line each (notes of the .sto header)."""
         lines = [
             f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
             f"coordinates {self.coords}, solver {self.solution.solver}",
-            "units: time s, sigma Pa, F N, R N (force on the child from the parent, global "
-            "x, y), residual of the equations of motion",
             *(
                 [
                     "SYNTHETIC motion: stands in for the recorded motion of seed 004, which is "
                     "not available"
                 ]
-                if self.synthetic
+                if self.synthetic and "SYNTHETIC" not in self.notes
                 else []
             ),
             *(self.notes.splitlines() if self.notes else []),
         ]
         return [text for text in map(one_line, lines) if text]
 
-    def to_csv(self, path: str | Path) -> None:
-        """Write time, status, σ and F per muscle, reactions and residual (SI) as CSV,
-        with '#' comment lines describing the run."""
+    def to_csv(self, path: str | Path) -> Path:
+        """Write ``time``, ``status`` and :meth:`columns` (SI units) as a plain CSV that
+        ``pandas.read_csv`` and spreadsheets open as it is — one header row, LF line ends,
+        empty cells where a frame has no solution — and the run's :meth:`metadata` (units
+        included) to the JSON sidecar ``<path>.json``. Returns the sidecar's path."""
         cols = self.columns()
         with replacing_file(path, "w", newline="") as fh:  # whole or not at all
-            for line in self.header():
-                fh.write(f"# {line}\n")
-            w = csv.writer(fh)
+            w = csv.writer(fh, lineterminator="\n")
             w.writerow(["time", "status", *cols])
+            values = np.column_stack([c for c in cols.values()]) if cols else None
             for k in range(len(self.time)):
                 w.writerow(
-                    [f"{self.time[k]:.6f}", self.status[k]]
-                    + [repr(float(c[k])) for c in cols.values()]
+                    [repr(float(self.time[k])), self.status[k]]
+                    + [repr(float(v)) if np.isfinite(v) else "" for v in values[k]]
                 )
+        return self._sidecar(path, data_format="csv")
 
-    def to_sto(self, path: str | Path) -> None:
-        """Write the same columns as an OpenSim storage file (status as a number:
-        0 optimal, 1 infeasible, 2 failed)."""
+    def _sidecar(self, path: str | Path, **extra) -> Path:
+        meta = {"data_file": Path(path).name, **extra, **self.metadata()}
+        sidecar = Path(str(path) + ".json")
+        write_text(sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
+        return sidecar
+
+    def activation(self) -> np.ndarray:
+        """F / F_max per muscle (K, m): the activation of an ideal force generator, as
+        OpenSim's StaticOptimization reports it without muscle physiology."""
+        if self.force_max is None:
+            raise ValueError("this solution carries no muscle F_max (solve it with solve_motion)")
+        return self.force / self.force_max
+
+    def to_sto(self, path: str | Path) -> tuple[Path, Path]:
+        """Write OpenSim's StaticOptimization layout: the forces of every actuator (the
+        muscles, then the reserves as ``reserve_<coordinate>``) to ``path`` and the muscles'
+        activations (F/F_max) to ``<stem>_activation.sto`` beside it, and the run's metadata
+        to ``<path>.json``. Returns (activation file, sidecar)."""
         from symbio.motion import write_sto
 
-        code = {"optimal": 0.0, "infeasible": 1.0, "failed": 2.0}
-        cols = {"status": np.array([code.get(s, 2.0) for s in self.status]), **self.columns()}
-        write_sto(
-            path,
-            self.time,
-            cols,
-            in_degrees=False,
-            name=f"{self.model}_static_optimization",
-            linear=tuple(cols),
-            notes="; ".join(self.header()),
-            synthetic=self.synthetic,
-            source="symbio solve",
-        )
+        path = Path(path)
+        forces = {m: self.force[:, i] for i, m in enumerate(self.muscle_names)}
+        if self.reserve is not None:
+            for i, n in enumerate(self.coordinate_names):
+                forces[f"reserve_{n}"] = self.reserve[:, i]
+        common = dict(in_degrees=False, notes="; ".join(self.header()),
+                      synthetic=self.synthetic, source="symbio solve")
+        write_sto(path, self.time, forces, name="Static Optimization", linear=tuple(forces),
+                  **common)
+        act_path = path.with_name(f"{path.stem}_activation{path.suffix}")
+        act = {m: self.activation()[:, i] for i, m in enumerate(self.muscle_names)}
+        write_sto(act_path, self.time, act, name="Static Optimization", linear=tuple(act),
+                  **common)
+        return act_path, self._sidecar(path, data_format="sto",
+                                       activation_file=act_path.name)
 
-    def save(self, path: str | Path) -> None:
-        """CSV or .sto by extension."""
-        if str(path).lower().endswith((".sto", ".mot")):
-            self.to_sto(path)
-        else:
-            self.to_csv(path)
+    def save(self, path: str | Path) -> list[Path]:
+        """CSV or OpenSim .sto by extension (:data:`RESULT_SUFFIXES`), with the JSON
+        sidecar; any other extension is a :class:`SolveError`. Returns the files written."""
+        suffix = Path(path).suffix.lower()
+        if suffix == ".sto":
+            return [Path(path), *self.to_sto(path)]
+        if suffix == ".csv":
+            return [Path(path), self.to_csv(path)]
+        raise SolveError(
+            f"{path}: results are written as .csv (with a .json sidecar) or OpenSim .sto, "
+            f"not {suffix or 'a file without an extension'}"
+        )
 
 
 def build_problem(
@@ -317,4 +447,10 @@ def solve_motion(
         synthetic=bool(traj.synthetic),
         notes=getattr(traj, "notes", "") or "",
         problem=problem,
+        theta=traj.theta,
+        coordinate_names=tuple(fm.equation_row_names()),
+        reserve=sol.reserve,
+        force_max=np.array([m.force_max for m in model.muscles]),
+        model_hash=content_hash(model),
+        source=str(model.source or ""),
     )

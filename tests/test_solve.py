@@ -5,13 +5,14 @@ back. The motion is the SYNTHETIC stand-in task."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from symbio.model import load_model
+from symbio.model import content_hash, load_model
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import Cost, check_kkt
 from symbio.solve import solve_motion
@@ -80,61 +81,107 @@ def test_origin_insertion_paths_give_flagged_infeasible_frames():
     assert (b.residual[bad] > 1e-6).all()  # the residual says how far from feasible
 
 
-def test_cli_solve_writes_csv_and_sto(tmp_path):
+def _cli(*args):
+    done = subprocess.run(
+        [sys.executable, "-m", "symbio.cli", *args], capture_output=True, text=True
+    )
+    return done
+
+
+def test_cli_solve_writes_a_plain_csv_with_a_json_sidecar(tmp_path):
+    """A bare pandas.read_csv reads the CSV (one header row, LF line ends, empty cells for
+    frames without a solution); the metadata and every column's unit are in <file>.json."""
+    pd = pytest.importorskip("pandas")
+    out = tmp_path / "r.csv"
+    done = _cli("solve", "upper_limb", "--motion", "synthetic", "--reserve", "100",
+                "-o", str(out), "-q")
+    assert done.returncode == 0, done.stderr
+    assert "SYNTHETIC" in done.stdout and "r.csv.json" in done.stdout
+    raw = out.read_bytes()
+    assert b"\r" not in raw and not raw.startswith(b"#")
+    frame = pd.read_csv(out)
+    assert frame.shape[0] == 360 and (frame["status"] == "optimal").all()
+    assert list(frame.columns[:4]) == ["time", "status", "theta_S", "theta_E"]
+    assert {"F_m4", "R_E_x", "reserve_phi_S1", "reserve_phi_S2", "residual"} <= set(frame)
+    assert frame["F_m4"][100] == pytest.approx(frame["sigma_m4"][100] * MODEL.muscle("m4").pcsa)
+    # the angles are the motion's: the synthetic flexion task starts at θ_E = 10°
+    assert np.degrees(frame["theta_E"][0]) == pytest.approx(10.0, abs=1e-9)
+    meta = json.loads((tmp_path / "r.csv.json").read_text(encoding="utf-8"))
+    assert meta["data_file"] == "r.csv" and meta["synthetic"] is True
+    assert meta["model"] == "upper_limb" and meta["model_hash"] == content_hash(MODEL)
+    assert (meta["cost"], meta["p"], meta["coordinates"]) == ("stress", 2.0, "absolute_angles")
+    assert set(meta["columns"]) == set(frame.columns)
+    units = {n: c["unit"] for n, c in meta["columns"].items()}
+    assert (units["time"], units["theta_E"], units["sigma_m1"], units["F_m1"]) == (
+        "s", "rad", "Pa", "N")
+    assert units["reserve_phi_S1"] == "N m" and units["R_E_y"] == "N"
+    assert meta["status"] == {"optimal": 360, "infeasible": 0, "failed": 0}
+    assert any("smoothed" in n for n in meta["motion"]["notes"])
+
+
+def test_frames_without_a_solution_are_empty_cells(tmp_path):
+    pd = pytest.importorskip("pandas")
+    from symbio.solve import solve_motion
+
+    res = solve_motion(load_model("upper_limb_oi"), "synthetic", task="overhead")
+    bad = res.status != "optimal"
+    assert bad.any()
+    res.save(tmp_path / "r.csv")
+    frame = pd.read_csv(tmp_path / "r.csv")
+    assert frame["F_m6"][bad].isna().all() and frame["F_m6"][~bad].notna().all()
+    assert (frame["status"][bad] == "infeasible").all()
+    meta = json.loads((tmp_path / "r.csv.json").read_text(encoding="utf-8"))
+    assert meta["frames_without_solution"] == np.flatnonzero(bad).tolist()
+
+
+def test_cli_solve_writes_opensim_static_optimization_files(tmp_path):
+    """-o X.sto: OpenSim's StaticOptimization layout — actuator forces in X.sto (muscles by
+    name, then reserves), activations F/F_max in X_activation.sto."""
     from symbio.motion import read_sto_table
 
-    out = tmp_path / "r.csv"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "symbio.cli",
-            "solve",
-            "upper_limb",
-            "--motion",
-            "synthetic",
-            "--cost",
-            "stress",
-            "--p",
-            "2",
-            "-o",
-            str(out),
-            "-q",
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert done.returncode == 0, done.stderr
-    assert "SYNTHETIC" in done.stdout
-    import csv
-
-    rows = list(csv.DictReader(line for line in out.open() if not line.startswith("#")))
-    assert len(rows) == 360 and {"F_m4", "R_E_x", "status"} <= set(rows[0])
-    assert all(r["status"] == "optimal" for r in rows)
-    assert float(rows[100]["F_m4"]) == pytest.approx(
-        float(rows[100]["sigma_m4"]) * MODEL.muscle("m4").pcsa
-    )
-    assert "SYNTHETIC" in out.read_text().splitlines()[2]
     sto = tmp_path / "r.sto"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "symbio.cli",
-            "solve",
-            "upper_limb",
-            "-o",
-            str(sto),
-            "-q",
-        ],
-        capture_output=True,
-        text=True,
-    )
+    done = _cli("solve", "upper_limb", "--reserve", "100", "-o", str(sto), "-q")
     assert done.returncode == 0, done.stderr
-    table = read_sto_table(sto)
-    assert table.meta["synthetic"] == "yes" and table.meta["inDegrees"] == "no"
-    cols = table.columns
-    assert len(cols["F_m4"]) == 360 and np.all(cols["status"] == 0)
+    forces = read_sto_table(sto)
+    acts = read_sto_table(tmp_path / "r_activation.sto")
+    assert forces.meta["synthetic"] == "yes" and forces.meta["inDegrees"] == "no"
+    names = [m.name for m in MODEL.muscles]
+    assert list(forces.columns) == [*names, "reserve_phi_S1", "reserve_phi_S2"]
+    assert list(acts.columns) == names
+    assert sto.read_text(encoding="utf-8").splitlines()[0] == "Static Optimization"
+    for m in MODEL.muscles:
+        np.testing.assert_allclose(acts.columns[m.name] * m.force_max, forces.columns[m.name],
+                                   rtol=1e-12)
+    assert (acts.columns["m5"] >= MODEL.muscle("m5").stress_min / MODEL.muscle("m5").stress_max
+            - 1e-12).all()
+    meta = json.loads((tmp_path / "r.sto.json").read_text(encoding="utf-8"))
+    assert meta["activation_file"] == "r_activation.sto" and meta["data_format"] == "sto"
+
+
+@pytest.mark.parametrize("name", ["r.xlsx", "r.mot", "r", "r.json"])
+def test_an_unknown_results_extension_is_an_error(tmp_path, name):
+    done = _cli("solve", "upper_limb", "-o", str(tmp_path / name), "-q")
+    assert done.returncode == 2 and "results are written as .csv" in done.stderr
+    assert "Traceback" not in done.stderr and not list(tmp_path.iterdir())
+
+
+def test_a_solution_prints_as_its_summary():
+    from symbio.solve import solve_motion
+
+    res = solve_motion(MODEL, "synthetic")
+    text = repr(res)
+    assert len(text) < 1000 and "optimal 360" in text and "peak forces" in text
+
+
+def test_to_dataframe_holds_the_columns_and_the_metadata():
+    pytest.importorskip("pandas")
+    from symbio.solve import solve_motion
+
+    res = solve_motion(MODEL, "synthetic")
+    frame = res.to_dataframe()
+    assert list(frame.columns) == ["time", "status", *res.columns()]
+    np.testing.assert_array_equal(frame["F_m3"].to_numpy(), res.force[:, 2])
+    assert frame.attrs["model_hash"] == content_hash(MODEL)
 
 
 def test_command_line_costs_are_the_solver_costs():

@@ -124,4 +124,5 @@ def test_reproduce_from_the_wheel(installed):
     _, work, _ = installed
     symbio(installed, "reproduce", "-o", "report")
     assert (work / "report" / "report.md").is_file()
-    assert (work / "report" / "fig13_costs.png").is_file()
+    for task in ("flexion", "overhead", "deep_flexion"):  # one folder per synthetic task
+        assert (work / "report" / task / "fig13_costs.png").is_file()

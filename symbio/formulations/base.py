@@ -336,6 +336,12 @@ class Formulation(ABC):
             out += [(n, "support.motion", f"support input {n}") for n in SUPPORT_INPUTS]
         return out
 
+    def equation_row_names(self) -> list[str]:
+        """Names of the rows of this set's static-optimization equations (20) or (21),
+        after the coordinate each row is the equation of (reserve actuators are named so);
+        by default the coordinates."""
+        return self.coordinate_names()
+
     def coordinate_keys(self) -> list[str]:
         """The model key each coordinate is named after (for messages); default none."""
         return [""] * len(self.coordinate_names())

@@ -34,7 +34,15 @@ from symbio.motion.io import (
 from symbio.motion.markers import angles_from_markers, fit_rotation, segment_markers
 from symbio.motion.measured import MeasuredTrajectory, SmoothedMarkers, smooth_markers
 from symbio.motion.pipeline import load_motion, save_trajectory, trajectory_from_data
-from symbio.motion.smoothing import Smoothing, butterworth, smooth, spline_fit
+from symbio.motion.smoothing import (
+    FRAMES_RULE,
+    Rate,
+    Smoothing,
+    butterworth,
+    parse_frames,
+    smooth,
+    spline_fit,
+)
 from symbio.motion.synthetic import (
     SEED004_PROFILES,
     SYNTHETIC_NOTE,
@@ -46,6 +54,9 @@ from symbio.motion.synthetic import (
 from symbio.motion.trajectory import Trajectory, trajectory_from_angles
 
 __all__ = [
+    "FRAMES_RULE",
+    "Rate",
+    "parse_frames",
     "SEED004_PROFILES",
     "SYNTHETIC_NOTE",
     "AngleData",

@@ -58,8 +58,9 @@ def unit_problems(data: AngleData) -> list[tuple[str | None, str]]:
         return [
             (
                 None,
-                f"the file says inDegrees=yes, but every angle of columns {', '.join(names)} "
-                f"lies within ±π (largest |value| {largest:.4g}): in degrees that would be a "
+                "the file says (or was said to be in) degrees, but every angle of columns "
+                f"{', '.join(names)} lies within ±π (largest |value| {largest:.4g}): "
+                "in degrees that would be a "
                 "motion within ±3.2° of zero at every joint; these look like radians (write "
                 "inDegrees=no)",
             )
@@ -69,8 +70,9 @@ def unit_problems(data: AngleData) -> list[tuple[str | None, str]]:
         return [
             (
                 names[c],
-                f"the file says inDegrees=no (radians), but the angle is {float(written[k, c]):.6g}"
-                f" in {_when(data.t, k)}: beyond a full turn (±2π = ±6.283 rad), which no "
+                "the file says (or was said to be in) radians, but the angle is "
+                f"{float(written[k, c]):.6g} in {_when(data.t, k)}: beyond a full turn "
+                "(±2π = ±6.283 rad), which no "
                 "joint or segment angle in radians reaches; these look like degrees (write "
                 "inDegrees=yes)",
             )

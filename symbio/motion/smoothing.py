@@ -10,6 +10,7 @@ is no phase lag).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -21,6 +22,47 @@ from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
 
 Output = Literal["resampled", "samples"]
+
+
+@dataclass(frozen=True)
+class Rate:
+    """Output frames at a uniform ``hz`` [Hz] from the first sample's time to the last's
+    (the last frame at or before t_K)."""
+
+    hz: float
+
+    def times(self, t: np.ndarray) -> np.ndarray:
+        n = int(np.floor((t[-1] - t[0]) * self.hz * (1 + 1e-12))) + 1
+        return t[0] + np.arange(n) / self.hz
+
+
+#: ``--frames`` values: where a motion's q, q̇, q̈ are evaluated
+FRAMES_RULE = "input, refit:N (the paper's K' = N·K, N a whole number >= 1) or rate:HZ"
+
+
+def parse_frames(spec: str) -> tuple[int, Output | Rate]:
+    """(resample, output) of a ``--frames`` value: ``input`` (one cubic spline through
+    the samples, evaluated at them), ``refit:N`` (seed 004 §4: refit on N·K points and
+    evaluated there) or ``rate:HZ`` (evaluated at a uniform rate). ValueError otherwise.
+
+    >>> parse_frames("input"), parse_frames("refit:4"), parse_frames("rate:100")
+    ((1, 'samples'), (4, 'resampled'), (1, Rate(hz=100.0)))
+    """
+    kind, _, value = spec.strip().partition(":")
+    try:
+        if kind == "input" and not value:
+            return 1, "samples"
+        if kind == "refit":
+            n = int(value)
+            if n >= 1:
+                return n, "resampled"
+        if kind == "rate":
+            hz = float(value)
+            if math.isfinite(hz) and hz > 0:
+                return 1, Rate(hz)
+    except ValueError:
+        pass
+    raise ValueError(f"--frames {spec}: expected {FRAMES_RULE}")
 
 
 @dataclass(frozen=True)
@@ -41,7 +83,7 @@ class Smoothing:
     lowpass: float | None = None
     order: int = 4
     bc_type: str = "not-a-knot"
-    output: Output | np.ndarray = "resampled"
+    output: Output | np.ndarray | Rate = "resampled"
 
     def describe(self) -> str:
         parts = []
@@ -50,6 +92,10 @@ class Smoothing:
         parts.append("cubic splines")
         if self.resample and self.resample > 1:
             parts.append(f"refit on {self.resample}x the samples (seed 004 sec. 4)")
+        if isinstance(self.output, Rate):
+            parts.append(f"evaluated at {self.output.hz:g} Hz")
+        elif isinstance(self.output, str) and self.output == "samples":
+            parts.append("evaluated at the input frames")
         return ", ".join(parts)
 
 
@@ -122,7 +168,10 @@ def smooth(
     if s.resample is not None and (int(s.resample) != s.resample or s.resample < 1):
         raise MotionError(f"resample must be a positive integer, got {s.resample!r}", file=source)
     fit = int(s.resample or 1) * t.size
-    n_out = fit if isinstance(s.output, str) else np.size(s.output)
+    if isinstance(s.output, Rate):
+        n_out = int((t[-1] - t[0]) * s.output.hz) + 1
+    else:
+        n_out = fit if isinstance(s.output, str) else np.size(s.output)
     if max(fit, n_out) > MAX_SMOOTHED_FRAMES:
         raise MotionError(
             f"{max(fit, n_out)} frames after smoothing ({t.size} samples, resample "
@@ -144,6 +193,8 @@ def smooth(
                 f"output must be 'resampled', 'samples' or an array of times, got {s.output!r}",
                 file=source,
             )
+    elif isinstance(s.output, Rate):
+        t_out = s.output.times(t)
     else:
         t_out = check_time(np.asarray(s.output, float), source)
         if t_out[0] < t[0] - 1e-12 or t_out[-1] > t[-1] + 1e-12:

@@ -469,30 +469,32 @@ def _solution(notes: str):
         reactions={"b_c": np.zeros((K, 2)), "c": np.zeros((K, 2))},
         status=np.array(["optimal"] * K), residual=np.zeros(K),
         solution=types.SimpleNamespace(solver="test"), synthetic=True, notes=notes,
+        force_max=np.full(2, 10.0),
     )
 
 
 @pytest.mark.parametrize("which", PAYLOAD_NAMES)
-def test_notes_stay_in_the_csv_and_sto_headers(tmp_path, which):
+def test_notes_stay_in_the_json_sidecar_and_sto_headers(tmp_path, which):
+    import json
+
     from symbio.motion.formats.sto import read_sto_table
 
     payload = payloads(tmp_path / "m")[which] + "\nsecond\tline\r\nend"
     sol = _solution(payload)
     sol.to_csv(tmp_path / "r.csv")
     lines = (tmp_path / "r.csv").read_text(encoding="utf-8").split("\n")
-    head = [s for s in lines if s.startswith("#")]
-    assert all(s.isprintable() for s in head)
-    body = [s for s in lines if s and not s.startswith("#")]
-    rows = list(csv.reader(body))
-    assert rows[0][:2] == ["time", "status"] and len(rows) == 4
-    assert lines.index(body[0]) == len(head)  # the comment lines come first, together
+    rows = list(csv.reader(s for s in lines if s))
+    assert rows[0][:2] == ["time", "status"] and len(rows) == 4  # no text in the table
+    meta = json.loads((tmp_path / "r.csv.json").read_text(encoding="utf-8"))
+    notes = meta["motion"]["notes"]
+    assert all(n.isprintable() for n in notes) and notes[-1] == "end"
 
     sol.to_sto(tmp_path / "r.sto")
-    raw = (tmp_path / "r.sto").read_text(encoding="utf-8").split("\n")
-    end = raw.index("endheader")
-    assert all(s.isprintable() and "\t" not in s for s in raw[:end])
-    table = read_sto_table(tmp_path / "r.sto")
-    assert table.t.size == 3
+    for name in ("r.sto", "r_activation.sto"):
+        raw = (tmp_path / name).read_text(encoding="utf-8").split("\n")
+        end = raw.index("endheader")
+        assert all(s.isprintable() and "\t" not in s for s in raw[:end])
+        assert read_sto_table(tmp_path / name).t.size == 3
 
 
 @pytest.mark.parametrize("which", PAYLOAD_NAMES)

@@ -77,6 +77,10 @@ class MatrixR(Natural):
     title = "matrix-R: natural coordinates with ẋ = R ż to the joint angles (seed 001)"
     order = 50
 
+    def equation_row_names(self) -> list[str]:
+        """The rows of Rᵀ(…) are the equations of the joint angles z = θ."""
+        return [f"theta_{self.model.parent_joint(s.name).name}" for s in self.model.segments]
+
     def _derive(self, symbols: ModelSymbols) -> MatrixREquations:
         nat = super()._derive(symbols)
         model, frames = self.model, nat.frames

@@ -31,14 +31,17 @@ def _degrees(tab: Table, in_degrees: bool | None) -> bool:
         header = _yes_no(tab.meta["inDegrees"], file=tab.path, line=line, key="inDegrees")
     if header is None and in_degrees is None:
         raise MotionError(
-            "the header has no inDegrees=yes|no line; say which by passing in_degrees= "
-            "(a wrong guess silently scales angles by 57.3)",
+            "the header has no inDegrees=yes|no line; say which: --in-degrees or "
+            "--in-radians (Python: in_degrees=True|False), or write an inDegrees=yes|no "
+            "header line (CSV: a first line '# inDegrees=yes') — a wrong guess would scale "
+            "the angles by 57.3",
             file=tab.path,
         )
     if header is not None and in_degrees is not None and header != in_degrees:
         raise MotionError(
-            f"the header says inDegrees={'yes' if header else 'no'} but in_degrees={in_degrees} "
-            "was requested",
+            f"the header says inDegrees={'yes' if header else 'no'} but "
+            f"{'--in-degrees' if in_degrees else '--in-radians'} (in_degrees={in_degrees}) "
+            "was given",
             file=tab.path,
             line=line,
         )
