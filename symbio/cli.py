@@ -130,13 +130,15 @@ def cmd_compile(args: argparse.Namespace) -> int:
         )
     except OSError as exc:
         raise UsageError(f"cannot write the kernels to {out}: {exc}") from None
-    print(report.table())
-    print()
-    for c, sec in report.derive_seconds.items():
-        print(f"derivation ({c}): {sec:.2f} s")
-    print(f"CSE and emission: {report.emit_seconds:.2f} s")
-    if report.c_build_seconds is not None:
-        print(f"C compile (-O2): {report.c_build_seconds:.2f} s -> {report.c_library}")
+    if args.verbose:
+        print(report.table())
+        print()
+    if not args.quiet:
+        for c, sec in report.derive_seconds.items():
+            print(f"derivation ({c}): {sec:.2f} s")
+        print(f"CSE and emission: {report.emit_seconds:.2f} s")
+        if report.c_build_seconds is not None:
+            print(f"C compile (-O2): {report.c_build_seconds:.2f} s -> {report.c_library}")
     if report.c_error:
         print(
             f"symbio: warning: C library not built ({report.c_error}); "
@@ -171,9 +173,10 @@ def _motion_options(args: argparse.Namespace) -> dict:
     options: dict = {"allow_out_of_range": args.allow_out_of_range}
     synthetic = args.motion == "synthetic"
     if synthetic:
-        options["noise_std"] = args.noise
-        options["seed"] = args.seed
         options["task"] = args.task
+        if hasattr(args, "noise"):  # symbio solve: marker noise on the synthetic task
+            options["noise_std"] = args.noise
+            options["seed"] = args.seed
     else:
         if args.task is not None:
             raise UsageError("--task names a synthetic task: give it with --motion synthetic")
@@ -198,13 +201,28 @@ def _motion_options(args: argparse.Namespace) -> dict:
         options["resample"], options["output"] = parse_frames(spec)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.lowpass:
+    if args.lowpass is not None:
+        if not (math.isfinite(args.lowpass) and args.lowpass > 0):
+            raise UsageError(f"--lowpass {args.lowpass:g}: expected a cut-off frequency > 0 Hz")
         options["lowpass"] = args.lowpass
     return options
 
 
 def _add_motion_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that say how a motion file is read and sampled."""
+    """The options that say which motion, and how a motion file is read and sampled."""
+    p.add_argument(
+        "--motion",
+        default="synthetic",
+        help="marker file (CSV, TRC, C3D), angle file (CSV, .mot, .sto) or 'synthetic' "
+        "(a synthetic task of the model file, --task; default)",
+    )
+    p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
+    p.add_argument(
+        "--allow-out-of-range",
+        action="store_true",
+        help="warn, instead of stopping, when the motion leaves a joint's range (moment arms "
+        "are then extrapolated) or its angles do not look like the unit its file declares",
+    )
     p.add_argument(
         "--frames",
         metavar="SPEC",
@@ -349,8 +367,9 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     model = load_model(args.file)
     _need_muscles(model, "symbio study (every study compares muscle forces)")
+    synthetic = args.motion == "synthetic"
     try:
-        traj = load_motion(model, "synthetic", task=args.task)
+        traj = load_motion(model, args.motion, **_motion_options(args))
     except MotionError as exc:
         raise UsageError(str(exc)) from None
     which = (
@@ -367,16 +386,21 @@ def cmd_study(args: argparse.Namespace) -> int:
                 raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
             try:
                 perts = [parse_perturbation(x) for x in args.perturb] if args.perturb else None
+                # the synthetic task by name (marker noise needs it), else the motion read
+                motion = "synthetic" if synthetic and args.task is None else traj
                 res = montecarlo_study(
-                    model, "synthetic", perts, n_samples=args.samples, seed=args.seed,
+                    model, motion, perts, n_samples=args.samples, seed=args.seed,
                     workers=args.workers, scheduler=args.scheduler,
                 )
             except ValueError as exc:
                 raise UsageError(str(exc)) from exc
             results.append(res)
-            print("parameter ranking (|Spearman rho| with time-averaged force):")
+            print(
+                "parameter ranking (effect on the time-averaged muscle force: largest over "
+                "muscles of |Spearman rho| x the std of that force over the samples):"
+            )
             for pname, score in res.ranking[:10]:
-                print(f"  {pname:<12} {score:.3f}")
+                print(f"  {pname:<12} {score:.3g} N")
             continue
         if name == "coordinates":
             study = CoordinatesStudy()
@@ -397,7 +421,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             study = DecompositionStudy(args.muscle, args.into, args.pcsa)
         else:
             if args.P < 1:
-                raise UsageError(f"--P {args.P}: expected a highest power of 1 or more")
+                raise UsageError(f"--p {args.P}: expected a highest power of 1 or more")
             if args.joint is not None and args.joint not in {j.name for j in model.joints}:
                 raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
             study = CostsStudy(args.P, args.joint)
@@ -406,7 +430,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         report = write_report(results, args.output, traj=traj if args.study == "all" else None)
     except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
         raise _cannot_write(exc, args.output) from None
-    print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
+    if traj.synthetic:  # the synthetic task, or a file made from it (its header says so)
+        print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
     _print_conclusions(results)
     print(f"wrote {report} and its CSV and PNG files to {args.output}/")
     return 0
@@ -423,7 +448,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     try:
         results = reproduce(
             args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
-            progress=progress,
+            progress=None if args.quiet else progress,
         )
     except MotionError as exc:
         raise UsageError(str(exc)) from None
@@ -521,7 +546,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"symbio {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    p = sub.add_parser("check", help="validate a model file and print a summary")
+    # -q and -v mean the same on every command
+    common = argparse.ArgumentParser(add_help=False)
+    level = common.add_mutually_exclusive_group()
+    level.add_argument(
+        "-q", "--quiet", action="store_true",
+        help="only the results, warnings and errors: no progress messages or details",
+    )
+    level.add_argument(
+        "-v", "--verbose", action="store_true",
+        help="details too (compile: the operation counts of every kernel)",
+    )
+
+    def add(name: str, **kw) -> argparse.ArgumentParser:
+        return sub.add_parser(name, parents=[common], **kw)
+
+    p = add("check", help="validate a model file and print a summary")
     p.add_argument("file", help="model file (TOML)")
     p.add_argument(
         "--posture",
@@ -530,7 +570,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="relative joint angle for the moment-arm report (repeatable); "
         "default: the model's reference_posture",
     )
-    p = sub.add_parser("equations", help="derive and print the equations of motion")
+    p = add("equations", help="derive and print the equations of motion")
     p.add_argument("file", help="model file (TOML)")
     p.add_argument(
         "--coords",
@@ -547,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="print only this matrix (repeatable): mass_matrix, velocity_terms, gravity, B, "
         "constraints, constraint_jacobian, constraint_rhs, D, gamma, E_star",
     )
-    p = sub.add_parser("compile", help="derive the equations and emit C, NumPy and CasADi kernels")
+    p = add("compile", help="derive the equations and emit C, NumPy and CasADi kernels")
     p.add_argument("file", help="model file (TOML)")
     p.add_argument("-o", "--output", help="output package directory (default generated/<model>)")
     p.add_argument(
@@ -563,16 +603,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--bake", action="store_true", help="bake the parameter values into the code (faster)"
     )
     p.add_argument("--no-build", action="store_true", help="do not compile the C library now")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
 
-    p = sub.add_parser("solve", help="muscle forces from motion by static optimization")
+    p = add("solve", help="muscle forces from motion by static optimization")
     p.add_argument("file", help="model file (TOML)")
-    p.add_argument(
-        "--motion",
-        default="synthetic",
-        help="marker file (CSV, TRC, C3D), angle file (CSV, .mot, .sto) or 'synthetic' "
-        "(the stand-in flexion-extension task; default)",
-    )
+    _add_motion_arguments(p)
     p.add_argument(
         "--cost",
         default="stress",
@@ -605,8 +639,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic noise")
-    p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
-    _add_motion_arguments(p)
     p.add_argument(
         "-o",
         "--output",
@@ -624,16 +656,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
     )
-    p.add_argument(
-        "--allow-out-of-range",
-        action="store_true",
-        help="warn, instead of stopping, when the motion leaves a joint's range (moment arms "
-        "are then extrapolated) or its angles do not look like the unit its file declares",
-    )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
-    p = sub.add_parser(
-        "study", help="a sensitivity study of seed 004 §6 on the synthetic task, with a report"
+    p = add(
+        "study", help="a sensitivity study of seed 004 §6 on a synthetic task or your motion, "
+        "with a report"
     )
     p.add_argument(
         "study",
@@ -648,6 +674,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--task", help="the model file's synthetic task to study (default: its first task)"
     )
+    _add_motion_arguments(p)
     p.add_argument(
         "--muscle",
         help="muscle to decompose (default: the one crossing the most joints, largest PCSA "
@@ -657,7 +684,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--pcsa", default="divide", choices=("divide", "copy"), help="PCSA sharing (default divide)"
     )
-    p.add_argument("--P", type=int, default=3, help="highest power of the stress cost (default 3)")
+    p.add_argument(
+        "--p",
+        "--P",
+        dest="P",
+        type=int,
+        default=3,
+        help="costs study: the highest power p of the stress cost, p = 1..P (default 3)",
+    )
     p.add_argument(
         "--joint",
         help="costs study: the joint whose reaction is compared (default: the joint most "
@@ -686,7 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="kernel package of the model for its own runs (as written by `symbio compile`)",
     )
 
-    p = sub.add_parser("reproduce", help="run all four studies of seed 004 §6 and write a report")
+    p = add("reproduce", help="run all four studies of seed 004 §6 and write a report")
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
     p.add_argument(
         "--model",
@@ -705,13 +739,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="also (or, without --task, only) run on this marker or angle file",
     )
 
-    p = sub.add_parser("cache", help="show or free the kernel cache")
+    p = add("cache", help="show or free the kernel cache")
     p.add_argument(
         "action", choices=("list", "clean"), help="list the cached packages, or remove them"
     )
     p.add_argument("--model", help="clean: only the packages of this model (by name)")
 
-    p = sub.add_parser(
+    p = add(
         "export-osim",
         help="write the model as an OpenSim .osim file (needs the 'opensim' extra)",
         description="Write the model as an OpenSim model: the support becomes ground (a "
@@ -728,7 +762,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="OpenSim actuator for a muscle (default path_actuator: force = control A sigma_max)",
     )
 
-    p = sub.add_parser(
+    p = add(
         "import-osim",
         help="read a planar OpenSim model (.osim) into a model file (needs the 'opensim' extra)",
         description="Read the planar subset of an OpenSim model: bodies, PinJoints about z, "

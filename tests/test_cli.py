@@ -220,3 +220,51 @@ def test_output_into_a_closed_pipe_is_not_an_error():
         shell=True, capture_output=True, text=True, cwd=ROOT, timeout=120,
     )
     assert done.stdout.startswith("# model upper_limb") and done.stderr == ""
+
+
+COMMANDS = ("check", "equations", "compile", "solve", "study", "reproduce", "cache",
+            "export-osim", "import-osim")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_quiet_and_verbose_mean_the_same_on_every_command(command):
+    from symbio.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices[command]
+    flags = {s for a in sub._actions for s in a.option_strings}
+    assert {"-q", "--quiet", "-v", "--verbose"} <= flags
+    with pytest.raises(SystemExit):  # one or the other
+        parser.parse_args([command, "-q", "-v"])
+
+
+def test_compile_quiet_prints_one_line_and_verbose_the_table(tmp_path):
+    quiet = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build", "-q")
+    assert quiet.returncode == 0, quiet.stderr
+    assert quiet.stdout.strip().splitlines() == [f"wrote 7 files to {tmp_path / 'k'}/"]
+    assert quiet.stderr == ""
+    plain = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build")
+    assert "ops after CSE" not in plain.stdout and "derivation (absolute_angles)" in plain.stdout
+    loud = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build", "-v")
+    assert "ops after CSE" in loud.stdout and "absolute_angles_mass_matrix" in loud.stdout
+
+
+def test_study_takes_a_motion_file_and_p(tmp_path):
+    """`symbio study … --motion FILE` studies one's own motion (its own frames), and the
+    cost power is spelled --p as in solve (--P still read)."""
+    from symbio.model import load_model
+    from symbio.motion import load_motion, save_trajectory
+
+    model = load_model("upper_limb")
+    path = tmp_path / "m.mot"
+    save_trajectory(path, load_motion(model, "synthetic", frames=101, resample=1,
+                                      output="samples"))
+    done = run("study", "costs", "upper_limb", "--motion", path, "--p", "2",
+               "-o", tmp_path / "st")
+    assert done.returncode == 0, done.stderr
+    # the file was made from the synthetic task and says so: the label follows it
+    assert done.stdout.startswith("SYNTHETIC motion")
+    text = (tmp_path / "st" / "costs.csv").read_text()
+    assert "p2" in text and "p3" not in text  # p = 1..2 only
+    rows = [r for r in text.splitlines() if r and r[0].isdigit()]
+    assert len(rows) == 101  # the file's frames

@@ -73,7 +73,7 @@ def test_leg_check_compile_solve(installed):
     _, work, _ = installed
     for f in ("leg.toml", "leg_oi.toml"):
         assert "is a valid model" in symbio(installed, "check", f).stdout
-    out = symbio(installed, "compile", "leg.toml", "-o", "kernels", "-q").stdout
+    out = symbio(installed, "compile", "leg.toml", "-o", "kernels", "-v").stdout
     assert "ops after CSE" in out
     assert (work / "kernels" / "manifest.json").is_file()
     runs = [("stress", "2"), ("minmax", "1"), ("stress", "3")]

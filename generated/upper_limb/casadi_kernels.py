@@ -196,8 +196,6 @@ def _absolute_angles_inverse_dynamics(q, qd, qdd, s, params):
     rne_F_S2_x = t7
     rne_F_S2_y = t8
     rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7
-    rne_F_S1_x = rne_F_S2_x + t9
-    rne_F_S1_y = rne_F_S2_y + t10
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2
     tau = ca.SX.zeros(2, 1)
     tau[0, 0] = rne_tau_S1 - rne_tau_S2
@@ -292,8 +290,6 @@ def _absolute_angles_static_terms(q, qd, qdd, s, params):
     rne_F_S2_x = t7
     rne_F_S2_y = t8
     rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7
-    rne_F_S1_x = rne_F_S2_x + t9
-    rne_F_S1_y = rne_F_S2_y + t10
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2
     tau = ca.SX.zeros(2, 1)
     tau[0, 0] = rne_tau_S1 - rne_tau_S2
@@ -874,8 +870,6 @@ def _joint_angles_inverse_dynamics(q, qd, qdd, s, params):
     rne_F_S2_x = t8
     rne_F_S2_y = t9
     rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8
-    rne_F_S1_x = rne_F_S2_x + t10
-    rne_F_S1_y = rne_F_S2_y + t11
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2
     tau = ca.SX.zeros(2, 1)
     tau[0, 0] = rne_tau_S1
@@ -967,8 +961,6 @@ def _joint_angles_static_terms(q, qd, qdd, s, params):
     rne_F_S2_x = t8
     rne_F_S2_y = t9
     rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8
-    rne_F_S1_x = rne_F_S2_x + t10
-    rne_F_S1_y = rne_F_S2_y + t11
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2
     tau = ca.SX.zeros(2, 1)
     tau[0, 0] = rne_tau_S1
@@ -5723,11 +5715,27 @@ _OUTS = {
 }
 
 
+class Kernel(ca.Function):
+    """A casadi.Function whose keyword calls must give every argument: CasADi itself
+    fills a missing one with zeros (``params`` = 0 would silently zero every model
+    constant)."""
+
+    def __call__(self, *args, **kwargs):
+        if kwargs and not args:
+            missing = [n for n in self.name_in() if n not in kwargs]
+            if missing:
+                raise TypeError(
+                    f"{self.name()}: missing argument(s) {', '.join(missing)} "
+                    f"(arguments: {', '.join(self.name_in())})"
+                )
+        return super().__call__(*args, **kwargs)
+
+
 def function(name):
-    """One kernel as a casadi.Function."""
+    """One kernel as a casadi.Function (a :class:`Kernel`)."""
     args = [ca.SX.sym(a, n) for a, n in zip(_ARGS[name], _SIZES[name])]
     outs = globals()["_" + name](*args)
-    return ca.Function(name, args, outs, list(_ARGS[name]), list(_OUTS[name]))
+    return Kernel(name, args, outs, list(_ARGS[name]), list(_OUTS[name]))
 
 
 def functions():

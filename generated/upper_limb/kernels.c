@@ -5,6 +5,190 @@
 #include <math.h>
 #include "kernels.h"
 
+#ifndef M_PI /* not in strict C99's math.h */
+#define M_PI 3.14159265358979323846
+#endif
+
+const char *const upper_limb_param_names[UPPER_LIMB_NP] = {
+    "g",
+    "S1_m",
+    "S1_l",
+    "S1_xiC",
+    "S1_etaC",
+    "S1_JC",
+    "S2_m",
+    "S2_l",
+    "S2_xiC",
+    "S2_etaC",
+    "S2_JC",
+    "m1_A",
+    "m1_smin",
+    "m1_smax",
+    "m1_O_xi",
+    "m1_O_eta",
+    "m1_E_c3",
+    "m1_E_c2",
+    "m1_E_c1",
+    "m1_E_c0",
+    "m1_l0",
+    "m2_A",
+    "m2_smin",
+    "m2_smax",
+    "m2_O_xi",
+    "m2_O_eta",
+    "m2_E_c3",
+    "m2_E_c2",
+    "m2_E_c1",
+    "m2_E_c0",
+    "m2_l0",
+    "m3_A",
+    "m3_smin",
+    "m3_smax",
+    "m3_O_xi",
+    "m3_O_eta",
+    "m3_E_c3",
+    "m3_E_c2",
+    "m3_E_c1",
+    "m3_E_c0",
+    "m3_l0",
+    "m4_A",
+    "m4_smin",
+    "m4_smax",
+    "m4_O_xi",
+    "m4_O_eta",
+    "m4_S_r",
+    "m4_E_c3",
+    "m4_E_c2",
+    "m4_E_c1",
+    "m4_E_c0",
+    "m4_l0",
+    "m5_A",
+    "m5_smin",
+    "m5_smax",
+    "m5_O_xi",
+    "m5_O_eta",
+    "m5_S_r",
+    "m5_E_c3",
+    "m5_E_c2",
+    "m5_E_c1",
+    "m5_E_c0",
+    "m5_l0",
+    "m6_A",
+    "m6_smin",
+    "m6_smax",
+    "m6_O_xi",
+    "m6_O_eta",
+    "m6_E_c3",
+    "m6_E_c2",
+    "m6_E_c1",
+    "m6_E_c0",
+    "m6_l0",
+    "m7_A",
+    "m7_smin",
+    "m7_smax",
+    "m7_O_xi",
+    "m7_O_eta",
+    "m7_S_r",
+    "m7_l0",
+    "m8_A",
+    "m8_smin",
+    "m8_smax",
+    "m8_O_xi",
+    "m8_O_eta",
+    "m8_S_r",
+    "m8_l0",
+};
+
+const double upper_limb_default_params[UPPER_LIMB_NP] = {
+    9.81, /* g */
+    3.2, /* S1_m */
+    0.311, /* S1_l */
+    0.184, /* S1_xiC */
+    -0.016, /* S1_etaC */
+    0.035, /* S1_JC */
+    5.2, /* S2_m */
+    0.295, /* S2_l */
+    0.256, /* S2_xiC */
+    -0.005, /* S2_etaC */
+    0.022, /* S2_JC */
+    0.00015, /* m1_A */
+    10000.0, /* m1_smin */
+    750000.0, /* m1_smax */
+    0.2, /* m1_O_xi */
+    0.01, /* m1_O_eta */
+    0.011029653238477556, /* m1_E_c3 */
+    -0.08207015875029361, /* m1_E_c2 */
+    0.16220435180153606, /* m1_E_c1 */
+    -0.027600000000000003, /* m1_E_c0 */
+    0.11144954015158608, /* m1_l0 */
+    0.0003, /* m2_A */
+    10000.0, /* m2_smin */
+    750000.0, /* m2_smax */
+    0.26, /* m2_O_xi */
+    0.005, /* m2_O_eta */
+    0.0034834443720430474, /* m2_E_c3 */
+    -0.024489735371087607, /* m2_E_c2 */
+    0.048157102680745696, /* m2_E_c1 */
+    -0.0086, /* m2_E_c0 */
+    0.05124451190127582, /* m2_l0 */
+    0.0005, /* m3_A */
+    10000.0, /* m3_smin */
+    750000.0, /* m3_smax */
+    0.17, /* m3_O_xi */
+    0.008, /* m3_O_eta */
+    0.008127409898271064, /* m3_E_c3 */
+    -0.052098136774686374, /* m3_E_c2 */
+    0.09574124756636057, /* m3_E_c1 */
+    -0.0202, /* m3_E_c0 */
+    0.1412267680009707, /* m3_l0 */
+    0.00075, /* m4_A */
+    10000.0, /* m4_smin */
+    750000.0, /* m4_smax */
+    0.03, /* m4_O_xi */
+    0.02, /* m4_O_eta */
+    0.025, /* m4_S_r */
+    0.008127409898271064, /* m4_E_c3 */
+    -0.06486825347623205, /* m4_E_c2 */
+    0.14822418160034398, /* m4_E_c1 */
+    -0.0574, /* m4_E_c0 */
+    0.34705551275463986, /* m4_l0 */
+    0.0005, /* m5_A */
+    10000.0, /* m5_smin */
+    750000.0, /* m5_smax */
+    -0.025, /* m5_O_xi */
+    -0.025, /* m5_O_eta */
+    0.025, /* m5_S_r */
+    -0.0011610854270314112, /* m5_E_c3 */
+    0.008857011532331685, /* m5_E_c2 */
+    -0.01577925767790287, /* m5_E_c1 */
+    0.0292, /* m5_E_c0 */
+    0.34635533905932736, /* m5_l0 */
+    0.0009, /* m6_A */
+    10000.0, /* m6_smin */
+    750000.0, /* m6_smax */
+    0.12, /* m6_O_xi */
+    -0.01, /* m6_O_eta */
+    -0.0011610854270314112, /* m6_E_c3 */
+    0.008857011532331685, /* m6_E_c2 */
+    -0.01577925767790287, /* m6_E_c1 */
+    0.0292, /* m6_E_c0 */
+    0.19126160095534075, /* m6_l0 */
+    0.0015, /* m7_A */
+    10000.0, /* m7_smin */
+    750000.0, /* m7_smax */
+    -0.06, /* m7_O_xi */
+    0.02, /* m7_O_eta */
+    0.025, /* m7_S_r */
+    0.06324555320336758, /* m7_l0 */
+    0.0015, /* m8_A */
+    10000.0, /* m8_smin */
+    750000.0, /* m8_smax */
+    0.06, /* m8_O_xi */
+    0.02, /* m8_O_eta */
+    0.025, /* m8_S_r */
+    0.06324555320336758, /* m8_l0 */
+};
+
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
  * operations: 82 before CSE, 42 after */
 void upper_limb_absolute_angles_mass_matrix(const double *q, const double *params, double *M)
@@ -116,6 +300,7 @@ void upper_limb_absolute_angles_muscle_matrix(const double *q, const double *s, 
 {
     const double q_0 = q[0];
     const double q_1 = q[1];
+    (void)s;
     const double params_11 = params[11];
     const double params_16 = params[16];
     const double params_17 = params[17];
@@ -185,7 +370,7 @@ void upper_limb_absolute_angles_muscle_matrix_batch(long n, const double *q, con
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 85 before CSE, 72 after */
+ * operations: 85 before CSE, 70 after */
 void upper_limb_absolute_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -232,8 +417,6 @@ void upper_limb_absolute_angles_inverse_dynamics(const double *q, const double *
     const double rne_F_S2_x = t7;
     const double rne_F_S2_y = t8;
     const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
-    const double rne_F_S1_x = rne_F_S2_x + t9;
-    const double rne_F_S1_y = rne_F_S2_y + t10;
     const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
@@ -247,7 +430,7 @@ void upper_limb_absolute_angles_inverse_dynamics_batch(long n, const double *q, 
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 257 before CSE, 130 after */
+ * operations: 257 before CSE, 128 after */
 void upper_limb_absolute_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -337,8 +520,6 @@ void upper_limb_absolute_angles_static_terms(const double *q, const double *qd, 
     const double rne_F_S2_x = t7;
     const double rne_F_S2_y = t8;
     const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
-    const double rne_F_S1_x = rne_F_S2_x + t9;
-    const double rne_F_S1_y = rne_F_S2_y + t10;
     const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
@@ -373,6 +554,7 @@ void upper_limb_absolute_angles_muscle_lengths(const double *q, const double *s,
 {
     const double q_0 = q[0];
     const double q_1 = q[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -453,6 +635,7 @@ void upper_limb_absolute_angles_muscle_velocities(const double *q, const double 
     const double q_1 = q[1];
     const double qd_0 = qd[0];
     const double qd_1 = qd[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -535,6 +718,7 @@ void upper_limb_absolute_angles_moment_arms(const double *q, const double *s, co
 {
     const double q_0 = q[0];
     const double q_1 = q[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -900,6 +1084,7 @@ void upper_limb_joint_angles_gravity_batch(long n, const double *q, const double
 void upper_limb_joint_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_1 = q[1];
+    (void)s;
     const double params_11 = params[11];
     const double params_16 = params[16];
     const double params_17 = params[17];
@@ -963,7 +1148,7 @@ void upper_limb_joint_angles_muscle_matrix_batch(long n, const double *q, const 
 }
 
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 90 before CSE, 74 after */
+ * operations: 90 before CSE, 72 after */
 void upper_limb_joint_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -1013,8 +1198,6 @@ void upper_limb_joint_angles_inverse_dynamics(const double *q, const double *qd,
     const double rne_F_S2_x = t8;
     const double rne_F_S2_y = t9;
     const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
-    const double rne_F_S1_x = rne_F_S2_x + t10;
-    const double rne_F_S1_y = rne_F_S2_y + t11;
     const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
@@ -1028,7 +1211,7 @@ void upper_limb_joint_angles_inverse_dynamics_batch(long n, const double *q, con
 }
 
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 158 before CSE, 125 after */
+ * operations: 158 before CSE, 123 after */
 void upper_limb_joint_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -1115,8 +1298,6 @@ void upper_limb_joint_angles_static_terms(const double *q, const double *qd, con
     const double rne_F_S2_x = t8;
     const double rne_F_S2_y = t9;
     const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
-    const double rne_F_S1_x = rne_F_S2_x + t10;
-    const double rne_F_S1_y = rne_F_S2_y + t11;
     const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
@@ -1151,6 +1332,7 @@ void upper_limb_joint_angles_muscle_lengths(const double *q, const double *s, co
 {
     const double q_0 = q[0];
     const double q_1 = q[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -1230,6 +1412,7 @@ void upper_limb_joint_angles_muscle_velocities(const double *q, const double *qd
     const double q_1 = q[1];
     const double qd_0 = qd[0];
     const double qd_1 = qd[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -1299,6 +1482,7 @@ void upper_limb_joint_angles_muscle_velocities_batch(long n, const double *q, co
 void upper_limb_joint_angles_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_1 = q[1];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -1555,6 +1739,7 @@ void upper_limb_joint_angles_reactions_batch(long n, const double *q, const doub
  * operations: 262 before CSE, 61 after */
 void upper_limb_natural_mass_matrix(const double *q, const double *params, double *M)
 {
+    (void)q;
     const double params_1 = params[1];
     const double params_2 = params[2];
     const double params_3 = params[3];
@@ -1635,6 +1820,10 @@ void upper_limb_natural_mass_matrix_batch(long n, const double *q, const double 
  * operations: 0 before CSE, 0 after */
 void upper_limb_natural_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
+    (void)q;
+    (void)qd;
+    (void)s;
+    (void)params;
     d[0] = 0.0;
     d[1] = 0.0;
     d[2] = 0.0;
@@ -1654,6 +1843,7 @@ void upper_limb_natural_velocity_terms_batch(long n, const double *q, const doub
  * operations: 32 before CSE, 23 after */
 void upper_limb_natural_gravity(const double *q, const double *params, double *f_g)
 {
+    (void)q;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_2 = params[2];
@@ -2054,12 +2244,15 @@ void upper_limb_natural_muscle_matrix_batch(long n, const double *q, const doubl
  * operations: 334 before CSE, 115 after */
 void upper_limb_natural_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
+    (void)q;
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
     const double qdd_3 = qdd[3];
     const double qdd_4 = qdd[4];
     const double qdd_5 = qdd[5];
+    (void)s;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_2 = params[2];
@@ -2125,6 +2318,7 @@ void upper_limb_natural_static_terms(const double *q, const double *qd, const do
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
@@ -2567,6 +2761,7 @@ void upper_limb_natural_muscle_lengths(const double *q, const double *s, const d
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -2666,6 +2861,7 @@ void upper_limb_natural_muscle_velocities(const double *q, const double *qd, con
     const double qd_3 = qd[3];
     const double qd_4 = qd[4];
     const double qd_5 = qd[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -2784,6 +2980,7 @@ void upper_limb_natural_moment_arms(const double *q, const double *s, const doub
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -2882,6 +3079,8 @@ void upper_limb_natural_constraint_jacobian(const double *q, const double *s, co
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
+    (void)params;
     const double t0 = 2.0*q_2;
     const double t1 = -t0 + 2.0*q_0;
     const double t2 = 2.0*q_3;
@@ -2925,6 +3124,7 @@ void upper_limb_natural_constraint_jacobian_batch(long n, const double *q, const
  * operations: 40 before CSE, 24 after */
 void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
+    (void)q;
     const double qd_0 = qd[0];
     const double qd_1 = qd[1];
     const double qd_2 = qd[2];
@@ -2933,6 +3133,7 @@ void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const 
     const double qd_5 = qd[5];
     const double s_4 = s[4];
     const double s_5 = s[5];
+    (void)params;
     const double t0 = 2.0*qd_2;
     const double t1 = t0 - 2.0*qd_0;
     const double t2 = 2.0*qd_3;
@@ -2962,6 +3163,7 @@ void upper_limb_natural_reactions(const double *q, const double *qd, const doubl
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
@@ -3275,6 +3477,7 @@ void upper_limb_natural_reactions_batch(long n, const double *q, const double *q
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_mass_matrix(const double *q, const double *params, double *M)
 {
+    (void)q;
     const double params_1 = params[1];
     const double params_5 = params[5];
     const double params_6 = params[6];
@@ -3328,6 +3531,10 @@ void upper_limb_absolute_mass_matrix_batch(long n, const double *q, const double
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
+    (void)q;
+    (void)qd;
+    (void)s;
+    (void)params;
     d[0] = 0.0;
     d[1] = 0.0;
     d[2] = 0.0;
@@ -3347,6 +3554,7 @@ void upper_limb_absolute_velocity_terms_batch(long n, const double *q, const dou
  * operations: 4 before CSE, 4 after */
 void upper_limb_absolute_gravity(const double *q, const double *params, double *f_g)
 {
+    (void)q;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_6 = params[6];
@@ -3631,12 +3839,15 @@ void upper_limb_absolute_muscle_matrix_batch(long n, const double *q, const doub
  * operations: 10 before CSE, 10 after */
 void upper_limb_absolute_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
+    (void)q;
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
     const double qdd_3 = qdd[3];
     const double qdd_4 = qdd[4];
     const double qdd_5 = qdd[5];
+    (void)s;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_5 = params[5];
@@ -3667,6 +3878,7 @@ void upper_limb_absolute_static_terms(const double *q, const double *qd, const d
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
@@ -3970,6 +4182,7 @@ void upper_limb_absolute_muscle_lengths(const double *q, const double *s, const 
 {
     const double q_2 = q[2];
     const double q_5 = q[5];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -4050,6 +4263,7 @@ void upper_limb_absolute_muscle_velocities(const double *q, const double *qd, co
     const double q_5 = q[5];
     const double qd_2 = qd[2];
     const double qd_5 = qd[5];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -4132,6 +4346,7 @@ void upper_limb_absolute_moment_arms(const double *q, const double *s, const dou
 {
     const double q_2 = q[2];
     const double q_5 = q[5];
+    (void)s;
     const double params_16 = params[16];
     const double params_17 = params[17];
     const double params_18 = params[18];
@@ -4229,6 +4444,7 @@ void upper_limb_absolute_constraint_jacobian(const double *q, const double *s, c
 {
     const double q_2 = q[2];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_3 = params[3];
     const double params_4 = params[4];
@@ -4313,10 +4529,16 @@ void upper_limb_absolute_constraint_rhs_batch(long n, const double *q, const dou
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
 {
+    (void)q;
+    (void)qd;
+    (void)qdd;
+    (void)s;
+    (void)sigma;
     const double lam_0 = lam[0];
     const double lam_1 = lam[1];
     const double lam_2 = lam[2];
     const double lam_3 = lam[3];
+    (void)params;
     R[0] = lam_0;
     R[1] = lam_1;
     R[2] = lam_2;
@@ -4334,6 +4556,7 @@ void upper_limb_absolute_reactions_batch(long n, const double *q, const double *
  * operations: 262 before CSE, 61 after */
 void upper_limb_matrix_r_mass_matrix(const double *q, const double *params, double *M)
 {
+    (void)q;
     const double params_1 = params[1];
     const double params_2 = params[2];
     const double params_3 = params[3];
@@ -4414,6 +4637,10 @@ void upper_limb_matrix_r_mass_matrix_batch(long n, const double *q, const double
  * operations: 0 before CSE, 0 after */
 void upper_limb_matrix_r_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
+    (void)q;
+    (void)qd;
+    (void)s;
+    (void)params;
     d[0] = 0.0;
     d[1] = 0.0;
     d[2] = 0.0;
@@ -4433,6 +4660,7 @@ void upper_limb_matrix_r_velocity_terms_batch(long n, const double *q, const dou
  * operations: 32 before CSE, 23 after */
 void upper_limb_matrix_r_gravity(const double *q, const double *params, double *f_g)
 {
+    (void)q;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_2 = params[2];
@@ -4833,12 +5061,15 @@ void upper_limb_matrix_r_muscle_matrix_batch(long n, const double *q, const doub
  * operations: 334 before CSE, 115 after */
 void upper_limb_matrix_r_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
+    (void)q;
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
     const double qdd_3 = qdd[3];
     const double qdd_4 = qdd[4];
     const double qdd_5 = qdd[5];
+    (void)s;
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_2 = params[2];
@@ -4904,6 +5135,7 @@ void upper_limb_matrix_r_static_terms(const double *q, const double *qd, const d
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];
@@ -5399,6 +5631,7 @@ void upper_limb_matrix_r_muscle_lengths(const double *q, const double *s, const 
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -5498,6 +5731,7 @@ void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, co
     const double qd_3 = qd[3];
     const double qd_4 = qd[4];
     const double qd_5 = qd[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -5616,6 +5850,7 @@ void upper_limb_matrix_r_moment_arms(const double *q, const double *s, const dou
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double params_16 = params[16];
@@ -5714,6 +5949,8 @@ void upper_limb_matrix_r_constraint_jacobian(const double *q, const double *s, c
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
+    (void)params;
     const double t0 = 2.0*q_2;
     const double t1 = -t0 + 2.0*q_0;
     const double t2 = 2.0*q_3;
@@ -5757,6 +5994,7 @@ void upper_limb_matrix_r_constraint_jacobian_batch(long n, const double *q, cons
  * operations: 40 before CSE, 24 after */
 void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
+    (void)q;
     const double qd_0 = qd[0];
     const double qd_1 = qd[1];
     const double qd_2 = qd[2];
@@ -5765,6 +6003,7 @@ void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const
     const double qd_5 = qd[5];
     const double s_4 = s[4];
     const double s_5 = s[5];
+    (void)params;
     const double t0 = 2.0*qd_2;
     const double t1 = t0 - 2.0*qd_0;
     const double t2 = 2.0*qd_3;
@@ -5794,6 +6033,7 @@ void upper_limb_matrix_r_velocity_matrix(const double *q, const double *s, const
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
     const double t0 = 2.0*q_2;
@@ -6024,6 +6264,7 @@ void upper_limb_matrix_r_reactions(const double *q, const double *qd, const doub
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
+    (void)qd;
     const double qdd_0 = qdd[0];
     const double qdd_1 = qdd[1];
     const double qdd_2 = qdd[2];

@@ -10,6 +10,10 @@
 #ifndef SYMBIO_UPPER_LIMB_KERNELS_H
 #define SYMBIO_UPPER_LIMB_KERNELS_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define UPPER_LIMB_NP 87
 #define UPPER_LIMB_ABSOLUTE_ANGLES_NQ 2
 #define UPPER_LIMB_ABSOLUTE_ANGLES_NLAM 0
@@ -24,187 +28,551 @@
 #define UPPER_LIMB_NSIGMA 8
 #define UPPER_LIMB_NS 6
 
-/* mass matrix (M̄ = DᵀMD, M̂ or M) */
+/* The model constants (params): their names and default values, in order. */
+extern const char *const upper_limb_param_names[UPPER_LIMB_NP];
+extern const double upper_limb_default_params[UPPER_LIMB_NP];
+
+/* mass matrix (M̄ = DᵀMD, M̂ or M)
+ *   q[2]: phi_S1, phi_S2
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out M[4]: 2 x 2, row-major
+ */
 void upper_limb_absolute_angles_mass_matrix(const double *q, const double *params, double *M);
 void upper_limb_absolute_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M);
-/* velocity terms d̄ = DᵀMγ (zero in the DAE forms) */
+/* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
+ *   q[2]: phi_S1, phi_S2
+ *   qd[2]: phi_S1_d, phi_S2_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out d[2]: 2 x 1, row-major
+ */
 void upper_limb_absolute_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d);
 void upper_limb_absolute_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d);
-/* generalized gravity and external loads f_g */
+/* generalized gravity and external loads f_g
+ *   q[2]: phi_S1, phi_S2
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out f_g[2]: 2 x 1, row-major
+ */
 void upper_limb_absolute_angles_gravity(const double *q, const double *params, double *f_g);
 void upper_limb_absolute_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g);
-/* muscle distribution matrix B (per unit stress, F = Aσ) */
+/* muscle distribution matrix B (per unit stress, F = Aσ)
+ *   q[2]: phi_S1, phi_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out B[16]: 2 x 8, row-major
+ */
 void upper_limb_absolute_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B);
 void upper_limb_absolute_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B);
-/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide */
+/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
+ *   q[2]: phi_S1, phi_S2
+ *   qd[2]: phi_S1_d, phi_S2_d
+ *   qdd[2]: phi_S1_dd, phi_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[2]: 2 x 1, row-major
+ */
 void upper_limb_absolute_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau);
 void upper_limb_absolute_angles_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau);
-/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21) */
+/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
+ *   q[2]: phi_S1, phi_S2
+ *   qd[2]: phi_S1_d, phi_S2_d
+ *   qdd[2]: phi_S1_dd, phi_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[2]: 2 x 1, row-major
+ *   out B[16]: 2 x 8, row-major
+ */
 void upper_limb_absolute_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B);
 void upper_limb_absolute_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B);
-/* muscle lengths l */
+/* muscle lengths l
+ *   q[2]: phi_S1, phi_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out l[8]: 8 x 1, row-major
+ */
 void upper_limb_absolute_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l);
 void upper_limb_absolute_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l);
-/* muscle shortening velocities v = −dl/dt (eq. 24) */
+/* muscle shortening velocities v = −dl/dt (eq. 24)
+ *   q[2]: phi_S1, phi_S2
+ *   qd[2]: phi_S1_d, phi_S2_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out v[8]: 8 x 1, row-major
+ */
 void upper_limb_absolute_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v);
 void upper_limb_absolute_angles_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v);
-/* signed moment arms −∂l/∂θ, rows joints S, E */
+/* signed moment arms −∂l/∂θ, rows joints S, E
+ *   q[2]: phi_S1, phi_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out r[16]: 2 x 8, row-major
+ */
 void upper_limb_absolute_angles_moment_arms(const double *q, const double *s, const double *params, double *r);
 void upper_limb_absolute_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r);
-/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order) */
+/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
+ *   q[2]: phi_S1, phi_S2
+ *   qd[2]: phi_S1_d, phi_S2_d
+ *   qdd[2]: phi_S1_dd, phi_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   sigma[8]: sigma_m1, sigma_m2, sigma_m3, sigma_m4, sigma_m5, sigma_m6, sigma_m7, sigma_m8
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out R[4]: 4 x 1, row-major
+ */
 void upper_limb_absolute_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R);
 void upper_limb_absolute_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R);
-/* mass matrix (M̄ = DᵀMD, M̂ or M) */
+/* mass matrix (M̄ = DᵀMD, M̂ or M)
+ *   q[2]: theta_S, theta_E
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out M[4]: 2 x 2, row-major
+ */
 void upper_limb_joint_angles_mass_matrix(const double *q, const double *params, double *M);
 void upper_limb_joint_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M);
-/* velocity terms d̄ = DᵀMγ (zero in the DAE forms) */
+/* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
+ *   q[2]: theta_S, theta_E
+ *   qd[2]: theta_S_d, theta_E_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out d[2]: 2 x 1, row-major
+ */
 void upper_limb_joint_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d);
 void upper_limb_joint_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d);
-/* generalized gravity and external loads f_g */
+/* generalized gravity and external loads f_g
+ *   q[2]: theta_S, theta_E
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out f_g[2]: 2 x 1, row-major
+ */
 void upper_limb_joint_angles_gravity(const double *q, const double *params, double *f_g);
 void upper_limb_joint_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g);
-/* muscle distribution matrix B (per unit stress, F = Aσ) */
+/* muscle distribution matrix B (per unit stress, F = Aσ)
+ *   q[2]: theta_S, theta_E
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out B[16]: 2 x 8, row-major
+ */
 void upper_limb_joint_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B);
 void upper_limb_joint_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B);
-/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide */
+/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
+ *   q[2]: theta_S, theta_E
+ *   qd[2]: theta_S_d, theta_E_d
+ *   qdd[2]: theta_S_dd, theta_E_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[2]: 2 x 1, row-major
+ */
 void upper_limb_joint_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau);
 void upper_limb_joint_angles_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau);
-/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21) */
+/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
+ *   q[2]: theta_S, theta_E
+ *   qd[2]: theta_S_d, theta_E_d
+ *   qdd[2]: theta_S_dd, theta_E_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[2]: 2 x 1, row-major
+ *   out B[16]: 2 x 8, row-major
+ */
 void upper_limb_joint_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B);
 void upper_limb_joint_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B);
-/* muscle lengths l */
+/* muscle lengths l
+ *   q[2]: theta_S, theta_E
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out l[8]: 8 x 1, row-major
+ */
 void upper_limb_joint_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l);
 void upper_limb_joint_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l);
-/* muscle shortening velocities v = −dl/dt (eq. 24) */
+/* muscle shortening velocities v = −dl/dt (eq. 24)
+ *   q[2]: theta_S, theta_E
+ *   qd[2]: theta_S_d, theta_E_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out v[8]: 8 x 1, row-major
+ */
 void upper_limb_joint_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v);
 void upper_limb_joint_angles_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v);
-/* signed moment arms −∂l/∂θ, rows joints S, E */
+/* signed moment arms −∂l/∂θ, rows joints S, E
+ *   q[2]: theta_S, theta_E
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out r[16]: 2 x 8, row-major
+ */
 void upper_limb_joint_angles_moment_arms(const double *q, const double *s, const double *params, double *r);
 void upper_limb_joint_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r);
-/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order) */
+/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
+ *   q[2]: theta_S, theta_E
+ *   qd[2]: theta_S_d, theta_E_d
+ *   qdd[2]: theta_S_dd, theta_E_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   sigma[8]: sigma_m1, sigma_m2, sigma_m3, sigma_m4, sigma_m5, sigma_m6, sigma_m7, sigma_m8
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out R[4]: 4 x 1, row-major
+ */
 void upper_limb_joint_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R);
 void upper_limb_joint_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R);
-/* mass matrix (M̄ = DᵀMD, M̂ or M) */
+/* mass matrix (M̄ = DᵀMD, M̂ or M)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out M[36]: 6 x 6, row-major
+ */
 void upper_limb_natural_mass_matrix(const double *q, const double *params, double *M);
 void upper_limb_natural_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M);
-/* velocity terms d̄ = DᵀMγ (zero in the DAE forms) */
+/* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out d[6]: 6 x 1, row-major
+ */
 void upper_limb_natural_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d);
 void upper_limb_natural_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d);
-/* generalized gravity and external loads f_g */
+/* generalized gravity and external loads f_g
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out f_g[6]: 6 x 1, row-major
+ */
 void upper_limb_natural_gravity(const double *q, const double *params, double *f_g);
 void upper_limb_natural_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g);
-/* muscle distribution matrix B (per unit stress, F = Aσ) */
+/* muscle distribution matrix B (per unit stress, F = Aσ)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out B[48]: 6 x 8, row-major
+ */
 void upper_limb_natural_muscle_matrix(const double *q, const double *s, const double *params, double *B);
 void upper_limb_natural_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B);
-/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide */
+/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ */
 void upper_limb_natural_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau);
 void upper_limb_natural_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau);
-/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21) */
+/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ *   out B[48]: 6 x 8, row-major
+ *   out C[24]: 4 x 6, row-major
+ */
 void upper_limb_natural_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C);
 void upper_limb_natural_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C);
-/* muscle lengths l */
+/* muscle lengths l
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out l[8]: 8 x 1, row-major
+ */
 void upper_limb_natural_muscle_lengths(const double *q, const double *s, const double *params, double *l);
 void upper_limb_natural_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l);
-/* muscle shortening velocities v = −dl/dt (eq. 24) */
+/* muscle shortening velocities v = −dl/dt (eq. 24)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out v[8]: 8 x 1, row-major
+ */
 void upper_limb_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v);
 void upper_limb_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v);
-/* signed moment arms −∂l/∂θ, rows joints S, E */
+/* signed moment arms −∂l/∂θ, rows joints S, E
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out r[16]: 2 x 8, row-major
+ */
 void upper_limb_natural_moment_arms(const double *q, const double *s, const double *params, double *r);
 void upper_limb_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r);
-/* constraint residuals Φ */
+/* constraint residuals Φ
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out Phi[4]: 4 x 1, row-major
+ */
 void upper_limb_natural_constraints(const double *q, const double *s, const double *params, double *Phi);
 void upper_limb_natural_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi);
-/* constraint Jacobian C = ∂Φ/∂x */
+/* constraint Jacobian C = ∂Φ/∂x
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out C[24]: 4 x 6, row-major
+ */
 void upper_limb_natural_constraint_jacobian(const double *q, const double *s, const double *params, double *C);
 void upper_limb_natural_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C);
-/* right-hand side of C ẍ = rhs */
+/* right-hand side of C ẍ = rhs
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out rhs[4]: 4 x 1, row-major
+ */
 void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs);
 void upper_limb_natural_constraint_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *rhs);
-/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order) */
+/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   sigma[8]: sigma_m1, sigma_m2, sigma_m3, sigma_m4, sigma_m5, sigma_m6, sigma_m7, sigma_m8
+ *   lam[4]: lambda_length_S1, lambda_length_S2, lambda_S_x, lambda_S_y
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out R[4]: 4 x 1, row-major
+ */
 void upper_limb_natural_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R);
 void upper_limb_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R);
-/* mass matrix (M̄ = DᵀMD, M̂ or M) */
+/* mass matrix (M̄ = DᵀMD, M̂ or M)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out M[36]: 6 x 6, row-major
+ */
 void upper_limb_absolute_mass_matrix(const double *q, const double *params, double *M);
 void upper_limb_absolute_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M);
-/* velocity terms d̄ = DᵀMγ (zero in the DAE forms) */
+/* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out d[6]: 6 x 1, row-major
+ */
 void upper_limb_absolute_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d);
 void upper_limb_absolute_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d);
-/* generalized gravity and external loads f_g */
+/* generalized gravity and external loads f_g
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out f_g[6]: 6 x 1, row-major
+ */
 void upper_limb_absolute_gravity(const double *q, const double *params, double *f_g);
 void upper_limb_absolute_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g);
-/* muscle distribution matrix B (per unit stress, F = Aσ) */
+/* muscle distribution matrix B (per unit stress, F = Aσ)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out B[48]: 6 x 8, row-major
+ */
 void upper_limb_absolute_muscle_matrix(const double *q, const double *s, const double *params, double *B);
 void upper_limb_absolute_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B);
-/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide */
+/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   qdd[6]: xC_S1_dd, yC_S1_dd, th_S1_dd, xC_S2_dd, yC_S2_dd, th_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ */
 void upper_limb_absolute_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau);
 void upper_limb_absolute_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau);
-/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21) */
+/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   qdd[6]: xC_S1_dd, yC_S1_dd, th_S1_dd, xC_S2_dd, yC_S2_dd, th_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ *   out B[48]: 6 x 8, row-major
+ *   out C[24]: 4 x 6, row-major
+ */
 void upper_limb_absolute_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C);
 void upper_limb_absolute_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C);
-/* muscle lengths l */
+/* muscle lengths l
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out l[8]: 8 x 1, row-major
+ */
 void upper_limb_absolute_muscle_lengths(const double *q, const double *s, const double *params, double *l);
 void upper_limb_absolute_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l);
-/* muscle shortening velocities v = −dl/dt (eq. 24) */
+/* muscle shortening velocities v = −dl/dt (eq. 24)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out v[8]: 8 x 1, row-major
+ */
 void upper_limb_absolute_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v);
 void upper_limb_absolute_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v);
-/* signed moment arms −∂l/∂θ, rows joints S, E */
+/* signed moment arms −∂l/∂θ, rows joints S, E
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out r[16]: 2 x 8, row-major
+ */
 void upper_limb_absolute_moment_arms(const double *q, const double *s, const double *params, double *r);
 void upper_limb_absolute_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r);
-/* constraint residuals Φ */
+/* constraint residuals Φ
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out Phi[4]: 4 x 1, row-major
+ */
 void upper_limb_absolute_constraints(const double *q, const double *s, const double *params, double *Phi);
 void upper_limb_absolute_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi);
-/* constraint Jacobian C = ∂Φ/∂x */
+/* constraint Jacobian C = ∂Φ/∂x
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out C[24]: 4 x 6, row-major
+ */
 void upper_limb_absolute_constraint_jacobian(const double *q, const double *s, const double *params, double *C);
 void upper_limb_absolute_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C);
-/* right-hand side of C ẍ = rhs */
+/* right-hand side of C ẍ = rhs
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out rhs[4]: 4 x 1, row-major
+ */
 void upper_limb_absolute_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs);
 void upper_limb_absolute_constraint_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *rhs);
-/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order) */
+/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
+ *   q[6]: xC_S1, yC_S1, th_S1, xC_S2, yC_S2, th_S2
+ *   qd[6]: xC_S1_d, yC_S1_d, th_S1_d, xC_S2_d, yC_S2_d, th_S2_d
+ *   qdd[6]: xC_S1_dd, yC_S1_dd, th_S1_dd, xC_S2_dd, yC_S2_dd, th_S2_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   sigma[8]: sigma_m1, sigma_m2, sigma_m3, sigma_m4, sigma_m5, sigma_m6, sigma_m7, sigma_m8
+ *   lam[4]: lambda_S_x, lambda_S_y, lambda_E_x, lambda_E_y
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out R[4]: 4 x 1, row-major
+ */
 void upper_limb_absolute_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R);
 void upper_limb_absolute_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R);
-/* mass matrix (M̄ = DᵀMD, M̂ or M) */
+/* mass matrix (M̄ = DᵀMD, M̂ or M)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out M[36]: 6 x 6, row-major
+ */
 void upper_limb_matrix_r_mass_matrix(const double *q, const double *params, double *M);
 void upper_limb_matrix_r_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M);
-/* velocity terms d̄ = DᵀMγ (zero in the DAE forms) */
+/* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out d[6]: 6 x 1, row-major
+ */
 void upper_limb_matrix_r_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d);
 void upper_limb_matrix_r_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d);
-/* generalized gravity and external loads f_g */
+/* generalized gravity and external loads f_g
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out f_g[6]: 6 x 1, row-major
+ */
 void upper_limb_matrix_r_gravity(const double *q, const double *params, double *f_g);
 void upper_limb_matrix_r_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g);
-/* muscle distribution matrix B (per unit stress, F = Aσ) */
+/* muscle distribution matrix B (per unit stress, F = Aσ)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out B[48]: 6 x 8, row-major
+ */
 void upper_limb_matrix_r_muscle_matrix(const double *q, const double *s, const double *params, double *B);
 void upper_limb_matrix_r_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B);
-/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide */
+/* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ */
 void upper_limb_matrix_r_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau);
 void upper_limb_matrix_r_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau);
-/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21) */
+/* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out tau[6]: 6 x 1, row-major
+ *   out B[48]: 6 x 8, row-major
+ *   out C[24]: 4 x 6, row-major
+ *   out A[36]: 6 x 6, row-major
+ */
 void upper_limb_matrix_r_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C, double *A);
 void upper_limb_matrix_r_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C, double *A);
-/* muscle lengths l */
+/* muscle lengths l
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out l[8]: 8 x 1, row-major
+ */
 void upper_limb_matrix_r_muscle_lengths(const double *q, const double *s, const double *params, double *l);
 void upper_limb_matrix_r_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l);
-/* muscle shortening velocities v = −dl/dt (eq. 24) */
+/* muscle shortening velocities v = −dl/dt (eq. 24)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out v[8]: 8 x 1, row-major
+ */
 void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v);
 void upper_limb_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v);
-/* signed moment arms −∂l/∂θ, rows joints S, E */
+/* signed moment arms −∂l/∂θ, rows joints S, E
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out r[16]: 2 x 8, row-major
+ */
 void upper_limb_matrix_r_moment_arms(const double *q, const double *s, const double *params, double *r);
 void upper_limb_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r);
-/* constraint residuals Φ */
+/* constraint residuals Φ
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out Phi[4]: 4 x 1, row-major
+ */
 void upper_limb_matrix_r_constraints(const double *q, const double *s, const double *params, double *Phi);
 void upper_limb_matrix_r_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi);
-/* constraint Jacobian C = ∂Φ/∂x */
+/* constraint Jacobian C = ∂Φ/∂x
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out C[24]: 4 x 6, row-major
+ */
 void upper_limb_matrix_r_constraint_jacobian(const double *q, const double *s, const double *params, double *C);
 void upper_limb_matrix_r_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C);
-/* right-hand side of C ẍ = rhs */
+/* right-hand side of C ẍ = rhs
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out rhs[4]: 4 x 1, row-major
+ */
 void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs);
 void upper_limb_matrix_r_constraint_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *rhs);
-/* A = [C; dTheta/dx] of the velocity problem A xd = [-Phi_t; zd] (R = A^-1 [0; I]) */
+/* A = [C; dTheta/dx] of the velocity problem A xd = [-Phi_t; zd] (R = A^-1 [0; I])
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out A[36]: 6 x 6, row-major
+ */
 void upper_limb_matrix_r_velocity_matrix(const double *q, const double *s, const double *params, double *A);
 void upper_limb_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A);
-/* [c; -(dTheta/dx)' xd] of the acceleration problem (A^-1 of it: Rd zd) */
+/* [c; -(dTheta/dx)' xd] of the acceleration problem (A^-1 of it: Rd zd)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out a[6]: 6 x 1, row-major
+ */
 void upper_limb_matrix_r_acceleration_rhs(const double *q, const double *qd, const double *s, const double *params, double *a);
 void upper_limb_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a);
-/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order) */
+/* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
+ *   q[6]: x_S, y_S, x_S1_end, y_S1_end, x_S2_end, y_S2_end
+ *   qd[6]: x_S_d, y_S_d, x_S1_end_d, y_S1_end_d, x_S2_end_d, y_S2_end_d
+ *   qdd[6]: x_S_dd, y_S_dd, x_S1_end_dd, y_S1_end_dd, x_S2_end_dd, y_S2_end_dd
+ *   s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd
+ *   sigma[8]: sigma_m1, sigma_m2, sigma_m3, sigma_m4, sigma_m5, sigma_m6, sigma_m7, sigma_m8
+ *   lam[4]: lambda_length_S1, lambda_length_S2, lambda_S_x, lambda_S_y
+ *   params[UPPER_LIMB_NP]: the model constants, in the order of upper_limb_param_names (defaults: upper_limb_default_params)
+ *   out R[4]: 4 x 1, row-major
+ */
 void upper_limb_matrix_r_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R);
 void upper_limb_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R);
+
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -461,8 +461,6 @@ def absolute_angles_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     rne_F_S2_x = t7
     rne_F_S2_y = t8
     rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7
-    rne_F_S1_x = rne_F_S2_x + t9
-    rne_F_S1_y = rne_F_S2_y + t10
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1 - rne_tau_S2
@@ -575,8 +573,6 @@ def absolute_angles_static_terms(q, qd, qdd, s, params=None, out=None):
     rne_F_S2_x = t7
     rne_F_S2_y = t8
     rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7
-    rne_F_S1_x = rne_F_S2_x + t9
-    rne_F_S1_y = rne_F_S2_y + t10
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1 - rne_tau_S2
@@ -1313,8 +1309,6 @@ def joint_angles_inverse_dynamics(q, qd, qdd, s, params=None, out=None):
     rne_F_S2_x = t8
     rne_F_S2_y = t9
     rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8
-    rne_F_S1_x = rne_F_S2_x + t10
-    rne_F_S1_y = rne_F_S2_y + t11
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1
@@ -1423,8 +1417,6 @@ def joint_angles_static_terms(q, qd, qdd, s, params=None, out=None):
     rne_F_S2_x = t8
     rne_F_S2_y = t9
     rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8
-    rne_F_S1_x = rne_F_S2_x + t10
-    rne_F_S1_y = rne_F_S2_y + t11
     rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2
     tau = numpy.zeros((n, 2, 1))
     tau[:, 0, 0] = rne_tau_S1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import time
 from collections.abc import Callable, Iterable
@@ -86,7 +87,36 @@ def _c_signature(k: Kernel) -> tuple[str, str, str]:
     return single, batch, ", ".join(calls)
 
 
-def _kernel_context(sl: StraightLine, n_params: int | None = None) -> dict:
+def _c_float(value: float) -> str:
+    """A double as a C99 literal (INFINITY, NAN from math.h where repr does not do)."""
+    v = float(value)
+    if math.isnan(v):
+        return "NAN"
+    if math.isinf(v):
+        return "INFINITY" if v > 0 else "-INFINITY"
+    return repr(v)
+
+
+def _arg_doc(k: Kernel, prefix: str) -> list[str]:
+    """The argument order of a kernel, one line per argument: what each entry is."""
+    lines = []
+    for a, syms in k.args.items():
+        if a == "params":
+            lines.append(
+                f"params[{prefix.upper()}_NP]: the model constants, in the order of "
+                f"{prefix}_param_names (defaults: {prefix}_default_params)"
+            )
+        else:
+            lines.append(f"{a}[{len(syms)}]: " + ", ".join(str(x) for x in syms))
+    for o in k.outputs:
+        r, c = o.shape
+        lines.append(f"out {o.name}[{r * c}]: {r} x {c}, row-major")
+    return lines
+
+
+def _kernel_context(
+    sl: StraightLine, n_params: int | None = None, prefix: str = "model"
+) -> dict:
     k = sl.kernel
     sizes = {a: len(s) for a, s in k.args.items()}
     sizes.setdefault("params", len(k.args.get("params", [])) if n_params is None else n_params)
@@ -100,6 +130,7 @@ def _kernel_context(sl: StraightLine, n_params: int | None = None) -> dict:
         "op_count": k.op_count,
         "op_count_cse": k.op_count_cse,
         "c_args": c_args,
+        "c_arg_doc": _arg_doc(k, prefix),
         "c_batch_args": c_batch,
         "c_batch_call": c_call,
         "c_body": c_body(sl),
@@ -194,7 +225,7 @@ def compile_model(
             say(f"  CSE {k.name}")
             sl = straight_line(k, subs)
             report.kernels.append(k)
-            contexts.append(_kernel_context(sl, len(params)))
+            contexts.append(_kernel_context(sl, len(params), prefix))
         t_emit += time.perf_counter() - t0
         sets.append(
             {
@@ -221,6 +252,9 @@ def compile_model(
         "n_muscles": len(model.muscles),
         "coordinate_sets": sets,
         "param_values": [_py_float(p.value) for p in params],
+        "c_param_values": [_c_float(p.value) for p in params],
+        # parameter names are identifiers (the name grammar): safe in C string literals
+        "param_names": [identifier(p.name) for p in params],
     }
 
     def render(template: str, body_key: str | None = None) -> str:

@@ -55,6 +55,7 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     assignments = _topological(
         list(replacements) + [(s, e) for (s, _), e in zip(inter, reduced_all, strict=False)]
     )
+    assignments = _live(assignments, reduced)
     kernel.op_count_cse = op_count([e for _, e in assignments]) + op_count(reduced)
     replacements = assignments
     outputs, k = [], 0
@@ -70,6 +71,21 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     for t, _ in replacements:
         names[t] = t.name
     return StraightLine(kernel, replacements, outputs, names)
+
+
+def _live(assignments: list[tuple[sp.Symbol, sp.Expr]], outputs: list) -> list:
+    """The assignments the outputs need, directly or through others (in their order):
+    named intermediates that no output uses (a reaction of the first segment's parent, …)
+    are left out, so that no target declares a variable it never reads."""
+    needed: set[sp.Symbol] = set()
+    for e in outputs:
+        needed |= sp.sympify(e).free_symbols
+    kept = []
+    for sym, expr in reversed(assignments):
+        if sym in needed:
+            kept.append((sym, expr))
+            needed |= expr.free_symbols
+    return kept[::-1]
 
 
 def _topological(assignments: list[tuple[sp.Symbol, sp.Expr]]):
@@ -155,6 +171,8 @@ def c_body(sl: StraightLine, indent: str = "    ") -> list[str]:
     pr = KernelCPrinter(sl.local_names)
     lines = []
     for vec, pairs in used_locals(sl).items():
+        if not pairs:  # an input this kernel does not read (-Wunused-parameter)
+            lines.append(f"{indent}(void){vec};")
         for i, name in pairs:
             lines.append(f"{indent}const double {name} = {vec}[{i}];")
     for t, e in sl.temporaries:

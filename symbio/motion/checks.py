@@ -58,7 +58,7 @@ def unit_problems(data: AngleData) -> list[tuple[str | None, str]]:
         return [
             (
                 None,
-                "the file says (or was said to be in) degrees, but every angle of columns "
+                "the angles are read as degrees (inDegrees=yes), but every angle of columns "
                 f"{', '.join(names)} lies within ±π (largest |value| {largest:.4g}): "
                 "in degrees that would be a "
                 "motion within ±3.2° of zero at every joint; these look like radians (write "
@@ -70,7 +70,7 @@ def unit_problems(data: AngleData) -> list[tuple[str | None, str]]:
         return [
             (
                 names[c],
-                "the file says (or was said to be in) radians, but the angle is "
+                "the angles are read as radians (inDegrees=no), but the angle is "
                 f"{float(written[k, c]):.6g} in {_when(data.t, k)}: beyond a full turn "
                 "(±2π = ±6.283 rad), which no "
                 "joint or segment angle in radians reaches; these look like degrees (write "

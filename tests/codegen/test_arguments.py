@@ -10,11 +10,15 @@ is refused (before: silently dropped to its real part in both).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from symbio.model import load_model
 from tests.codegen._packages import compiled
+
+ROOT = Path(__file__).resolve().parents[2]
 
 MASS = "absolute_angles_mass_matrix"
 STATIC = "absolute_angles_static_terms"
@@ -199,3 +203,23 @@ def test_complex_input_is_refused(targets, backend):
     assert isinstance(err, TypeError) and "real numbers" in str(err)
     np.testing.assert_allclose(fn(Q.astype(np.float32)), fn(Q.astype(np.float32).astype(float)))
     np.testing.assert_allclose(fn([[0.1, 0.2]]), fn(np.array([[0.1, 0.2]])))
+
+
+def test_casadi_kernels_called_by_keyword_need_every_argument():
+    """CasADi fills a missing keyword argument with zeros: params = 0 would zero every
+    model constant (τ = 0). The emitted functions refuse the call instead."""
+    import casadi as ca
+
+    from symbio.kernels import import_package
+
+    pkg = import_package(ROOT / "generated" / "upper_limb", fresh=True)
+    f = pkg.load("casadi")["absolute_angles_inverse_dynamics"]
+    assert isinstance(f, ca.Function)
+    q, z = [0.3, 1.2], [0.0, 0.0]
+    params = pkg.DEFAULT_PARAMETERS
+    with pytest.raises(TypeError, match="missing argument.*params"):
+        f(q=q, qd=z, qdd=z, s=[0.0] * 6)
+    whole = f(q=q, qd=z, qdd=z, s=[0.0] * 6, params=params)["tau"]
+    positional = f(q, z, z, [0.0] * 6, params)
+    np.testing.assert_array_equal(np.array(whole), np.array(positional))
+    assert float(np.abs(np.array(whole)).max()) > 1.0  # gravity: not the zero of params = 0

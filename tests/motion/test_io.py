@@ -199,7 +199,8 @@ def test_sto_in_degrees_values(tmp_path):
     text = "x\nversion=1\ninDegrees={}\nendheader\ntime\tS\tE\n0\t10\t90\n0.1\t12\t95\n"
     with pytest.raises(MotionError, match=r"\(line 3\): inDegrees must be 'yes' or 'no'"):
         read_sto(write(tmp_path / "a.sto", text.format("true")), upper())
-    with pytest.raises(MotionError, match="the header says inDegrees=yes but in_degrees=False"):
+    said = r"the header says inDegrees=yes but --in-radians \(in_degrees=False\)"
+    with pytest.raises(MotionError, match=said):
         read_sto(write(tmp_path / "b.sto", text.format("yes")), upper(), in_degrees=False)
     assert np.isclose(
         read_sto(write(tmp_path / "c.sto", text.format("YES")), upper()).angles["E"][0], np.pi / 2

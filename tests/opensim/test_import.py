@@ -206,16 +206,18 @@ def test_opensim_reads_solve_results_sto(tmp_path):
     assert sto.exists(), r.stdout
     from symbio.motion.io import read_sto_table
 
-    ours = read_sto_table(sto)
-    out = tmp_path / "read.json"
-    _py("-c", READ_TABLE, str(sto), str(out))
-    got = json.loads(out.read_text())
-    assert got["labels"] == list(ours.columns)
-    data = np.array(got["rows"])
-    expected = np.column_stack([ours.t, *ours.columns.values()])
-    assert data.shape == expected.shape == (360, 23)
-    np.testing.assert_allclose(data, expected, rtol=1e-15, atol=0)
-    assert got["inDegrees"] == "no"
+    # OpenSim's StaticOptimization layout: the actuators' forces, and their activations
+    for path in (sto, tmp_path / "results_activation.sto"):
+        ours = read_sto_table(path)
+        out = tmp_path / "read.json"
+        _py("-c", READ_TABLE, str(path), str(out))
+        got = json.loads(out.read_text())
+        assert got["labels"] == list(ours.columns) == [f"m{i}" for i in range(1, 9)]
+        data = np.array(got["rows"])
+        expected = np.column_stack([ours.t, *ours.columns.values()])
+        assert data.shape == expected.shape == (360, 1 + 8)
+        np.testing.assert_allclose(data, expected, rtol=1e-15, atol=0)
+        assert got["inDegrees"] == "no"
 
 
 def test_opensim_reads_synthetic_mot_in_degrees(exported, tmp_path):

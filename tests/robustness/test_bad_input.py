@@ -370,7 +370,8 @@ def test_radians_in_a_degrees_file_are_an_error(tmp_path):
     cols = _ok_columns(t)
     path = _sto(tmp_path / "rad.sto", t, {k: np.deg2rad(v) for k, v in cols.items()})
     model = load_model("upper_limb")
-    with pytest.raises(MotionError, match="inDegrees=yes, but every angle .* within ±π"):
+    said = r"read as degrees \(inDegrees=yes\), but every angle .* within ±π"
+    with pytest.raises(MotionError, match=said):
         load_motion(model, path)
     with pytest.warns(MotionWarning, match="look like radians"):
         # allowed: the values are then read as the (tiny) degrees the file says
@@ -382,7 +383,7 @@ def test_degrees_in_a_radians_file_are_an_error(tmp_path):
     cols = _ok_columns(t)
     path = _sto(tmp_path / "deg.sto", t, {k: np.rad2deg(v) for k, v in cols.items()},
                 in_degrees=False)
-    with pytest.raises(MotionError, match="inDegrees=no \\(radians\\), but the angle is 11"):
+    with pytest.raises(MotionError, match=r"read as radians \(inDegrees=no\), but the angle is 11"):
         load_motion(load_model("upper_limb"), path)
 
 
@@ -473,7 +474,8 @@ def test_check_posture_values(capsys, posture, phrase):
 @pytest.mark.parametrize(
     "args,phrase",
     [
-        (["costs", "--P", "0"], "--P 0: expected a highest power of 1 or more"),
+        (["costs", "--P", "0"], "--p 0: expected a highest power of 1 or more"),
+        (["costs", "--p", "0"], "--p 0: expected a highest power of 1 or more"),
         (["montecarlo", "--samples", "0"], "--samples 0: expected 1 or more"),
         (["montecarlo", "--samples", "-5"], "--samples -5: expected 1 or more"),
         (["montecarlo", "--seed", "-1", "--samples", "2"], "--seed -1: expected an integer"),
