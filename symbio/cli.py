@@ -184,6 +184,13 @@ def _motion_options(args: argparse.Namespace) -> dict:
             options["in_degrees"] = args.in_degrees
         if args.ignore:
             options["ignore"] = tuple(args.ignore)
+        if args.map:
+            from symbio.motion.formats.angles import parse_map
+
+            try:
+                options["names"] = dict(parse_map(m) for m in args.map)
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
         if args.axes:
             axes = tuple(a.strip() for a in args.axes.split(","))
             if len(axes) != 2 or not all(
@@ -242,6 +249,12 @@ def _add_motion_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ignore", action="append", metavar="COL", default=[],
         help="a column of the angle file to leave out (repeat for several)",
+    )
+    p.add_argument(
+        "--map", action="append", metavar="NAME=JOINT[:SIGN[:OFFSET_DEG]]", default=[],
+        help="read the angle file's column NAME as joint JOINT's angle, theta = SIGN * value "
+        "+ OFFSET_DEG (repeatable; a joint's 'coordinates' in the model file do the same "
+        "for good)",
     )
     p.add_argument(
         "--axes", metavar="A,B",

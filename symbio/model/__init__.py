@@ -23,6 +23,7 @@ from symbio.model.paths import (
 )
 from symbio.model.serialize import content_hash, model_to_document
 from symbio.model.types import (
+    Coordinate,
     Joint,
     Load,
     Marker,
@@ -39,6 +40,7 @@ __all__ = [
     "PATH_TYPES",
     "ConstantMomentArm",
     "EffectivePath",
+    "Coordinate",
     "Joint",
     "JointCrossing",
     "Load",

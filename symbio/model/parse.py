@@ -35,6 +35,7 @@ from symbio.model.names import check_name
 from symbio.model.paths import PATH_TYPES, PathBase
 from symbio.model.reader import Table, parse_point
 from symbio.model.types import (
+    Coordinate,
     Joint,
     Load,
     Marker,
@@ -263,11 +264,55 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
             )
         if rng[0] < -2 * math.pi or rng[1] > 2 * math.pi:
             raise j.error("range", "expected angles within ±360 deg")
+        coords = _coordinates(j)
         j.finish()
-        out.append(Joint(name=name, parent=parent, child=child, at=at, range=rng))
+        out.append(Joint(name=name, parent=parent, child=child, at=at, range=rng,
+                         coordinates=coords))
     if not out:
         raise ModelError("expected at least one joint", key=t.path)
+    _distinct_coordinates(t, out, seg_names)
     return out
+
+
+def _coordinates(j: Table) -> tuple[Coordinate, ...]:
+    """``coordinates = ["elbow_flexion", { name = "ankle_angle_r", sign = 1, offset =
+    "90 deg" }]``: the names the joint's angle goes by in motion files."""
+    items = j.array("coordinates", [])
+    out = []
+    for i, item in enumerate(items):
+        key = f"{j.key('coordinates')}[{i}]"
+        if isinstance(item, str):
+            item = {"name": item}
+        c = Table(item, key)
+        name = check_name(c.string("name"), c.key("name"), "coordinate")
+        sign = c.raw("sign", 1)
+        if isinstance(sign, bool) or sign not in (1, -1):
+            raise c.error("sign", f"expected 1 or -1, got {sign!r}")
+        offset = c.quantity("offset", "angle", 0.0)
+        c.finish()
+        out.append(Coordinate(name=name, sign=float(sign), offset=offset))
+    return tuple(out)
+
+
+def _distinct_coordinates(t: Table, joints: list[Joint], segments: list[str]) -> None:
+    """A coordinate name belongs to one joint and names no joint or segment."""
+    owner: dict[str, str] = {}
+    for j in joints:
+        for i, c in enumerate(j.coordinates):
+            key = f"{t.key(j.name)}.coordinates[{i}]"
+            if c.name in owner:
+                raise ModelError(
+                    f"coordinate name '{c.name}' is given to joints '{owner[c.name]}' and "
+                    f"'{j.name}'; a column would be ambiguous",
+                    key=key,
+                )
+            if c.name in segments or (c.name != j.name and c.name in {x.name for x in joints}):
+                raise ModelError(
+                    f"coordinate name '{c.name}' is the name of a joint or segment of the "
+                    "model; a column would be ambiguous",
+                    key=key,
+                )
+            owner[c.name] = j.name
 
 
 def _topological(

@@ -47,6 +47,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
                 "child": j.child,
                 "at": _vec(j.at),
                 "range": _vec(j.range),
+                **({"coordinates": [_coordinate(c) for c in j.coordinates]}
+                   if j.coordinates else {}),
             }
             for j in model.joints
         },
@@ -85,6 +87,12 @@ def model_to_document(model: Model) -> dict[str, Any]:
             for t in model.tasks
         }
     return doc
+
+
+def _coordinate(c) -> str | dict[str, Any]:
+    if c.sign == 1.0 and c.offset == 0.0:
+        return c.name
+    return {"name": c.name, "sign": int(c.sign), "offset": c.offset}
 
 
 def content_hash(model: Model) -> str:

@@ -74,6 +74,21 @@ class Support:
 
 
 @dataclass(frozen=True)
+class Coordinate:
+    """A name a joint's angle goes by in motion files (an OpenSim coordinate, say), with
+    the map to symbio's angle: θ = ``sign`` · θ_file + ``offset`` [rad] (OpenSim's ankle
+    angle is 0 where symbio's is 90°: offset π/2)."""
+
+    name: str
+    sign: float = 1.0
+    offset: float = 0.0
+
+    def to_theta(self, values):
+        """θ [rad] from the file's values [rad]."""
+        return self.sign * values + self.offset
+
+
+@dataclass(frozen=True)
 class Joint:
     """An ideal hinge between ``parent`` (a segment or the support) and ``child``
     (a segment). ``at`` locates the hinge in the parent's frame; on a segment it defaults
@@ -86,6 +101,8 @@ class Joint:
     child: str
     at: Vec2
     range: Vec2 = (-math.pi, math.pi)
+    #: the names the angle goes by in motion files (``coordinates`` in the model file)
+    coordinates: tuple[Coordinate, ...] = ()
 
 
 @dataclass(frozen=True)

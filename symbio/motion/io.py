@@ -12,7 +12,7 @@ what was expected. The angle readers reject unknown columns and need ``inDegrees
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Literal
 
@@ -102,17 +102,20 @@ def read_angles(
     in_degrees: bool | None = None,
     kind: Literal["relative", "absolute"] | None = None,
     ignore: Iterable[str] = (),
+    names: Mapping | None = None,
 ) -> AngleData:
-    """Angles from a .csv, .sto or .mot file (by suffix)."""
+    """Angles from a .csv, .sto or .mot file (by suffix); ``names`` maps more column names
+    to joints (column → (joint, :class:`~symbio.model.Coordinate`))."""
     suffix = Path(path).suffix.lower()
+    options = dict(in_degrees=in_degrees, kind=kind, ignore=ignore, names=names)
     if suffix == ".csv":
-        return read_angles_csv(path, model, in_degrees=in_degrees, kind=kind, ignore=ignore)
+        return read_angles_csv(path, model, **options)
     if suffix in (".sto", ".mot"):
-        return read_sto(path, model, in_degrees=in_degrees, kind=kind, ignore=ignore)
+        return read_sto(path, model, **options)
     raise MotionError(f"unknown angle file type {suffix!r} (expected {ANGLE_SUFFIXES})", file=path)
 
 
-def csv_holds_markers(path: PathLike, model: Model) -> bool:
+def csv_holds_markers(path: PathLike, model: Model, names: Iterable[str] = ()) -> bool:
     """Whether a CSV holds marker columns (``<name>_x``/``<name>_y``, not the support's)
     rather than angles (columns named after joints or segments)."""
     tab_labels = []
@@ -120,5 +123,6 @@ def csv_holds_markers(path: PathLike, model: Model) -> bool:
         if text.strip() and not text.lstrip().startswith("#"):
             tab_labels = [c.strip() for c in next(csv.reader([text]))][1:]
             break
-    names = {j.name for j in model.joints} | {s.name for s in model.segments}
-    return not any((_OPENSIM_VALUE.fullmatch(c) or c in names) for c in tab_labels)
+    known = {j.name for j in model.joints} | {s.name for s in model.segments} | set(names)
+    known |= {c.name for j in model.joints for c in j.coordinates}
+    return not any((_OPENSIM_VALUE.fullmatch(c) or c in known) for c in tab_labels)

@@ -4,7 +4,7 @@ read → angles (from markers) → smoothing (seed 004 §4) → trajectory in ev
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Literal
 
@@ -80,6 +80,7 @@ def load_motion(
     in_degrees: bool | None = None,
     kind: Literal["relative", "absolute"] | None = None,
     ignore: Iterable[str] = (),
+    names: Mapping | None = None,
     support_from: Literal["marker", "fit"] = "marker",
     max_residual: float = 0.05,
     allow_out_of_range: bool = False,
@@ -122,10 +123,13 @@ def load_motion(
             )
         path = Path(source)
         suffix = path.suffix.lower()
-        if suffix in (".trc", ".c3d") or (suffix == ".csv" and csv_holds_markers(path, model)):
+        if suffix in (".trc", ".c3d") or (
+            suffix == ".csv" and csv_holds_markers(path, model, names or ())
+        ):
             data = read_markers(path, units=units, axes=axes)
         elif suffix in ANGLE_SUFFIXES:
-            data = read_angles(path, model, in_degrees=in_degrees, kind=kind, ignore=ignore)
+            data = read_angles(path, model, in_degrees=in_degrees, kind=kind, ignore=ignore,
+                               names=names)
         else:
             raise MotionError(
                 f"unknown motion file type {suffix!r}: expected markers "

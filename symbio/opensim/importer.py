@@ -162,6 +162,16 @@ def read_osim(
             "at": local(pbody, pt, f"PinJoint '{j.getName()}'"),
             "range": [float(c.getRangeMin()), float(c.getRangeMax())],
         }
+        if c.getName() != j.getName():  # motion files name the coordinate: keep its name
+            from symbio.model.names import is_name
+
+            if is_name(c.getName()):
+                joints[j.getName()]["coordinates"] = [c.getName()]
+            else:
+                notes.append(
+                    f"coordinate {_one_line(c.getName())!r} of PinJoint '{j.getName()}' is not "
+                    "a name symbio reads (its motion columns need --map)"
+                )
 
     # --- markers -----------------------------------------------------------------------
     markers: dict[str, dict[str, Any]] = {}

@@ -245,3 +245,35 @@ def test_opensim_reads_synthetic_mot_in_degrees(exported, tmp_path):
         # written in degrees, converted back by OpenSim: no 57.3 scaling
         np.testing.assert_allclose(q, traj.theta[:, k], rtol=1e-12, atol=1e-12)
         assert np.max(np.abs(q)) < 2 * math.pi
+
+
+def test_an_imported_model_keeps_opensim_coordinate_names(exported, tmp_path):
+    """An OpenSim coordinate named unlike its joint (elbow_flexion of joint E) becomes the
+    joint's ``coordinates``: a .mot with OpenSim's column names is then read as it is."""
+    from symbio.motion import load_motion, save_trajectory
+
+    osim = tmp_path / "renamed.osim"
+    text = exported.read_text(encoding="utf-8")
+    assert text.count('<Coordinate name="E">') == 1
+    osim.write_text(text.replace('<Coordinate name="E">', '<Coordinate name="elbow_flexion">'),
+                    encoding="utf-8")
+    out = tmp_path / "renamed.toml"
+    _import(osim, out, "--support-name", "S0")
+    model = load_model(out)
+    joint = next(j for j in model.joints if j.child == "S2")
+    assert [c.name for c in joint.coordinates] == ["elbow_flexion"]
+    assert (joint.coordinates[0].sign, joint.coordinates[0].offset) == (1.0, 0.0)
+    # a motion file in OpenSim's names reads as the one in symbio's names
+    traj = load_motion(model, "synthetic", frames=40, resample=1, output="samples")
+    ours = tmp_path / "ours.mot"
+    save_trajectory(ours, traj)
+    lines = ours.read_text().splitlines()
+    k = lines.index("endheader") + 1
+    cols = lines[k].split("\t")
+    assert joint.name in cols
+    lines[k] = "\t".join("elbow_flexion" if c == joint.name else c for c in cols)
+    theirs = tmp_path / "theirs.mot"
+    theirs.write_text("\n".join(lines) + "\n")
+    a = load_motion(model, ours, resample=1, output="samples")
+    b = load_motion(model, theirs, resample=1, output="samples")
+    np.testing.assert_array_equal(a.theta, b.theta)

@@ -1,6 +1,8 @@
 """Angle columns of a :class:`~symbio.motion.formats._common.Table` (angle CSV, OpenSim
 .sto/.mot) resolved against a model: joint names are relative angles θ, segment names
-absolute angles φ, ``<support>_x``/``<support>_y`` the support origin [m].
+absolute angles φ, ``<support>_x``/``<support>_y`` the support origin [m]; a name a
+joint declares in its ``coordinates`` (an OpenSim coordinate name, with its sign and
+offset) is that joint's angle.
 
 Unlike OpenSim, which ignores a .sto column that matches no coordinate (with only a
 warning) and trusts whatever ``inDegrees`` says, the angle readers reject unknown columns
@@ -10,13 +12,14 @@ the caller when the header has none (../shared/DESIGN.md, "Known behaviour").
 
 from __future__ import annotations
 
+import math
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Literal
 
 import numpy as np
 
-from symbio.model import Model
+from symbio.model import Coordinate, Model
 from symbio.motion.data import AngleData
 from symbio.motion.errors import MotionError
 from symbio.motion.formats._common import Table, _flag_meta, _yes_no
@@ -48,6 +51,33 @@ def _degrees(tab: Table, in_degrees: bool | None) -> bool:
     return header if header is not None else bool(in_degrees)
 
 
+def coordinate_names(model: Model) -> dict[str, tuple[str, Coordinate]]:
+    """Every name the model's joints declare in ``coordinates``: name → (joint, map)."""
+    return {c.name: (j.name, c) for j in model.joints for c in j.coordinates}
+
+
+def parse_map(spec: str) -> tuple[str, tuple[str, Coordinate]]:
+    """One ``--map`` value: ``NAME=JOINT[:SIGN[:OFFSET_DEG]]`` (θ = SIGN · value +
+    OFFSET). ValueError otherwise.
+
+    >>> parse_map("ankle_angle_r=ankle:1:90")[1][1].offset  # doctest: +ELLIPSIS
+    1.5707963...
+    """
+    name, eq, rest = spec.partition("=")
+    parts = rest.split(":")
+    rule = "expected NAME=JOINT, NAME=JOINT:SIGN or NAME=JOINT:SIGN:OFFSET_DEG (SIGN 1 or -1)"
+    if not eq or not name.strip() or not parts[0].strip() or len(parts) > 3:
+        raise ValueError(f"--map {spec}: {rule}")
+    try:
+        sign = float(parts[1]) if len(parts) > 1 else 1.0
+        offset = math.radians(float(parts[2])) if len(parts) > 2 else 0.0
+    except ValueError:
+        raise ValueError(f"--map {spec}: {rule}") from None
+    if sign not in (1.0, -1.0) or not math.isfinite(offset):
+        raise ValueError(f"--map {spec}: {rule}")
+    return name.strip(), (parts[0].strip(), Coordinate(name.strip(), sign, offset))
+
+
 def angles_from_table(
     tab: Table,
     model: Model,
@@ -55,12 +85,25 @@ def angles_from_table(
     in_degrees: bool | None = None,
     kind: Literal["relative", "absolute"] | None = None,
     ignore: Iterable[str] = (),
+    names: Mapping[str, tuple[str, Coordinate]] | None = None,
 ) -> AngleData:
     """Resolve a table's columns against ``model``: joint names (or OpenSim
     ``/jointset/<joint>/<coordinate>/value`` with the coordinate named after the joint) are
     relative angles θ, segment names absolute angles φ, ``<support>_x``/``<support>_y`` the
-    support origin [m]. Any other column is an error unless listed in ``ignore``."""
+    support origin [m]. A name a joint declares in its ``coordinates`` (or that ``names``
+    maps: column → (joint, :class:`~symbio.model.Coordinate`)) is that joint's angle,
+    θ = sign · value + offset. Any other column is an error unless listed in ``ignore``."""
     deg = _degrees(tab, in_degrees)
+    aliases = coordinate_names(model)
+    for col, (joint, coord) in (names or {}).items():
+        if joint not in {j.name for j in model.joints}:
+            raise MotionError(
+                f"--map {col}={joint}: model '{model.name}' has no joint '{joint}' "
+                f"(its joints: {', '.join(j.name for j in model.joints)})",
+                file=tab.path,
+            )
+        aliases[col] = (joint, coord)
+    mapped: dict[str, tuple[str, Coordinate]] = {}  # joint → (column, its map)
     joints = [model.parent_joint(s.name).name for s in model.segments]
     segments = [s.name for s in model.segments]
     sup = model.support.name
@@ -74,6 +117,17 @@ def angles_from_table(
             continue
         m = _OPENSIM_VALUE.fullmatch(col)
         name = m.group(1) if m else col
+        if name in aliases and kind != "absolute":
+            joint, coord = aliases[name]
+            if joint in mapped or joint in tab.columns:
+                first = mapped[joint][0] if joint in mapped else joint
+                raise MotionError(
+                    f"columns '{first}' and '{col}' both give the angle of joint '{joint}'",
+                    file=tab.path, line=tab.header_line, column=col,
+                )
+            mapped[joint] = (col, coord)
+            found["relative"][joint] = values
+            continue
         is_joint, is_segment = name in joints, name in segments
         if name in support_cols:
             support[name] = values
@@ -97,7 +151,9 @@ def angles_from_table(
             f"unknown column(s) {', '.join(repr(c) for c in unknown)} (OpenSim would ignore "
             f"them silently); expected joint names {joints} (relative angles) or segment names "
             f"{segments} (absolute angles) of model '{model.name}', {list(support_cols)} for the "
-            f"support [m], or list them in ignore=; accepted here: {want}",
+            "support [m]; map other names to joints (--map NAME=JOINT, or the joint's "
+            "'coordinates' in the model file) or leave columns out (--ignore COL; Python: "
+            f"ignore=); accepted here: {want}",
             file=tab.path,
             line=tab.header_line,
             column=unknown[0],
@@ -129,6 +185,8 @@ def angles_from_table(
             column=other,
         )
     angles = {n: (np.deg2rad(v) if deg else v) for n, v in found[which].items()}
+    for joint, (_, coord) in mapped.items():  # θ = sign · value + offset
+        angles[joint] = coord.to_theta(angles[joint])
     notes = tab.meta.get("notes", "")
     r_S = np.column_stack([support[c] for c in support_cols]) if support else None
     if r_S is None and model.support.motion == "prescribed":

@@ -164,10 +164,13 @@ def read_angles_csv(
     in_degrees: bool | None = None,
     kind: Literal["relative", "absolute"] | None = None,
     ignore: Iterable[str] = (),
+    names: Mapping | None = None,
 ) -> AngleData:
     """Angles from a CSV ``time,S,E`` (joint names: relative θ; segment names: absolute
     φ), in degrees or radians as its ``# inDegrees=yes|no`` header line says (or, without
-    one, as ``in_degrees`` says)."""
+    one, as ``in_degrees`` says); ``names`` maps other column names to joints
+    (:func:`~symbio.motion.formats.angles.angles_from_table`)."""
     return angles_from_table(
-        read_csv_table(path), model, in_degrees=in_degrees, kind=kind, ignore=ignore
+        read_csv_table(path), model, in_degrees=in_degrees, kind=kind, ignore=ignore,
+        names=names,
     )

@@ -90,12 +90,15 @@ def read_sto(
     in_degrees: bool | None = None,
     kind: Literal["relative", "absolute"] | None = None,
     ignore: Iterable[str] = (),
+    names: Mapping | None = None,
 ) -> AngleData:
     """Angles from an OpenSim .mot/.sto: columns named after joints (OpenSim coordinates
-    are relative, θ = φ_child − φ_parent) or segments; ``inDegrees=yes|no`` honoured (a
-    missing line needs ``in_degrees``); unknown columns are an error (see module doc)."""
+    are relative, θ = φ_child − φ_parent), the joints' ``coordinates`` or ``names``, or
+    segments; ``inDegrees=yes|no`` honoured (a missing line needs ``in_degrees``); unknown
+    columns are an error (see module doc)."""
     return angles_from_table(
-        read_sto_table(path), model, in_degrees=in_degrees, kind=kind, ignore=ignore
+        read_sto_table(path), model, in_degrees=in_degrees, kind=kind, ignore=ignore,
+        names=names,
     )
 
 
