@@ -326,6 +326,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
+#: symbio.studies.figures.FIGURE_FORMATS (parsing the command line imports no plotting)
+FIGURE_CHOICES = ("png", "pdf", "svg")
 #: symbio.solve.COSTS, spelled here so that parsing the command line imports no solver
 SOLVE_COSTS = (
     "stress", "force", "power", "relative", "volume", "minmax", "pseudoinverse",
@@ -377,6 +379,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         oi_variant_path,
         write_report,
     )
+    from symbio.studies.figures import figure_format
 
     model = load_model(args.file)
     _need_muscles(model, "symbio study (every study compares muscle forces)")
@@ -440,29 +443,33 @@ def cmd_study(args: argparse.Namespace) -> int:
             study = CostsStudy(args.P, args.joint)
         results.append(study.run(model, traj, kernels_dir=args.kernels))
     try:
-        report = write_report(results, args.output, traj=traj if args.study == "all" else None)
+        with figure_format(args.figures):
+            report = write_report(results, args.output,
+                                  traj=traj if args.study == "all" else None)
     except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
         raise _cannot_write(exc, args.output) from None
     if traj.synthetic:  # the synthetic task, or a file made from it (its header says so)
         print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
     _print_conclusions(results)
-    print(f"wrote {report} and its CSV and PNG files to {args.output}/")
+    print(f"wrote {report} and its CSV and figure files to {args.output}/")
     return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
     from symbio.studies import reproduce
+    from symbio.studies.figures import figure_format
 
     def progress(text: str) -> None:
         print(f"  {text}", file=sys.stderr, flush=True)
 
     _need_muscles(load_model(resolve_model_file(args.model)), "symbio reproduce")
     try:
-        results = reproduce(
-            args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
-            progress=None if args.quiet else progress,
-        )
+        with figure_format(args.figures):
+            results = reproduce(
+                args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
+                progress=None if args.quiet else progress,
+            )
     except MotionError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
@@ -471,7 +478,21 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.motion is None or args.task:
         print("SYNTHETIC tasks (stand in for the paper's unavailable recording)")
     _print_task_verdicts(results)
-    print(f"wrote {report} and its CSV and PNG files to {args.output}/")
+    print(f"wrote {report} and its CSV and figure files to {args.output}/")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from symbio.studies.plot import PlotError, plot_results
+
+    out = args.output or str(Path(args.file).with_suffix(".png"))
+    try:
+        written = plot_results(args.file, out)
+    except PlotError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise _cannot_write(exc, out) from None
+    print(f"wrote {written}")
     return 0
 
 
@@ -546,6 +567,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "solve": cmd_solve,
     "study": cmd_study,
     "reproduce": cmd_reproduce,
+    "plot": cmd_plot,
     "cache": cmd_cache,
     "export-osim": cmd_export_osim,
     "import-osim": cmd_import_osim,
@@ -732,6 +754,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="kernel package of the model for its own runs (as written by `symbio compile`)",
     )
+    p.add_argument("--figures", choices=FIGURE_CHOICES, default="png",
+                   help="format of the figures (default png)")
 
     p = add("reproduce", help="run all four studies of seed 004 §6 and write a report")
     p.add_argument("-o", "--output", default="report", help="output directory (default report/)")
@@ -750,6 +774,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--motion",
         help="also (or, without --task, only) run on this marker or angle file",
+    )
+    p.add_argument("--figures", choices=FIGURE_CHOICES, default="png",
+                   help="format of the figures (default png)")
+
+    p = add("plot", help="draw a results file's forces, activations and reactions against time")
+    p.add_argument("file", help="results CSV written by `symbio solve -o` (with its .json sidecar)")
+    p.add_argument(
+        "-o", "--output",
+        help="figure to write: .png, .pdf or .svg (default: the results file's name, .png)",
     )
 
     p = add("cache", help="show or free the kernel cache")

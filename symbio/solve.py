@@ -239,6 +239,11 @@ class MotionSolution:
                 "synthetic": self.synthetic,
                 "notes": [ln for ln in (one_line(x) for x in self.notes.splitlines()) if ln],
             },
+            "muscles": (
+                {m: {"F_max": float(f)} for m, f in zip(self.muscle_names, self.force_max,
+                                                          strict=True)}
+                if self.force_max is not None else {}
+            ),
             "status": counts,
             "frames_without_solution": [int(k) for k in np.flatnonzero(self.status != "optimal")],
             "columns": {n: {"unit": u, "meaning": m} for n, (u, m) in self.column_units().items()},

@@ -263,8 +263,15 @@ class DecompositionStudy(Study):
         fig, axes = figure_axes(2, height=3.0)
         axes[0].plot(s0.time, f_orig, lw=2, label=f"{muscle}, {len(names0)}-muscle model")
         axes[0].plot(s1.time, f_sum, lw=2, ls="--", label=f"sum of {', '.join(subs)}")
-        for n in subs:
-            axes[0].plot(s1.time, s1.force[:, names1.index(n)], lw=1, ls=":", label=n)
+        # identical sub-muscles carry equal forces: distinct dashes and markers keep each
+        # visible on top of the others
+        styles = [(0, (1, 1.5)), (0, (4, 3)), (0, (6, 2, 1, 2)), (0, (2, 4))]
+        marks = ["o", "s", "^", "v", "D"]
+        step = max(1, len(s1.time) // 12)
+        for i, n in enumerate(subs):
+            axes[0].plot(s1.time, s1.force[:, names1.index(n)], lw=1.2,
+                         ls=styles[i % len(styles)], marker=marks[i % len(marks)], ms=4,
+                         markevery=(i * step // max(len(subs), 1), step), label=n)
         axes[0].set_ylabel("muscle force F [N]")
         axes[0].set_title(
             f"{muscle} split into {self.into} sub-muscles (PCSA '{sharing}'), p = {self.p:g}"
