@@ -496,6 +496,34 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_draw(args: argparse.Namespace) -> int:
+    from symbio.motion import MotionError, load_motion
+    from symbio.studies.draw import DrawError, draw_model
+
+    model = load_model(args.file)
+    posture = _posture(args.posture)
+    unknown = [j for j in posture if j not in {j.name for j in model.joints}]
+    if unknown:
+        raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
+    out = args.output or f"{model.name}.{'gif' if args.motion else 'png'}"
+    traj = None
+    if args.motion:
+        if posture:
+            raise UsageError("--posture draws one posture; --motion animates a motion: give one")
+        try:
+            traj = load_motion(model, args.motion, **_motion_options(args))
+        except MotionError as exc:
+            raise UsageError(str(exc)) from None
+    try:
+        written = draw_model(model, out, posture, motion=traj)
+    except DrawError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise _cannot_write(exc, out) from None
+    print(f"wrote {written}")
+    return 0
+
+
 def cmd_cache(args: argparse.Namespace) -> int:
     from symbio.kernels import cache_root, clean, entries
 
@@ -568,6 +596,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "study": cmd_study,
     "reproduce": cmd_reproduce,
     "plot": cmd_plot,
+    "draw": cmd_draw,
     "cache": cmd_cache,
     "export-osim": cmd_export_osim,
     "import-osim": cmd_import_osim,
@@ -784,6 +813,21 @@ def build_parser() -> argparse.ArgumentParser:
         "-o", "--output",
         help="figure to write: .png, .pdf or .svg (default: the results file's name, .png)",
     )
+
+    p = add("draw", help="a picture of the model at a posture, or a GIF of it over a motion")
+    p.add_argument("file", help="model file (TOML)")
+    p.add_argument(
+        "--posture", action="append", metavar="JOINT=DEG",
+        help="relative joint angle (repeatable); default: the model's reference_posture",
+    )
+    p.add_argument(
+        "-o", "--output",
+        help="picture to write: .png, .pdf, .svg, or .gif with --motion (default <model>.png "
+        "or <model>.gif)",
+    )
+    p.add_argument("--task", help="with --motion synthetic: the model file's task")
+    _add_motion_arguments(p)
+    p.set_defaults(motion=None)
 
     p = add("cache", help="show or free the kernel cache")
     p.add_argument(
