@@ -19,7 +19,7 @@ import numpy as np
 
 from symbio.atomic import replacing_path
 from symbio.geometry.frames import Frames, frames_from_relative_angles
-from symbio.model import EffectivePath, Model, PointsPath
+from symbio.model import Model
 from symbio.studies.figures import FIGURE_FORMATS, figure_format, save_figure
 
 __all__ = ["DRAW_FORMATS", "DrawError", "draw_model", "model_shapes"]
@@ -53,18 +53,14 @@ def model_shapes(
         shapes["segments"][s.name] = np.array(
             [f.point(s.name, (0.0, 0.0)), f.point(s.name, (s.length, 0.0))], float
         )
-    for m in model.muscles:
-        path = m.path
-        if isinstance(path, PointsPath):
-            line = np.array([f.point(p.body, p.at) for p in path.as_path_points()], float)
-            shapes["muscles"][m.name] = {"line": line}
-        elif isinstance(path, EffectivePath):
-            circles = []
-            for c in path.crossings:
-                r = abs(float(c.signed_moment_arm(float(theta.get(c.joint, 0.0)))))
-                circles.append((shapes["joints"][c.joint], r))
-            origin = np.array(f.point(path.origin.body, path.origin.at), float)
-            shapes["muscles"][m.name] = {"origin": origin, "circles": circles}
+    for m in model.muscles:  # each path class says what of it a drawing shows
+        sketch = m.path.sketch(f, dict(theta))
+        if "line" in sketch:
+            sketch["line"] = np.array(sketch["line"], float)
+        if "origin" in sketch:
+            sketch["origin"] = np.array(sketch["origin"], float)
+        sketch["circles"] = [(np.array(c, float), float(r)) for c, r in sketch.get("circles", [])]
+        shapes["muscles"][m.name] = sketch
     return shapes
 
 

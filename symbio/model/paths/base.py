@@ -125,6 +125,15 @@ class PathBase(ABC):
         when it is not one."""
         return None
 
+    def sketch(self, kin: Kinematics, theta: dict[str, float]) -> dict[str, Any]:
+        """What a drawing shows of this path at relative joint angles ``theta`` (numeric
+        ``kin``): ``{"line": [points]}`` for a path through points, or ``{"origin": point,
+        "circles": [(centre, radius)]}`` for a line of action given by its moment arms."""
+        points = self.as_path_points()
+        if points is None:
+            raise NotImplementedError(f"{type(self).__name__} cannot be drawn")
+        return {"line": [kin.point(p.body, p.at) for p in points]}
+
     def describe(self, joint: str) -> str:
         """A short note on how the path crosses ``joint`` (for ``symbio check``)."""
         return ""

@@ -182,6 +182,15 @@ class EffectivePath(PathBase):
     def origin_body(self) -> str:
         return self.origin.body
 
+    def sketch(self, kin: Kinematics, theta: dict[str, float]) -> dict[str, Any]:
+        """The origin and, at each crossed joint, the circle of radius |r(θ)| that the
+        line of action is tangent to."""
+        circles = []
+        for c in self.crossings:
+            r = c.signed_moment_arm(float(theta.get(c.joint, 0.0)))
+            circles.append((kin.joint_centre(c.joint), abs(float(r))))
+        return {"origin": kin.point(self.origin.body, self.origin.at), "circles": circles}
+
     def crossing(self, joint: str) -> JointCrossing:
         for c in self.crossings:
             if c.joint == joint:
