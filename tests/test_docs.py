@@ -16,7 +16,8 @@ all other rows are keys of a model file. The tests check both directions: every 
 reader asks for has a row in its section, and every row names a key the reader asks for.
 
 They also check the reference's TOML examples: every block is valid TOML, and every block
-that is a whole model (it has ``[segments]``) or a variant (it has ``base``) loads with
+that is a whole model (it has ``[support]``, ``[segments]`` and ``[joints]``) or a variant
+(it has ``base``) loads with
 :func:`symbio.model.load_model`. Each is written to ``<model.name>.toml`` in one folder,
 models first, so a variant example names its base by the model example's name.
 """
@@ -147,7 +148,12 @@ origin = { body = "base", at = ["-60 mm", "-60 mm"] }
 insertion = { body = "thigh" }
 [muscles.c.path.joints.hip]
 action = "extensor"
-moment_arm = { variable = "relative_angle", variable_unit = "deg", unit = "mm", degree = 1, coefficients = ["0 mm/deg", 40] }
+[muscles.c.path.joints.hip.moment_arm]
+variable = "relative_angle"
+variable_unit = "deg"
+unit = "mm"
+degree = 1
+coefficients = ["0 mm/deg", 40]
 
 [[point_masses]]
 body = "shank"
@@ -349,8 +355,9 @@ def test_examples_are_valid(tmp_path):
             doc = tomllib.loads(block)
         except tomllib.TOMLDecodeError as exc:
             pytest.fail(f"invalid TOML example in docs/model-format.md ({exc}):\n{block}")
-        if "segments" in doc or "base" in doc:
-            whole.append(("base" in doc, doc["model"]["name"], block))
+        if {"support", "segments", "joints"} <= set(doc) or "base" in doc:
+            name = doc.get("model", {}).get("name", "model")
+            whole.append(("base" in doc, name, block))
     assert any(not v for v, _, _ in whole) and any(v for v, _, _ in whole)
     for _, name, block in sorted(whole, key=lambda w: w[0]):  # models before variants
         path = tmp_path / f"{name}.toml"
