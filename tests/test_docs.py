@@ -364,3 +364,19 @@ def test_examples_are_valid(tmp_path):
         path.write_text(block, encoding="utf-8")
         model = load_model(path)
         assert model.name == name
+
+
+#: command-line options docs/motion-formats.md names that are being added in main
+PENDING_OPTIONS = {"--map"}
+
+
+def test_motion_formats_names_options_that_exist():
+    from symbio.cli import build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.choices and "solve" in a.choices).choices
+    options = {o for a in commands["solve"]._actions for o in a.option_strings}
+    text = (ROOT / "docs" / "motion-formats.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", text))
+    assert {"--frames", "--in-degrees", "--in-radians", "--ignore", "--axes"} <= named
+    assert named - PENDING_OPTIONS <= options, sorted(named - PENDING_OPTIONS - options)
