@@ -380,3 +380,37 @@ def test_motion_formats_names_options_that_exist():
     named = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", text))
     assert {"--frames", "--in-degrees", "--in-radians", "--ignore", "--axes"} <= named
     assert named - PENDING_OPTIONS <= options, sorted(named - PENDING_OPTIONS - options)
+
+
+#: tables whose keys are values, not keys of the format (a scale factor per segment, a value)
+VALUE_TABLES = {"changes[].length", "changes[].mass", "changes[].inertia", "changes[].value"}
+
+
+def example_keys(doc: dict, prefix: str = "") -> set[str]:
+    """The normalized key path of every table and value in a parsed TOML example."""
+    out: set[str] = set()
+    for k, v in doc.items():
+        key = normalize(f"{prefix}.{k}" if prefix else k)
+        out.add(key)
+        if isinstance(v, dict) and key not in VALUE_TABLES:
+            out |= example_keys(v, f"{prefix}.{k}" if prefix else k)
+        elif isinstance(v, list):
+            for item in v:
+                if isinstance(item, dict):
+                    out |= example_keys(item, f"{prefix}.{k}[0]" if prefix else f"{k}[0]")
+    return out
+
+
+def test_examples_use_documented_keys():
+    # a fragment cannot be loaded on its own, but its keys can be checked against the rows
+    text = doc_text()
+    rows = documented(text)
+    for block in re.findall(r"```toml\n(.*?)```", text, re.S):
+        doc = tomllib.loads(block)
+        kind = "variant" if "base" in doc or "changes" in doc else "model"
+        for key in example_keys(doc):
+            if key.startswith("changes[].path."):  # a path table as in a model file
+                key, want = "muscles.<name>" + key[len("changes[]") :], "model"
+            else:
+                want = kind
+            assert (want, key) in rows, f"example key {key!r} has no row:\n{block}"
