@@ -19,7 +19,12 @@ They also check the reference's TOML examples: every block is valid TOML, and ev
 that is a whole model (it has ``[support]``, ``[segments]`` and ``[joints]``) or a variant
 (it has ``base``) loads with
 :func:`symbio.model.load_model`. Each is written to ``<model.name>.toml`` in one folder,
-models first, so a variant example names its base by the model example's name.
+models first, so a variant example names its base by the model example's name. Every key of
+every example, fragments included, must have a row. And every command-line option that
+docs/motion-formats.md names must be an option of ``symbio solve``.
+
+Run ``python -m pytest -q tests/test_docs.py``; to see a check fail, delete a row of the
+reference (``test_the_checks_can_fail`` does so on a copy of its text).
 """
 
 from __future__ import annotations
