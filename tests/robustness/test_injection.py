@@ -406,8 +406,10 @@ def _assert_nothing_runs(pkg: Path, marker: Path, title: str | None) -> None:
         src = (pkg / name).read_text(encoding="utf-8")
         assert "\x00" not in src and "\u2028" not in src
         directives = [s for s in src.splitlines() if s.lstrip().startswith("#")]
-        assert all(re.match(r"#(include (<math.h>|\"kernels.h\")|ifndef |define |endif)", d)
-                   for d in directives), directives
+        own = r"#(include (<math.h>|\"kernels.h\")|ifndef |ifdef __cplusplus$|define |endif)"
+        assert all(re.match(own, d) for d in directives), directives
+        # and the only C++ guard is kernels.h's extern "C" block
+        assert src.count("extern \"C\"") == (name == "kernels.h")
         comments_closed = re.sub(r"/\*.*?\*/", "", src, flags=re.S)
         assert "__attribute__((" not in comments_closed and 'system("' not in comments_closed
 
