@@ -215,14 +215,16 @@ def _motion_options(args: argparse.Namespace) -> dict:
     return options
 
 
-def _add_motion_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that say which motion, and how a motion file is read and sampled."""
-    p.add_argument(
-        "--motion",
-        default="synthetic",
-        help="marker file (CSV, TRC, C3D), angle file (CSV, .mot, .sto) or 'synthetic' "
-        "(a synthetic task of the model file, --task; default)",
-    )
+def _add_motion_arguments(p: argparse.ArgumentParser, motion: bool = True) -> None:
+    """The options that say which motion (``motion``: also ``--motion``), and how a
+    motion file is read and sampled."""
+    if motion:
+        p.add_argument(
+            "--motion",
+            default="synthetic",
+            help="marker file (CSV, TRC, C3D), angle file (CSV, .mot, .sto) or 'synthetic' "
+            "(a synthetic task of the model file, --task; default)",
+        )
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
     p.add_argument(
         "--allow-out-of-range",
@@ -464,11 +466,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"  {text}", file=sys.stderr, flush=True)
 
     _need_muscles(load_model(resolve_model_file(args.model)), "symbio reproduce")
+    options = {}
+    if args.motion is not None:  # how the file is read (the tasks are the model's own)
+        options = _motion_options(argparse.Namespace(**{**vars(args), "task": None}))
     try:
         with figure_format(args.figures):
             results = reproduce(
                 args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
-                progress=None if args.quiet else progress,
+                progress=None if args.quiet else progress, **options,
             )
     except MotionError as exc:
         raise UsageError(str(exc)) from None
@@ -804,6 +809,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--motion",
         help="also (or, without --task, only) run on this marker or angle file",
     )
+    _add_motion_arguments(p, motion=False)
     p.add_argument("--figures", choices=FIGURE_CHOICES, default="png",
                    help="format of the figures (default png)")
 

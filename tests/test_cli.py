@@ -268,3 +268,24 @@ def test_study_takes_a_motion_file_and_p(tmp_path):
     assert "p2" in text and "p3" not in text  # p = 1..2 only
     rows = [r for r in text.splitlines() if r and r[0].isdigit()]
     assert len(rows) == 101  # the file's frames
+
+
+def test_reproduce_reads_a_motion_file_with_the_reading_options(tmp_path):
+    """`symbio reproduce --motion FILE` takes the same reading options as solve (an angle
+    file without an inDegrees line, its unit given on the command line; its own frames)."""
+    from symbio.model import load_model
+    from symbio.motion import load_motion, save_trajectory
+
+    model = load_model("upper_limb")
+    path = tmp_path / "m.mot"
+    save_trajectory(path, load_motion(model, "synthetic", frames=70, resample=1,
+                                      output="samples"))
+    bare = tmp_path / "bare.mot"
+    bare.write_text("\n".join(s for s in path.read_text().splitlines()
+                              if not s.startswith("inDegrees")) + "\n")
+    refused = run("reproduce", "--motion", bare, "-o", tmp_path / "r0", "-q")
+    assert refused.returncode == 2 and "--in-degrees or --in-radians" in refused.stderr
+    done = run("reproduce", "--motion", bare, "--in-degrees", "-o", tmp_path / "r", "-q")
+    assert done.returncode == 0, done.stderr
+    costs = (tmp_path / "r" / "costs.csv").read_text().splitlines()  # one motion: one folder
+    assert len([r for r in costs if r and r[0].isdigit()]) == 70
