@@ -105,3 +105,38 @@ def test_the_header_documents_each_arguments_order():
     assert "s[6]: xS, yS, xS_d, yS_d, xS_dd, yS_dd" in doc
     assert "out tau[2]: 2 x 1" in doc and "out B[16]: 2 x 8, row-major" in doc
     assert 'extern "C"' in text and "upper_limb_default_params[UPPER_LIMB_NP]" in text
+
+
+def _python_example(name: str) -> str:
+    import sys
+
+    done = subprocess.run([sys.executable, str(EXAMPLES / "python" / name)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def test_the_sensitivity_sweep_example():
+    """Five masses of the forearm, no recompiling: the nominal one reproduces symbio
+    solve's peak forces, and a heavier forearm needs more of the elbow-crossing m4."""
+    from symbio.model import load_model
+    from symbio.solve import solve_motion
+
+    lines = _python_example("sensitivity_sweep.py").strip().splitlines()
+    assert len(lines) == 5
+    masses = [float(s.split()[1]) for s in lines]
+    m4 = [float(s.split()[5]) for s in lines]
+    assert masses == pytest.approx([0.8 * M2, 0.9 * M2, M2, 1.1 * M2, 1.2 * M2], abs=5e-3)
+    assert all(a < b for a, b in zip(m4, m4[1:], strict=False))
+    ref = solve_motion(load_model("upper_limb"), "synthetic")
+    assert m4[2] == pytest.approx(float(np.nanmax(ref.force[:, 3])), abs=1e-3)
+
+
+def test_the_casadi_example_finds_symbio_s_optimum():
+    from symbio.model import load_model
+    from symbio.solve import solve_motion
+
+    line = _python_example("casadi_static_optimization.py").strip().splitlines()[-1]
+    sigma = np.array([float(v) for v in line.split(":")[1].split()])
+    ref = solve_motion(load_model("upper_limb"), "synthetic")
+    np.testing.assert_allclose(sigma, ref.sigma[100], rtol=0, atol=1e-6 * 0.75e6)
