@@ -117,17 +117,29 @@ def cmd_compile(args: argparse.Namespace) -> int:
         raise UsageError(f"--coords {args.coords!r}: {exc}") from None
     targets = _csv_list(args.targets, TARGETS, "--targets")
     out = Path(args.output) if args.output else Path("generated") / identifier(model.name)
+    from symbio.progress import bar
+
     t0 = time.perf_counter()
+    steps = bar(len(coords) + (0 if args.no_build or "c" not in targets else 1), "compile",
+                enabled=not args.quiet, unit="step")
+
+    started = [0]
 
     def progress(msg: str) -> None:
-        if not args.quiet:
+        if args.verbose:  # every step, timed
             print(f"[{time.perf_counter() - t0:7.2f} s] {msg}", file=sys.stderr, flush=True)
+        if msg.startswith(("deriving", "compiling")):  # a step begins: the last one is done
+            if started[0]:
+                steps.update(1)
+            started[0] += 1
+        steps.set_postfix_str(msg.strip())
 
     try:
-        report = compile_model(
-            model, out, coords, targets, bake=args.bake, build_c=not args.no_build,
-            progress=progress,
-        )
+        with steps:
+            report = compile_model(
+                model, out, coords, targets, bake=args.bake, build_c=not args.no_build,
+                progress=progress,
+            )
     except OSError as exc:
         raise UsageError(f"cannot write the kernels to {out}: {exc}") from None
     if args.verbose:
@@ -408,7 +420,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                 motion = "synthetic" if synthetic and args.task is None else traj
                 res = montecarlo_study(
                     model, motion, perts, n_samples=args.samples, seed=args.seed,
-                    workers=args.workers, scheduler=args.scheduler,
+                    workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
                 )
             except ValueError as exc:
                 raise UsageError(str(exc)) from exc
@@ -459,18 +471,30 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
+    from symbio.progress import bar
     from symbio.studies import reproduce
     from symbio.studies.figures import figure_format
 
-    def progress(text: str) -> None:
-        print(f"  {text}", file=sys.stderr, flush=True)
+    model = load_model(resolve_model_file(args.model))
+    _need_muscles(model, "symbio reproduce")
+    runs = (len(args.task) if args.task else (0 if args.motion else max(len(model.tasks), 1)))
+    runs += 1 if args.motion else 0
+    steps = bar(runs, "reproduce", enabled=not args.quiet, unit="task")
+    started = [0]
 
-    _need_muscles(load_model(resolve_model_file(args.model)), "symbio reproduce")
+    def progress(text: str) -> None:  # a task (or the motion) begins: the last one is done
+        if started[0]:
+            steps.update(1)
+        started[0] += 1
+        steps.set_postfix_str(text)
+        if args.verbose:
+            print(f"  {text}", file=sys.stderr, flush=True)
+
     options = {}
     if args.motion is not None:  # how the file is read (the tasks are the model's own)
         options = _motion_options(argparse.Namespace(**{**vars(args), "task": None}))
     try:
-        with figure_format(args.figures):
+        with steps, figure_format(args.figures):
             results = reproduce(
                 args.output, args.model, oi_path=args.oi, tasks=args.task, motion=args.motion,
                 progress=None if args.quiet else progress, **options,

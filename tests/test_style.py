@@ -26,6 +26,7 @@ PACKAGE = ROOT / "symbio"
 #: pipeline stages, in order: a module may import only from its own or earlier stages
 STAGES = [
     ("symbio.atomic", 0),
+    ("symbio.progress", 0),
     ("symbio.model", 1),
     ("symbio.geometry", 2),
     ("symbio.motion", 3),

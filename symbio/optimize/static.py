@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from symbio import progress
 from symbio.optimize import backends as bk
 from symbio.optimize._standard import StandardForm, standardize
 from symbio.optimize.cost import Cost
@@ -197,24 +198,23 @@ class StaticOptimization:
 
     # ------------------------------------------------------------------ internals
     def _say(self, msg: str) -> None:
-        if self.progress:
+        if progress.shown(self.progress):  # on a terminal only, like the bar
             print(msg, file=sys.stderr, flush=True)
 
     def _progress_cb(self):
-        if not self.progress:
+        """A per-frame callback (i frames done of K) driving a progress bar with an ETA,
+        shown on a terminal only (:mod:`symbio.progress`)."""
+        if not progress.shown(self.progress):
             return None
-        last = [0.0]
+        state: dict = {"bar": None, "done": 0}
 
         def cb(i: int, K: int) -> None:
-            now = _time.perf_counter()
-            if i == K or now - last[0] > 0.5:
-                last[0] = now
-                if sys.stderr.isatty():  # a one-line bar on a terminal
-                    bar = "#" * int(30 * i / max(K, 1))
-                    end = "\n" if i == K else ""
-                    print(f"\r  [{bar:<30}] frame {i}/{K}", end=end, file=sys.stderr, flush=True)
-                else:
-                    print(f"  frame {i}/{K}", file=sys.stderr, flush=True)
+            if state["bar"] is None:
+                state["bar"] = progress.bar(K, "static optimization", unit="frame")
+            state["bar"].update(i - state["done"])
+            state["done"] = i
+            if i >= K:
+                state["bar"].close()
 
         return cb
 

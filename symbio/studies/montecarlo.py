@@ -40,6 +40,8 @@ from symbio.formulations import formulation
 from symbio.model import Model
 from symbio.motion import Trajectory, load_motion
 from symbio.optimize import Cost, StaticOptimization
+from symbio.progress import bar as progress_bar
+from symbio.progress import shown as progress_shown
 from symbio.solve import build_problem
 from symbio.studies.base import StudyResult
 from symbio.studies.figures import figure_axes, save_figure
@@ -310,8 +312,10 @@ def montecarlo_study(
     scheduler: str | None = None,
     batch: int | None = None,
     coords: str = "absolute_angles",
+    progress: bool = False,
 ) -> MonteCarloResult:
-    """Monte Carlo over ``perturbations`` (default :func:`default_perturbations`).
+    """Monte Carlo over ``perturbations`` (default :func:`default_perturbations`);
+    ``progress``: a bar with an ETA over the samples, on a terminal.
 
     ``workers``: None → local processes (``ProcessPoolExecutor``, min(CPUs, 4)); 1 → serial
     in this process. ``scheduler``: a Dask scheduler address, or ``"local"`` for an
@@ -353,21 +357,30 @@ def montecarlo_study(
     size = batch or (
         n_samples if n_workers <= 1 and scheduler is None else -(-n_samples // max(n_workers, 1))
     )
+    if progress_shown(progress) and batch is None:  # smaller batches: a bar that moves
+        size = max(1, min(size, -(-n_samples // (8 * max(n_workers, 1)))))
     tasks = [
         (model, traj, index, samples[lo : lo + size], noise, cost, coords)
         for lo in range(0, n_samples, size)
     ]
-    if scheduler is not None:
-        parts, how = _run_dask(tasks, scheduler, n_workers), f"Dask ({scheduler})"
-    elif n_workers <= 1 or len(tasks) == 1:
-        parts, how = [_evaluate(*t) for t in tasks], "serial"
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+    with progress_bar(n_samples, "Monte Carlo", enabled=progress, unit="sample") as shown:
+        if scheduler is not None:
+            parts, how = _run_dask(tasks, scheduler, n_workers), f"Dask ({scheduler})"
+        elif n_workers <= 1 or len(tasks) == 1:
+            parts, how = [], "serial"
+            for t in tasks:
+                parts.append(_evaluate(*t))
+                shown.update(len(t[3]))
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(n_workers, mp_context=mp.get_context("spawn")) as ex:
-            parts = list(ex.map(_evaluate_star, tasks))
-        how = f"{n_workers} local processes"
+            with ProcessPoolExecutor(n_workers, mp_context=mp.get_context("spawn")) as ex:
+                parts = []
+                for t, part in zip(tasks, ex.map(_evaluate_star, tasks), strict=True):
+                    parts.append(part)
+                    shown.update(len(t[3]))
+            how = f"{n_workers} local processes"
     force = np.concatenate([f for f, _ in parts])  # (N, K, m)
     status = np.concatenate([s for _, s in parts])
     return _result(model, traj, names, resolved, pkg, samples, force, status, cost, seed, how)

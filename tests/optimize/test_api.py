@@ -74,11 +74,13 @@ def test_invalid_choices():
         StaticOptimization(Cost("stress", 2), solver="daqp").solve(nat)
 
 
-def test_progress_goes_to_stderr(capsys):
+def test_progress_is_silent_without_a_terminal(capsys):
+    """progress=True draws a bar on a terminal only (tests/test_progress.py runs one);
+    captured output, as in logs and pipes, stays empty."""
     pb, _ = random_joint(np.random.default_rng(1), K=3)
-    StaticOptimization(Cost("stress", 3), progress=True).solve(pb)
+    sol = StaticOptimization(Cost("stress", 3), progress=True).solve(pb)
     out = capsys.readouterr()
-    assert "frame 3/3" in out.err and "optimal" in out.err and out.out == ""
+    assert out.err == "" and out.out == "" and (sol.status == "optimal").all()
 
 
 def test_warm_start_saves_ipopt_iterations():
