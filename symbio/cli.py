@@ -695,27 +695,37 @@ def _run(args: argparse.Namespace) -> int:
         return COMMANDS[args.command](args)
 
 
+#: the other errors that mean bad input or an unusable folder (exit 2), as (module, class):
+#: looked up only in the modules a command imported (an exception of a class can only be
+#: raised once its module is loaded), so that ``symbio solve`` imports no study, report
+#: or code generator just to name their errors
+USER_ERRORS: tuple[tuple[str, str], ...] = (
+    ("symbio.kernels.store", "KernelsError"),
+    ("symbio.kernels.cache", "CacheError"),
+    ("symbio.codegen.options", "PackageFolderError"),
+    ("symbio.studies.paths", "PathsError"),
+    ("symbio.studies.report", "ReportFolderError"),
+)
+
+
+def _loaded_error_classes() -> tuple[type[BaseException], ...]:
+    """The classes of :data:`USER_ERRORS` whose modules are loaded."""
+    found = []
+    for module, name in USER_ERRORS:
+        loaded = sys.modules.get(module)
+        if loaded is not None:
+            found.append(getattr(loaded, name))
+    return tuple(found)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     args = build_parser().parse_args(argv)
-    from symbio.codegen.options import PackageFolderError
-    from symbio.kernels import CacheError, KernelsError
-    from symbio.studies.paths import PathsError
-    from symbio.studies.report import ReportFolderError
-
     try:
         if args.command in FILE_COMMANDS:
             args.file = str(resolve_model_file(args.file))
         return _run(args)
-    except (
-        ModelError,
-        UsageError,
-        KernelsError,
-        CacheError,
-        PackageFolderError,
-        PathsError,
-        ReportFolderError,
-    ) as exc:
+    except (ModelError, UsageError) as exc:
         print(f"symbio: error: {exc}", file=sys.stderr)
         return EXIT_MODEL_ERROR
     except KeyboardInterrupt:
@@ -726,6 +736,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 141
     except Exception as exc:  # never show a user a traceback unless asked to
+        if isinstance(exc, _loaded_error_classes()):
+            print(f"symbio: error: {exc}", file=sys.stderr)
+            return EXIT_MODEL_ERROR
         if os.environ.get("SYMBIO_DEBUG"):
             raise
         print(

@@ -1,11 +1,23 @@
-"""Quantities with units, converted to SI with pint (never by hand-written factors)."""
+"""Quantities with units, converted to SI with pint (never by hand-written factors).
+
+pint and its unit registry take about a second to load, most of a ``symbio solve``; the
+plain forms a model file is made of (a number and one of the units of :data:`FAST_UNITS`:
+``"3.2 kg"``, ``"0.311 m"``, ``"150 mm^2"``, ``"20 deg"``) are converted without it, by
+pint's own factors: pint converts a multiplicative unit as ``magnitude * factor``, and
+:data:`FAST_UNITS` holds, for each unit, the float ``factor`` pint computes (the test
+``tests/model/test_units.py`` checks every entry against pint, and the conversion of every
+quantity of the bundled models and of many generated ones, bit for bit). Everything else
+goes to pint.
+"""
 
 from __future__ import annotations
 
 import re
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
-import pint
+if TYPE_CHECKING:
+    import pint
 
 #: dimension name used in messages → (pint dimensionality string, SI unit)
 DIMENSIONS: dict[str, tuple[str, str]] = {
@@ -24,8 +36,88 @@ DIMENSIONS: dict[str, tuple[str, str]] = {
 
 @lru_cache(maxsize=1)
 def registry() -> pint.UnitRegistry:
-    """The shared unit registry."""
+    """The shared unit registry (pint imported on first use)."""
+    import pint
+
     return pint.UnitRegistry()
+
+
+#: (unit, dimension, per-angle power) → the factor pint converts that unit to the SI unit of
+#: :data:`DIMENSIONS` with (over rad^power), i.e. ``float(Quantity(1, unit).to(si))``; the
+#: units are spelled as :func:`_fast_unit` normalizes them (spaces collapsed). Values from
+#: pint 0.25 (``tests/model/test_units.py`` recomputes each with the installed pint)
+FAST_UNITS: dict[tuple[str, str, int], float] = {
+    ("kg", "mass", 0): 1.0,
+    ("g", "mass", 0): 0.001,
+    ("m", "length", 0): 1.0,
+    ("cm", "length", 0): 0.01,
+    ("mm", "length", 0): 0.001,
+    ("m^2", "area", 0): 1.0,
+    ("cm^2", "area", 0): 0.0001,
+    ("mm^2", "area", 0): 1e-06,
+    ("m**2", "area", 0): 1.0,
+    ("cm**2", "area", 0): 0.0001,
+    ("mm**2", "area", 0): 1e-06,
+    ("Pa", "stress", 0): 1.0,
+    ("kPa", "stress", 0): 1000.0,
+    ("MPa", "stress", 0): 1000000.0,
+    ("kg m^2", "inertia", 0): 1.0,
+    ("kg*m^2", "inertia", 0): 1.0,
+    ("kg cm^2", "inertia", 0): 0.0001,
+    ("kg mm^2", "inertia", 0): 1e-06,
+    ("m/s^2", "acceleration", 0): 1.0,
+    ("N", "force", 0): 1.0,
+    ("rad", "angle", 0): 1.0,
+    ("deg", "angle", 0): 0.017453292519943295,
+    ("s", "time", 0): 1.0,
+    ("Hz", "frequency", 0): 1.0,
+    # the units of a polynomial moment arm's coefficients, as symbio.model.paths.effective
+    # spells them (value unit / (variable unit)**power)
+    ("mm / (deg)**1", "length", 1): 0.057295779513082325,
+    ("mm / (deg)**2", "length", 2): 3.282806350011744,
+    ("mm / (deg)**3", "length", 3): 188.09094881441942,
+    ("m / (rad)**1", "length", 1): 1.0,
+    ("m / (rad)**2", "length", 2): 1.0,
+    ("m / (rad)**3", "length", 3): 1.0,
+    ("mm / (rad)**1", "length", 1): 0.001,
+    ("mm / (rad)**2", "length", 2): 0.001,
+    ("mm / (rad)**3", "length", 3): 0.001,
+}
+
+# a decimal number as pint reads it: digits without a point or an exponent are an int
+# (which matters for the sign of zero: pint reads "-0" as the int 0), anything else a float
+_FAST_INT = re.compile(r"[+-]?(?:0|[1-9][0-9]{0,17})")
+_FAST_FLOAT = re.compile(
+    r"[+-]?(?:(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,3})?|[0-9]+[eE][+-]?[0-9]{1,3})"
+)
+_FAST_QUANTITY = re.compile(r"[ \t]*([^ \t]+)[ \t]+(.+?)[ \t]*")
+_SPACES = re.compile(r"[ \t]+")
+
+
+def fast_to_si(value: str, dimension: str, per_angle_power: int = 0) -> float | None:
+    """``value`` in SI without pint when it is a plain quantity — a decimal number, spaces
+    and a unit of :data:`FAST_UNITS` of that dimension — else None (then pint decides).
+    Bit for bit pint's result: ``magnitude * factor`` with pint's factor."""
+    m = _FAST_QUANTITY.fullmatch(value)
+    if m is None:
+        return None
+    factor = fast_factor(m.group(2), dimension, per_angle_power)
+    if factor is None:
+        return None
+    number = m.group(1)
+    if _FAST_INT.fullmatch(number):
+        magnitude: int | float = int(number)
+    elif _FAST_FLOAT.fullmatch(number):
+        magnitude = float(number)
+    else:
+        return None
+    return float(magnitude * factor)
+
+
+def fast_factor(unit: str, dimension: str, per_angle_power: int = 0) -> float | None:
+    """pint's factor from ``unit`` to the SI unit of ``dimension`` (over rad^power) when
+    :data:`FAST_UNITS` has it, else None."""
+    return FAST_UNITS.get((_SPACES.sub(" ", unit.strip()), dimension, per_angle_power))
 
 
 class UnitError(ValueError):
@@ -114,6 +206,16 @@ def _string_to_si(value: str, dimension: str, per_angle_power: int) -> float:
     """:func:`to_si` of a string (cached: a model file repeats its units, and pint is slow;
     a string that is no quantity raises each time)."""
     check_quantity_text(value)
+    fast = fast_to_si(value, dimension, per_angle_power)
+    if fast is not None:
+        return fast
+    return _pint_to_si(value, dimension, per_angle_power)
+
+
+def _pint_to_si(value: str, dimension: str, per_angle_power: int) -> float:
+    """:func:`to_si` of a string (checked by :func:`check_quantity_text`) with pint."""
+    import pint
+
     ureg = registry()
     try:
         q = ureg.Quantity(value)

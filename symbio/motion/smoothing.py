@@ -15,7 +15,6 @@ from typing import Literal
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfiltfilt
 
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
@@ -77,6 +76,8 @@ def butterworth(
         )
     if int(order) != order or order < 1:
         raise MotionError(f"filter order must be a positive integer, got {order!r}", file=source)
+    from scipy.signal import butter, sosfiltfilt  # the optional low-pass only: 0.5 s to load
+
     sos = butter(int(order), cutoff, btype="low", fs=fs, output="sos")
     try:
         return sosfiltfilt(sos, np.asarray(y, float), axis=0)

@@ -27,6 +27,9 @@ __all__ = ["StaticOptimization", "ACTIVE_TOL"]
 #: A muscle is reported at a bound when within ACTIVE_TOL · s_j of it (s_j = its σ_max).
 ACTIVE_TOL = 1e-7
 
+#: Frames per batched active-set solve of the per-frame QPs (about 1 kB per frame each).
+ACTIVE_SET_CHUNK = 20_000
+
 FORMS = ("per_frame", "trajectory")
 SOLVERS = ("auto",) + bk.QP_PLUGINS + bk.NLP_PLUGINS
 
@@ -40,18 +43,20 @@ class StaticOptimization:
     cost : Cost
         The criterion; ``Cost("stress", 2)`` is Crowninshield–Brand (eq. 22).
     form : "per_frame" | "trajectory"
-        ``per_frame``: K independent problems (one CasADi solver built once; LP/QP frames in
-        one mapped call, NLP frames in a loop warm-started from the previous frame).
+        ``per_frame``: K independent problems (LP frames in one mapped call of a CasADi
+        solver built once, QP frames by the batched active-set method, NLP frames in a loop
+        warm-started from the previous frame).
         ``trajectory``: one sparse block-diagonal problem over all frames. Both have the same
         minimisers (frames are independent).
     solver : "auto" or a plugin
-        ``auto``: LP → HiGHS; QP → per frame DAQP (joint form: H ≻ 0) or qpOASES (natural
-        form: H ⪰ 0), trajectory a primal–dual active-set method over all frames at once
-        (batched KKT solves, exact certificate per frame; reported as "active-set"), CasADi
-        ``ipqp`` + exact active-set polish for frames it leaves, PROXQP for frames the polish
-        cannot certify; other p → IPOPT. Explicit choices: "highs" (LP, QP),
-        "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod"
-        (CasADi SQP with qpOASES subproblems; non-LP costs, per frame only).
+        ``auto``: LP → HiGHS; QP → a primal–dual active-set method over all frames at once
+        (batched KKT solves in NumPy, exact certificate per frame; reported as
+        "active-set"), then for the frames it leaves: per frame DAQP (joint form: H ≻ 0) or
+        qpOASES (natural form: H ⪰ 0); trajectory CasADi ``ipqp`` + exact active-set
+        polish, PROXQP for frames the polish cannot certify; other p → IPOPT. Explicit
+        choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
+        "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems; non-LP
+        costs, per frame only).
         The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
         formulation's emitted CasADi functions — when it has one, else from the numbers;
         ``Solution.info["nlp_source"]`` says which ("casadi" / "numeric"; None when no NLP
@@ -116,10 +121,10 @@ class StaticOptimization:
             if cls == "lp":
                 return "highs"
             if cls == "qp":
-                if self.form == "trajectory":
-                    return "active-set"
-                pd = std.L == 0 and bool(np.all(std.coef > 0))
-                return "daqp" if pd else "qpoases"
+                # per frame too: the frames' QPs are independent, and the active-set method
+                # solves and certifies each one (batched, in NumPy: no solver plugin to load);
+                # per frame, DAQP or qpOASES take the frames it leaves (_per_frame_fallback)
+                return "active-set"
             return "ipopt"
         if cls == "lp" and s not in ("highs", "ipopt"):
             raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
@@ -235,6 +240,8 @@ class StaticOptimization:
             z = bk.lp_unpack(std, x) if unpack else x
             return z, ok, its, None
         data = bk.lp_data(std) if cls == "lp" else bk.qp_data(std)
+        if plugin == "active-set" and self.form == "per_frame":
+            return self._active_set_frames(std, data)
         if plugin in ("active-set", "ipqp"):
             if plugin == "active-set":
                 z, ok, it = bk.active_set_trajectory(data, self.tol)
@@ -258,6 +265,26 @@ class StaticOptimization:
         x, ok = bk.conic_frames(plugin, data, self.tol)
         z = bk.lp_unpack(std, x) if cls == "lp" else x
         return z, (np.ones(K, bool) if ok is None else ok), its, None
+
+    def _active_set_frames(self, std: StandardForm, data):
+        """Per-frame QPs by the batched active-set method (in chunks of
+        :data:`ACTIVE_SET_CHUNK` frames, bounding the memory of the batched KKT systems);
+        the frames it does not certify by the per-frame conic solver of the structure
+        (DAQP for a positive definite Hessian, the joint form; else qpOASES)."""
+        K = std.K
+        z = np.empty((K, data.nz))
+        ok = np.empty(K, bool)
+        for start in range(0, K, ACTIVE_SET_CHUNK):
+            idx = np.arange(start, min(K, start + ACTIVE_SET_CHUNK))
+            sub = data if idx.size == K else data.subset(idx)
+            z[idx], ok[idx], _ = bk.active_set_trajectory(sub, self.tol)
+        if not ok.all():
+            bad = np.flatnonzero(~ok)
+            pd = std.L == 0 and bool(np.all(std.coef > 0))
+            xb, okb = bk.conic_frames("daqp" if pd else "qpoases", data.subset(bad), self.tol)
+            z[bad] = xb
+            ok[bad] = True if okb is None else okb
+        return z, ok, np.full(K, -1, int), None
 
     def _verify(self, problem, std: StandardForm, z: np.ndarray, frames=None) -> np.ndarray:
         """Per frame: finite, bounds within tolerance, residual within tolerance (on the

@@ -13,7 +13,7 @@ import numpy as np
 
 from symbio.model.inputs import InputFileError, check_input, read_input
 from symbio.model.text import one_line
-from symbio.model.units import check_unit_text, registry
+from symbio.model.units import check_unit_text, fast_factor, registry
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
 
@@ -112,10 +112,14 @@ def _yes_no(value: str, *, file: PathLike, line: int | None, key: str) -> bool:
 
 
 def length_factor(units: str, *, file: PathLike = "", line: int | None = None) -> float:
-    """Metres per ``units`` (``"mm"``, ``"m"``, ``"cm"``, …), with pint."""
-    ureg = registry()
+    """Metres per ``units`` (``"mm"``, ``"m"``, ``"cm"``, …), with pint (its factor of
+    the plain units without loading it: :func:`symbio.model.units.fast_factor`)."""
+    fast = fast_factor(units, "length")
+    if fast is not None:
+        return 1.0 * fast
     try:
         check_unit_text(units)  # before pint evaluates it (see symbio.model.units)
+        ureg = registry()
         q = ureg.Quantity(1.0, units.strip())
         return float(q.to("m").magnitude)
     except Exception:  # a UnitError, or whatever pint raises
