@@ -1,9 +1,9 @@
 """``symbio solve`` imports what it uses only (issue 13): with compiled kernels, solving the
 muscle forces of a motion at the default cost (stress, p = 2) loads neither SymPy nor the
-code generator, scipy.signal (only the optional low-pass needs it), pint (the plain
-quantities of a model file convert without it), CasADi (the batched active-set method
-solves the QPs), matplotlib nor opensim. A structural test: it reads ``sys.modules`` of a
-fresh interpreter after the command, and times nothing."""
+code generator, scipy (scipy.signal: only the optional low-pass needs it; the splines are
+NumPy's), pint (the plain quantities of a model file convert without it), CasADi (the
+batched active-set method solves the QPs), matplotlib nor opensim. A structural test: it
+reads ``sys.modules`` of a fresh interpreter after the command, and times nothing."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from symbio.motion.io import write_sto
 #: modules ``symbio solve`` (default cost, compiled kernels) must not load
 NOT_IMPORTED = (
     "sympy",
-    "scipy.signal",
+    "scipy",  # scipy.signal (the optional low-pass), scipy.interpolate (NumPy splines)
     "pint",
     "casadi",
     "matplotlib",

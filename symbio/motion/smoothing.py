@@ -11,13 +11,16 @@ is no phase lag).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
+from symbio.motion.spline import NotAKnotSpline
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 Output = Literal["resampled", "samples"]
 
@@ -87,14 +90,26 @@ def butterworth(
 
 def spline_fit(
     t: np.ndarray, y: np.ndarray, resample: int | None = 4, bc_type: str = "not-a-knot"
-) -> CubicSpline:
+) -> NotAKnotSpline | CubicSpline:
     """Cubic spline through (t, y), refit on ``resample``·K points of itself
-    (np.linspace over the same interval) when ``resample`` > 1 (seed 004, §4)."""
-    first = CubicSpline(t, y, axis=0, bc_type=bc_type)
+    (np.linspace over the same interval) when ``resample`` > 1 (seed 004, §4).
+
+    Not-a-knot splines of 4 points or more are :class:`~symbio.motion.spline.NotAKnotSpline`
+    (scipy's ``CubicSpline``, bit for bit, without loading ``scipy.interpolate``); other
+    boundary conditions and fewer points are scipy's ``CubicSpline``."""
+    first = _cubic_spline(t, y, bc_type)
     if not resample or resample <= 1:
         return first
     t2 = np.linspace(t[0], t[-1], int(resample) * t.size)
-    return CubicSpline(t2, first(t2), axis=0, bc_type=bc_type)
+    return _cubic_spline(t2, first(t2), bc_type)
+
+
+def _cubic_spline(t: np.ndarray, y: np.ndarray, bc_type: str) -> NotAKnotSpline | CubicSpline:
+    if bc_type == "not-a-knot" and np.size(t) >= 4:
+        return NotAKnotSpline(t, y)
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(t, y, axis=0, bc_type=bc_type)
 
 
 #: the most frames a smoothed motion may have (each takes about 3.5 kB once solved)
