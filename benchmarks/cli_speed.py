@@ -16,7 +16,9 @@ the default set), then times, in fresh processes, ``--repeat`` times each and in
 symbio refits the motion's splines on 4× its samples (seed 004, §4) and so solves 4 × 359 =
 1436 frames where OpenSim solves 359. The ratio is OpenSim's ``run()`` over the whole
 ``symbio solve`` on the same model and motion, both measured in this run (best of the
-repetitions, and median over median). Prints a table and, last, one JSON line.
+repetitions, and median over median), after one untimed run of each command (Python's
+bytecode cache allowed, as for an installed wheel). Prints a table and, last, one JSON
+line.
 
     python benchmarks/cli_speed.py [--frames 359] [--repeat 5] [--keep DIR]
 """
@@ -52,10 +54,16 @@ def symbio_command() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "symbio.cli"]
 
 
+#: the environment of the timed commands: this one, with Python's bytecode cache allowed
+#: (an installed wheel ships its compiled modules; PYTHONDONTWRITEBYTECODE=1 would time
+#: the compilation of every module of an editable checkout at each start)
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def run(cmd: list[str], cwd: Path) -> tuple[float, str]:
     """Run ``cmd``; its wall time [s] (start to exit) and stdout. Raises on failure."""
     start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env=ENV)
     elapsed = time.perf_counter() - start
     if proc.returncode != 0:
         raise SystemExit(f"failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr}")
@@ -101,20 +109,23 @@ def main() -> None:
         os_run: list[float] = []
         os_proc: list[float] = []
         frames_solved = None
-        for rep in range(args.repeat):
+        for rep in range(-1, args.repeat):  # rep -1: one untimed warm-up run of each
             for name in MODELS:
                 t, out = run(
                     [*symbio, "solve", name, "--motion", str(mot), "--kernels",
                      str(work / f"k_{name}"), "-o", str(work / f"forces_{name}.csv"), "-q"],
                     work)
-                solve[name].append(t)
+                if rep >= 0:
+                    solve[name].append(t)
                 m = re.search(r": (\d+) frames", out)
                 frames_solved = int(m.group(1)) if m else frames_solved
             if with_opensim:
                 t, out = run([sys.executable, "-m", "symbio.opensim.static_opt", str(osim),
-                              str(mot), str(work / f"so{rep}")], work)
-                os_proc.append(t)
-                os_run.append(float(re.search(r"static optimization: ([0-9.]+) s", out)[1]))
+                              str(mot), str(work / f"so{rep + 1}")], work)
+                if rep >= 0:
+                    os_proc.append(t)
+                    os_run.append(
+                        float(re.search(r"static optimization: ([0-9.]+) s", out)[1]))
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
@@ -127,8 +138,8 @@ def main() -> None:
                      summary(os_proc)))
     print(f"{args.frames}-frame .mot of the SYNTHETIC task; symbio solves {frames_solved} "
           f"frames (4x spline refit), OpenSim {args.frames}; {args.repeat} repetitions, "
-          f"interleaved; machine: {platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}; SYMBIO_CACHE={env_note}")
+          f"interleaved, after a warm-up run; machine: {platform.machine()}, "
+          f"{os.cpu_count()} cores, Python {platform.python_version()}; SYMBIO_CACHE={env_note}")
     print("kernels compiled once: " + ", ".join(f"{n} {s:.1f} s" for n, s in compile_s.items()))
     print()
     print(f"{'run':<62} {'best s':>8} {'median s':>9}")

@@ -165,11 +165,13 @@ class MotionSolution:
                 fh.write(f"# {line}\n")
             w = csv.writer(fh)
             w.writerow(["time", "status", *cols])
-            for k in range(len(self.time)):
-                w.writerow(
-                    [f"{self.time[k]:.6f}", self.status[k]]
-                    + [repr(float(c[k])) for c in cols.values()]
-                )
+            K = len(self.time)
+            # the numbers as Python floats, row by row (repr: the shortest exact form)
+            table = (np.column_stack([np.asarray(c, float) for c in cols.values()]).tolist()
+                     if cols else [[] for _ in range(K)])
+            times = np.asarray(self.time, float).tolist()
+            for t, status, row in zip(times, self.status, table, strict=True):
+                w.writerow([f"{t:.6f}", status, *map(repr, row)])
 
     def to_sto(self, path: str | Path) -> None:
         """Write the same columns as an OpenSim storage file (status as a number:

@@ -13,13 +13,14 @@ in any directory:
 from __future__ import annotations
 
 import os
-from importlib import resources
 from pathlib import Path
 
 
 def models_dir() -> Path:
-    """The folder of the bundled model files."""
-    return Path(os.fspath(resources.files("symbio") / "models"))
+    """The folder of the bundled model files (package data beside the package's modules:
+    symbio is installed as files, never zipped, so no ``importlib.resources`` is needed,
+    which would cost ``symbio solve`` its import)."""
+    return Path(__file__).resolve().parent.parent / "models"
 
 
 def bundled_models() -> list[str]:

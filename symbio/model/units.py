@@ -98,6 +98,8 @@ def fast_to_si(value: str, dimension: str, per_angle_power: int = 0) -> float | 
     """``value`` in SI without pint when it is a plain quantity — a decimal number, spaces
     and a unit of :data:`FAST_UNITS` of that dimension — else None (then pint decides).
     Bit for bit pint's result: ``magnitude * factor`` with pint's factor."""
+    if len(value) > MAX_QUANTITY_LENGTH:
+        return None
     m = _FAST_QUANTITY.fullmatch(value)
     if m is None:
         return None
@@ -117,7 +119,11 @@ def fast_to_si(value: str, dimension: str, per_angle_power: int = 0) -> float | 
 def fast_factor(unit: str, dimension: str, per_angle_power: int = 0) -> float | None:
     """pint's factor from ``unit`` to the SI unit of ``dimension`` (over rad^power) when
     :data:`FAST_UNITS` has it, else None."""
-    return FAST_UNITS.get((_SPACES.sub(" ", unit.strip()), dimension, per_angle_power))
+    return FAST_UNITS.get((_SPACES.sub(" ", unit.strip(" \t")), dimension, per_angle_power))
+
+
+#: the unit names of :data:`FAST_UNITS`
+_FAST_NAMES = frozenset(unit for unit, _, _ in FAST_UNITS)
 
 
 class UnitError(ValueError):
@@ -146,8 +152,15 @@ _FACTOR = rf"{_NAME}{_POWER}?"
 _PLAIN = rf"{_FACTOR}(?:{_OP}{_FACTOR})*"
 _TERM = rf"(?:{_FACTOR}|\({_S}{_PLAIN}{_S}\){_POWER}?)"  # one level of parentheses
 _UNITS = rf"{_TERM}(?:{_OP}{_TERM})*"
-_UNIT_RE = re.compile(rf"{_S}(?:/{_S})?{_UNITS}{_S}")
-_QUANTITY_RE = re.compile(rf"{_S}{_NUMBER}(?:{_S}/{_S}{_UNITS}|{_S}(?:[*·]{_S})?{_UNITS})?{_S}")
+_UNIT_PATTERN = rf"{_S}(?:/{_S})?{_UNITS}{_S}"
+_QUANTITY_PATTERN = rf"{_S}{_NUMBER}(?:{_S}/{_S}{_UNITS}|{_S}(?:[*·]{_S})?{_UNITS})?{_S}"
+
+
+@lru_cache(maxsize=4)
+def _grammar(pattern: str) -> re.Pattern[str]:
+    """The compiled grammar (compiled on first use: about 10 ms, and the plain forms of
+    :data:`FAST_UNITS` never need it)."""
+    return re.compile(pattern)
 
 QUANTITY_FORM = (
     "a quantity is a number and a unit, such as '150 mm^2', '0.75 MPa', '9.81 m/s^2', "
@@ -160,27 +173,29 @@ def check_quantity_text(value: str) -> None:
     """Raise :class:`UnitError` unless ``value`` has the form of a quantity: a number (with
     an optional exponent) and unit names with small integer powers — checked before the
     units library evaluates anything (see :data:`QUANTITY_FORM`)."""
-    _check_form(value, _QUANTITY_RE, "quantity", QUANTITY_FORM)
+    _check_form(value, _QUANTITY_PATTERN, "quantity", QUANTITY_FORM)
 
 
 def check_unit_text(value: str) -> None:
     """Raise :class:`UnitError` unless ``value`` has the form of a unit (``'mm'``,
     ``'deg'``, ``'m/s^2'``): unit names with small integer powers, no numbers."""
+    if len(value) <= MAX_QUANTITY_LENGTH and _SPACES.sub(" ", value.strip(" \t")) in _FAST_NAMES:
+        return  # a unit of FAST_UNITS (each within the grammar: tests/model/test_units.py)
     _check_form(
         value,
-        _UNIT_RE,
+        _UNIT_PATTERN,
         "unit",
         "a unit is unit names with integer powers, such as 'mm', 'deg', 'm/s^2' or 'kg m^2'",
     )
 
 
-def _check_form(value: str, pattern: re.Pattern[str], what: str, form: str) -> None:
+def _check_form(value: str, pattern: str, what: str, form: str) -> None:
     if len(value) > MAX_QUANTITY_LENGTH:
         raise UnitError(
             f"cannot read a string of {len(value)} characters as a {what} (at most "
             f"{MAX_QUANTITY_LENGTH}): {form}"
         )
-    if not pattern.fullmatch(value):
+    if not _grammar(pattern).fullmatch(value):
         raise UnitError(f"cannot read {value!r} as a {what}: {form}")
 
 
@@ -205,10 +220,10 @@ def to_si(value: object, dimension: str, *, per_angle_power: int = 0) -> float:
 def _string_to_si(value: str, dimension: str, per_angle_power: int) -> float:
     """:func:`to_si` of a string (cached: a model file repeats its units, and pint is slow;
     a string that is no quantity raises each time)."""
-    check_quantity_text(value)
-    fast = fast_to_si(value, dimension, per_angle_power)
+    fast = fast_to_si(value, dimension, per_angle_power)  # a plain form: within the grammar
     if fast is not None:
         return fast
+    check_quantity_text(value)
     return _pint_to_si(value, dimension, per_angle_power)
 
 

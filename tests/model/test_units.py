@@ -108,11 +108,10 @@ _texts = st.one_of(
 def test_generated_quantities_convert_as_with_pint(number, key):
     unit, dimension, power = key
     text = f"{number} {unit}"
-    if not U._QUANTITY_RE.fullmatch(text):  # e.g. a three-digit exponent beyond 999
-        return
     out = U.fast_to_si(text, dimension, power)
-    if out is None:  # a form the fast path leaves to pint (e.g. "1e+100" has 3 digits)
+    if out is None:  # a form the fast path leaves to pint (e.g. "1e+1000": 4 digits)
         return
+    U.check_quantity_text(text)  # what the fast path takes is within the grammar
     assert bits(out) == bits(pint_value(text, dimension, power)), text
 
 
@@ -127,6 +126,7 @@ def test_generated_quantities_convert_as_with_pint(number, key):
         ("65", "angle"),
         ("007 m", "length"),
         ("1 mm / deg", "length"),
+        ("1 mm\n", "length"),
     ],
 )
 def test_other_forms_are_left_to_pint(text, dimension):
@@ -151,4 +151,11 @@ def test_marker_file_length_factors_are_pints():
 
 def test_fast_units_are_spelled_as_the_grammar_allows():
     for unit, _, _ in U.FAST_UNITS:
-        U.check_unit_text(unit)
+        assert U._grammar(U._UNIT_PATTERN).fullmatch(unit), unit
+        for text in (f"1 {unit}", f" -2.5e-3\t{unit.replace(' ', chr(9))}  "):
+            assert U._grammar(U._QUANTITY_PATTERN).fullmatch(text), text
+    # bounded and line-bound as the grammar: no newline, no overlong string passes
+    for bad in ("mm\n", "1 mm\n", "1\nmm", "1 " + "m" * 200):
+        assert U.fast_to_si(bad, "length") is None
+        with pytest.raises(U.UnitError):
+            (U.check_unit_text if " " not in bad.strip() else U.check_quantity_text)(bad)

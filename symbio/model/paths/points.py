@@ -162,13 +162,32 @@ class PointsPath(PathBase):
 MIN_PIECE_LENGTH = 1e-6
 
 
+#: closest_approach results by (support, joints, a, b): a variant file rebuilds its model
+#: once per change, and each build checks every piece of every path again
+_APPROACHES: dict[tuple, tuple[float, tuple[tuple[str, float], ...]]] = {}
+_MAX_APPROACHES = 4096
+
+
 def closest_approach(model: Model, a: Point, b: Point) -> tuple[float, dict[str, float]]:
     """The smallest distance [m] between body points ``a`` and ``b`` over the ranges of the
     joints between their bodies, and those joint angles θ where it is smallest.
 
     Only the joints between the two bodies change their distance; it is searched on a grid
     over their ranges, refined around the best point (a coincidence is a sharp minimum, and
-    the refinement finds it to far below a micrometre)."""
+    the refinement finds it to far below a micrometre). The result depends on the support
+    and the joints (their bodies, positions and ranges) only, and is remembered by them."""
+    key = (model.support, model.joints, a, b)
+    hit = _APPROACHES.get(key)
+    if hit is None:
+        gap, where = _closest_approach(model, a, b)
+        if len(_APPROACHES) >= _MAX_APPROACHES:
+            _APPROACHES.clear()
+        hit = _APPROACHES[key] = (gap, tuple(where.items()))
+    return hit[0], dict(hit[1])
+
+
+def _closest_approach(model: Model, a: Point, b: Point) -> tuple[float, dict[str, float]]:
+    """:func:`closest_approach`, computed."""
     walk = [j for j, _ in model.walk(a.body, b.body)]
     if not walk:
         return math.dist(a.at, b.at), {}
