@@ -5,8 +5,9 @@ Works on per-frame numeric arrays, independent of how the matrices were computed
 * :class:`JointProblem` — eq. (20): ``B̄ σ = τ``, σ_min ≤ σ ≤ σ_max;
 * :class:`NaturalProblem` — eq. (21): ``B̂ σ − Ĉᵀ λ̂ = b``, λ̂ free;
 * :class:`Cost` — stress / force / power / relative (Σ(wσ)^p) and min–max;
-* :class:`StaticOptimization` — LP (HiGHS), QP (DAQP / qpOASES / PROXQP) or NLP (IPOPT) through
-  CasADi, per frame or as one block-diagonal trajectory problem, optional reserve actuators;
+* :class:`StaticOptimization` — LP (HiGHS), QP (a batched active-set method in NumPy, then
+  DAQP / qpOASES / PROXQP) or NLP (IPOPT) through CasADi, per frame or as one
+  block-diagonal trajectory problem, optional reserve actuators;
 * :class:`PseudoInverse` — eq. (25) with bound-enforcing post-processing;
 * :func:`check_kkt` — solver-independent optimality check.
 

@@ -2,9 +2,10 @@
 
 Three problem classes, each in a per-frame and a trajectory (block-diagonal) variant:
 
-* LP (p = 1, min–max) and per-frame QP (p = 2): ``casadi.conic`` — :mod:`.conic`;
-* trajectory QP: a vectorized primal–dual active-set method, then ``ipqp`` + an exact
-  polish — :mod:`.active_set`;
+* LP (p = 1, min–max): ``casadi.conic`` — :mod:`.conic`;
+* QP (p = 2): a vectorized primal–dual active-set method in NumPy (no CasADi), then for
+  the frames it leaves ``casadi.conic`` per frame (DAQP, qpOASES: :mod:`.conic`) or, for
+  the trajectory, ``ipqp`` + an exact polish — :mod:`.active_set`;
 * NLP (other p): IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp`.
 
 The LP/QP builders take the kernels' numbers (matrices per frame); the NLP builders take the
