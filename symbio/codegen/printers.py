@@ -29,8 +29,97 @@ class StraightLine:
 
 
 def op_count(exprs) -> int:
-    """Number of operations (SymPy's count_ops) in a list of expressions."""
-    return int(sum(sp.count_ops(e) for e in exprs))
+    """Number of operations in a list of expressions: SymPy's ``count_ops`` of each (the
+    expression as a tree: a shared subexpression counts at every use), summed — computed
+    once per distinct subexpression (:func:`_tree_ops`), not by walking the tree, which
+    for large kernels (a 20-segment chain in joint angles) took most of the generation."""
+    memo: dict[sp.Basic, int] = {}
+    total = 0
+    for e in exprs:
+        e = sp.sympify(e)
+        if isinstance(e, sp.Expr) and not e.is_Relational:
+            total += _tree_ops(e, memo)
+        else:
+            total += int(sp.count_ops(e))
+    return total
+
+
+def _node_ops(a: sp.Basic) -> tuple[int, list[sp.Basic]]:
+    """What SymPy's ``count_ops`` (1.12–1.14) does with one node ``a`` of an expression:
+    the operations it counts there and the nodes it goes on to (step for step its loop; a
+    node's count does not depend on where it sits, so the tree's count is the sum over its
+    nodes, each counted with its multiplicity)."""
+    from sympy.core.operations import LatticeOp
+    from sympy.simplify.radsimp import fraction
+
+    local = 0
+    if a.is_Rational:
+        if a is not sp.S.One:
+            return (1 if a.p < 0 else 0) + (1 if a.q != 1 else 0), []
+    elif a.is_Mul or a.is_MatMul:
+        if _coeff_isneg(a):
+            local += 1  # NEG
+            a = a.as_two_terms()[1] if a.args[0] is sp.S.NegativeOne else -a
+        n, d = fraction(a)
+        if n.is_Integer:
+            return local + 1 + (1 if n < 0 else 0), [d]  # DIV (and NEG)
+        if d is not sp.S.One:
+            return local + 1, ([d] if not d.is_Integer else []) + [n]  # DIV
+    elif a.is_Add or a.is_MatAdd:
+        aargs = list(a.args)
+        children = []
+        negs = 0
+        for ai in aargs:
+            if _coeff_isneg(ai):
+                negs += 1
+                children.append(-ai)
+            else:
+                children.append(ai)
+        local += len(aargs) - 1  # ADD or SUB between the terms (SUB − ADD relabels)
+        if negs == len(aargs):
+            local += 1  # NEG
+        return local, children
+    if a.is_Pow and a.exp is sp.S.NegativeOne:
+        return local + 1, [a.base]  # DIV
+    if a == sp.S.Exp1:
+        return local + 1, []  # EXP
+    if a.is_Pow and a.base == sp.S.Exp1:
+        return local + 1, [a.exp]  # EXP
+    if a.is_Mul or isinstance(a, LatticeOp):
+        local += len(a.args) - 1
+    elif a.args and (a.is_Pow or a.is_Function or isinstance(a, (sp.Derivative, sp.Integral,
+                                                                   sp.Sum))):
+        local += 1
+    return local, ([] if a.is_Symbol else list(a.args))
+
+
+def _coeff_isneg(a: sp.Basic) -> bool:
+    from sympy.core.function import _coeff_isneg as isneg
+
+    return bool(isneg(a))
+
+
+def _tree_ops(root: sp.Basic, memo: dict[sp.Basic, int]) -> int:
+    """``count_ops(root)`` as the sum of :func:`_node_ops` over the tree, each distinct
+    subexpression evaluated once (``memo``), without recursion."""
+    pending: dict[sp.Basic, tuple[int, list[sp.Basic]]] = {}
+    stack = [root]
+    while stack:
+        a = stack[-1]
+        if a in memo:
+            stack.pop()
+            continue
+        info = pending.get(a)
+        if info is None:
+            info = pending[a] = _node_ops(a)
+        todo = [c for c in info[1] if c not in memo]
+        if todo:
+            stack.extend(todo)
+            continue
+        memo[a] = info[0] + sum(memo[c] for c in info[1])
+        del pending[a]
+        stack.pop()
+    return memo[root]
 
 
 def straight_line(kernel: Kernel, substitutions: dict | None = None) -> StraightLine:
