@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -275,12 +276,15 @@ class MotionSolution:
         with replacing_file(path, "w", newline="") as fh:  # whole or not at all
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(["time", "status", *cols])
-            values = np.column_stack([c for c in cols.values()]) if cols else None
-            for k in range(len(self.time)):
-                w.writerow(
-                    [repr(float(self.time[k])), self.status[k]]
-                    + [repr(float(v)) if np.isfinite(v) else "" for v in values[k]]
-                )
+            K = len(self.time)
+            # the numbers as Python floats, row by row (repr: the shortest exact form;
+            # an empty cell where a frame has no solution)
+            table = (np.column_stack([np.asarray(c, float) for c in cols.values()]).tolist()
+                     if cols else [[] for _ in range(K)])
+            times = np.asarray(self.time, float).tolist()
+            finite = math.isfinite
+            for t, status, row in zip(times, self.status, table, strict=True):
+                w.writerow([repr(t), status, *[repr(v) if finite(v) else "" for v in row]])
         return self._sidecar(path, data_format="csv")
 
     def _sidecar(self, path: str | Path, **extra) -> Path:
