@@ -108,3 +108,15 @@ def test_importing_the_cli_loads_no_dependency_of_a_command():
     modules = set(json.loads(out))
     heavy = ("sympy", "scipy", "pint", "casadi", "matplotlib", "opensim", "jinja2")
     assert not [m for m in heavy if _loaded(modules, m)]
+
+
+def test_the_cli_error_classes_resolve():
+    """``symbio.cli`` names the error classes of other stages by module and name (so that a
+    command imports only the stages it uses): each names an exception class there."""
+    import importlib
+
+    from symbio.cli import USER_ERRORS
+
+    for module, name in USER_ERRORS:
+        cls = getattr(importlib.import_module(module), name)
+        assert isinstance(cls, type) and issubclass(cls, Exception), (module, name)
