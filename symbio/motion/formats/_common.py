@@ -22,8 +22,9 @@ Axes = tuple[str, str]
 
 
 # -- bounds: what is read at most -------------------------------------------------------------
-# (the whole motion is held in memory: about 14 kB per frame read once it is refit and solved;
-# solving a longer recording in chunks is not implemented — split it into several files)
+# (the whole motion is held in memory: about 3.5 kB per solved frame, 4 times that per frame
+# read with the paper's --frames refit:4; solving a longer recording in chunks is not
+# implemented — split it into several files)
 
 #: the most frames (time samples) a motion file may hold
 MAX_FRAMES = 50_000
@@ -44,8 +45,8 @@ def check_frames(
     if n > MAX_FRAMES:
         raise MotionError(
             f"{n} {what}: at most {MAX_FRAMES} frames are read (the motion is held in memory "
-            "and solved at once, about 14 kB per frame); split the recording into shorter "
-            "files",
+            "and solved at once, about 3.5 kB per solved frame); split the recording into "
+            "shorter files",
             file=file,
             line=line,
         )
