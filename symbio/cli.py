@@ -227,6 +227,17 @@ def _motion_options(args: argparse.Namespace) -> dict:
     return options
 
 
+def _no_reading_options(args: argparse.Namespace, why: str) -> None:
+    """A UsageError when options that read a motion file are given without one."""
+    given = [flag for flag, on in (
+        ("--frames", args.frames is not None), ("--lowpass", args.lowpass is not None),
+        ("--in-degrees/--in-radians", args.in_degrees is not None), ("--ignore", args.ignore),
+        ("--map", args.map), ("--axes", args.axes),
+    ) if on]
+    if given:
+        raise UsageError(f"{', '.join(given)} without a motion file: {why}")
+
+
 def _add_motion_arguments(p: argparse.ArgumentParser, motion: bool = True) -> None:
     """The options that say which motion (``motion``: also ``--motion``), and how a
     motion file is read and sampled."""
@@ -416,11 +427,13 @@ def cmd_study(args: argparse.Namespace) -> int:
                 raise UsageError(f"--seed {args.seed}: expected an integer >= 0")
             try:
                 perts = [parse_perturbation(x) for x in args.perturb] if args.perturb else None
-                # the synthetic task by name (marker noise needs it), else the motion read
-                motion = "synthetic" if synthetic and args.task is None else traj
+                # the synthetic task by name and options (marker noise re-makes it), else
+                # the motion read
                 res = montecarlo_study(
-                    model, motion, perts, n_samples=args.samples, seed=args.seed,
-                    workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+                    model, "synthetic" if synthetic else traj, perts, n_samples=args.samples,
+                    seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.quiet,
+                    motion_options=_motion_options(args) if synthetic else None,
                 )
             except ValueError as exc:
                 raise UsageError(str(exc)) from exc
@@ -493,6 +506,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     options = {}
     if args.motion is not None:  # how the file is read (the tasks are the model's own)
         options = _motion_options(argparse.Namespace(**{**vars(args), "task": None}))
+    else:
+        _no_reading_options(args, "reproduce runs the model's synthetic tasks the paper's way")
     try:
         with steps, figure_format(args.figures):
             results = reproduce(
@@ -536,6 +551,10 @@ def cmd_draw(args: argparse.Namespace) -> int:
         raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
     out = args.output or f"{model.name}.{'gif' if args.motion else 'png'}"
     traj = None
+    if not args.motion:
+        if args.task is not None:
+            raise UsageError("--task names the synthetic task to animate: give --motion synthetic")
+        _no_reading_options(args, "they read a motion: give --motion")
     if args.motion:
         if posture:
             raise UsageError("--posture draws one posture; --motion animates a motion: give one")

@@ -446,7 +446,7 @@ def solve_motion(
         p=float(p),
         time=traj.t,
         muscle_names=tuple(m.name for m in model.muscles),
-        joint_names=tuple(j.name for j in model.joints),
+        joint_names=tuple(traj.joint_names),  # the order of traj.theta (segment order)
         sigma=sol.sigma,
         force=sol.force,
         reactions=reactions,

@@ -289,3 +289,54 @@ def test_reproduce_reads_a_motion_file_with_the_reading_options(tmp_path):
     assert done.returncode == 0, done.stderr
     costs = (tmp_path / "r" / "costs.csv").read_text().splitlines()  # one motion: one folder
     assert len([r for r in costs if r and r[0].isdigit()]) == 70
+
+
+def test_angle_columns_follow_the_segments_whatever_the_joints_order(tmp_path):
+    """A model file listing the elbow before the shoulder: θ_S is still the shoulder's."""
+    pd = pytest.importorskip("pandas")
+    text = UPPER.read_text(encoding="utf-8")
+    s_start, e_start = text.index("[joints.S]"), text.index("[joints.E]")
+    end = text.index("# --- markers")
+    swapped = text[:s_start] + text[e_start:end] + text[s_start:e_start] + text[end:]
+    model = tmp_path / "swapped.toml"
+    model.write_text(swapped, encoding="utf-8")
+    assert run("solve", model, "-o", tmp_path / "r.csv", "-q").returncode == 0
+    frame = pd.read_csv(tmp_path / "r.csv")
+    assert math.degrees(frame["theta_S"][0]) == pytest.approx(0.0, abs=1e-9)  # flexion task
+    assert math.degrees(frame["theta_E"][0]) == pytest.approx(10.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    "args,phrase",
+    [
+        (["reproduce", "--frames", "input"], "--frames without a motion file"),
+        (["draw", "upper_limb", "--map", "a=E"], "--map without a motion file"),
+        (["draw", "upper_limb", "--task", "overhead"], "give --motion synthetic"),
+    ],
+)
+def test_reading_options_without_a_motion_are_an_error(args, phrase, tmp_path):
+    done = run(*args, "-o", tmp_path / "x.png" if args[0] == "draw" else tmp_path / "r")
+    assert done.returncode == 2 and phrase in done.stderr
+
+
+def test_monte_carlo_takes_the_motion_options(tmp_path):
+    done = run("study", "montecarlo", "upper_limb", "--frames", "input", "--samples", "2",
+               "--workers", "1", "-o", tmp_path / "mc", "-q")
+    assert done.returncode == 0, done.stderr
+    report = (tmp_path / "mc" / "report.md").read_text()
+    assert "| frames per sample | 90 |" in report  # the task's own K = 90, not the refit
+
+
+def test_reproduce_reads_an_angle_csv_of_mapped_names(tmp_path):
+    """A CSV whose columns are all --map names is angles, not markers (as in solve)."""
+    import numpy as np
+
+    t = np.linspace(0, 1.79, 90)
+    rows = ["# inDegrees=yes", "time,shoulder_flex,elbow_flex"]
+    rows += [f"{x:.17g},{10 * np.sin(x):.17g},{60 + 40 * np.sin(2 * x):.17g}" for x in t]
+    path = tmp_path / "allmap.csv"
+    path.write_text("\n".join(rows) + "\n")
+    done = run("reproduce", "--motion", path, "--map", "shoulder_flex=S", "--map",
+               "elbow_flex=E", "-o", tmp_path / "r", "-q")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "r" / "report.md").is_file()

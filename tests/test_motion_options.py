@@ -51,7 +51,7 @@ def test_parse_frames():
     assert parse_frames("refit:4") == (4, "resampled")
     assert parse_frames(" rate:250.5 ") == (1, Rate(250.5))
     for bad in ("", "inputs", "input:2", "refit:0", "refit:2.5", "refit:", "rate:0",
-                "rate:-5", "rate:nan", "rate:inf", "rate:x", "4"):
+                "rate:-5", "rate:nan", "rate:inf", "rate:x", "4", "rate:1.5e308", "rate:2e5"):
         with pytest.raises(ValueError, match="expected input, refit:N"):
             parse_frames(bad)
 

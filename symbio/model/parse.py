@@ -289,6 +289,9 @@ def _coordinates(j: Table) -> tuple[Coordinate, ...]:
         if isinstance(sign, bool) or sign not in (1, -1):
             raise c.error("sign", f"expected 1 or -1, got {sign!r}")
         offset = c.quantity("offset", "angle", 0.0)
+        if not abs(offset) <= 2 * math.pi:
+            raise c.error("offset", f"expected an angle within ±360 deg, got "
+                                    f"{math.degrees(offset):g} deg (a bare number is radians)")
         c.finish()
         out.append(Coordinate(name=name, sign=float(sign), offset=offset))
     return tuple(out)

@@ -49,8 +49,9 @@ def unit_problems(data: AngleData) -> list[tuple[str | None, str]]:
     if data.in_degrees is None or not data.angles:
         return []
     names = list(data.angles)
+    as_read = data.written or data.angles  # before a coordinate's sign and offset
     written = np.column_stack(
-        [np.rad2deg(data.angles[n]) if data.in_degrees else data.angles[n] for n in names]
+        [np.rad2deg(as_read[n]) if data.in_degrees else as_read[n] for n in names]
     )
     size = np.abs(written)
     largest = float(size.max())

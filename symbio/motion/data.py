@@ -116,6 +116,9 @@ class AngleData:
     notes: str = ""
     residuals: dict[str, np.ndarray] = field(default_factory=dict)
     in_degrees: bool | None = None
+    #: the angles as the file wrote them [rad] where a joint's ``coordinates`` or ``--map``
+    #: changed them (sign, offset); None: as in ``angles``
+    written: dict[str, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("relative", "absolute"):

@@ -39,7 +39,12 @@ class Rate:
 
 
 #: ``--frames`` values: where a motion's q, q̇, q̈ are evaluated
-FRAMES_RULE = "input, refit:N (the paper's K' = N·K, N a whole number >= 1) or rate:HZ"
+#: the highest output rate ``rate:HZ`` accepts [Hz]
+MAX_RATE = 1e5
+FRAMES_RULE = (
+    "input, refit:N (the paper's K' = N·K, N a whole number >= 1) or rate:HZ "
+    "(0 < HZ <= 100000)"
+)
 
 
 def parse_frames(spec: str) -> tuple[int, Output | Rate]:
@@ -60,7 +65,7 @@ def parse_frames(spec: str) -> tuple[int, Output | Rate]:
                 return n, "resampled"
         if kind == "rate":
             hz = float(value)
-            if math.isfinite(hz) and hz > 0:
+            if math.isfinite(hz) and 0 < hz <= MAX_RATE:
                 return 1, Rate(hz)
     except ValueError:
         pass

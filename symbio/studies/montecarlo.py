@@ -313,9 +313,12 @@ def montecarlo_study(
     batch: int | None = None,
     coords: str = "absolute_angles",
     progress: bool = False,
+    motion_options: dict | None = None,
 ) -> MonteCarloResult:
     """Monte Carlo over ``perturbations`` (default :func:`default_perturbations`);
-    ``progress``: a bar with an ETA over the samples, on a terminal.
+    ``progress``: a bar with an ETA over the samples, on a terminal; ``motion_options``:
+    how the synthetic motion is made (:func:`symbio.motion.load_motion`: ``task``,
+    ``resample``, ``output``, …), also for the marker-noise samples.
 
     ``workers``: None → local processes (``ProcessPoolExecutor``, min(CPUs, 4)); 1 → serial
     in this process. ``scheduler``: a Dask scheduler address, or ``"local"`` for an
@@ -345,10 +348,11 @@ def montecarlo_study(
     if MARKER_NOISE in names:
         if not (isinstance(motion, str) and motion == "synthetic"):
             raise ValueError("marker_noise needs the synthetic motion (motion='synthetic')")
-        noise = (resolved[names.index(MARKER_NOISE)][0].scale, {})
-    traj = load_motion(model, "synthetic") if isinstance(motion, str) else motion
-    if isinstance(motion, str) and motion != "synthetic":
-        traj = load_motion(model, motion)
+        noise = (resolved[names.index(MARKER_NOISE)][0].scale, dict(motion_options or {}))
+    if isinstance(motion, str):
+        traj = load_motion(model, motion, **(motion_options or {}))
+    else:
+        traj = motion
     samples = _draw_samples(nominal, resolved, n_samples, seed)
 
     n_workers = min(os.cpu_count() or 1, 4) if workers is None else int(workers)

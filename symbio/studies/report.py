@@ -284,7 +284,8 @@ def reproduce(
         traj = load_motion(model, motion, **motion_options)
         markers = None
         if Path(motion).suffix.lower() in MARKER_SUFFIXES and (
-            Path(motion).suffix.lower() != ".csv" or csv_holds_markers(motion, model)
+            Path(motion).suffix.lower() != ".csv"
+            or csv_holds_markers(motion, model, motion_options.get("names") or ())
         ):
             markers = read_markers(
                 motion, units=motion_options.get("units"),

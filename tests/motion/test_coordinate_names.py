@@ -140,3 +140,70 @@ def test_map_on_the_command_line(files, tmp_path):
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
     bad = solve("--motion", str(other), "--map", "elbow_ext=X")
     assert bad.returncode == 2 and "no joint 'X'" in bad.stderr
+
+
+def _table_file(tmp_path, cols: dict[str, np.ndarray], t: np.ndarray, degrees: bool = True):
+    path = tmp_path / "m.csv"
+    lines = [f"# inDegrees={'yes' if degrees else 'no'}", ",".join(["time", *cols])]
+    lines += [",".join([repr(float(t[k])), *(repr(float(v[k])) for v in cols.values())])
+              for k in range(t.size)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _flexion(n=40):
+    t = np.linspace(0, 1, n)
+    return t, 10 + 20 * t, 30 + 60 * t  # θ_S, θ_E [deg]
+
+
+def test_every_way_of_naming_one_joint_twice_is_an_error(tmp_path):
+    """An alias, the joint's name and OpenSim's /jointset/ form: whichever two meet."""
+    from symbio.model import Coordinate
+
+    t, s, e = _flexion()
+    model = _model()
+    for cols in ({"S": s, "E": e, "/jointset/E/E/value": e},
+                 {"shoulder_flex": s, "/jointset/S/S/value": s, "E": e},
+                 {"S": s, "elbow_x": e - 20, "/jointset/E/E/value": e}):
+        path = _table_file(tmp_path, cols, t)
+        names = {"elbow_x": ("E", Coordinate("elbow_x", 1.0, math.radians(20)))}
+        with pytest.raises(MotionError, match="both give the angle of joint"):
+            load_motion(model, path, names=names)
+
+
+def test_a_joint_may_go_by_its_own_name_with_a_sign(tmp_path):
+    from symbio.model import Coordinate
+
+    t, s, e = _flexion()
+    path = _table_file(tmp_path, {"S": s, "E": -e}, t)
+    flipped = load_motion(_model(), path, resample=1, output="samples",
+                          names={"E": ("E", Coordinate("E", -1.0, 0.0))})
+    np.testing.assert_allclose(np.degrees(flipped.theta[:, 1]), e, atol=1e-9)
+
+
+def test_ignored_columns_and_whole_opensim_columns(tmp_path):
+    from symbio.model import Coordinate
+
+    t, s, e = _flexion()
+    path = _table_file(tmp_path, {"S": s, "E": e + 5, "/jointset/el/elbow_x/value": e}, t)
+    names = {"/jointset/el/elbow_x/value": ("E", Coordinate("elbow_x"))}
+    got = load_motion(_model(), path, resample=1, output="samples", ignore=("E",),
+                      names=names)
+    np.testing.assert_allclose(np.degrees(got.theta[:, 1]), e, atol=1e-9)
+
+
+def test_the_unit_check_sees_the_values_as_the_file_wrote_them(tmp_path):
+    """Radians in a file that says degrees are caught even when an offset would lift
+    them beyond ±π."""
+    from symbio.model import Coordinate
+
+    t, s, e = _flexion()
+    path = _table_file(tmp_path, {"S": np.radians(s), "elbow_x": np.radians(e)}, t)
+    names = {"elbow_x": ("E", Coordinate("elbow_x", 1.0, math.radians(10)))}
+    with pytest.raises(MotionError, match="look like radians"):
+        load_motion(_model(), path, names=names)
+
+
+def test_an_offset_is_an_angle_within_a_turn():
+    with pytest.raises(ModelError, match="within ±360 deg"):
+        _model(elbow='coordinates = [{ name = "x", offset = 90 }]')  # 90 rad, not 90°

@@ -112,29 +112,37 @@ def angles_from_table(
     found: dict[str, dict[str, np.ndarray]] = {"relative": {}, "absolute": {}}
     support: dict[str, np.ndarray] = {}
     unknown: list[str] = []
+    given: dict[tuple[str, str], str] = {}  # (kind, angle) → the column that gave it
+
+    def take(which: str, key: str, col: str, values: np.ndarray) -> None:
+        if (which, key) in given:
+            what = "joint" if which == "relative" else "segment"
+            raise MotionError(
+                f"columns '{given[which, key]}' and '{col}' both give the angle of {what} "
+                f"'{key}'",
+                file=tab.path, line=tab.header_line, column=col,
+            )
+        given[which, key] = col
+        found[which][key] = values
+
     for col, values in tab.columns.items():
         if col in ignore:
             continue
         m = _OPENSIM_VALUE.fullmatch(col)
         name = m.group(1) if m else col
-        if name in aliases and kind != "absolute":
-            joint, coord = aliases[name]
-            if joint in mapped or joint in tab.columns:
-                first = mapped[joint][0] if joint in mapped else joint
-                raise MotionError(
-                    f"columns '{first}' and '{col}' both give the angle of joint '{joint}'",
-                    file=tab.path, line=tab.header_line, column=col,
-                )
+        alias = aliases.get(col) or aliases.get(name)  # the whole column, or its coordinate
+        if alias is not None and kind != "absolute":
+            joint, coord = alias
+            take("relative", joint, col, values)
             mapped[joint] = (col, coord)
-            found["relative"][joint] = values
             continue
         is_joint, is_segment = name in joints, name in segments
         if name in support_cols:
             support[name] = values
         elif is_joint and (kind == "relative" or (kind is None and not is_segment)):
-            found["relative"][name] = values
+            take("relative", name, col, values)
         elif is_segment and (kind == "absolute" or (kind is None and not is_joint)):
-            found["absolute"][name] = values
+            take("absolute", name, col, values)
         elif is_joint and is_segment:
             raise MotionError(
                 f"'{name}' names both a joint and a segment; pass kind='relative' or 'absolute'",
@@ -185,6 +193,7 @@ def angles_from_table(
             column=other,
         )
     angles = {n: (np.deg2rad(v) if deg else v) for n, v in found[which].items()}
+    written = dict(angles)  # as the file gives them (the unit check looks at these)
     for joint, (_, coord) in mapped.items():  # θ = sign · value + offset
         angles[joint] = coord.to_theta(angles[joint])
     notes = tab.meta.get("notes", "")
@@ -201,4 +210,5 @@ def angles_from_table(
         source=tab.path,
         notes=notes,
         in_degrees=deg,
+        written=written if mapped else None,
     )
