@@ -119,6 +119,11 @@ class AngleData:
     #: the angles as the file wrote them [rad] where a joint's ``coordinates`` or ``--map``
     #: changed them (sign, offset); None: as in ``angles``
     written: dict[str, np.ndarray] | None = None
+    #: velocities and accelerations the file carries (name → (rate, rate of rate) [rad/s,
+    #: rad/s²]); with them the motion is taken exactly, not smoothed
+    rates: dict[str, tuple[np.ndarray, np.ndarray]] | None = None
+    #: the support origin's velocity and acceleration (K, 2) each, with ``rates``
+    support_rates: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("relative", "absolute"):
@@ -157,3 +162,19 @@ class AngleData:
             )
         values = np.column_stack([self.angles[n] for n in names])
         return values if self.kind == "absolute" else absolute_from_relative(model, values)
+
+    def absolute_rates(self, model: Model) -> tuple[np.ndarray, np.ndarray] | None:
+        """(φ̇, φ̈) (K, n) in model segment order from the file's ``rates`` (the map from
+        θ to φ is linear), or None without them."""
+        if not self.rates:
+            return None
+        if self.kind == "absolute":
+            names = [s.name for s in model.segments]
+        else:
+            names = [model.parent_joint(s.name).name for s in model.segments]
+        out = []
+        for i in (0, 1):
+            values = np.column_stack([self.rates[n][i] for n in names])
+            out.append(values if self.kind == "absolute"
+                       else absolute_from_relative(model, values))
+        return out[0], out[1]

@@ -54,6 +54,21 @@ def trajectory_from_data(
         check_motion(model, data, allow_out_of_range=allow_out_of_range)
     phi = data.absolute(model)
     r_S = data.support  # None: held at the nominal position (checked if the support is fixed)
+    rates = data.absolute_rates(model)
+    if rates is not None:  # the file's velocities and accelerations: exact, not smoothed
+        if smoothing is not None and smoothing.lowpass is not None:
+            raise MotionError(
+                "the file gives velocities and accelerations: the motion is used exactly, "
+                "without smoothing (leave out --lowpass, or the rate columns with --ignore)",
+                file=data.source,
+            )
+        r_S_d, r_S_dd = data.support_rates if data.support_rates is not None else (None, None)
+        note = "exact: velocities and accelerations from the file, at its frames (no smoothing)"
+        return trajectory_from_angles(
+            model, data.t, phi, rates[0], rates[1], r_S=r_S, r_S_d=r_S_d, r_S_dd=r_S_dd,
+            synthetic=data.synthetic, source=data.source,
+            notes="; ".join(p for p in (data.notes, note) if p),
+        )
     return trajectory_from_angles(
         model,
         data.t,
@@ -147,18 +162,29 @@ def load_motion(
     )
 
 
-def save_trajectory(path: PathLike, trajectory: Trajectory, *, in_degrees: bool = True) -> Path:
+def save_trajectory(
+    path: PathLike, trajectory: Trajectory, *, in_degrees: bool = True, rates: bool = False
+) -> Path:
     """Write a trajectory's relative angles θ (one column per joint) and support origin
     (``<support>_x``, ``<support>_y`` [m]) to a .sto/.mot or .csv file, with its synthetic
     flag, source and notes in the header; :func:`load_motion` reads it back (smoothing
-    it again)."""
+    it again). With ``rates`` also their velocities and accelerations (``<column>_d``,
+    ``<column>_dd``), and the motion reads back exactly."""
     from symbio.motion.io import write_csv, write_sto
 
     path = Path(path)
     sup = trajectory.support_name or "S0"
     columns = {n: trajectory.theta[:, i] for i, n in enumerate(trajectory.joint_names)}
-    linear = (f"{sup}_x", f"{sup}_y")
+    linear: tuple[str, ...] = (f"{sup}_x", f"{sup}_y")
     columns[linear[0]], columns[linear[1]] = trajectory.r_S[:, 0], trajectory.r_S[:, 1]
+    if rates:
+        for i, n in enumerate(trajectory.joint_names):
+            columns[f"{n}_d"] = trajectory.theta_d[:, i]
+            columns[f"{n}_dd"] = trajectory.theta_dd[:, i]
+        for s, values in (("_d", trajectory.r_S_d), ("_dd", trajectory.r_S_dd)):
+            for a, c in enumerate(("x", "y")):
+                columns[f"{sup}_{c}{s}"] = values[:, a]
+                linear = (*linear, f"{sup}_{c}{s}")
     meta = dict(
         linear=linear,
         notes=trajectory.notes,

@@ -113,6 +113,7 @@ def angles_from_table(
     support: dict[str, np.ndarray] = {}
     unknown: list[str] = []
     given: dict[tuple[str, str], str] = {}  # (kind, angle) → the column that gave it
+    rate_cols: dict[str, np.ndarray] = {}
 
     def take(which: str, key: str, col: str, values: np.ndarray) -> None:
         if (which, key) in given:
@@ -150,8 +151,11 @@ def angles_from_table(
                 line=tab.header_line,
                 column=col,
             )
+        elif col.endswith(("_d", "_dd")):  # a rate of a column: resolved below
+            rate_cols[col] = values
         else:
             unknown.append(col)
+    rates, support_rates = _rates(tab, rate_cols, given, support_cols, support, unknown)
     expected = {"relative": joints, "absolute": segments}
     if unknown:
         want = expected[kind] if kind else joints + segments
@@ -196,6 +200,18 @@ def angles_from_table(
     written = dict(angles)  # as the file gives them (the unit check looks at these)
     for joint, (_, coord) in mapped.items():  # θ = sign · value + offset
         angles[joint] = coord.to_theta(angles[joint])
+    if rates is not None:
+        if set(rates) != set(found[which]):
+            missing = sorted(set(found[which]) - set(rates))
+            raise MotionError(
+                f"velocity and acceleration columns (<angle>_d, <angle>_dd) are given for "
+                f"{sorted(rates)} but not for {missing}: give them for every angle, or none",
+                file=tab.path, line=tab.header_line,
+            )
+        scale = (math.pi / 180.0) if deg else 1.0
+        for n, (d, dd) in list(rates.items()):
+            sign = mapped[n][1].sign if n in mapped else 1.0  # an offset has no rate
+            rates[n] = (sign * scale * d, sign * scale * dd)
     notes = tab.meta.get("notes", "")
     r_S = np.column_stack([support[c] for c in support_cols]) if support else None
     if r_S is None and model.support.motion == "prescribed":
@@ -211,4 +227,51 @@ def angles_from_table(
         notes=notes,
         in_degrees=deg,
         written=written if mapped else None,
+        rates=rates,
+        support_rates=support_rates,
     )
+
+
+def _rates(tab: Table, rate_cols, given, support_cols, support, unknown):
+    """The velocity and acceleration columns (``<column>_d``, ``<column>_dd`` of an angle or
+    support column): ({angle: (d, dd)} or None, (r_S_d, r_S_dd) or None); columns that are
+    the rate of nothing go to ``unknown``."""
+    by_column = {col: key for (_, key), col in given.items()}
+    found: dict[str, dict[str, np.ndarray]] = {"_d": {}, "_dd": {}}
+    sup: dict[str, dict[str, np.ndarray]] = {"_d": {}, "_dd": {}}
+    for col, values in rate_cols.items():
+        suffix = "_dd" if col.endswith("_dd") else "_d"
+        base = col[: -len(suffix)]
+        if base in by_column:
+            found[suffix][by_column[base]] = values
+        elif base in support_cols:
+            sup[suffix][base] = values
+        else:
+            unknown.append(col)
+    if not found["_d"] and not found["_dd"]:
+        if sup["_d"] or sup["_dd"]:
+            raise MotionError("support velocity/acceleration columns without the angles' ones",
+                              file=tab.path, line=tab.header_line)
+        return None, None
+    if set(found["_d"]) != set(found["_dd"]):
+        odd = sorted(set(found["_d"]) ^ set(found["_dd"]))
+        raise MotionError(
+            f"velocities and accelerations must come together: {odd} have only one of "
+            "<angle>_d, <angle>_dd",
+            file=tab.path, line=tab.header_line,
+        )
+    rates = {n: (found["_d"][n], found["_dd"][n]) for n in found["_d"]}
+    support_rates = None
+    if support:
+        need = [c + s for c in support_cols for s in ("_d", "_dd")]
+        have = [c + s for s in ("_d", "_dd") for c in sup[s]]
+        if sorted(have) != sorted(need):
+            raise MotionError(
+                f"an exact motion (velocities and accelerations given) needs the support's "
+                f"too: columns {need}",
+                file=tab.path, line=tab.header_line,
+            )
+        support_rates = tuple(
+            np.column_stack([sup[s][c] for c in support_cols]) for s in ("_d", "_dd")
+        )
+    return rates, support_rates
