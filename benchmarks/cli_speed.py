@@ -137,7 +137,8 @@ def main() -> None:
         rows.append((f"OpenSim StaticOptimization {OPENSIM_MODEL}: whole subprocess",
                      summary(os_proc)))
     print(f"{args.frames}-frame .mot of the SYNTHETIC task; symbio solves {frames_solved} "
-          f"frames (4x spline refit), OpenSim {args.frames}; {args.repeat} repetitions, "
+          f"frames (the file's own, symbio's default), OpenSim {args.frames}; "
+          f"{args.repeat} repetitions, "
           f"interleaved, after a warm-up run; machine: {platform.machine()}, "
           f"{os.cpu_count()} cores, Python {platform.python_version()}; SYMBIO_CACHE={env_note}")
     print("kernels compiled once: " + ", ".join(f"{n} {s:.1f} s" for n, s in compile_s.items()))
