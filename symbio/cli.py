@@ -29,7 +29,9 @@ def _sets_help() -> str:
     )
 
 
-def _posture(items: list[str] | None) -> dict[str, float]:
+def _posture(items: list[str] | None, model=None, file: str = "") -> dict[str, float]:
+    """``--posture JOINT=DEG`` values [rad] by joint; with ``model``, every joint must be
+    one of its joints."""
     out: dict[str, float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -41,6 +43,10 @@ def _posture(items: list[str] | None) -> dict[str, float]:
             raise UsageError(f"--posture {item!r}: {value!r} is not a number") from None
         if not math.isfinite(out[name.strip()]):
             raise UsageError(f"--posture {item!r}: expected a finite angle in degrees")
+    if model is not None:
+        unknown = [j for j in out if j not in {j.name for j in model.joints}]
+        if unknown:
+            raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=file)
     return out
 
 
@@ -60,10 +66,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     model = load_model(args.file)
     check_identifiers(model)  # two names making one kernel identifier
-    posture = _posture(args.posture)
-    unknown = [j for j in posture if j not in {j.name for j in model.joints}]
-    if unknown:
-        raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
+    posture = _posture(args.posture, model, args.file)
     for joint in model.joints:
         lo, hi = joint.range
         if joint.name in posture and not lo <= posture[joint.name] <= hi:
@@ -545,17 +548,14 @@ def cmd_draw(args: argparse.Namespace) -> int:
     from symbio.studies.draw import DrawError, draw_model
 
     model = load_model(args.file)
-    posture = _posture(args.posture)
-    unknown = [j for j in posture if j not in {j.name for j in model.joints}]
-    if unknown:
-        raise ModelError(f"--posture names unknown joint(s) {', '.join(unknown)}", file=args.file)
+    posture = _posture(args.posture, model, args.file)
     out = args.output or f"{model.name}.{'gif' if args.motion else 'png'}"
     traj = None
     if not args.motion:
         if args.task is not None:
             raise UsageError("--task names the synthetic task to animate: give --motion synthetic")
         _no_reading_options(args, "they read a motion: give --motion")
-    if args.motion:
+    else:
         if posture:
             raise UsageError("--posture draws one posture; --motion animates a motion: give one")
         try:

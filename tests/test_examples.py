@@ -27,7 +27,7 @@ def c_example(tmp_path_factory):
     if shutil.which("make") is None or shutil.which("cc") is None or shutil.which("c++") is None:
         pytest.skip("make, cc and c++ are needed")
     work = tmp_path_factory.mktemp("c_example")
-    for f in ("main.c", "main.cpp", "Makefile"):
+    for f in ("main.c", "Makefile"):
         shutil.copy(EXAMPLES / "c" / f, work / f)
     done = subprocess.run(["make", f"KERNELS={PACKAGE}"], cwd=work, capture_output=True,
                           text=True)

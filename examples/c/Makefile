@@ -1,4 +1,4 @@
-# The emitted C kernels in a C and a C++ program. KERNELS is a package folder that
+# The emitted C kernels in a C program, also compiled as C++. KERNELS is a package folder that
 # `symbio compile` wrote (default: the bundled upper limb's, generated/upper_limb).
 KERNELS ?= ../../generated/upper_limb
 CC ?= cc
@@ -14,8 +14,10 @@ kernels.o: $(KERNELS)/kernels.c $(KERNELS)/kernels.h
 static_terms: main.c kernels.o
 	$(CC) $(CFLAGS) -I$(KERNELS) -o $@ main.c kernels.o -lm
 
-static_terms_cpp: main.cpp kernels.o
-	$(CXX) $(CXXFLAGS) -I$(KERNELS) -o $@ main.cpp kernels.o -lm
+# the same program compiled as C++ (kernels.h declares the kernels extern "C"), linked
+# with the kernels compiled as C
+static_terms_cpp: main.c kernels.o
+	$(CXX) $(CXXFLAGS) -I$(KERNELS) -o $@ -x c++ main.c -x none kernels.o -lm
 
 clean:
 	rm -f kernels.o static_terms static_terms_cpp
