@@ -210,3 +210,21 @@ def test_B_from_moment_arms_equals_DtB(name, coords):
             phi = T @ phi
         a, b = ev(eq.B, q=phi, **sup), ev(eq.B_projected, q=phi, **sup)
         np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12 * np.abs(b).max())
+
+
+def test_effective_path_length_against_table1_integrated_by_hand():
+    """An effective path's length is not checked by invariant 4 (v = −dl/dt and Σ r θ̇ come
+    from the same path): here the change of m1's length over an elbow flexion equals
+    −∫ r dθ of seed 004's Table 1 cubic, integrated by hand (α = 180° − θ_E)."""
+    model = load_model("upper_limb")
+    a, b, c, d = 5.864e-05, -2.500e-02, 2.831e00, -2.760e01  # mm / deg^k, Table 1 m1
+
+    def antiderivative(alpha: float) -> float:  # ∫ r dα [mm deg]
+        return a * alpha**4 / 4 + b * alpha**3 / 3 + c * alpha**2 / 2 + d * alpha
+
+    for e1, e2 in ((30.0, 90.0), (10.0, 140.0), (100.0, 45.0)):
+        l1 = path_length(model, {"S": 0.2, "E": math.radians(e1)}, "m1")
+        l2 = path_length(model, {"S": 0.2, "E": math.radians(e2)}, "m1")
+        # dl = −r dθ; ∫_{θ1}^{θ2} r dθ_deg = R(α1) − R(α2), dθ_rad = π/180 dθ_deg, r in mm
+        expect = -(antiderivative(180 - e1) - antiderivative(180 - e2)) * math.pi / 180 * 1e-3
+        assert l2 - l1 == pytest.approx(expect, rel=1e-10, abs=1e-13)
