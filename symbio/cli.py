@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import math
 import os
 import sys
@@ -293,7 +295,7 @@ def _add_motion_arguments(p: argparse.ArgumentParser, motion: bool = True) -> No
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
-    from symbio.solve import SolveError, solve_motion
+    from symbio.solve import ResultWriter, RunTally, SolveError, solve_chunks
 
     if not (math.isfinite(args.p) and args.p >= 1):
         raise UsageError(f"--p {args.p:g}: expected a power p >= 1")
@@ -329,7 +331,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             from symbio.optimize import Cost
 
             cost = Cost("power", args.p, regularization=args.regularization)
-        res = solve_motion(
+        chunks = solve_chunks(
             model,
             args.motion,
             cost=cost,
@@ -341,16 +343,29 @@ def cmd_solve(args: argparse.Namespace) -> int:
             kernels_dir=args.kernels,
             **options,
         )
+        # a long motion is solved and written chunk by chunk: one chunk in memory at a time
+        with contextlib.ExitStack() as stack:
+            writer = stack.enter_context(ResultWriter(args.output)) if args.output else None
+            tally = writer.tally if writer is not None else RunTally()
+            first = None
+            for part in chunks:
+                if writer is not None:
+                    writer.add(part)
+                else:
+                    tally.add(part)
+                if first is None:
+                    first = dataclasses.replace(part, problem=None)
     except (MotionError, SolveError) as exc:
         raise UsageError(str(exc)) from None
-    print(res.summary())
-    if args.output:
-        try:
-            written = res.save(args.output)
-        except OSError as exc:
-            raise UsageError(f"cannot write {args.output}: {exc}") from None
-        print("wrote " + ", ".join(str(w) for w in written))
-    return 0 if (res.status == "optimal").all() or args.allow_infeasible else 3
+    except OSError as exc:
+        if args.output is None:
+            raise
+        raise _cannot_write(exc, args.output) from None
+    print(first.summary(tally))
+    if writer is not None:
+        print("wrote " + ", ".join(str(w) for w in writer.written))
+    ok = tally.counts["optimal"] == tally.frames
+    return 0 if ok or args.allow_infeasible else 3
 
 
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")

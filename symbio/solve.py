@@ -11,20 +11,27 @@ model → kernels (generated, C or NumPy) → motion (markers/angles → q, q̇,
 
 from __future__ import annotations
 
-import csv
+import contextlib
 import json
 import math
-from dataclasses import dataclass, field
+import shutil
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
+from symbio import progress as _progress
 from symbio.atomic import replacing_file, write_text
 from symbio.formulations import formulation
 from symbio.kernels import casadi_functions, kernel_package
 from symbio.model import Model, content_hash
 from symbio.model.text import one_line
 from symbio.motion import Trajectory, load_motion
+from symbio.motion.formats.sto import sto_header
 from symbio.optimize import (
     Cost,
     JointProblem,
@@ -36,6 +43,8 @@ from symbio.optimize import (
     SymbolicSource,
     problem_from_equations,
 )
+from symbio.optimize.solution import merged_solver
+from symbio.tabular import write_rows
 
 #: the costs by name: the separable costs and min–max (:class:`~symbio.optimize.Cost`), the
 #: pseudoinverse (25) with the paper's one-way post-processing, and with release (exact)
@@ -117,42 +126,45 @@ class MotionSolution:
     def __repr__(self) -> str:
         return f"<MotionSolution\n{self.summary()}>"
 
-    def summary(self) -> str:
-        n_ok = int(np.sum(self.status == "optimal"))
+    def summary(self, tally: RunTally | None = None) -> str:
+        """What the run gave, a few lines: frames by status, peak forces, reactions and
+        reserves, the frames without a solution. ``tally``: the frames to speak of when
+        they were solved in chunks (:class:`RunTally`; by default this solution's)."""
+        t = tally or RunTally.of(self)
+        n_ok = t.counts["optimal"]
         lines = [
-            f"{self.model}: {len(self.time)} frames, cost {self.cost} (p = {self.p:g}), "
-            f"{self.coords} coordinates, solver {self.solution.solver}",
-            f"  optimal {n_ok}, infeasible {int(np.sum(self.status == 'infeasible'))}, "
-            f"failed {int(np.sum(self.status == 'failed'))}",
+            f"{self.model}: {t.frames} frames, cost {self.cost} (p = {self.p:g}), "
+            f"{self.coords} coordinates, solver {t.solver}",
+            f"  optimal {n_ok}, infeasible {t.counts['infeasible']}, "
+            f"failed {t.counts['failed']}",
         ]
         if self.synthetic:
             lines.append("  motion: SYNTHETIC (stands in for the paper's unavailable recording)")
         if n_ok:
-            peak = np.nanmax(self.force, axis=0)
             lines.append(
                 "  peak forces [N]: "
-                + ", ".join(f"{m} {f:.1f}" for m, f in zip(self.muscle_names, peak, strict=True))
+                + ", ".join(
+                    f"{m} {f:.1f}" for m, f in zip(self.muscle_names, t.peak_force, strict=True)
+                )
             )
-            for j, r in self.reactions.items():
-                mag = np.hypot(r[:, 0], r[:, 1])
-                lines.append(f"  peak reaction at {j}: {np.nanmax(mag):.1f} N")
-            if self.reserve is not None:
-                ok = self.status == "optimal"
-                worst = np.max(np.abs(self.reserve[ok]), axis=0)
+            for j, r in t.peak_reaction.items():
+                lines.append(f"  peak reaction at {j}: {r:.1f} N")
+            if t.peak_reserve is not None:
                 units = self._reserve_units()
                 lines.append(
                     "  peak |reserve|: "
                     + ", ".join(
                         f"{n} {w:.3g} {u}"
-                        for n, w, u in zip(self.coordinate_names, worst, units, strict=True)
+                        for n, w, u in zip(self.coordinate_names, t.peak_reserve, units,
+                                           strict=True)
                     )
                 )
-        bad = np.flatnonzero(self.status != "optimal")
-        if len(bad):
+        bad = t.without_solution
+        if bad:
             lines.append(
                 f"  frames without a solution: {', '.join(map(str, bad[:20]))}"
                 + (" …" if len(bad) > 20 else "")
-                + f" (max residual {np.nanmax(self.residual[bad]):.3g})"
+                + f" (max residual {t.worst_residual:.3g})"
             )
         return "\n".join(lines)
 
@@ -218,13 +230,14 @@ class MotionSolution:
         frame.attrs.update(self.metadata())
         return frame
 
-    def metadata(self) -> dict:
+    def metadata(self, tally: RunTally | None = None) -> dict:
         """What the run was: model (name, content hash, file), cost, p, coordinates, solver,
         the motion (synthetic or not, source, smoothing notes), frame counts by status and
-        each column's unit and meaning — the JSON sidecar of the outputs."""
+        each column's unit and meaning — the JSON sidecar of the outputs. ``tally`` as in
+        :meth:`summary`."""
         from symbio import __version__
 
-        counts = {k: int(np.sum(self.status == k)) for k in ("optimal", "infeasible", "failed")}
+        t = tally or RunTally.of(self)
         return {
             "written_by": f"symbio {__version__} solve",
             "model": self.model,
@@ -233,10 +246,10 @@ class MotionSolution:
             "cost": self.cost,
             "p": self.p,
             "coordinates": self.coords,
-            "solver": str(self.solution.solver),
+            "solver": t.solver,
             "synthetic": self.synthetic,
             "motion": {
-                "frames": int(len(self.time)),
+                "frames": t.frames,
                 "synthetic": self.synthetic,
                 "notes": [ln for ln in (one_line(x) for x in self.notes.splitlines()) if ln],
             },
@@ -245,16 +258,17 @@ class MotionSolution:
                                                           strict=True)}
                 if self.force_max is not None else {}
             ),
-            "status": counts,
-            "frames_without_solution": [int(k) for k in np.flatnonzero(self.status != "optimal")],
+            "status": dict(t.counts),
+            "frames_without_solution": list(t.without_solution),
             "columns": {n: {"unit": u, "meaning": m} for n, (u, m) in self.column_units().items()},
         }
 
-    def header(self) -> list[str]:
-        """The description of the run, one line each (notes of the .sto header)."""
+    def header(self, solver: str | None = None) -> list[str]:
+        """The description of the run, one line each (notes of the .sto header);
+        ``solver``: the label of the whole run when this is one of its chunks."""
         lines = [
             f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
-            f"coordinates {self.coords}, solver {self.solution.solver}",
+            f"coordinates {self.coords}, solver {solver or self.solution.solver}",
             *(
                 [
                     "SYNTHETIC motion: stands in for the recorded motion of seed 004, which is "
@@ -272,26 +286,7 @@ class MotionSolution:
         ``pandas.read_csv`` and spreadsheets open as it is — one header row, LF line ends,
         empty cells where a frame has no solution — and the run's :meth:`metadata` (units
         included) to the JSON sidecar ``<path>.json``. Returns the sidecar's path."""
-        cols = self.columns()
-        with replacing_file(path, "w", newline="") as fh:  # whole or not at all
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["time", "status", *cols])
-            K = len(self.time)
-            # the numbers as Python floats, row by row (repr: the shortest exact form;
-            # an empty cell where a frame has no solution)
-            table = (np.column_stack([np.asarray(c, float) for c in cols.values()]).tolist()
-                     if cols else [[] for _ in range(K)])
-            times = np.asarray(self.time, float).tolist()
-            finite = math.isfinite
-            for t, status, row in zip(times, self.status, table, strict=True):
-                w.writerow([repr(t), status, *[repr(v) if finite(v) else "" for v in row]])
-        return self._sidecar(path, data_format="csv")
-
-    def _sidecar(self, path: str | Path, **extra) -> Path:
-        meta = {"data_file": Path(path).name, **extra, **self.metadata()}
-        sidecar = Path(str(path) + ".json")
-        write_text(sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
-        return sidecar
+        return self._write(path, ".csv")[-1]
 
     def activation(self) -> np.ndarray:
         """F / F_max per muscle (K, m): the activation of an ideal force generator, as
@@ -305,36 +300,239 @@ class MotionSolution:
         muscles, then the reserves as ``reserve_<coordinate>``) to ``path`` and the muscles'
         activations (F/F_max) to ``<stem>_activation.sto`` beside it, and the run's metadata
         to ``<path>.json``. Returns (activation file, sidecar)."""
-        from symbio.motion import write_sto
-
-        path = Path(path)
-        forces = {m: self.force[:, i] for i, m in enumerate(self.muscle_names)}
-        if self.reserve is not None:
-            for i, n in enumerate(self.coordinate_names):
-                forces[f"reserve_{n}"] = self.reserve[:, i]
-        common = dict(in_degrees=False, notes="; ".join(self.header()),
-                      synthetic=self.synthetic, source="symbio solve")
-        write_sto(path, self.time, forces, name="Static Optimization", linear=tuple(forces),
-                  **common)
-        act_path = path.with_name(f"{path.stem}_activation{path.suffix}")
-        act = {m: self.activation()[:, i] for i, m in enumerate(self.muscle_names)}
-        write_sto(act_path, self.time, act, name="Static Optimization", linear=tuple(act),
-                  **common)
-        return act_path, self._sidecar(path, data_format="sto",
-                                       activation_file=act_path.name)
+        written = self._write(path, ".sto")
+        return written[1], written[2]
 
     def save(self, path: str | Path) -> list[Path]:
         """CSV or OpenSim .sto by extension (:data:`RESULT_SUFFIXES`), with the JSON
         sidecar; any other extension is a :class:`SolveError`. Returns the files written."""
-        suffix = Path(path).suffix.lower()
-        if suffix == ".sto":
-            return [Path(path), *self.to_sto(path)]
-        if suffix == ".csv":
-            return [Path(path), self.to_csv(path)]
-        raise SolveError(
-            f"{path}: results are written as .csv (with a .json sidecar) or OpenSim .sto, "
-            f"not {suffix or 'a file without an extension'}"
+        return self._write(path, None)
+
+    def _write(self, path: str | Path, suffix: str | None) -> list[Path]:
+        with ResultWriter(path, suffix=suffix) as out:
+            out.add(self)
+        return out.written
+
+    @classmethod
+    def concatenate(cls, parts: Iterable[MotionSolution]) -> MotionSolution:
+        """One solution of the frames of several (a motion's consecutive chunks, as
+        :func:`solve_chunks` yields them), one after the other. The joined solution holds
+        no ``problem`` unless there is one part."""
+        parts = list(parts)
+        if len(parts) == 1:
+            return parts[0]
+        first = parts[0]
+
+        def cat(name: str):
+            arrays = [getattr(x, name) for x in parts]
+            return None if arrays[0] is None else np.concatenate(arrays)
+
+        return cls(
+            model=first.model, coords=first.coords, cost=first.cost, p=first.p,
+            time=cat("time"), muscle_names=first.muscle_names,
+            joint_names=first.joint_names, sigma=cat("sigma"), force=cat("force"),
+            reactions={j: np.concatenate([x.reactions[j] for x in parts])
+                       for j in first.reactions},
+            status=cat("status"), residual=cat("residual"),
+            solution=Solution.concatenate([x.solution for x in parts]),
+            synthetic=first.synthetic, notes=first.notes, problem=None, theta=cat("theta"),
+            coordinate_names=first.coordinate_names, reserve=cat("reserve"),
+            force_max=first.force_max, model_hash=first.model_hash, source=first.source,
         )
+
+
+@dataclass
+class RunTally:
+    """What a run's summary and metadata say of its frames, gathered chunk by chunk
+    (:meth:`add`), so that a long run need not keep its frames: frame counts by status,
+    the frames without a solution (and their worst residual), peak forces, reaction
+    magnitudes and |reserve| over the optimal frames, and the solver label."""
+
+    frames: int = 0
+    counts: dict[str, int] = field(
+        default_factory=lambda: {"optimal": 0, "infeasible": 0, "failed": 0}
+    )
+    without_solution: list[int] = field(default_factory=list)
+    worst_residual: float = math.nan
+    peak_force: np.ndarray | None = None
+    peak_reaction: dict[str, float] = field(default_factory=dict)
+    peak_reserve: np.ndarray | None = None
+    _solutions: list[Solution] = field(default_factory=list, repr=False)
+
+    @classmethod
+    def of(cls, solution: MotionSolution) -> RunTally:
+        """The tally of one solution's frames."""
+        tally = cls()
+        tally.add(solution)
+        return tally
+
+    @property
+    def solver(self) -> str:
+        """The solver label of the frames so far (fallbacks summed over the chunks)."""
+        return merged_solver(self._solutions)[0] if self._solutions else ""
+
+    def add(self, part: MotionSolution) -> None:
+        """Count the frames of ``part``, the run's next chunk."""
+        status = np.asarray(part.status)
+        ok = status == "optimal"
+        for k in self.counts:
+            self.counts[k] += int(np.sum(status == k))
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            self.without_solution.extend(int(k) + self.frames for k in bad)
+            with np.errstate(invalid="ignore"):
+                worst = part.residual[bad]
+                if np.any(np.isfinite(worst)):
+                    self.worst_residual = float(np.fmax(self.worst_residual,
+                                                        np.nanmax(worst)))
+        if ok.any():
+            peak = np.max(part.force[ok], axis=0)
+            self.peak_force = peak if self.peak_force is None else np.maximum(
+                self.peak_force, peak)
+            for j, r in part.reactions.items():
+                mag = float(np.max(np.hypot(r[ok, 0], r[ok, 1])))
+                self.peak_reaction[j] = max(self.peak_reaction.get(j, -math.inf), mag)
+            if part.reserve is not None:
+                worst_r = np.max(np.abs(part.reserve[ok]), axis=0)
+                self.peak_reserve = worst_r if self.peak_reserve is None else np.maximum(
+                    self.peak_reserve, worst_r)
+        self._solutions.append(_LabelOnly(part.solution.solver,
+                                          part.solution.info.get("fallback_frames", {})))
+        self.frames += len(status)
+
+
+@dataclass(frozen=True)
+class _LabelOnly:
+    """What :func:`merged_solver` reads of a chunk's solution (its label and fallbacks)."""
+
+    solver: str
+    fallback_frames: dict
+
+    @property
+    def info(self) -> dict:
+        return {"fallback_frames": self.fallback_frames}
+
+
+class ResultWriter:
+    """A run's results written as its chunks come (:func:`solve_chunks`), whole or not at
+    all: ``path`` (.csv: ``time``, ``status`` and :meth:`MotionSolution.columns`; .sto:
+    OpenSim's StaticOptimization forces, with ``<stem>_activation.sto`` beside it) and the
+    JSON sidecar ``<path>.json`` with the run's metadata, each written to a temporary
+    sibling and renamed into place when the block ends without an exception (an
+    interrupted run leaves the old files). After the block, :attr:`written` lists the
+    files and :attr:`tally` the frames (:meth:`MotionSolution.summary` takes it).
+
+    >>> import tempfile, pathlib
+    >>> from symbio.model import load_model
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "r.csv"
+    >>> parts = solve_chunks(load_model("upper_limb"), "synthetic", chunk_frames=200)
+    >>> with ResultWriter(out) as w:
+    ...     for part in parts:
+    ...         w.add(part)
+    >>> [f.name for f in w.written], w.tally.frames
+    (['r.csv', 'r.csv.json'], 360)
+    """
+
+    def __init__(self, path: str | Path, *, suffix: str | None = None,
+                 engine: str = "auto") -> None:
+        self.path = Path(path)
+        self.suffix = (suffix or self.path.suffix).lower()
+        if self.suffix not in RESULT_SUFFIXES:
+            raise SolveError(
+                f"{path}: results are written as .csv (with a .json sidecar) or OpenSim "
+                f".sto, not {self.path.suffix or 'a file without an extension'}"
+            )
+        self.engine = engine
+        self.tally = RunTally()
+        self.written: list[Path] = []
+        self._first: MotionSolution | None = None
+        self._stack: contextlib.ExitStack | None = None
+        self._files: dict[str, IO[bytes]] = {}
+
+    @property
+    def activation_path(self) -> Path:
+        """The activations' file of a .sto output."""
+        return self.path.with_name(f"{self.path.stem}_activation{self.path.suffix}")
+
+    def __enter__(self) -> ResultWriter:
+        self._stack = contextlib.ExitStack()
+        self._stack.__enter__()
+        try:
+            self._files["main"] = self._stack.enter_context(replacing_file(self.path, "wb"))
+            if self.suffix == ".sto":
+                # rows first (the header names the solver, known at the end), then joined
+                self._files["act"] = self._stack.enter_context(
+                    replacing_file(self.activation_path, "wb"))
+                for k in ("main_rows", "act_rows"):
+                    self._files[k] = self._stack.enter_context(
+                        tempfile.TemporaryFile(dir=self.path.parent or "."))
+        except BaseException:
+            self._stack.__exit__(*sys.exc_info())
+            raise
+        return self
+
+    def add(self, part: MotionSolution) -> None:
+        """Write the rows of ``part``, the run's next chunk of frames."""
+        if self._first is None:
+            self._first = replace(part, problem=None)  # the names and labels, not the data
+            if self.suffix == ".csv":
+                cols = ["time", "status", *part.columns()]
+                self._files["main"].write((",".join(cols) + "\n").encode())
+        if self.suffix == ".csv":
+            write_rows(self._files["main"], [part.time, part.status, *part.columns().values()],
+                       ",", engine=self.engine)
+        else:
+            forces, act = _sto_columns(part)
+            write_rows(self._files["main_rows"], [part.time, *forces.values()], "\t",
+                       missing="nan", engine=self.engine)
+            write_rows(self._files["act_rows"], [part.time, *act.values()], "\t",
+                       missing="nan", engine=self.engine)
+        self.tally.add(part)
+
+    def __exit__(self, kind, value, tb) -> bool:
+        stack, self._stack = self._stack, None
+        if kind is None:
+            try:
+                self._finish()
+            except BaseException:
+                stack.__exit__(*sys.exc_info())
+                raise
+        stack.__exit__(kind, value, tb)
+        if kind is None:
+            self.written = [self.path, *( [self.activation_path] if self.suffix == ".sto"
+                                          else []), self._sidecar]
+        return False
+
+    def _finish(self) -> None:
+        first = self._first
+        if first is None:
+            raise SolveError(f"{self.path}: no frames were written")
+        if self.suffix == ".sto":
+            forces, act = _sto_columns(first)
+            common = dict(in_degrees=False, notes="; ".join(first.header(self.tally.solver)),
+                          synthetic=first.synthetic, source="symbio solve")
+            for out, rows, cols in (("main", "main_rows", forces), ("act", "act_rows", act)):
+                self._files[out].write(
+                    sto_header("Static Optimization", self.tally.frames, cols, **common).encode())
+                self._files[rows].seek(0)
+                shutil.copyfileobj(self._files[rows], self._files[out], 1 << 20)
+            extra = {"data_format": "sto", "activation_file": self.activation_path.name}
+        else:
+            extra = {"data_format": "csv"}
+        meta = {"data_file": self.path.name, **extra, **first.metadata(self.tally)}
+        self._sidecar = Path(str(self.path) + ".json")
+        write_text(self._sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
+
+
+def _sto_columns(part: MotionSolution) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The force columns (muscles, then ``reserve_<coordinate>``) and the activation
+    columns (F/F_max) of OpenSim's StaticOptimization outputs."""
+    forces = {m: part.force[:, i] for i, m in enumerate(part.muscle_names)}
+    if part.reserve is not None:
+        for i, n in enumerate(part.coordinate_names):
+            forces[f"reserve_{n}"] = part.reserve[:, i]
+    act = part.activation()
+    return forces, {m: act[:, i] for i, m in enumerate(part.muscle_names)}
 
 
 def build_problem(
@@ -388,6 +586,11 @@ def _symbolic_source(
     return SymbolicSource(eqs, args)
 
 
+#: frames solved at once by :func:`solve_chunks` (and so :func:`solve_motion`): bounds
+#: the working memory of a long motion (about 3.5 kB per frame while a chunk is solved)
+CHUNK_FRAMES = 50_000
+
+
 def solve_motion(
     model: Model,
     motion: str | Path | Trajectory = "synthetic",
@@ -400,13 +603,59 @@ def solve_motion(
     progress: bool = False,
     backend: str = "auto",
     kernels_dir: str | Path | None = None,
+    chunk_frames: int | None = None,
     **motion_options,
 ) -> MotionSolution:
     """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
     :class:`~symbio.motion.Trajectory`) in coordinate set ``coords`` with the given cost
     (eqs. 22–24, relative, min–max, or the pseudoinverse of eq. 25). ``kernels_dir`` names
     a kernel package to use (as ``symbio compile`` wrote it); by default one is found or
-    compiled (:mod:`symbio.kernels`)."""
+    compiled (:mod:`symbio.kernels`).
+
+    A motion longer than ``chunk_frames`` (default :data:`CHUNK_FRAMES`) is solved in chunks
+    of that many frames
+    (:func:`solve_chunks`; the frames are independent, so the numbers are the same) and
+    the chunks joined; the result then holds no ``problem``. To keep only one chunk in
+    memory at a time, iterate :func:`solve_chunks` (``symbio solve`` does, writing each
+    chunk's rows as it comes: :class:`ResultWriter`)."""
+    parts = list(solve_chunks(
+        model, motion, cost=cost, p=p, coords=coords, form=form, reserve=reserve,
+        progress=progress, backend=backend, kernels_dir=kernels_dir,
+        chunk_frames=chunk_frames, **motion_options,
+    ))
+    return MotionSolution.concatenate(parts)
+
+
+def solve_chunks(
+    model: Model,
+    motion: str | Path | Trajectory = "synthetic",
+    *,
+    cost: str | Cost | PseudoInverse = "stress",
+    p: float = 2.0,
+    coords: str = "absolute_angles",
+    form: str = "per_frame",
+    reserve: float | None = None,
+    progress: bool = False,
+    backend: str = "auto",
+    kernels_dir: str | Path | None = None,
+    chunk_frames: int | None = None,
+    **motion_options,
+) -> Iterator[MotionSolution]:
+    """:func:`solve_motion` chunk by chunk: the motion is read and smoothed whole (a few
+    numbers per frame), then its frames are solved ``chunk_frames`` at a time, each chunk
+    yielded as a :class:`MotionSolution` of its own frames (times and all) as soon as it
+    is solved. The kernels are loaded once; bad requests (:class:`SolveError`) and bad
+    motions are raised before the first chunk.
+
+    >>> from symbio.model import load_model
+    >>> parts = list(solve_chunks(load_model("upper_limb"), "synthetic", chunk_frames=100))
+    >>> [len(part.time) for part in parts]
+    [100, 100, 100, 60]
+    """
+    chunk_frames = CHUNK_FRAMES if chunk_frames is None else chunk_frames
+    if int(chunk_frames) != chunk_frames or chunk_frames < 1:
+        raise SolveError(f"chunk_frames must be a whole number >= 1, got {chunk_frames!r}")
+    chunk_frames = int(chunk_frames)
     fm = formulation(coords, model)
     method = cost_method(cost, p)
     traj = (
@@ -416,13 +665,42 @@ def solve_motion(
     )
     package = kernel_package(model, (fm.name,), kernels_dir=kernels_dir)
     kernels = package.load(backend)
-    problem = build_problem(model, traj, fm, kernels, functions=casadi_functions(package))
+    # the emitted CasADi functions are the NLPs' source: needed for costs that are neither
+    # linear nor quadratic only (LPs and QPs are solved from the numbers)
+    needs_nlp = isinstance(method, Cost) and not (method.is_linear or method.is_quadratic)
+    functions = casadi_functions(package) if needs_nlp else None
+    K = len(traj)
+    if K <= chunk_frames:
+        yield _solve_frames(model, fm, method, traj, kernels, functions, form=form,
+                            reserve=reserve, progress=progress)
+        return
+    bar = (_progress.bar(K, "static optimization", unit="frame")
+           if _progress.shown(progress) else None)
+    try:
+        for start in range(0, K, chunk_frames):
+            part = traj.frames(start, min(K, start + chunk_frames))
+            yield _solve_frames(model, fm, method, part, kernels, functions, form=form,
+                                reserve=reserve, progress=False)
+            if bar is not None:
+                bar.update(len(part))
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _solve_frames(
+    model: Model, fm, method, traj: Trajectory, kernels, functions, *, form: str,
+    reserve: float | None, progress: bool,
+) -> MotionSolution:
+    """One chunk of :func:`solve_chunks`: the problem of ``traj``'s frames, solved, with
+    the joint reactions."""
+    problem = build_problem(model, traj, fm, kernels, functions=functions)
     if isinstance(method, PseudoInverse):
         if not isinstance(problem, JointProblem):
             raise SolveError(
                 f"the pseudoinverse method (eq. 25) solves B σ = τ; the static-optimization "
-                f"equations of {fm.name} coordinates carry multipliers (use a set of minimal "
-                "coordinates)"
+                f"equations of {fm.name} coordinates carry multipliers (use a set of "
+                "minimal coordinates)"
             )
         sol = method.solve(problem)
         p = 2.0

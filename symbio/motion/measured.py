@@ -89,6 +89,23 @@ class MeasuredTrajectory(Trajectory):
         notes = "; ".join(p for p in (trajectory.notes, measured.notes) if p)
         return cls(**{**base, "notes": notes}, measured=measured)
 
+    def frames(self, start: int, stop: int) -> MeasuredTrajectory:
+        """Frames ``start:stop``, with the smoothed markers of those frames."""
+        cut = slice(start, stop)
+        m = self.measured
+        part = SmoothedMarkers(
+            m.t[cut],
+            {n: v[cut] for n, v in m.position.items()},
+            {n: v[cut] for n, v in m.velocity.items()},
+            {n: v[cut] for n, v in m.acceleration.items()},
+            notes=m.notes,
+        )
+        base = super().frames(start, stop)  # the notes already name the markers' smoothing
+        return MeasuredTrajectory(
+            **{f.name: getattr(base, f.name) for f in fields(Trajectory) if f.init},
+            measured=part,
+        )
+
     def for_model(self, model: Model) -> MeasuredTrajectory:
         base = super().for_model(model)
         return self if base is self else MeasuredTrajectory.of(base, self.measured)

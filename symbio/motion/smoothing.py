@@ -163,8 +163,9 @@ def _cubic_spline(t: np.ndarray, y: np.ndarray, bc_type: str) -> NotAKnotSpline 
     return CubicSpline(t, y, axis=0, bc_type=bc_type)
 
 
-#: the most frames a smoothed motion may have (each takes about 3.5 kB once solved)
-MAX_SMOOTHED_FRAMES = 200_000
+#: the most frames a smoothed motion may have (held in memory, about 0.2 kB each; solved in
+#: chunks)
+MAX_SMOOTHED_FRAMES = 2_000_000
 
 
 def smooth(
@@ -196,8 +197,8 @@ def smooth(
     if max(fit, n_out) > MAX_SMOOTHED_FRAMES:
         raise MotionError(
             f"{max(fit, n_out)} frames after smoothing ({t.size} samples, resample "
-            f"{s.resample}): at most {MAX_SMOOTHED_FRAMES} frames are solved at once (about "
-            "3.5 kB each); resample less or split the motion",
+            f"{s.resample}): at most {MAX_SMOOTHED_FRAMES} frames are solved (the motion is "
+            "held in memory); resample less or split the motion",
             file=source,
         )
     if s.lowpass is not None:

@@ -90,6 +90,11 @@ def _coefficients(x: np.ndarray, dx: np.ndarray, y: np.ndarray) -> np.ndarray:
     return c
 
 
+#: from this many knots the tridiagonal system is solved by LAPACK's ``dgtsv`` (through
+#: ``scipy.linalg``, a quarter of a second to import; in Python it costs about 1 µs per knot)
+LAPACK_FROM_KNOTS = 100_000
+
+
 def _tridiagonal(sub: np.ndarray, diag: np.ndarray, sup: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Solve the tridiagonal system (row i: sub[i] s[i−1] + diag[i] s[i] + sup[i] s[i+1] =
     b[i]) for every column of b (n, m), by elimination with partial pivoting between
@@ -98,6 +103,13 @@ def _tridiagonal(sub: np.ndarray, diag: np.ndarray, sup: np.ndarray, b: np.ndarr
     dominant. A few columns are solved one at a time in Python floats (faster than NumPy
     on rows of a few numbers), many as rows of NumPy arrays: the same operations either way."""
     b = np.asarray(b, float)
+    if b.shape[0] >= LAPACK_FROM_KNOTS:  # long motions: LAPACK's gtsv itself
+        from scipy.linalg.lapack import dgtsv
+
+        *_, s, info = dgtsv(sub[1:], diag, sup[:-1], b)
+        if info != 0:
+            raise ValueError(f"the spline's knot-slope system is singular (gtsv info {info})")
+        return s
     if b.shape[1] <= 8:
         cols = [_gtsv(sub, diag, sup, col) for col in b.T.tolist()]
         return np.array(cols, float).T.reshape(b.shape)

@@ -140,6 +140,16 @@ class Trajectory:
             self.r_S_dd, self.synthetic, self.source, self.notes,
         )
 
+    def frames(self, start: int, stop: int) -> Trajectory:
+        """Frames ``start:stop`` as a trajectory of their own (views of these arrays, no
+        copy): a long motion solved in chunks (:func:`symbio.solve.solve_chunks`)."""
+        cut = slice(start, stop)
+        return Trajectory(
+            self.model, self.t[cut], self.phi[cut], self.phi_d[cut], self.phi_dd[cut],
+            self.r_S[cut], self.r_S_d[cut], self.r_S_dd[cut], self.synthetic, self.source,
+            self.notes,
+        )
+
     # -- access ----------------------------------------------------------------------------
     def __len__(self) -> int:
         return int(self.t.shape[0])

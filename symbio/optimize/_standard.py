@@ -140,7 +140,9 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
         cbar = 1.0
     else:
         ws = (w * s) ** cost.p
-        cbar = float(ws.mean())
+        # the mean weight (of one frame when every frame has the same weights: then J̄ does
+        # not depend on which frames are solved together, e.g. a long motion's chunks)
+        cbar = float(ws[:1].mean() if np.all(ws == ws[:1]) else ws.mean())
         if not np.isfinite(cbar) or cbar <= 0:
             cbar = 1.0
         coef = ws / cbar

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Solution", "STATUSES"]
+__all__ = ["Solution", "STATUSES", "merged_solver"]
 
 #: Per-frame statuses. Only "optimal" frames carry a solution in ``sigma``.
 STATUSES = ("optimal", "infeasible", "failed")
@@ -82,6 +84,53 @@ class Solution:
     def n_frames(self) -> int:
         return self.sigma.shape[0]
 
+    @classmethod
+    def concatenate(cls, parts: Sequence[Solution]) -> Solution:
+        """The frames of several solutions of one problem's consecutive frames (a long
+        motion solved in chunks), one after the other: per-frame arrays concatenated, wall
+        times and fallback counts summed, ``info`` of the first part otherwise (its
+        per-frame ``bound_violation`` concatenated).
+
+        >>> import numpy as np
+        >>> one = Solution(np.ones((2, 1)), np.ones((2, 1)), None, np.array(["optimal"] * 2),
+        ...                np.zeros(2), np.zeros((2, 1), bool), np.zeros((2, 1), bool),
+        ...                np.zeros(2), np.full((2, 1), np.nan), None, None, np.full(2, -1),
+        ...                "active-set", 0.5)
+        >>> both = Solution.concatenate([one, one])
+        >>> both.n_frames, both.solver, both.wall_time
+        (4, 'active-set', 1.0)
+        """
+        parts = list(parts)
+        if not parts:
+            raise ValueError("no solutions to concatenate")
+        if len(parts) == 1:
+            return parts[0]
+        first = parts[0]
+
+        def cat(name: str):
+            arrays = [getattr(s, name) for s in parts]
+            return None if arrays[0] is None else np.concatenate(arrays)
+
+        solver, fallback = merged_solver(parts)
+        info = dict(first.info)
+        if "fallback_frames" in info:
+            info["fallback_frames"] = fallback
+        if "bound_violation" in info:
+            info["bound_violation"] = np.concatenate(
+                [s.info["bound_violation"] for s in parts]
+            )
+        info["chunks"] = len(parts)
+        return cls(
+            sigma=cat("sigma"), force=cat("force"), lambda_hat=cat("lambda_hat"),
+            status=cat("status"), residual=cat("residual"), at_lower=cat("at_lower"),
+            at_upper=cat("at_upper"), objective=cat("objective"),
+            sigma_least_violation=cat("sigma_least_violation"), reserve=cat("reserve"),
+            reserve_share=cat("reserve_share"), iterations=cat("iterations"), solver=solver,
+            wall_time=float(sum(s.wall_time for s in parts)),
+            muscle_names=first.muscle_names,
+            time=None if first.time is None else cat("time"), info=info,
+        )
+
     @property
     def optimal(self) -> np.ndarray:
         """(K,) bool: frames with a solution."""
@@ -127,3 +176,22 @@ class Solution:
                 f"max share {np.max(self.reserve_share[self.optimal]):.3g}"
             )
         return "\n".join(lines)
+
+
+#: the fallback counts at the end of a solver label (StaticOptimization.solve writes them)
+_FALLBACKS = re.compile(r"(?: \+ \S+ fallback on \d+ frame\(s\))+$")
+
+
+def merged_solver(parts: Sequence[Solution]) -> tuple[str, dict[str, int]]:
+    """The solver label of several solutions' frames taken together, and their fallback
+    counts summed: ``"active-set + daqp fallback on 3 frame(s)"`` when two chunks fell back
+    on 1 and 2 frames."""
+    fallback: dict[str, int] = {}
+    for s in parts:
+        for name, n in s.info.get("fallback_frames", {}).items():
+            fallback[name] = fallback.get(name, 0) + n
+    plugins = list(dict.fromkeys(_FALLBACKS.sub("", s.solver) for s in parts))
+    label = "/".join(plugins) + "".join(
+        f" + {n} fallback on {c} frame(s)" for n, c in fallback.items()
+    )
+    return label, fallback

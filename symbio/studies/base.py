@@ -21,12 +21,15 @@ import numpy as np
 
 from symbio.model import Model
 from symbio.model.processor import ModelProcessor
-from symbio.motion import Trajectory
+from symbio.motion import MotionError, Trajectory
 from symbio.optimize import Cost
 from symbio.solve import MotionSolution, solve_motion
 from symbio.studies.criteria import Conclusion, Criterion, Restated
 from symbio.studies.measures import SYNTHETIC_NOTE
 from symbio.studies.tables import write_table
+
+#: the most frames a study solves (each run keeps its problem: about 3.5 kB per frame)
+MAX_STUDY_FRAMES = 200_000
 
 __all__ = ["Measurements", "Run", "Study", "StudyResult"]
 
@@ -143,6 +146,13 @@ class Study(ABC):
     ) -> StudyResult:
         """Build the variants, solve the runs, measure and judge; ``kernels_dir`` is a kernel
         package of ``model`` for its own runs (the variants' kernels come from the cache)."""
+        if len(traj) > MAX_STUDY_FRAMES:
+            raise MotionError(
+                f"{len(traj)} frames: a study solves at most {MAX_STUDY_FRAMES} frames (it "
+                "keeps every run's problem in memory, about 3.5 kB per frame and run); "
+                "study a shorter part of the motion, or solve it whole with symbio solve",
+                file=traj.source,
+            )
         models = {name: proc(model) for name, proc in self.variants(model).items()}
         motions = self.motions(model, traj)
         sols = {}
@@ -155,6 +165,8 @@ class Study(ABC):
                 p=r.p,
                 coords=r.coords,
                 kernels_dir=own,
+                # in one piece: the measures read each run's problem
+                chunk_frames=max(1, len(motions[r.motion])),
                 **solve_options,
             )
         with warnings.catch_warnings(), np.errstate(all="ignore"):

@@ -30,7 +30,7 @@ from symbio.model import ModelError, load_model, loads_model
 from symbio.model.units import UnitError, check_quantity_text, to_si
 from symbio.motion import MotionError, MotionWarning, load_motion, write_markers, write_sto
 from symbio.motion.checks import check_motion
-from symbio.motion.formats._common import MAX_FRAMES
+from symbio.motion.formats import _common
 from symbio.motion.io import read_angles, read_markers
 from symbio.motion.synthetic import synthetic_task
 
@@ -246,9 +246,15 @@ def test_solve_refuses_a_fifo_motion(tmp_path, capsys):
     assert "m.sto: is a named pipe (FIFO)" in err
 
 
-def test_a_million_frames_are_refused_before_they_fill_the_memory(tmp_path, capsys):
-    """Before: a 1,000,000-frame .sto grew past 14 GB before one frame was solved."""
-    n = 1_000_000
+def test_more_frames_than_the_limit_are_refused_before_they_are_parsed(tmp_path, capsys,
+                                                                       monkeypatch):
+    """Before: a 1,000,000-frame .sto grew past 14 GB before one frame was solved. Now a
+    million frames are solved in chunks (tests/test_scale.py); beyond MAX_FRAMES a file is
+    refused by its line count, before its rows are split (the limit lowered here so that
+    the file stays small)."""
+    monkeypatch.setattr(_common, "MAX_FRAMES", 1_000)
+    monkeypatch.setattr(_common, "_HEADER_LINES", 10)
+    n = 2_000
     path = tmp_path / "long.sto"
     body = "".join(f"{k / 100:.2f}\t10\t50\n" for k in range(n))
     path.write_text(
@@ -256,15 +262,18 @@ def test_a_million_frames_are_refused_before_they_fill_the_memory(tmp_path, caps
         + body
     )
     err = error_of(capsys, "solve", "upper_limb", "--motion", path, "-q", seconds=30)
-    assert f"at most {MAX_FRAMES} frames are read" in err and "split" in err
+    assert "at most 1000 frames are read" in err and "split" in err
 
 
-def test_frames_just_over_the_limit_are_refused(tmp_path):
-    n = MAX_FRAMES + 1
+def test_frames_just_over_the_limit_are_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(_common, "MAX_FRAMES", 3_000)
+    n = 3_001
     t = np.arange(n) / 100.0
     path = _sto(tmp_path / "over.sto", t, {"S": np.full(n, 0.3), "E": np.full(n, 1.0)})
-    with pytest.raises(MotionError, match=f"{n} frames: at most {MAX_FRAMES} frames"):
+    with pytest.raises(MotionError, match=f"{n} frames: at most 3000 frames"):
         read_angles(path, load_model("upper_limb"))
+    monkeypatch.setattr(_common, "MAX_FRAMES", 3_001)  # at the limit: read
+    assert read_angles(path, load_model("upper_limb")).n_frames == n
 
 
 def test_smoothing_does_not_multiply_the_frames_without_bound(tmp_path):
@@ -304,12 +313,13 @@ def test_a_truncated_c3d_file_is_an_error(tmp_path, capsys):
 
 
 @pytest.mark.skipif(not HAS_EZC3D, reason="ezc3d not installed")
-def test_a_c3d_file_with_too_many_frames_is_refused(tmp_path):
+def test_a_c3d_file_with_too_many_frames_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(_common, "MAX_FRAMES", 500)
     model = load_model("upper_limb")
-    n = MAX_FRAMES + 1
+    n = 501
     data = synthetic_task(model, frames=n, duration=n / 100)
     path = write_markers(tmp_path / "long.c3d", data)
-    with pytest.raises(MotionError, match=f"{n} frames: at most {MAX_FRAMES}"):
+    with pytest.raises(MotionError, match=f"{n} frames: at most 500"):
         read_markers(path)
 
 

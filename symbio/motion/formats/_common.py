@@ -4,7 +4,9 @@
 
 from __future__ import annotations
 
+import io
 import math
+import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,12 +24,11 @@ Axes = tuple[str, str]
 
 
 # -- bounds: what is read at most -------------------------------------------------------------
-# (the whole motion is held in memory: about 3.5 kB per solved frame, 4 times that per frame
-# read with the paper's --frames refit:4; solving a longer recording in chunks is not
-# implemented — split it into several files)
+# (a motion is held in memory as a few numbers per frame, about 0.2 kB, and solved in chunks
+# of symbio.solve.CHUNK_FRAMES frames: symbio solve keeps one chunk at a time)
 
 #: the most frames (time samples) a motion file may hold
-MAX_FRAMES = 50_000
+MAX_FRAMES = 2_000_000
 #: the most columns a motion file may hold (time included; a marker has 2 or 3)
 MAX_COLUMNS = 1_000
 #: the largest text motion file read (CSV, TRC, .sto/.mot)
@@ -44,9 +45,8 @@ def check_frames(
     """A :class:`MotionError` when ``n`` frames are more than :data:`MAX_FRAMES`."""
     if n > MAX_FRAMES:
         raise MotionError(
-            f"{n} {what}: at most {MAX_FRAMES} frames are read (the motion is held in memory "
-            "and solved at once, about 3.5 kB per solved frame); split the recording into "
-            "shorter files",
+            f"{n} {what}: at most {MAX_FRAMES} frames are read (the motion is held in "
+            "memory); split the recording into shorter files",
             file=file,
             line=line,
         )
@@ -193,15 +193,61 @@ class Table:
     first_data_line: int = 0
 
 
-def _table(
+def _fast_rows(body: list[str], n_columns: int, sep: str | None) -> np.ndarray | None:
+    """The rows of a long column file's ``body`` lines parsed by NumPy's reader (in C,
+    some 30× faster than field by field), or None when that reader does not accept them
+    all as finite numbers in ``n_columns`` fields separated by ``sep`` (None: white space)
+    or their times do not increase — then the field-by-field parser reads them and names
+    the line and column at fault. The reader accepts a subset of what ``float`` does, so
+    the numbers are the same either way."""
+    if len(body) < FAST_FROM_ROWS:
+        return None
+    text = "\n".join(body)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty body: the slow parser says so
+            data = np.loadtxt(io.StringIO(text), delimiter=sep, ndmin=2, comments=None,
+                              dtype=float)
+    except ValueError:
+        return None
+    if (data.shape[0] == 0 or data.shape[1] != n_columns or not np.all(np.isfinite(data))
+            or data.shape[0] < 2 or not np.all(np.diff(data[:, 0]) > 0)):
+        return None
+    return data
+
+
+#: from this many data lines a column file is parsed by :func:`_fast_rows` first
+FAST_FROM_ROWS = 2_000
+
+
+def _body_table(
     path: PathLike,
     labels: list[str],
     label_line: int,
-    rows: list[tuple[int, list[str]]],
+    body: list[str],
+    split,
+    sep: str | None,
     meta,
     meta_lines,
     name="",
 ) -> Table:
+    """The :class:`Table` of a column file whose data lines ``body`` follow the label
+    line ``label_line``: parsed by :func:`_fast_rows` when it can, else line by line
+    (``split`` a stripped line into its fields) with exact errors."""
+    labels = _check_labels(path, labels, label_line)
+    check_columns(len(labels), file=path)
+    data = _fast_rows(body, len(labels), sep)
+    if data is None:
+        rows = [(n + 1, split(s.strip())) for n, s in enumerate(body, start=label_line)
+                if s.strip()]
+        return _table(path, labels, label_line, rows, meta, meta_lines, name)
+    check_frames(data.shape[0], file=path)
+    first = label_line + 1 + next(i for i, s in enumerate(body) if s.strip())
+    cols = {c: data[:, i] for i, c in enumerate(labels[1:], start=1)}
+    return Table(str(path), data[:, 0].copy(), cols, meta, meta_lines, name, label_line, first)
+
+
+def _check_labels(path: PathLike, labels: list[str], label_line: int) -> list[str]:
     labels = [c.strip() for c in labels]
     if not labels or labels[0].lower() != "time":
         raise MotionError(
@@ -217,6 +263,19 @@ def _table(
                 "duplicate or empty column label", file=path, line=label_line, column=c
             )
         seen.add(c)
+    return labels
+
+
+def _table(
+    path: PathLike,
+    labels: list[str],
+    label_line: int,
+    rows: list[tuple[int, list[str]]],
+    meta,
+    meta_lines,
+    name="",
+) -> Table:
+    labels = _check_labels(path, labels, label_line)
     data = _rows(path, rows, labels)
     t = check_time(data[:, 0], str(path), lines=[r[0] for r in rows])
     cols = {c: data[:, i] for i, c in enumerate(labels[1:], start=1)}

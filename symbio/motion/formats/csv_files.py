@@ -27,13 +27,13 @@ from symbio.motion.errors import MotionError
 from symbio.motion.formats._common import (
     PathLike,
     Table,
+    _body_table,
     _convert_columns,
     _flag_meta,
     _fmt,
     _lines,
     _meta_lines,
     _resolve_units,
-    _table,
     length_factor,
 )
 from symbio.motion.formats.angles import angles_from_table
@@ -56,12 +56,13 @@ def read_csv_table(path: PathLike) -> Table:
     if k == len(lines):
         raise MotionError("no column labels (expected a line 'time,…')", file=path)
     labels = next(csv.reader([lines[k]]))
-    rows = [
-        (n + 1, next(csv.reader([text])))
-        for n, text in enumerate(lines[k + 1 :], start=k + 1)
-        if text.strip()
-    ]
-    return _table(path, labels, k + 1, rows, meta, meta_lines)
+    body = lines[k + 1 :]
+    del lines
+    return _body_table(path, labels, k + 1, body, _csv_fields, ",", meta, meta_lines)
+
+
+def _csv_fields(text: str) -> list[str]:
+    return next(csv.reader([text]))
 
 
 def write_csv(

@@ -22,14 +22,14 @@ from symbio.motion.errors import MotionError
 from symbio.motion.formats._common import (
     PathLike,
     Table,
+    _body_table,
     _convert_columns,
-    _fmt,
     _lines,
     _meta_lines,
     _one_line,
-    _table,
 )
 from symbio.motion.formats.angles import angles_from_table
+from symbio.tabular import write_rows
 
 
 def read_sto_table(path: PathLike) -> Table:
@@ -66,10 +66,10 @@ def read_sto_table(path: PathLike) -> Table:
         return s.split("\t") if "\t" in s else s.split()
 
     labels = split(lines[k].rstrip())
-    rows = [
-        (n + 1, split(s.strip())) for n, s in enumerate(lines[k + 1 :], start=k + 1) if s.strip()
-    ]
-    tab = _table(path, labels, k + 1, rows, meta, meta_lines, name)
+    body = lines[k + 1 :]
+    del lines
+    sep = "\t" if "\t" in next((s for s in body if s.strip()), "") else None
+    tab = _body_table(path, labels, k + 1, body, split, sep, meta, meta_lines, name)
     for key, count in (("nRows", tab.t.size), ("nColumns", len(labels))):
         if key in meta:
             try:
@@ -102,6 +102,33 @@ def read_sto(
     )
 
 
+def sto_header(
+    name: str, n_rows: int, columns: Iterable[str], *, in_degrees: bool = False,
+    notes: str = "", synthetic: bool = False, source: str = "",
+) -> str:
+    """The header of an OpenSim .sto/.mot file of ``n_rows`` rows (``version=1``, ``nRows``,
+    ``nColumns``, ``inDegrees``, symbio's own keys, ``endheader``) and its column-label
+    line (``time`` first), every free text on one line."""
+    columns = list(columns)
+    head = [
+        _one_line(name) or "symbio",
+        "version=1",
+        f"nRows={n_rows}",
+        f"nColumns={len(columns) + 1}",
+        f"inDegrees={'yes' if in_degrees else 'no'}",
+        *_meta_lines(
+            {
+                "synthetic": "yes" if synthetic else "",
+                "source": source,
+                "notes": notes,
+            }
+        ),
+        "endheader",
+        "\t".join(["time", *columns]),
+    ]
+    return "".join(h + "\n" for h in head)
+
+
 def write_sto(
     path: PathLike,
     t: np.ndarray,
@@ -119,25 +146,10 @@ def write_sto(
     ``inDegrees=yes``; ``linear`` names columns that are lengths [m], never converted."""
     t = np.asarray(t, float)
     cols = _convert_columns(columns, in_degrees, linear, t.size)
-    head = [
-        _one_line(name) or "symbio",
-        "version=1",
-        f"nRows={t.size}",
-        f"nColumns={len(cols) + 1}",
-        f"inDegrees={'yes' if in_degrees else 'no'}",
-        *_meta_lines(
-            {
-                "synthetic": "yes" if synthetic else "",
-                "source": source,
-                "notes": notes,
-            }
-        ),
-        "endheader",
-    ]
+    head = sto_header(name, t.size, cols, in_degrees=in_degrees, notes=notes,
+                      synthetic=synthetic, source=source)
     path = Path(path)
-    with replacing_file(path, "w", newline="") as f:  # whole or not at all
-        f.writelines(h + "\n" for h in head)
-        f.write("\t".join(["time", *cols]) + "\n")
-        for k in range(t.size):
-            f.write("\t".join(_fmt([t[k], *(v[k] for v in cols.values())])) + "\n")
+    with replacing_file(path, "wb") as f:  # whole or not at all
+        f.write(head.encode())
+        write_rows(f, [t, *cols.values()], "\t", missing="nan")
     return path

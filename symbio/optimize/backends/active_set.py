@@ -21,6 +21,21 @@ def _kkt_fixed(data: ConicData, act_lo: np.ndarray, act_hi: np.ndarray):
     ``act_lo`` / ``act_hi`` fixed at their bounds:  [H_F Aᵀ; A 0] [z; ν] = [−g_F; rhs] (rows of
     fixed variables replaced by z_j = bound) — one batched dense solve (a frame whose system
     is singular gets NaN). Returns z (K, nz) and grad = Hz + g + Aᵀν (= μ_lo − μ_hi)."""
+    if np.all(data.h > 0):  # H positive definite (the joint form): the Schur complement
+        z, nu, singular = _kkt_schur(data, act_lo, act_hi)
+        if singular.any():  # those frames by the full system (a choice made per frame)
+            k = np.flatnonzero(singular)
+            z[k], nu[k] = _kkt_full_solution(data.subset(k), act_lo[k], act_hi[k])
+    else:
+        z, nu = _kkt_full_solution(data, act_lo, act_hi)
+    grad = data.h * z + data.g + np.einsum("kin,ki->kn", data.A, nu)
+    return z, grad
+
+
+def _kkt_full_solution(data: ConicData, act_lo: np.ndarray, act_hi: np.ndarray):
+    """(z, ν) of the KKT systems of :func:`_kkt_fixed`, each frame's (nz + rows)² system
+    solved on its own terms: a frame whose matrix is singular gets its minimum-norm
+    solution, kept only where the system is consistent (else NaN)."""
     K, rows, nz = data.K, data.rows, data.nz
     lo, hi = data.lbx, data.ubx
     fixed = act_lo | act_hi
@@ -36,17 +51,61 @@ def _kkt_fixed(data: ConicData, act_lo: np.ndarray, act_hi: np.ndarray):
     try:
         sol = np.linalg.solve(M, rhs[..., None])[..., 0]
     except np.linalg.LinAlgError:
-        # some frame singular (e.g. fewer free variables than rows: ν not unique): minimum-norm
-        # solutions, kept only where the system is consistent (then z is still determined)
-        sol = (np.linalg.pinv(M, rcond=1e-13) @ rhs[..., None])[..., 0]
-        scale = np.abs(M).max(axis=(1, 2)) * np.abs(sol).max(axis=1) + np.abs(rhs).max(axis=1)
+        # some frame singular (e.g. fewer free variables than rows: ν not unique): the
+        # others solved as they are; the singular ones (an exact zero pivot, as det finds
+        # it) by their minimum-norm solutions, kept only where the system is consistent
+        # (then z is still determined)
+        singular = np.linalg.det(M) == 0.0
+        sol = np.empty((K, n))
+        ok = np.flatnonzero(~singular)
+        if ok.size:
+            sol[ok] = np.linalg.solve(M[ok], rhs[ok, :, None])[..., 0]
+        k = np.flatnonzero(singular)
+        Mk, rk = M[k], rhs[k]
+        sk = (np.linalg.pinv(Mk, rcond=1e-13) @ rk[..., None])[..., 0]
+        scale = np.abs(Mk).max(axis=(1, 2)) * np.abs(sk).max(axis=1) + np.abs(rk).max(axis=1)
         with np.errstate(invalid="ignore"):
-            bad = ~(np.abs(np.einsum("kij,kj->ki", M, sol) - rhs).max(axis=1)
+            bad = ~(np.abs(np.einsum("kij,kj->ki", Mk, sk) - rk).max(axis=1)
                     <= 1e-12 * np.maximum(scale, 1.0))
-        sol[bad] = np.nan
-    z, nu = sol[:, :nz], sol[:, nz:]
-    grad = data.h * z + data.g + np.einsum("kin,ki->kn", data.A, nu)
-    return z, grad
+        sk[bad] = np.nan
+        sol[k] = sk
+    return sol[:, :nz], sol[:, nz:]
+
+
+def _kkt_schur(data: ConicData, act_lo: np.ndarray, act_hi: np.ndarray):
+    """:func:`_kkt_fixed` for a positive diagonal H by its Schur complement: with W = H_F⁻¹
+    (0 on the fixed variables) and z_X the fixed variables at their bounds, the free ones
+    are z_F = −W (g + Aᵀν) and the equations A z = rhs give  (A W Aᵀ) ν = A z_X − rhs − A W g,
+    a rows × rows system per frame (2 × 2 for two degrees of freedom; solved in closed form
+    up to 2 rows) instead of (nz + rows)². Returns (z, ν, singular): ``singular`` (K,)
+    flags the frames whose A W Aᵀ is (nearly) singular — fewer free variables than rows —,
+    for the full system to decide."""
+    A, g = data.A, data.g
+    w = np.where(act_lo | act_hi, 0.0, 1.0 / data.h)
+    z_x = np.where(act_lo, data.lbx, np.where(act_hi, data.ubx, 0.0))
+    S = np.einsum("kij,kj,klj->kil", A, w, A)
+    r = np.einsum("kij,kj->ki", A, z_x - w * g) - data.lba
+    rows = data.rows
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if rows == 1:
+            det = S[:, 0, 0]
+            nu = r / det[:, None]
+        elif rows == 2:
+            a, b, c, d = S[:, 0, 0], S[:, 0, 1], S[:, 1, 0], S[:, 1, 1]
+            det = a * d - b * c
+            nu = np.stack([d * r[:, 0] - b * r[:, 1], a * r[:, 1] - c * r[:, 0]], axis=1)
+            nu /= det[:, None]
+        else:
+            det = np.linalg.det(S)
+            nu = np.zeros_like(r)
+            good = det != 0.0
+            nu[good] = np.linalg.solve(S[good], r[good, :, None])[..., 0]
+        # singular (or nearly): relative to the size of S's entries
+        scale = np.abs(S).max(axis=(1, 2)) ** rows
+        singular = ~(np.abs(det) > 1e-13 * scale)
+    nu[singular] = 0.0
+    z = z_x - w * (g + np.einsum("kin,ki->kn", A, nu))
+    return z, nu, singular
 
 
 def _certify(data: ConicData, z, grad, act_lo, act_hi, tol: float) -> np.ndarray:
