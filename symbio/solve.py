@@ -644,7 +644,8 @@ def solve_chunks(
     """:func:`solve_motion` chunk by chunk: the motion is read and smoothed whole (a few
     numbers per frame), then its frames are solved ``chunk_frames`` at a time, each chunk
     yielded as a :class:`MotionSolution` of its own frames (times and all) as soon as it
-    is solved. The kernels are loaded once; bad requests (:class:`SolveError`) and bad
+    is solved. The power cost with a regularization or with reserves takes scales from
+    the whole motion and is solved in one piece. The kernels are loaded once; bad requests (:class:`SolveError`) and bad
     motions are raised before the first chunk.
 
     >>> from symbio.model import load_model
@@ -670,6 +671,8 @@ def solve_chunks(
     needs_nlp = isinstance(method, Cost) and not (method.is_linear or method.is_quadratic)
     functions = casadi_functions(package) if needs_nlp else None
     K = len(traj)
+    if _scaled_by_the_whole_motion(method, reserve):
+        chunk_frames = K
     if K <= chunk_frames:
         yield _solve_frames(model, fm, method, traj, kernels, functions, form=form,
                             reserve=reserve, progress=progress)
@@ -686,6 +689,16 @@ def solve_chunks(
     finally:
         if bar is not None:
             bar.close()
+
+
+def _scaled_by_the_whole_motion(method, reserve: float | None) -> bool:
+    """True for the costs whose problem takes a scale from every frame of the motion, so
+    that solving it in chunks would change the answer: the power cost's regularization
+    (a fraction of the largest shortening speed) and its weights against reserves (the mean
+    weight J̄, which varies with the speeds). They are solved in one piece."""
+    return isinstance(method, Cost) and method.kind == "power" and (
+        bool(method.regularization) or reserve is not None
+    )
 
 
 def _solve_frames(

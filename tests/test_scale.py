@@ -79,6 +79,20 @@ def test_chunks_in_natural_coordinates_with_reserves_agree_to_rounding(points_ov
     assert err.max() < 1e-9
 
 
+def test_costs_scaled_by_the_whole_motion_are_solved_in_one_piece(points_overhead):
+    """The power cost's regularization is a fraction of the largest shortening speed of
+    the motion: chunks would each take their own."""
+    from symbio.optimize import Cost
+
+    model, traj = points_overhead
+    cost = Cost("power", 2, regularization=0.1)
+    parts = list(solve_chunks(model, traj, cost=cost, chunk_frames=50))
+    assert len(parts) == 1
+    assert len(list(solve_chunks(model, traj, cost="power", reserve=1.0,
+                                 chunk_frames=50))) == 1
+    assert len(list(solve_chunks(model, traj, cost="power", chunk_frames=50))) == 8
+
+
 def test_bad_chunk_sizes_are_errors():
     model = load_model("upper_limb")
     for bad in (0, -3, 2.5):

@@ -262,3 +262,83 @@ def test_c3d_without_ezc3d_says_what_to_install(tmp_path, monkeypatch):
         read_markers(tmp_path / "m.c3d")
     with pytest.raises(MotionError, match=r"install symbio\[c3d\]"):
         write_markers(tmp_path / "m.c3d", synthetic_task(upper()))
+
+
+# -- long files: NumPy's reader first, the field-by-field parser for what it refuses --------
+
+
+def _long_sto(n: int, *, crlf: bool = False, spaces: bool = False) -> str:
+    t = np.arange(n) / 200.0
+    s, e = 30 * np.sin(t) ** 2, 10 + 100 * np.sin(t / 2) ** 2
+    sep = "  " if spaces else "\t"
+    rows = [sep.join(repr(v) for v in r) for r in zip(t.tolist(), s.tolist(), e.tolist(),
+                                                       strict=True)]
+    end = "\r\n" if crlf else "\n"
+    head = ["long", "version=1", f"nRows={n}", "nColumns=3", "inDegrees=yes", "endheader",
+            sep.join(["time", "S", "E"]), ""]
+    return end.join(head[:-1]) + end + "\n".join(rows[:5]) + end + end.join(rows[5:]) + end
+
+
+def _tables(path, monkeypatch, reader):
+    from symbio.motion.formats import _common
+
+    fast = reader(path)
+    monkeypatch.setattr(_common, "FAST_FROM_ROWS", 10**9)  # field by field
+    slow = reader(path)
+    monkeypatch.undo()
+    return fast, slow
+
+
+@pytest.mark.parametrize("variant", [{}, {"crlf": True}, {"spaces": True}])
+def test_long_sto_files_read_as_the_field_by_field_parser_reads_them(tmp_path, monkeypatch,
+                                                                     variant):
+    from symbio.motion.formats.sto import read_sto_table
+
+    path = tmp_path / "long.mot"
+    path.write_bytes(_long_sto(3000, **variant).encode())
+    fast, slow = _tables(path, monkeypatch, read_sto_table)
+    assert np.array_equal(fast.t, slow.t) and fast.t.size == 3000
+    assert fast.columns.keys() == slow.columns.keys()
+    for c in fast.columns:
+        assert np.array_equal(fast.columns[c], slow.columns[c])
+    assert (fast.first_data_line, fast.header_line, fast.meta) == (
+        slow.first_data_line, slow.header_line, slow.meta)
+
+
+def test_long_csv_files_read_as_the_field_by_field_parser_reads_them(tmp_path, monkeypatch):
+    from symbio.motion.formats.csv_files import read_csv_table
+
+    path = tmp_path / "long.csv"
+    n = 2500
+    t = np.arange(n) / 100.0
+    lines = ["# inDegrees=yes", "time,S,E"] + [f"{a!r},{a * 3!r}, {a * 7!r}" for a in t.tolist()]
+    path.write_text("\n".join(lines) + "\n")
+    fast, slow = _tables(path, monkeypatch, read_csv_table)
+    assert np.array_equal(fast.t, slow.t) and fast.meta == slow.meta == {"inDegrees": "yes"}
+    for c in ("S", "E"):
+        assert np.array_equal(fast.columns[c], slow.columns[c])
+
+
+@pytest.mark.parametrize(("bad", "message"), [
+    ("1.0\tx\t3", "expected a number, got 'x'"),
+    ("1.0\tnan\t3", "missing value (nan)"),
+    ("1.0\t2", "expected 3 fields"),
+    ("0.0\t2\t3", "time must increase strictly"),
+    ("{t}\t1_0\t3", None),  # Python's float reads it, NumPy's reader does not: still read
+])
+def test_a_bad_row_deep_in_a_long_file_is_named_by_its_line(tmp_path, bad, message):
+    from symbio.motion import MotionError
+    from symbio.motion.formats.sto import read_sto_table
+
+    lines = _long_sto(3000).splitlines()
+    at = len(lines) - 10  # a row near the end
+    lines[at] = bad.format(t=lines[at].split("\t")[0])
+    path = tmp_path / "bad.mot"
+    path.write_text("\n".join(lines) + "\n")
+    if message is None:
+        tab = read_sto_table(path)
+        assert tab.t.size == 3000 and tab.columns["S"][at - 7] == 10.0
+        return
+    with pytest.raises(MotionError) as err:
+        read_sto_table(path)
+    assert message in str(err.value) and f"line {at + 1}" in str(err.value)

@@ -63,3 +63,19 @@ def test_spline_fit_uses_scipy_for_other_conditions():
     t2 = np.linspace(0, 1, 80)
     ref = CubicSpline(t2, CubicSpline(t, y)(t2))
     np.testing.assert_array_equal(twice(t2, 1), ref(t2, 1))
+
+
+@pytest.mark.parametrize("n", [90, 1436])
+@pytest.mark.parametrize("m", [1, 2, 9])
+def test_long_splines_by_lapack_equal_scipy_bit_for_bit(n, m, monkeypatch):
+    """From LAPACK_FROM_KNOTS knots the slopes are solved by LAPACK's dgtsv itself (here
+    from 4 knots, to test it on small systems): still scipy's spline, bit for bit."""
+    from symbio.motion import spline as spline_mod
+
+    monkeypatch.setattr(spline_mod, "LAPACK_FROM_KNOTS", 4)
+    rng = np.random.default_rng(n + m)
+    x = np.sort(rng.uniform(0, 3, n))
+    y = rng.normal(size=(n, m))
+    ref, ours = CubicSpline(x, y, axis=0), NotAKnotSpline(x, y)
+    for nu in range(4):
+        np.testing.assert_array_equal(ours(x, nu), ref(x, nu))

@@ -136,3 +136,33 @@ def test_property_random_qps(seed, n, m):
     assert sol.ok
     np.testing.assert_allclose(sol.sigma / SIGMA_MAX, reference(pb, cost) / SIGMA_MAX, atol=TOL)
     assert check_kkt(pb, cost, sol, tol=1e-7).all_ok
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3])
+def test_schur_complement_kkt_equals_the_full_system(rows):
+    """The joint form's KKT systems by the rows × rows Schur complement equal the full
+    (nz + rows)² systems, on random active sets — including sets that leave fewer free
+    variables than rows (singular A W Aᵀ), which the full system takes per frame."""
+    from symbio.optimize.backends.active_set import _kkt_fixed, _kkt_full_solution
+    from symbio.optimize.backends.conic import ConicData
+
+    rng = np.random.default_rng(rows)
+    K, nz = 400, 6
+    A = rng.normal(size=(K, rows, nz))
+    h = rng.uniform(0.5, 2.0, size=(K, nz))
+    g = rng.normal(size=(K, nz))
+    b = rng.normal(size=(K, rows))
+    lo, hi = np.zeros((K, nz)), np.ones((K, nz))
+    data = ConicData(h, g, A, b, b, lo, hi)
+    act_lo = rng.random((K, nz)) < 0.35
+    act_hi = (rng.random((K, nz)) < 0.35) & ~act_lo
+    act_lo[:20] = True  # every variable fixed: singular, decided by the full system
+    act_hi[:20] = False
+    z, grad = _kkt_fixed(data, act_lo, act_hi)
+    z_full, nu_full = _kkt_full_solution(data, act_lo, act_hi)
+    both = np.isfinite(z_full).all(axis=1)
+    assert both.sum() > 300 and not both[:20].any()
+    np.testing.assert_allclose(z[both], z_full[both], rtol=1e-9, atol=1e-9)
+    assert np.array_equal(np.isfinite(z).all(axis=1), both)
+    grad_full = h * z_full + g + np.einsum("kin,ki->kn", A, nu_full)
+    np.testing.assert_allclose(grad[both], grad_full[both], rtol=1e-8, atol=1e-8)
