@@ -30,7 +30,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
-__all__ = ["replacing_dir", "replacing_file", "replacing_path", "write_bytes", "write_text"]
+__all__ = [
+    "replacing_dir", "replacing_file", "replacing_path", "sweep", "write_bytes", "write_text",
+]
 
 
 def _sibling(path: Path, tag: str, suffix: str = "") -> Path:
@@ -52,6 +54,14 @@ def _alive(pid: int) -> bool:
     except OSError:  # another user's process
         return True
     return True
+
+
+def sweep(path: str | os.PathLike) -> None:
+    """Remove what interrupted writers of ``path`` left beside it (as every write of
+    ``path`` does first): for a command that finds its output up to date."""
+    target = _target(Path(path))
+    if target is not None:
+        _sweep(target)
 
 
 def _sweep(path: Path) -> None:

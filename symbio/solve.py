@@ -396,8 +396,9 @@ class RunTally:
                 worst_r = np.max(np.abs(part.reserve[ok]), axis=0)
                 self.peak_reserve = worst_r if self.peak_reserve is None else np.maximum(
                     self.peak_reserve, worst_r)
-        self._solutions.append(_LabelOnly(part.solution.solver,
-                                          part.solution.info.get("fallback_frames", {})))
+        info = getattr(part.solution, "info", None) or {}
+        self._solutions.append(_LabelOnly(str(part.solution.solver),
+                                          info.get("fallback_frames", {})))
         self.frames += len(status)
 
 
@@ -483,10 +484,15 @@ class ResultWriter:
                        ",", engine=self.engine)
         else:
             forces, act = _sto_columns(part)
-            write_rows(self._files["main_rows"], [part.time, *forces.values()], "\t",
-                       missing="nan", engine=self.engine)
-            write_rows(self._files["act_rows"], [part.time, *act.values()], "\t",
-                       missing="nan", engine=self.engine)
+            for rows, cols, path in (("main_rows", forces, self.path),
+                                     ("act_rows", act, self.activation_path)):
+                try:
+                    write_rows(self._files[rows], [part.time, *cols.values()], "\t",
+                               missing="nan", engine=self.engine)
+                except OSError as exc:  # the rows' scratch file: name the output
+                    if exc.errno is None or exc.filename is not None:
+                        raise
+                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
         self.tally.add(part)
 
     def __exit__(self, kind, value, tb) -> bool:
@@ -511,11 +517,17 @@ class ResultWriter:
             forces, act = _sto_columns(first)
             common = dict(in_degrees=False, notes="; ".join(first.header(self.tally.solver)),
                           synthetic=first.synthetic, source="symbio solve")
-            for out, rows, cols in (("main", "main_rows", forces), ("act", "act_rows", act)):
-                self._files[out].write(
-                    sto_header("Static Optimization", self.tally.frames, cols, **common).encode())
-                self._files[rows].seek(0)
-                shutil.copyfileobj(self._files[rows], self._files[out], 1 << 20)
+            for out, rows, cols, path in (("main", "main_rows", forces, self.path),
+                                          ("act", "act_rows", act, self.activation_path)):
+                try:
+                    self._files[out].write(sto_header(
+                        "Static Optimization", self.tally.frames, cols, **common).encode())
+                    self._files[rows].seek(0)
+                    shutil.copyfileobj(self._files[rows], self._files[out], 1 << 20)
+                except OSError as exc:  # name this output (the other is open too)
+                    if exc.errno is None or exc.filename is not None:
+                        raise
+                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
             extra = {"data_format": "sto", "activation_file": self.activation_path.name}
         else:
             extra = {"data_format": "csv"}
@@ -645,8 +657,8 @@ def solve_chunks(
     numbers per frame), then its frames are solved ``chunk_frames`` at a time, each chunk
     yielded as a :class:`MotionSolution` of its own frames (times and all) as soon as it
     is solved. The power cost with a regularization or with reserves takes scales from
-    the whole motion and is solved in one piece. The kernels are loaded once; bad requests (:class:`SolveError`) and bad
-    motions are raised before the first chunk.
+    the whole motion and is solved in one piece. The kernels are loaded once; bad requests
+    (:class:`SolveError`) and bad motions are raised before the first chunk.
 
     >>> from symbio.model import load_model
     >>> parts = list(solve_chunks(load_model("upper_limb"), "synthetic", chunk_frames=100))

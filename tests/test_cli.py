@@ -243,10 +243,39 @@ def test_compile_quiet_prints_one_line_and_verbose_the_table(tmp_path):
     assert quiet.returncode == 0, quiet.stderr
     assert quiet.stdout.strip().splitlines() == [f"wrote 7 files to {tmp_path / 'k'}/"]
     assert quiet.stderr == ""
-    plain = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build")
+    plain = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build",
+                "--force")
     assert "ops after CSE" not in plain.stdout and "derivation (absolute_angles)" in plain.stdout
-    loud = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build", "-v")
+    loud = run("compile", UPPER, "-o", tmp_path / "k", "--coords", "joint", "--no-build", "-v",
+               "--force")
     assert "ops after CSE" in loud.stdout and "absolute_angles_mass_matrix" in loud.stdout
+
+
+def test_compile_of_an_unchanged_model_reuses_the_package(tmp_path):
+    """An up-to-date package is not derived again (issue 13: recompile <= 1 s); anything
+    that differs — a damaged file, other coordinate sets or targets, --force, the model's
+    content — writes it again."""
+    out = tmp_path / "k"
+    args = ("compile", UPPER, "-o", out, "--coords", "absolute_angles")
+    first = run(*args, "-q")
+    assert first.returncode == 0 and "wrote 7 files" in first.stdout, first.stderr
+    stamp = {f.name: f.stat().st_mtime_ns for f in out.iterdir() if f.is_file()}
+    again = run(*args)
+    assert again.returncode == 0 and "is up to date" in again.stdout, again.stderr
+    assert {f.name: f.stat().st_mtime_ns for f in out.iterdir() if f.is_file()} == stamp
+    # its library removed: built again, the package kept
+    for lib in (out / "_build").glob("*.so"):
+        lib.unlink()
+    rebuilt = run(*args)
+    assert "is up to date" in rebuilt.stdout and list((out / "_build").glob("*.so"))
+    with open(out / "kernels.c", "a") as fh:
+        fh.write("/* edited */\n")
+    for changed in ((), ("--force",), ("--targets", "c,python")):
+        redo = run(*args, *changed, "-q")
+        assert redo.returncode == 0 and "wrote" in redo.stdout, (changed, redo.stdout)
+    assert "up to date" in run(*args[:-1], "absolute_angles", "--targets", "c,python").stdout
+    other = run("compile", UPPER, "-o", out, "--coords", "joint", "-q")
+    assert "wrote" in other.stdout
 
 
 def test_study_takes_a_motion_file_and_p(tmp_path):

@@ -89,11 +89,14 @@ def test_sqpmethod_and_reserves_through_the_source(cost, kw):
 
 
 def test_lp_and_qp_take_the_numbers():
+    """LPs and QPs are solved from the numbers: their problems are built without the
+    symbolic source (copying every frame's arguments for it cost 1.6 µs per frame)."""
     for p in (1, 2):
         res = solve_motion(MODEL, TRAJ, cost="stress", p=p)
-        assert res.problem.source is not None
+        assert res.problem.source is None
         assert res.solution.info["nlp_source"] is None
         assert "ipopt" not in res.solution.solver
+    assert solve_motion(MODEL, TRAJ, cost="stress", p=3).problem.source is not None
 
 
 def _wrong(source: SymbolicSource, factor: float) -> SymbolicSource:
@@ -176,7 +179,7 @@ def test_concurrent_symbolic_solves_match_serial():
 
 
 def test_problem_checks_its_source():
-    res = solve_motion(MODEL, TRAJ, cost="stress", p=2, coords="natural")
+    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural")
     pb = res.problem
     src = pb.source
     assert src.n_frames == 360 and src.theta().shape == (360, src.equations.n_theta)
@@ -192,7 +195,7 @@ def test_problem_checks_its_source():
     with pytest.raises(ValueError, match="columns"):
         SymbolicSource(src.equations, {**src.arguments, "q": src.arguments["q"][:, :2]})
     # equal keys, equal equations (the solvers are cached by them)
-    again = solve_motion(MODEL, TRAJ, cost="stress", p=2, coords="natural").problem.source
+    again = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural").problem.source
     assert again.equations == src.equations and hash(again.equations) == hash(src.equations)
     assert isinstance(src.equations, SymbolicEquations)
 

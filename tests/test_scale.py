@@ -161,8 +161,7 @@ def test_a_writer_with_no_frames_writes_nothing(tmp_path):
 
 def test_studies_refuse_motions_longer_than_they_can_hold(monkeypatch):
     from symbio.motion import MotionError
-    from symbio.studies import CostsStudy
-    from symbio.studies import base
+    from symbio.studies import CostsStudy, base
 
     monkeypatch.setattr(base, "MAX_STUDY_FRAMES", 100)
     model = load_model("upper_limb")

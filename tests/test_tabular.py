@@ -50,7 +50,7 @@ def test_polars_and_python_write_the_same_numbers():
     for sep, missing in ((",", ""), ("\t", "nan")):
         a = format_rows(cols, sep, missing=missing, engine="python")
         b = format_rows(cols, sep, missing=missing, engine="polars")
-        def numbers(fields):
+        def numbers(fields, missing=missing):
             return [None if v == missing else float(v) for v in (fields[0], *fields[2:])]
 
         for x, y in zip(a.splitlines(), b.splitlines(), strict=True):

@@ -273,14 +273,14 @@ def test_frames_just_over_the_limit_are_refused(tmp_path, monkeypatch):
     with pytest.raises(MotionError, match=f"{n} frames: at most 3000 frames"):
         read_angles(path, load_model("upper_limb"))
     monkeypatch.setattr(_common, "MAX_FRAMES", 3_001)  # at the limit: read
-    assert read_angles(path, load_model("upper_limb")).n_frames == n
+    assert read_angles(path, load_model("upper_limb")).t.size == n
 
 
 def test_smoothing_does_not_multiply_the_frames_without_bound(tmp_path):
     t = np.linspace(0, 10, 20_000)
     path = _sto(tmp_path / "m.sto", t, _ok_columns(t))
     with pytest.raises(MotionError, match="frames after smoothing"):
-        load_motion(load_model("upper_limb"), path, resample=20)
+        load_motion(load_model("upper_limb"), path, resample=101)  # 2,020,000 frames
 
 
 def test_too_many_columns_are_refused(tmp_path):
