@@ -12,11 +12,10 @@ import sys
 import time
 from pathlib import Path
 
-import sympy as sp
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from symbio.codegen.printers import op_count  # noqa: E402
 from symbio.formulations import derive, names  # noqa: E402
 from symbio.model import load_model  # noqa: E402
 from symbio.model.library import planar_chain  # noqa: E402
@@ -39,8 +38,8 @@ def main() -> None:
             eq = derive(model, c)
             dt = time.perf_counter() - t0
             total += dt
-            ops_m = sum(sp.count_ops(e) for e in eq.mass_matrix)
-            ops_b = sum(sp.count_ops(e) for e in eq.B)
+            # SymPy's count_ops of the trees, counted once per distinct subexpression
+            ops_m, ops_b = op_count(list(eq.mass_matrix)), op_count(list(eq.B))
             cells.append(f"{dt:.2f} ({ops_m}, {ops_b})")
             results[f"{name}|{c}|seconds"] = round(dt, 3)
         print(f"| {name} | " + " | ".join(cells) + f" | {total:.2f} |", flush=True)

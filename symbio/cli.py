@@ -180,7 +180,12 @@ def _package_up_to_date(model, out, coords, targets, args: argparse.Namespace) -
     coordinate sets and targets, not baked, every file as its manifest records it, and
     (unless --no-build) its C library built by this user from these sources (built now if
     it is missing) — or None when it must be written."""
-    if args.force or args.bake or not (out / "manifest.json").is_file():
+    if args.force or args.bake:
+        return None
+    try:
+        if not (out / "manifest.json").is_file():
+            return None
+    except OSError:  # e.g. a name too long: the compile says so, naming the output
         return None
     from symbio.kernels.store import package_problem, read_manifest
 
