@@ -107,7 +107,7 @@ def main() -> None:
 
     model = load_model("upper_limb")
     first = long_motion(work / "first.mot", args.write_frames)
-    parts = list(solve_chunks(model, first, kernels_dir=kernels))
+    parts = list(solve_chunks(model, first, kernels_dir=kernels, resample=1, output="samples"))
     engines = ["python"] + (["polars"] if tabular.polars_available() else [])
     writes = {e: writer_speed(parts, work / "w.csv", e, args.repeat) for e in engines}
 

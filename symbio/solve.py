@@ -18,6 +18,7 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO
@@ -449,6 +450,8 @@ class ResultWriter:
         self._first: MotionSolution | None = None
         self._stack: contextlib.ExitStack | None = None
         self._files: dict[str, IO[bytes]] = {}
+        self._pool: ThreadPoolExecutor | None = None
+        self._pending: Future | None = None
 
     @property
     def activation_path(self) -> Path:
@@ -473,12 +476,28 @@ class ResultWriter:
         return self
 
     def add(self, part: MotionSolution) -> None:
-        """Write the rows of ``part``, the run's next chunk of frames."""
+        """Write the rows of ``part``, the run's next chunk of frames: in a background
+        thread (Polars formats without Python's lock, so the next chunk is solved
+        meanwhile), one chunk at a time — the previous chunk's rows are written, and its
+        errors raised, before this one is taken."""
+        self._wait()
         if self._first is None:
             self._first = replace(part, problem=None)  # the names and labels, not the data
             if self.suffix == ".csv":
                 cols = ["time", "status", *part.columns()]
                 self._files["main"].write((",".join(cols) + "\n").encode())
+        self.tally.add(part)
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="symbio-writer")
+        self._pending = self._pool.submit(self._write_rows, part)
+
+    def _wait(self) -> None:
+        """Wait for the rows being written (raising what their writing raised)."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def _write_rows(self, part: MotionSolution) -> None:
         if self.suffix == ".csv":
             write_rows(self._files["main"], [part.time, part.status, *part.columns().values()],
                        ",", engine=self.engine)
@@ -493,10 +512,17 @@ class ResultWriter:
                     if exc.errno is None or exc.filename is not None:
                         raise
                     raise OSError(exc.errno, exc.strerror, str(path)) from exc
-        self.tally.add(part)
 
     def __exit__(self, kind, value, tb) -> bool:
         stack, self._stack = self._stack, None
+        try:
+            if kind is None:
+                self._wait()
+        except BaseException:
+            self._close_pool()
+            stack.__exit__(*sys.exc_info())
+            raise
+        self._close_pool()  # the writing thread done before the files are closed
         if kind is None:
             try:
                 self._finish()
@@ -508,6 +534,12 @@ class ResultWriter:
             self.written = [self.path, *( [self.activation_path] if self.suffix == ".sto"
                                           else []), self._sidecar]
         return False
+
+    def _close_pool(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        self._pending = None
 
     def _finish(self) -> None:
         first = self._first

@@ -102,9 +102,11 @@ def _polars_rows(fh: BinaryIO, cols: list, sep: str, missing: str) -> None:
 
     numeric = [i for i, c in enumerate(cols) if not _is_text(c)]
     values = np.column_stack([cols[i] for i in numeric]) if numeric else np.zeros((len(cols[0]), 0))
-    values = np.where(np.isfinite(values), values, np.nan)
-    # NaN → null, which Polars writes as ``null_value``
-    frame = pl.from_numpy(values, schema=[f"c{i}" for i in numeric]).fill_nan(None)
+    finite = np.isfinite(values)
+    frame = pl.from_numpy(values, schema=[f"c{i}" for i in numeric])
+    if not finite.all():  # non-finite → NaN → null, which Polars writes as ``null_value``
+        values[~finite] = np.nan
+        frame = pl.from_numpy(values, schema=[f"c{i}" for i in numeric]).fill_nan(None)
     for i, c in enumerate(cols):
         if _is_text(c):
             frame = frame.insert_column(i, pl.Series(f"c{i}", np.asarray(c, dtype=str)))
