@@ -271,6 +271,8 @@ def _motion_options(args: argparse.Namespace) -> dict:
         if not (math.isfinite(args.lowpass) and args.lowpass > 0):
             raise UsageError(f"--lowpass {args.lowpass:g}: expected a cut-off frequency > 0 Hz")
         options["lowpass"] = args.lowpass
+    if getattr(args, "spline", None):
+        options["spline"] = args.spline
     return options
 
 
@@ -278,6 +280,7 @@ def _no_reading_options(args: argparse.Namespace, why: str) -> None:
     """A UsageError when options that read a motion file are given without one."""
     given = [flag for flag, on in (
         ("--frames", args.frames is not None), ("--lowpass", args.lowpass is not None),
+        ("--spline", getattr(args, "spline", None) is not None),
         ("--in-degrees/--in-radians", args.in_degrees is not None), ("--ignore", args.ignore),
         ("--map", args.map), ("--axes", args.axes),
     ) if on]
@@ -296,6 +299,11 @@ def _add_motion_arguments(p: argparse.ArgumentParser, motion: bool = True) -> No
             "(a synthetic task of the model file, --task; default)",
         )
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
+    p.add_argument(
+        "--spline", choices=("cubic", "quintic"), default=None,
+        help="splines through the samples that give q, q' and q'': cubic (the paper's, "
+        "default) or quintic (natural, as OpenSim's GCVSpline fits coordinates)",
+    )
     p.add_argument(
         "--allow-out-of-range",
         action="store_true",

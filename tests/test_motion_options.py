@@ -148,3 +148,24 @@ def test_marker_axes_of_a_z_up_recording(tmp_path):
     assert _solve("--motion", str(zup)).returncode == 2
     bad = _solve("--motion", str(zup), "--axes", "X,W")
     assert bad.returncode == 2 and "--axes X,W" in bad.stderr
+
+
+def test_quintic_splines_on_request(motion, tmp_path):
+    """--spline quintic changes the accelerations (so the forces) and is stated in the
+    sidecar; the default stays the paper's cubic splines."""
+    import json
+
+    path, _ = motion
+    for kind in ("cubic", "quintic"):
+        done = _solve("--motion", str(path), "--spline", kind, "-o", str(tmp_path / f"{kind}.csv"))
+        assert done.returncode == 0, done.stderr
+    default = _solve("--motion", str(path), "-o", str(tmp_path / "default.csv"))
+    assert default.returncode == 0
+    read = {k: np.loadtxt(tmp_path / f"{k}.csv", delimiter=",", skiprows=1,
+                          usecols=range(2, 20)) for k in ("cubic", "quintic", "default")}
+    np.testing.assert_array_equal(read["default"], read["cubic"])
+    assert not np.array_equal(read["quintic"], read["cubic"])
+    notes = json.loads((tmp_path / "quintic.csv.json").read_text())["motion"]["notes"]
+    assert any("natural quintic splines (OpenSim's GCVSpline" in n for n in notes)
+    bad = _solve("--spline", "linear")
+    assert bad.returncode == 2 and "invalid choice: 'linear'" in bad.stderr

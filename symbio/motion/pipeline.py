@@ -24,7 +24,7 @@ from symbio.motion.io import (
     read_markers,
 )
 from symbio.motion.markers import angles_from_markers
-from symbio.motion.smoothing import Output, Smoothing
+from symbio.motion.smoothing import Output, Smoothing, Spline
 from symbio.motion.synthetic import synthetic_task
 from symbio.motion.trajectory import Trajectory, trajectory_from_angles
 
@@ -90,6 +90,7 @@ def load_motion(
     order: int = 4,
     bc_type: str = "not-a-knot",
     output: Output | np.ndarray = "resampled",
+    spline: Spline = "cubic",
     units: str | None = None,
     axes: Axes = ("X", "Y"),
     in_degrees: bool | None = None,
@@ -107,7 +108,8 @@ def load_motion(
     ``frames``, ``noise_std``, ``seed``, ``profiles``).
 
     Markers give the absolute angles per segment (and the support motion); angles and
-    support motion are smoothed with cubic splines refit on ``resample``·K points
+    support motion are smoothed with cubic splines (``spline="quintic"``: OpenSim's natural
+    quintic splines) refit on ``resample``·K points
     (optionally after a zero-lag Butterworth ``lowpass`` [Hz] of ``order``) and evaluated
     at ``output`` (default: the K′ = resample·K points); θ and x follow exactly.
 
@@ -117,7 +119,8 @@ def load_motion(
     (:mod:`symbio.motion.checks`).
     """
     smoothing = Smoothing(
-        resample=resample, lowpass=lowpass, order=order, bc_type=bc_type, output=output
+        resample=resample, lowpass=lowpass, order=order, bc_type=bc_type, output=output,
+        spline=spline,
     )
     unknown = sorted(set(synthetic_options) - set(SYNTHETIC_OPTIONS))
     if unknown:

@@ -24,6 +24,9 @@ if TYPE_CHECKING:
     from scipy.interpolate import CubicSpline
 
 Output = Literal["resampled", "samples"]
+#: the spline families of :class:`Smoothing` (``--spline``)
+Spline = Literal["cubic", "quintic"]
+SPLINES = ("cubic", "quintic")
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,10 @@ class Smoothing:
     - ``lowpass``: cut-off [Hz] of a zero-lag Butterworth low-pass applied to the samples
       before the splines (None: no filter); ``order``: its order (per pass).
     - ``bc_type``: boundary condition of the cubic splines (scipy ``CubicSpline``).
+    - ``spline``: ``"cubic"`` (the seed's) or ``"quintic"``: the natural quintic spline
+      through the samples (third and fourth derivatives zero at the ends), OpenSim's
+      ``GCVSpline`` of degree 5 with zero error variance — what its tools fit to
+      coordinates (``GCVSplineSet(5, …)``) — so that q̇ and q̈ are OpenSim's.
     - ``output``: where q, q̇, q̈ are evaluated: ``"resampled"`` (the K′ points of the
       second fit, np.linspace(t₁, t_K, K′)), ``"samples"`` (the original times) or an
       array of times inside [t₁, t_K].
@@ -91,12 +98,14 @@ class Smoothing:
     order: int = 4
     bc_type: str = "not-a-knot"
     output: Output | np.ndarray | Rate = "resampled"
+    spline: Spline = "cubic"
 
     def describe(self) -> str:
         parts = []
         if self.lowpass is not None:
             parts.append(f"zero-lag Butterworth low-pass, order {self.order}, {self.lowpass:g} Hz")
-        parts.append("cubic splines")
+        parts.append("cubic splines" if self.spline == "cubic" else
+                     "natural quintic splines (OpenSim's GCVSpline, degree 5, no smoothing)")
         if self.resample and self.resample > 1:
             parts.append(f"refit on {self.resample}x the samples (seed 004 sec. 4)")
         if isinstance(self.output, Rate):
@@ -140,19 +149,35 @@ def butterworth(
 
 
 def spline_fit(
-    t: np.ndarray, y: np.ndarray, resample: int | None = 4, bc_type: str = "not-a-knot"
-) -> NotAKnotSpline | CubicSpline:
-    """Cubic spline through (t, y), refit on ``resample``·K points of itself
+    t: np.ndarray, y: np.ndarray, resample: int | None = 4, bc_type: str = "not-a-knot",
+    spline: Spline = "cubic",
+):
+    """Cubic (or quintic) spline through (t, y), refit on ``resample``·K points of itself
     (np.linspace over the same interval) when ``resample`` > 1 (seed 004, §4).
 
     Not-a-knot splines of 4 points or more are :class:`~symbio.motion.spline.NotAKnotSpline`
     (scipy's ``CubicSpline``, bit for bit, without loading ``scipy.interpolate``); other
-    boundary conditions and fewer points are scipy's ``CubicSpline``."""
-    first = _cubic_spline(t, y, bc_type)
+    boundary conditions and fewer points are scipy's ``CubicSpline``. ``spline="quintic"``:
+    the natural quintic spline (:func:`quintic_spline`; ``bc_type`` does not apply)."""
+    fit = quintic_spline if spline == "quintic" else (lambda x, v: _cubic_spline(x, v, bc_type))
+    first = fit(t, y)
     if not resample or resample <= 1:
         return first
     t2 = np.linspace(t[0], t[-1], int(resample) * t.size)
-    return _cubic_spline(t2, first(t2), bc_type)
+    return fit(t2, first(t2))
+
+
+def quintic_spline(t: np.ndarray, y: np.ndarray):
+    """The natural quintic spline through (t, y) along axis 0: knots at the samples, the
+    third and fourth derivatives zero at both ends — the interpolating spline of degree
+    2m − 1 = 5 that minimizes ∫ (s‴)², i.e. Woltring's GCVSPL with zero error variance,
+    which OpenSim's ``GCVSpline(5, …)`` fits to coordinates (checked against it in
+    tests/opensim). A scipy ``BSpline``, called as ``spline(t, nu)``."""
+    from scipy.interpolate import make_interp_spline
+
+    natural = [(3, 0.0), (4, 0.0)]
+    return make_interp_spline(np.asarray(t, float), np.asarray(y, float), k=5,
+                              bc_type=(natural, natural), axis=0)
 
 
 def _cubic_spline(t: np.ndarray, y: np.ndarray, bc_type: str) -> NotAKnotSpline | CubicSpline:
@@ -182,8 +207,13 @@ def smooth(
     y = np.asarray(y, float)
     if y.shape[:1] != t.shape:
         raise MotionError(f"{t.size} time samples but values of shape {y.shape}", file=source)
-    if t.size < 4:
-        raise MotionError(f"need at least 4 samples for cubic splines, got {t.size}", file=source)
+    if s.spline not in SPLINES:
+        raise MotionError(f"spline must be one of {', '.join(SPLINES)}, got {s.spline!r}",
+                          file=source)
+    least = 4 if s.spline == "cubic" else 6
+    if t.size < least:
+        raise MotionError(f"need at least {least} samples for {s.spline} splines, got {t.size}",
+                          file=source)
     if not np.all(np.isfinite(y)):
         k = int(np.argwhere(~np.isfinite(y))[0][0])
         raise MotionError(f"missing value (NaN) at sample {k} (t = {float(t[k])!r})", file=source)
@@ -203,7 +233,7 @@ def smooth(
         )
     if s.lowpass is not None:
         y = butterworth(t, y, s.lowpass, s.order, source=source)
-    spline = spline_fit(t, y, s.resample, s.bc_type)
+    spline = spline_fit(t, y, s.resample, s.bc_type, s.spline)
     if isinstance(s.output, str):
         if s.output == "resampled":
             k2 = int(s.resample or 1) * t.size

@@ -99,3 +99,46 @@ def test_smoothing_errors():
         smooth(t, f(t), Smoothing(output=np.array([0.0, 2.0])))
     with pytest.raises(MotionError, match="resample"):
         smooth(t, f(t), Smoothing(resample=0))
+
+
+# -- quintic splines (OpenSim's; equality with its GCVSpline: tests/opensim) ---------------
+
+
+def test_quintic_splines_are_natural_and_reproduce_quadratics():
+    from symbio.motion.smoothing import quintic_spline
+
+    t = np.sort(np.random.default_rng(1).uniform(0, 2, 40))
+    y = 3 * t**2 - t + 0.5
+    s = quintic_spline(t, y)
+    np.testing.assert_allclose(s(t), y, atol=1e-12)  # interpolates
+    np.testing.assert_allclose(s(t, 2), 6.0, atol=1e-8)  # a quadratic is reproduced
+    for end in (t[0], t[-1]):  # natural: the third and fourth derivatives vanish at the ends
+        assert abs(float(s(end, 3))) < 1e-8 and abs(float(s(end, 4))) < 1e-6
+
+
+def test_quintic_accelerations_of_a_smooth_motion():
+    """On the paper's raised-cosine profile at 200 Hz, the cubic spline's q̈ is off by
+    2.3e-3 rad/s² (at the ends) and 2.8e-4 inside; the quintic's by 5.8e-4 at the ends
+    (natural end conditions) and 5.5e-8 inside."""
+    T = 1.79
+    t = np.linspace(0, T, 359)
+    w = 2 * np.pi / T
+    q = np.deg2rad(100) * (1 - np.cos(w * t)) / 2
+    qdd = np.deg2rad(100) * w**2 * np.cos(w * t) / 2
+    err = {}
+    for kind in ("cubic", "quintic"):
+        got = spline_fit(t, q[:, None], 1, spline=kind)(t, 2)[:, 0]
+        e = np.abs(got - qdd)
+        err[kind] = (e.max(), e[10:-10].max())
+    assert err["quintic"][0] < err["cubic"][0] / 3
+    assert err["quintic"][1] < 1e-6 < err["cubic"][1] / 100
+
+
+def test_spline_choice_is_checked_and_stated():
+    t = np.linspace(0, 1, 5)
+    with pytest.raises(MotionError, match="at least 6 samples for quintic"):
+        smooth(t, t**2, Smoothing(spline="quintic"))
+    with pytest.raises(MotionError, match="spline must be one of cubic, quintic"):
+        smooth(t, t**2, Smoothing(spline="linear"))
+    assert "quintic" in Smoothing(spline="quintic").describe()
+    assert "cubic" in Smoothing().describe()

@@ -277,3 +277,39 @@ def test_an_imported_model_keeps_opensim_coordinate_names(exported, tmp_path):
     a = load_motion(model, ours, resample=1, output="samples")
     b = load_motion(model, theirs, resample=1, output="samples")
     np.testing.assert_array_equal(a.theta, b.theta)
+
+
+def test_quintic_splines_are_opensims_gcvsplines(tmp_path):
+    """``--spline quintic`` (symbio.motion.smoothing.quintic_spline) is the spline OpenSim's
+    tools fit to coordinates — ``GCVSplineSet(5, storage)``, GCVSpline of degree 5 with
+    zero error variance — in value, first and second derivative, on uneven samples."""
+    from symbio.motion.io import write_sto
+    from symbio.motion.smoothing import quintic_spline
+
+    rng = np.random.default_rng(5)
+    x = np.sort(rng.uniform(0.0, 1.79, 60))
+    y = np.sin(3 * x) + 0.3 * x**2
+    xp = np.linspace(x[0], x[-1], 301)
+    sto = write_sto(tmp_path / "c.sto", x, {"c": y}, linear=("c",))
+    code = textwrap.dedent(f"""
+        import json, opensim as osim
+        osim.Logger.removeFileSink()
+        splines = osim.GCVSplineSet(5, osim.Storage({str(sto)!r}))
+        s = splines.get("c")
+        def d(t, n):
+            v = osim.Vector(1, t)
+            if n == 0:
+                return s.calcValue(v)
+            order = osim.StdVectorInt()
+            for _ in range(n):
+                order.append(0)
+            return s.calcDerivative(order, v)
+        print(json.dumps({{"degree": osim.GCVSpline.safeDownCast(s).getDegree(),
+                          "values": [[d(t, n) for t in {xp.tolist()!r}] for n in range(3)]}}))
+    """)
+    out = json.loads(_py("-c", code).stdout.strip().splitlines()[-1])
+    assert out["degree"] == 5
+    ours = quintic_spline(x, y)
+    for n, theirs in enumerate(out["values"]):
+        scale = np.max(np.abs(theirs))
+        np.testing.assert_allclose(ours(xp, n), theirs, rtol=0, atol=1e-9 * scale)
