@@ -60,7 +60,7 @@ __all__ = [
 
 
 MARKER_SUFFIXES = (".csv", ".trc", ".c3d")
-ANGLE_SUFFIXES = (".csv", ".sto", ".mot")
+ANGLE_SUFFIXES = (".csv", ".sto", ".mot", ".toml")  # .toml: formulas of time
 
 
 def read_markers(
@@ -104,10 +104,15 @@ def read_angles(
     ignore: Iterable[str] = (),
     names: Mapping | None = None,
 ) -> AngleData:
-    """Angles from a .csv, .sto or .mot file (by suffix); ``names`` maps more column names
+    """Angles from a .csv, .sto or .mot file, or formulas of time in a .toml file
+    (:mod:`~symbio.motion.formats.formulas`; by suffix); ``names`` maps more column names
     to joints (column → (joint, :class:`~symbio.model.Coordinate`))."""
     suffix = Path(path).suffix.lower()
     options = dict(in_degrees=in_degrees, kind=kind, ignore=ignore, names=names)
+    if suffix == ".toml":
+        from symbio.motion.formats.formulas import read_formulas
+
+        return read_formulas(path, model, **options)
     if suffix == ".csv":
         return read_angles_csv(path, model, **options)
     if suffix in (".sto", ".mot"):

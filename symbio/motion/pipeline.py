@@ -24,7 +24,7 @@ from symbio.motion.io import (
     read_markers,
 )
 from symbio.motion.markers import angles_from_markers
-from symbio.motion.smoothing import Output, Smoothing, Spline
+from symbio.motion.smoothing import Output, Rate, Smoothing, Spline
 from symbio.motion.synthetic import synthetic_task
 from symbio.motion.trajectory import Trajectory, trajectory_from_angles
 
@@ -56,10 +56,19 @@ def trajectory_from_data(
     r_S = data.support  # None: held at the nominal position (checked if the support is fixed)
     rates = data.absolute_rates(model)
     if rates is not None:  # the file's velocities and accelerations: exact, not smoothed
-        if smoothing is not None and smoothing.lowpass is not None:
+        s = smoothing or Smoothing()
+        # (the frames: a file's own; load_motion's default refit does not apply to it, and
+        # the command line says so when --frames is given: symbio.cli._exact_frames)
+        unused = [flag for flag, on in (
+            ("--lowpass", s.lowpass is not None),
+            ("--spline", s.spline != "cubic"),
+            ("--frames", isinstance(s.output, Rate) or not isinstance(s.output, str)),
+        ) if on]
+        if unused:
             raise MotionError(
-                "the file gives velocities and accelerations: the motion is used exactly, "
-                "without smoothing (leave out --lowpass, or the rate columns with --ignore)",
+                "the file gives velocities and accelerations: the motion is used exactly, at "
+                f"its own frames, without smoothing (leave out {', '.join(unused)}, or the "
+                "rate columns with --ignore)",
                 file=data.source,
             )
         r_S_d, r_S_dd = data.support_rates if data.support_rates is not None else (None, None)

@@ -69,7 +69,7 @@ def test_incomplete_rates_are_an_error(tmp_path, drop, phrase):
 
 def test_smoothing_an_exact_motion_is_refused(tmp_path):
     path = save_trajectory(tmp_path / "m.mot", EXACT, rates=True)
-    with pytest.raises(MotionError, match="used exactly, without smoothing"):
+    with pytest.raises(MotionError, match="used exactly, at its own frames, without smoothing"):
         load_motion(MODEL, path, lowpass=6.0)
 
 
