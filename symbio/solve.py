@@ -26,6 +26,7 @@ from typing import IO
 import numpy as np
 
 from symbio import progress as _progress
+from symbio import tabular
 from symbio.atomic import replacing_file, write_text
 from symbio.formulations import formulation
 from symbio.kernels import casadi_functions, kernel_package
@@ -483,6 +484,9 @@ class ResultWriter:
         self._wait()
         if self._first is None:
             self._first = replace(part, problem=None)  # the names and labels, not the data
+            if self.engine == "auto":  # one formatter for the whole file, by its first chunk
+                long = len(part.time) >= tabular.POLARS_FROM_ROWS
+                self.engine = "polars" if long and tabular.polars_available() else "python"
             if self.suffix == ".csv":
                 cols = ["time", "status", *part.columns()]
                 self._files["main"].write((",".join(cols) + "\n").encode())
@@ -657,9 +661,11 @@ def solve_motion(
     compiled (:mod:`symbio.kernels`).
 
     A motion longer than ``chunk_frames`` (default :data:`CHUNK_FRAMES`) is solved in chunks
-    of that many frames
-    (:func:`solve_chunks`; the frames are independent, so the numbers are the same) and
-    the chunks joined; the result then holds no ``problem``. To keep only one chunk in
+    of that many frames (:func:`solve_chunks`; the frames are independent: the numbers are
+    those of one solve, bit for bit in minimal coordinates for the p = 2 costs and the
+    pseudoinverse, to the solvers' tolerance where IPOPT warm-starts a frame from the one
+    before or qpOASES takes frames the active set leaves) and the chunks joined; the
+    result then holds no ``problem``. To keep only one chunk in
     memory at a time, iterate :func:`solve_chunks` (``symbio solve`` does, writing each
     chunk's rows as it comes: :class:`ResultWriter`)."""
     parts = list(solve_chunks(

@@ -253,8 +253,8 @@ def test_compile_quiet_prints_one_line_and_verbose_the_table(tmp_path):
 
 def test_compile_of_an_unchanged_model_reuses_the_package(tmp_path):
     """An up-to-date package is not derived again (issue 13: recompile <= 1 s); anything
-    that differs — a damaged file, other coordinate sets or targets, --force, the model's
-    content — writes it again."""
+    that differs — a damaged file, other coordinate sets or targets, --force, the model
+    file (even a comment) — writes it again."""
     out = tmp_path / "k"
     args = ("compile", UPPER, "-o", out, "--coords", "absolute_angles")
     first = run(*args, "-q")
@@ -276,6 +276,15 @@ def test_compile_of_an_unchanged_model_reuses_the_package(tmp_path):
     assert "up to date" in run(*args[:-1], "absolute_angles", "--targets", "c,python").stdout
     other = run("compile", UPPER, "-o", out, "--coords", "joint", "-q")
     assert "wrote" in other.stdout
+    # the model file edited (a comment: the same content hash, another file)
+    model = tmp_path / "m.toml"
+    model.write_text(Path(UPPER).read_text())
+    own = ("compile", model, "-o", tmp_path / "k2", "--coords", "joint", "--no-build")
+    assert "wrote" in run(*own, "-q").stdout
+    assert "up to date" in run(*own).stdout
+    with open(model, "a") as fh:
+        fh.write("# a comment\n")
+    assert "wrote" in run(*own, "-q").stdout
 
 
 def test_study_takes_a_motion_file_and_p(tmp_path):

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -38,7 +37,8 @@ def _same(a: MotionSolution, b: MotionSolution) -> None:
         assert np.array_equal(a.reactions[j], b.reactions[j], equal_nan=True), j
 
 
-@pytest.mark.parametrize("cost", ["stress", "force", "pseudoinverse"])
+@pytest.mark.parametrize("cost", ["stress", "force", "relative", "power", "volume",
+                                  "pseudoinverse"])
 def test_chunks_give_the_numbers_of_one_solve(points_overhead, cost):
     model, traj = points_overhead
     whole = solve_motion(model, traj, cost=cost)
@@ -79,6 +79,18 @@ def test_chunks_in_natural_coordinates_with_reserves_agree_to_rounding(points_ov
     assert err.max() < 1e-9
 
 
+def test_nlp_costs_in_chunks_agree_to_the_solvers_tolerance(points_overhead):
+    """IPOPT warm-starts each frame from the one before; a chunk's first frame starts
+    cold, so the chunks agree with one solve to the solver's tolerance, not to the bit."""
+    model, traj = points_overhead
+    whole = solve_motion(model, traj, cost="stress", p=3)
+    joined = solve_motion(model, traj, cost="stress", p=3, chunk_frames=100)
+    assert np.array_equal(whole.status, joined.status)
+    ok = whole.status == "optimal"
+    err = np.abs(whole.force[ok] - joined.force[ok]) / whole.force_max
+    assert err.max() < 1e-8
+
+
 def test_costs_scaled_by_the_whole_motion_are_solved_in_one_piece(points_overhead):
     """The power cost's regularization is a fraction of the largest shortening speed of
     the motion: chunks would each take their own."""
@@ -115,6 +127,12 @@ def test_the_streamed_file_is_the_file_of_one_solve(tmp_path, points_overhead, s
     if suffix == ".csv":
         frame = pd.read_csv(w.written[0])
         assert len(frame) == 360 and (frame.status == "optimal").sum() == 262
+        # against the solution's own columns (not through the writer)
+        ref = whole.to_dataframe()
+        assert list(frame.columns) == list(ref.columns)
+        assert (frame.status == ref.status).all()
+        np.testing.assert_array_equal(frame.drop(columns="status").to_numpy(),
+                                      ref.drop(columns="status").to_numpy())
         meta = json.loads(w.written[-1].read_text())
         assert meta["frames_without_solution"] == [
             int(k) for k in np.flatnonzero(whole.status != "optimal")
@@ -128,7 +146,16 @@ def test_the_command_line_streams_long_motions_in_chunks(tmp_path, monkeypatch, 
     main(["solve", "upper_limb", "-o", str(tmp_path / "one.csv"), "-q"])
     one = capsys.readouterr().out
     monkeypatch.setattr(solve_mod, "CHUNK_FRAMES", 100)
+    sizes = []
+    real = solve_mod._solve_frames
+
+    def counted(model, fm, method, traj, *args, **kw):
+        sizes.append(len(traj))
+        return real(model, fm, method, traj, *args, **kw)
+
+    monkeypatch.setattr(solve_mod, "_solve_frames", counted)
     main(["solve", "upper_limb", "-o", str(tmp_path / "many.csv"), "-q"])
+    assert sizes == [100, 100, 100, 60]
     many = capsys.readouterr().out
     assert one.replace("one", "many") == many
     assert (tmp_path / "one.csv").read_text() == (tmp_path / "many.csv").read_text()
@@ -202,4 +229,20 @@ def test_a_million_frames_are_solved_and_written_in_bounded_memory(tmp_path):
     frame = pd.read_csv(out, usecols=["time", "status", "F_m8"])
     assert len(frame) == n and (frame.status == "optimal").all()
     assert np.array_equal(frame.time.to_numpy(), t)
-    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss > 0
+
+
+@pytest.mark.skipif(not __import__("symbio.tabular").tabular.polars_available(),
+                    reason="polars not installed")
+def test_the_polars_rows_read_back_as_the_python_rows(tmp_path, points_overhead):
+    model, traj = points_overhead
+    parts = list(solve_chunks(model, traj, chunk_frames=150))
+    frames = {}
+    for engine in ("python", "polars"):
+        with ResultWriter(tmp_path / f"{engine}.csv", engine=engine) as w:
+            for part in parts:
+                w.add(part)
+        frames[engine] = pd.read_csv(w.written[0])
+    a, b = frames["python"], frames["polars"]
+    assert list(a.columns) == list(b.columns) and (a.status == b.status).all()
+    np.testing.assert_array_equal(a.drop(columns="status").to_numpy(),
+                                  b.drop(columns="status").to_numpy())

@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from symbio.codegen.escape import FILTERS
 from symbio.codegen.functions import Kernel, kernels_for
 from symbio.codegen.options import C_FLAGS, TARGETS, PackageFolderError
 from symbio.codegen.printers import StraightLine, c_body, casadi_body, numpy_body, straight_line
+from symbio.codegen.sources import source_files
 from symbio.formulations import ModelSymbols, formulation, names
 from symbio.formulations.base import SUPPORT_INPUTS
 from symbio.model import Model, content_hash
@@ -155,28 +155,6 @@ def _kernel_context(
     }
 
 
-def _source_files(model: Model, out_dir: Path) -> dict[str, str]:
-    """sha256 of the model file (and its variant bases), by path relative to out_dir."""
-    files: dict[str, str] = {}
-    if not model.source:
-        return files
-    todo = [Path(model.source)]
-    import tomllib
-
-    while todo:
-        path = todo.pop()
-        if not path.exists():
-            continue
-        data = path.read_bytes()
-        rel = os.path.relpath(path.resolve(), out_dir.resolve())
-        files[Path(rel).as_posix()] = hashlib.sha256(data).hexdigest()
-        try:
-            base = tomllib.loads(data.decode("utf-8")).get("base")
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError):
-            base = None
-        if isinstance(base, str):
-            todo.append(path.parent / base)
-    return dict(sorted(files.items()))
 
 
 def compile_model(
@@ -274,7 +252,7 @@ def compile_model(
         "generator": f"symbio {__version__}",
         "model": model.name,
         "model_hash": content_hash(model),
-        "source_files": _source_files(model, out) if record_sources else {},
+        "source_files": source_files(model, out) if record_sources else {},
         "prefix": prefix,
         "coordinate_sets": sets,
         "targets": targets,

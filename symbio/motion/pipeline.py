@@ -58,7 +58,7 @@ def trajectory_from_data(
     if rates is not None:  # the file's velocities and accelerations: exact, not smoothed
         s = smoothing or Smoothing()
         # (the frames: a file's own; load_motion's default refit does not apply to it, and
-        # the command line says so when --frames is given: symbio.cli._exact_frames)
+        # the command line says so when --frames is given: symbio.cli._load_motion)
         unused = [flag for flag, on in (
             ("--lowpass", s.lowpass is not None),
             ("--spline", s.spline != "cubic"),

@@ -47,6 +47,9 @@ class Trajectory:
     synthetic: bool = False
     source: str = ""
     notes: str = ""
+    #: velocities and accelerations given (a file's rate columns, formulas, an analytic
+    #: motion), not smoothed: the motion is used at its own frames
+    exact: bool = False
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -82,9 +85,11 @@ class Trajectory:
         synthetic: bool = False,
         source: str = "",
         notes: str = "",
+        exact: bool = False,
     ) -> Trajectory:
         """The trajectory of absolute angles φ, φ̇, φ̈ (K, n) and support motion (K, 2)
-        (None: held at the model's ``support.position``)."""
+        (None: held at the model's ``support.position``); ``exact``: the derivatives were
+        given, not smoothed."""
         t = np.asarray(t, float)
         K, n = t.shape[0], model.dof
         arrays = [np.asarray(a, float) for a in (phi, phi_d, phi_dd)]
@@ -105,6 +110,7 @@ class Trajectory:
             synthetic=synthetic,
             source=source,
             notes=notes,
+            exact=exact,
         )
 
     @classmethod
@@ -120,6 +126,7 @@ class Trajectory:
             synthetic=any(t.synthetic for t in trajectories),
             source=first.source,
             notes=first.notes,
+            exact=all(t.exact for t in trajectories),
         )
 
     def for_model(self, model: Model) -> Trajectory:
@@ -137,7 +144,7 @@ class Trajectory:
             )
         return Trajectory(
             model, self.t, self.phi, self.phi_d, self.phi_dd, self.r_S, self.r_S_d,
-            self.r_S_dd, self.synthetic, self.source, self.notes,
+            self.r_S_dd, self.synthetic, self.source, self.notes, self.exact,
         )
 
     def frames(self, start: int, stop: int) -> Trajectory:
@@ -147,7 +154,7 @@ class Trajectory:
         return Trajectory(
             self.model, self.t[cut], self.phi[cut], self.phi_d[cut], self.phi_dd[cut],
             self.r_S[cut], self.r_S_d[cut], self.r_S_dd[cut], self.synthetic, self.source,
-            self.notes,
+            self.notes, self.exact,
         )
 
     # -- access ----------------------------------------------------------------------------
@@ -284,6 +291,7 @@ def trajectory_from_angles(
             synthetic=synthetic,
             source=source,
             notes=notes,
+            exact=True,
         )
     if angles_d is not None or angles_dd is not None:
         raise MotionError(

@@ -145,18 +145,19 @@ def standardize(problem, cost: Cost, reserve: float | None) -> StandardForm:
         cbar = float(ws[:1].mean() if np.all(ws == ws[:1]) else ws.mean())
         if not np.isfinite(cbar) or cbar <= 0:
             cbar = 1.0
-        coef = ws / cbar
-        top = coef.max(axis=1, keepdims=True)
-        norm = np.ones((K, 1))
+        denom = np.full((K, 1), cbar)
         if reserve is None:
             # frames are independent: scaling a frame's cost leaves its minimiser unchanged,
-            # so every frame gets largest weight 1 (with reserves the weights must stay
-            # comparable with the reserve price, so they keep the common scale J̄)
-            norm = np.where(top > 0, top, 1.0)
-            coef = coef / norm
-            top = np.where(top > 0, 1.0, 0.0)
+            # so every frame gets largest weight 1, divided by its own largest weight (not
+            # through J̄: a frame's numbers then do not depend on the frames solved with it);
+            # with reserves the weights must stay comparable with the reserve price, so
+            # they keep the common scale J̄
+            top_ws = ws.max(axis=1, keepdims=True)
+            denom = np.where(top_ws > 0, top_ws, cbar)
+        coef = ws / denom
+        top = coef.max(axis=1, keepdims=True)
         if cost.kind == "power":
-            coef_scale = np.broadcast_to((problem.pcsa * s) ** cost.p, (K, m)) / (cbar * norm)
+            coef_scale = np.broadcast_to((problem.pcsa * s) ** cost.p, (K, m)) / denom
             speed_offset = cost.regularization * float(np.max(np.abs(problem.velocity)))
         if not cost.is_linear:
             # muscles that cost (almost) nothing — power cost at v ≈ 0 — make the optimum

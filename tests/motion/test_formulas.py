@@ -106,12 +106,14 @@ def test_formulas_that_overflow_are_errors_not_hangs(tmp_path):
     old = signal.signal(signal.SIGALRM, stop)
     signal.alarm(20)
     try:
-        for text, what in (("10**10**10", "not finite"), ("1e999", "not finite"),
-                           ("log(t - 1)", "not finite"), ("t" + "*t" * 400, None)):
+        for text, what in (("10**10**10", "not a finite real number"),
+                           ("1e999", "not a finite real number"),
+                           ("log(t - 1)", "not finite at t = 0.0 s"),
+                           ("t" + "*t" * 400, None)):
             body = FLEXION.replace('"10 + 110 * (1 - cos(2*pi*t/1.79)) / 2"', repr(text))
             path = _file(tmp_path, body)
             if what is None:
-                with pytest.raises(MotionError):  # t**401 leaves the elbow's range
+                with pytest.raises(MotionError, match="nesting too deep"):
                     load_motion(MODEL, path)
                 continue
             with pytest.raises(MotionError, match=what):
@@ -155,3 +157,48 @@ def test_the_command_line_solves_a_formula_motion(tmp_path, capsys):
         assert main(["solve", "upper_limb", "--motion", str(path), "-q", *extra]) == 2
         err = capsys.readouterr().err
         assert "used exactly, at its own frames" in err and extra[0] in err
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("2.0**2.0**2.0**2.0**2.0**2.0", "not a finite real number"),  # hung in SymPy before
+    ("sin(2.0**1e6)", "not a finite real number"),
+    ("sin(" * 40 + "t" + ")" * 40, "nested more than 8 deep"),  # derivatives grow as n³
+    ("9" * 400, "not a finite real number"),  # an int too large for a float
+    ("0.3 + sqrt(-1.0)*t**3", "not a finite real number"),  # was solved as S = 0.3
+    ("0.1*sqrt(-1.0)*t", "not a finite real number"),
+    ("log(0.0) + t", "not a finite real number"),
+])
+def test_constant_parts_are_computed_in_floats(text, message):
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(MotionError, match=message):
+        formula(text, key="angles.E")
+    assert time.perf_counter() - start < 5
+
+
+def test_names_are_checked_before_anything_is_computed(tmp_path):
+    """Before: 20 unknown names over 2,000,000 frames took 1.1 GB before the error."""
+    import resource
+
+    text = ("[motion]\nduration = 9999\nrate = 200\nin_degrees = true\n[motion.angles]\n"
+            + "".join(f'a{i} = "t"\n' for i in range(20)))
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with pytest.raises(MotionError, match="unknown column"):
+        read_formulas(_file(tmp_path, text), MODEL)
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # kB
+    huge = FLEXION.replace("duration = 1.79", "duration = 1e300").replace(
+        "rate = 200", "rate = 1e300")
+    with pytest.raises(MotionError, match="at most 2000000 frames"):
+        read_formulas(_file(tmp_path, huge), MODEL)
+
+
+def test_an_exact_motion_keeps_its_own_frames(tmp_path, capsys):
+    from symbio.cli import main
+
+    path = _file(tmp_path)
+    assert main(["solve", "upper_limb", "--motion", str(path), "-q", "--frames",
+                 "refit:4"]) == 2
+    assert "used exactly at its own frames" in capsys.readouterr().err
+    assert main(["solve", "upper_limb", "--motion", str(path), "-q", "--frames",
+                 "input"]) == 0

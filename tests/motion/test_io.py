@@ -342,3 +342,18 @@ def test_a_bad_row_deep_in_a_long_file_is_named_by_its_line(tmp_path, bad, messa
     with pytest.raises(MotionError) as err:
         read_sto_table(path)
     assert message in str(err.value) and f"line {at + 1}" in str(err.value)
+
+
+def test_a_tab_among_white_space_is_read_line_by_line(tmp_path):
+    """The field-by-field parser splits each line at its tabs when it has one, else at
+    white space: a space-separated long file with one line holding a tab must be read as
+    that parser reads it (here: two fields on that line, an error), not by NumPy's reader."""
+    from symbio.motion import MotionError
+    from symbio.motion.formats.sto import read_sto_table
+
+    lines = _long_sto(3000, spaces=True).splitlines()
+    lines[12] = "0.05 \t0.1 0.2"
+    path = tmp_path / "mixed.mot"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MotionError, match="line 13.*expected 3 fields"):
+        read_sto_table(path)

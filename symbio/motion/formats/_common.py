@@ -203,6 +203,8 @@ def _fast_rows(body: list[str], n_columns: int, sep: str | None) -> np.ndarray |
     if len(body) < FAST_FROM_ROWS:
         return None
     text = "\n".join(body)
+    if sep is None and "\t" in text:  # white space, and a tab somewhere: line by line
+        return None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # an empty body: the slow parser says so

@@ -32,6 +32,7 @@ from __future__ import annotations
 import ast
 import math
 import tomllib
+import warnings
 from collections.abc import Iterable, Mapping
 from typing import Literal
 
@@ -41,7 +42,7 @@ from symbio.model import Model
 from symbio.model.inputs import InputFileError, read_input_text
 from symbio.motion.data import AngleData
 from symbio.motion.errors import MotionError
-from symbio.motion.formats._common import PathLike, Table, check_frames
+from symbio.motion.formats._common import MAX_FRAMES, PathLike, Table, check_frames
 from symbio.motion.formats.angles import angles_from_table
 
 __all__ = ["FUNCTIONS", "MAX_FORMULA", "MAX_FORMULA_BYTES", "formula", "read_formulas"]
@@ -51,10 +52,15 @@ FUNCTIONS = ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh"
              "log", "sqrt")
 #: the longest formula read [characters]
 MAX_FORMULA = 1000
+#: the deepest nesting of a formula's nodes, and of its function calls
+MAX_DEPTH = 60
+MAX_CALL_NESTING = 8
 #: the largest motion formula file read [bytes]
 MAX_FORMULA_BYTES = 1_000_000
 
 _sp = None
+#: more frames than any file may hold (a float: duration × rate may not fit an int)
+MAX_FRAMES_FLOAT = float(MAX_FRAMES + 1)
 
 
 def _sympy():
@@ -90,6 +96,9 @@ def formula(text: str, *, key: str, file: PathLike = ""):
                           file=file) from None
     t = _symbol()
     functions = {name: getattr(sp, name) for name in FUNCTIONS}
+    # constant parts are computed in Python floats (SymPy would work out a tower of powers
+    # or sin(2.0**1e6) at any size and precision): a node is a float or an expression of t
+    floats = {name: getattr(math, name) for name in FUNCTIONS}
     binary = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
               ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b,
               ast.Pow: lambda a, b: a**b}
@@ -100,54 +109,82 @@ def formula(text: str, *, key: str, file: PathLike = ""):
             f"{key}: {what} in {text!r} (a formula holds numbers, t, pi, + - * / **, "
             f"parentheses and the functions {allowed})", file=file)
 
-    def build(node: ast.AST, depth: int = 0):
-        if depth > 100:
+    def constant(how, *args) -> float:
+        try:
+            value = how(*args)
+        except (OverflowError, ZeroDivisionError, ValueError):
+            value = math.nan
+        if isinstance(value, complex) or not math.isfinite(value):
+            raise bad("a constant part that is not a finite real number")
+        return float(value)
+
+    def build(node: ast.AST, depth: int = 0, calls: int = 0):
+        if depth > MAX_DEPTH:
             raise bad("nesting too deep")
         if isinstance(node, ast.Expression):
-            return build(node.body, depth + 1)
+            return build(node.body, depth + 1, calls)
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 raise bad(f"{node.value!r} is not a number")
-            if not math.isfinite(float(node.value)):
-                raise bad(f"{node.value!r} is not finite")
-            return sp.Float(float(node.value))  # floats: no exact big-integer powers
+            return constant(float, node.value)
         if isinstance(node, ast.Name):
             if node.id == "t":
                 return t
             if node.id == "pi":
-                return sp.pi
+                return math.pi
             raise bad(f"unknown name '{node.id}'")
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            value = build(node.operand, depth + 1)
+            value = build(node.operand, depth + 1, calls)
             return -value if isinstance(node.op, ast.USub) else value
         if isinstance(node, ast.BinOp) and type(node.op) in binary:
-            return binary[type(node.op)](build(node.left, depth + 1),
-                                         build(node.right, depth + 1))
+            left = build(node.left, depth + 1, calls)
+            right = build(node.right, depth + 1, calls)
+            how = binary[type(node.op)]
+            if isinstance(left, float) and isinstance(right, float):
+                return constant(how, left, right)
+            return how(sp.Float(left) if isinstance(left, float) else left,
+                       sp.Float(right) if isinstance(right, float) else right)
         if isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name) or node.func.id not in functions:
                 name = node.func.id if isinstance(node.func, ast.Name) else "this call"
                 raise bad(f"unknown function '{name}'")
             if node.keywords or len(node.args) != 1:
                 raise bad(f"{node.func.id}() takes one argument")
-            return functions[node.func.id](build(node.args[0], depth + 1))
+            if calls >= MAX_CALL_NESTING:  # their derivatives grow as the nesting's cube
+                raise bad(f"functions nested more than {MAX_CALL_NESTING} deep")
+            arg = build(node.args[0], depth + 1, calls + 1)
+            if isinstance(arg, float):
+                return constant(floats[node.func.id], arg)
+            return functions[node.func.id](arg)
         raise bad(f"'{ast.unparse(node)}' is not allowed")
 
     try:
-        return build(tree)
+        expr = build(tree)
     except RecursionError:
         raise bad("nesting too deep") from None
+    expr = sp.Float(expr) if isinstance(expr, float) else expr
+    if expr.has(sp.I, sp.zoo, sp.oo, sp.nan):
+        raise bad("a value that is not a finite real number")
+    return expr
 
 
 def _values(expr, t: np.ndarray, *, key: str, file: PathLike) -> np.ndarray:
     """``expr`` at the times ``t`` (an array of floats), finite, else a MotionError."""
     sp = _sympy()
+    if expr.has(sp.I, sp.zoo, sp.oo, sp.nan):
+        raise MotionError(f"{key} is not a finite real number", file=file)
     fn = sp.lambdify(_symbol(), expr, modules="numpy")
-    with np.errstate(all="ignore"):
-        out = np.broadcast_to(np.asarray(fn(t), dtype=float), t.shape).copy()
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        raw = np.asarray(fn(t))
+    if np.iscomplexobj(raw):
+        raise MotionError(f"{key} is not a real number at every frame", file=file)
+    out = np.broadcast_to(raw.astype(float), t.shape).copy()
     bad = np.flatnonzero(~np.isfinite(out))
     if bad.size:
         k = int(bad[0])
-        raise MotionError(f"{key} is not finite at t = {t[k]!r} s (frame {k})", file=file)
+        raise MotionError(f"{key} is not finite at t = {float(t[k])!r} s (frame {k})",
+                          file=file)
     return out
 
 
@@ -204,7 +241,11 @@ def read_formulas(
     duration = _number(motion, "duration", file=path)
     rate = _number(motion, "rate", file=path)
     start = _number(motion, "start", file=path, positive=False, default=0.0)
-    n = int(math.floor(duration * rate * (1 + 1e-12))) + 1
+    count = duration * rate * (1 + 1e-12)
+    if not count < MAX_FRAMES_FLOAT:
+        raise MotionError(f"motion: duration × rate gives {count:.3g} frames: at most "
+                          f"{MAX_FRAMES} frames are read", file=path)
+    n = int(math.floor(count)) + 1
     check_frames(n, file=path)
     if n < 2:
         raise MotionError("motion: duration × rate gives fewer than two frames", file=path)
@@ -219,6 +260,15 @@ def read_formulas(
         raise MotionError("motion.angles: expected a table of formulas, one per angle",
                           file=path)
     t = start + np.arange(n) / rate
+    if not np.all(np.isfinite(t)):
+        raise MotionError("motion.start: the times are not finite", file=path)
+    # the names first, on two frames of zeros: an unknown name is an error before anything
+    # is computed at every frame
+    zeros = {c: np.zeros(2) for name in angles for c in (name, f"{name}_d", f"{name}_dd")}
+    angles_from_table(Table(str(path), np.array([0.0, 1.0]), zeros,
+                            meta={"inDegrees": "yes" if deg else "no"},
+                            header_line=None), model,
+                      in_degrees=in_degrees, kind=kind, ignore=ignore, names=names)
     sp = _sympy()
     columns: dict[str, np.ndarray] = {}
     for name, text_ in angles.items():
@@ -230,7 +280,7 @@ def read_formulas(
         columns[f"{name}_dd"] = _values(sp.diff(expr, _symbol(), 2), t,
                                         key=f"{key} (acceleration)", file=path)
     tab = Table(str(path), t, columns, meta={"inDegrees": "yes" if deg else "no"},
-                meta_lines={}, name=str(motion.get("description", "")))
+                meta_lines={}, name=str(motion.get("description", "")), header_line=None)
     data = angles_from_table(tab, model, in_degrees=in_degrees, kind=kind, ignore=ignore,
                              names=names)
     formulas = "; ".join(f"{k} = {v}" for k, v in angles.items())
