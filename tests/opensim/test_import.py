@@ -313,3 +313,33 @@ def test_quintic_splines_are_opensims_gcvsplines(tmp_path):
     for n, theirs in enumerate(out["values"]):
         scale = np.max(np.abs(theirs))
         np.testing.assert_allclose(ours(xp, n), theirs, rtol=0, atol=1e-9 * scale)
+
+
+def test_de_groote_curves_are_opensims():
+    """symbio.model.muscle_curves.DeGroote2016 against OpenSim's DeGrooteFregly2016Muscle
+    (its calc…Multiplier methods) at the same points."""
+    from symbio.model.muscle_curves import DeGroote2016
+
+    c = DeGroote2016()
+    pts = {"L": np.linspace(0.25, 1.8, 57).tolist(), "V": np.linspace(-1, 1, 41).tolist(),
+           "T": np.linspace(0.99, 1.06, 31).tolist()}
+    code = textwrap.dedent(f"""
+        import json, opensim as osim
+        osim.Logger.removeFileSink()
+        m = osim.DeGrooteFregly2016Muscle()
+        p = {pts!r}
+        print(json.dumps({{
+            "fl": [m.calcActiveForceLengthMultiplier(x) for x in p["L"]],
+            "fpe": [m.calcPassiveForceMultiplier(x) for x in p["L"]],
+            "fv": [m.calcForceVelocityMultiplier(x) for x in p["V"]],
+            "ft": [m.calcTendonForceMultiplier(x) for x in p["T"]],
+            "strains": [m.get_passive_fiber_strain_at_one_norm_force(),
+                        m.get_tendon_strain_at_one_norm_force()]}}))
+    """)
+    out = json.loads(_py("-c", code).stdout.strip().splitlines()[-1])
+    assert out["strains"] == [c.passive_strain, c.tendon_strain]
+    L, V, T = (np.array(pts[k]) for k in "LVT")
+    np.testing.assert_allclose(c.active_force_length(L), out["fl"], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(c.passive_force_length(L), out["fpe"], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(c.force_velocity(V), out["fv"], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(c.tendon_force_length(T), out["ft"], rtol=0, atol=1e-13)

@@ -1,0 +1,89 @@
+"""Hill-type muscle curves of De Groote et al. (2016), as OpenSim's
+``DeGrooteFregly2016Muscle`` implements them (issue 15, first part: the curves only; nothing
+in the pipeline uses them yet).
+
+Every curve takes normalized quantities — fibre length l̃ = l^M / l^M_0, fibre velocity
+ṽ = v^M / v^M_max (shortening negative), tendon length l̃_T = l^T / l^T_s — and a math
+library, ``numpy`` (default) or ``sympy``, so that one definition gives numbers and the
+closed-form expressions that the kernels would emit with exact derivatives (one algorithm
+for every scalar type). The constants are the published ones with OpenSim's adjustments,
+which make f_L(1) = 1 and f_V(0) = 1 exactly; they are checked against OpenSim itself in
+tests/opensim/test_import.py.
+
+>>> c = DeGroote2016()
+>>> [round(float(v), 12) for v in (c.active_force_length(1.0), c.force_velocity(0.0),
+...                                c.passive_force_length(1.6), c.tendon_force_length(1.0))]
+[1.0, 1.0, 1.0, 0.0]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+
+__all__ = ["DeGroote2016"]
+
+# active force-length: three Gaussian-like terms b1 exp(−½ (l̃ − b2)² / (b3 + b4 l̃)²)
+_B = (
+    (0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
+    (0.433004984392647, 0.716775413397760, -0.029947116970696, 0.200356847296188),
+    (0.1, 1.0, 0.353553390593274, 0.0),
+)
+# force-velocity: d1 log((d2 ṽ + d3) + sqrt((d2 ṽ + d3)² + 1)) + d4
+_D1, _D2, _D3, _D4 = -0.3211346127989808, -8.149, -0.374, 0.8825327733249912
+# passive: exponential with kPE = 4, offset so that f_PE(l̃_min) = 0
+_KPE = 4.0
+# tendon: c1 exp(kT (l̃_T − c2)) − c3
+_C1, _C2, _C3 = 0.2, 1.0, 0.2
+
+
+@dataclass(frozen=True)
+class DeGroote2016:
+    """The curves of De Groote et al. (2016) with their two shape parameters:
+    ``passive_strain`` e₀, the fibre strain at which the passive force is F₀ (0.6), and
+    ``tendon_strain``, the tendon strain at which the tendon force is F₀ (0.049);
+    ``min_fiber_length``: the normalized fibre length where the passive force is zero
+    (OpenSim's 0.2)."""
+
+    passive_strain: float = 0.6
+    tendon_strain: float = 0.049
+    min_fiber_length: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("passive_strain", "tendon_strain"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        if not (0 <= self.min_fiber_length < 1):
+            raise ValueError(f"min_fiber_length must lie in [0, 1), got "
+                             f"{self.min_fiber_length!r}")
+
+    def active_force_length(self, l_tilde, lib: ModuleType = np):
+        """f_L(l̃): the active force-length multiplier (1 at l̃ = 1)."""
+        return sum(b1 * lib.exp(-0.5 * (l_tilde - b2) ** 2 / (b3 + b4 * l_tilde) ** 2)
+                   for b1, b2, b3, b4 in _B)
+
+    def passive_force_length(self, l_tilde, lib: ModuleType = np):
+        """f_PE(l̃): the passive force multiplier (0 at ``min_fiber_length``, 1 at
+        1 + ``passive_strain``)."""
+        e0 = self.passive_strain
+        offset = math.exp(_KPE * (self.min_fiber_length - 1.0) / e0)
+        return (lib.exp(_KPE * (l_tilde - 1.0) / e0) - offset) / (math.exp(_KPE) - offset)
+
+    def force_velocity(self, v_tilde, lib: ModuleType = np):
+        """f_V(ṽ): the force-velocity multiplier (1 at ṽ = 0, shortening ṽ < 0)."""
+        x = _D2 * v_tilde + _D3
+        return _D1 * lib.log(x + lib.sqrt(x**2 + 1)) + _D4
+
+    def force_velocity_inverse(self, f_v, lib: ModuleType = np):
+        """ṽ of a force-velocity multiplier: the inverse of :meth:`force_velocity`."""
+        return (lib.sinh((f_v - _D4) / _D1) - _D3) / _D2
+
+    def tendon_force_length(self, lt_tilde, lib: ModuleType = np):
+        """f_T(l̃_T): the tendon force multiplier (0 at slack length, 1 at strain
+        ``tendon_strain``)."""
+        k_t = math.log((1.0 + _C3) / _C1) / self.tendon_strain
+        return _C1 * lib.exp(k_t * (lt_tilde - _C2)) - _C3

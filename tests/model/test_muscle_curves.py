@@ -1,0 +1,61 @@
+"""De Groote et al. (2016) curves (symbio.model.muscle_curves): the values they are defined by,
+NumPy and SymPy alike, derivatives against finite differences (OpenSim's own values:
+tests/opensim/test_import.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from symbio.model.muscle_curves import DeGroote2016
+
+C = DeGroote2016()
+
+
+def test_the_defining_values():
+    assert C.active_force_length(1.0) == pytest.approx(1.0, abs=1e-12)
+    assert C.force_velocity(0.0) == pytest.approx(1.0, abs=1e-12)
+    assert C.passive_force_length(1.6) == pytest.approx(1.0, abs=1e-12)  # e0 = 0.6
+    assert C.passive_force_length(0.2) == pytest.approx(0.0, abs=1e-15)
+    assert C.tendon_force_length(1.0) == pytest.approx(0.0, abs=1e-15)
+    assert C.tendon_force_length(1.049) == pytest.approx(1.0, abs=1e-12)
+    other = DeGroote2016(passive_strain=0.5, tendon_strain=0.04)
+    assert other.passive_force_length(1.5) == pytest.approx(1.0, abs=1e-12)
+    assert other.tendon_force_length(1.04) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_shapes():
+    l_tilde = np.linspace(0.3, 1.8, 200)
+    f_l = C.active_force_length(l_tilde)
+    assert l_tilde[np.argmax(f_l)] == pytest.approx(1.0, abs=0.05) and f_l.max() < 1.01
+    v = np.linspace(-1.0, 1.0, 201)
+    f_v = C.force_velocity(v)
+    assert np.all(np.diff(f_v) > 0)  # shortening faster: less force
+    assert f_v[0] == pytest.approx(0.0, abs=0.02) and 1.5 < f_v[-1] < 1.9  # eccentric
+    np.testing.assert_allclose(C.force_velocity_inverse(f_v), v, atol=1e-12)
+    assert np.all(np.diff(C.passive_force_length(l_tilde)) > 0)
+
+
+def test_sympy_expressions_equal_the_numbers_and_their_derivatives():
+    x = sp.Symbol("x", real=True)
+    pairs = [(C.active_force_length, np.linspace(0.4, 1.7, 9)),
+             (C.passive_force_length, np.linspace(0.8, 1.7, 9)),
+             (C.force_velocity, np.linspace(-0.9, 0.9, 9)),
+             (C.tendon_force_length, np.linspace(0.99, 1.05, 9))]
+    h = 1e-6
+    for curve, pts in pairs:
+        expr = curve(x, lib=sp)
+        f = sp.lambdify(x, expr, "numpy")
+        df = sp.lambdify(x, sp.diff(expr, x), "numpy")
+        np.testing.assert_allclose(f(pts), curve(pts), rtol=1e-13, atol=1e-14)
+        fd = (curve(pts + h) - curve(pts - h)) / (2 * h)
+        np.testing.assert_allclose(df(pts), fd, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("kw", [dict(passive_strain=0.0), dict(tendon_strain=-0.1),
+                                dict(passive_strain=float("nan")),
+                                dict(min_fiber_length=1.0)])
+def test_bad_parameters(kw):
+    with pytest.raises(ValueError):
+        DeGroote2016(**kw)
