@@ -24,7 +24,7 @@ from types import ModuleType
 
 import numpy as np
 
-__all__ = ["DeGroote2016"]
+__all__ = ["DeGroote2016", "rigid_tendon_fiber"]
 
 # active force-length: three Gaussian-like terms b1 exp(−½ (l̃ − b2)² / (b3 + b4 l̃)²)
 _B = (
@@ -87,3 +87,23 @@ class DeGroote2016:
         ``tendon_strain``)."""
         k_t = math.log((1.0 + _C3) / _C1) / self.tendon_strain
         return _C1 * lib.exp(k_t * (lt_tilde - _C2)) - _C3
+
+
+def rigid_tendon_fiber(l_mt, v_mt, l_opt: float, l_slack: float, alpha_opt: float,
+                       lib: ModuleType = np):
+    """The fibre of a musculotendon unit with a rigid tendon and constant fibre height
+    (the pennation model of OpenSim's muscles): from the musculotendon length ``l_mt`` and
+    lengthening velocity ``v_mt`` [m, m/s], the fibre length l^M = √((l^MT − l^T_s)² + h²)
+    with h = l^M_0 sin α₀, cos α = (l^MT − l^T_s) / l^M and the fibre velocity
+    v^M = v^MT cos α. Returns (l^M, v^M, cos α); l̃ = l^M / l^M_0.
+
+    >>> [round(float(v), 12) for v in rigid_tendon_fiber(0.3, 0.1, 0.1, 0.2, 0.0)]
+    [0.1, 0.1, 1.0]
+    """
+    if not (l_opt > 0 and l_slack >= 0 and 0 <= alpha_opt < math.pi / 2):
+        raise ValueError("need l_opt > 0, l_slack >= 0 and 0 <= alpha_opt < pi/2")
+    height = l_opt * math.sin(alpha_opt)
+    along = l_mt - l_slack
+    l_m = lib.sqrt(along**2 + height**2)
+    cos_alpha = along / l_m
+    return l_m, v_mt * cos_alpha, cos_alpha

@@ -59,3 +59,21 @@ def test_sympy_expressions_equal_the_numbers_and_their_derivatives():
 def test_bad_parameters(kw):
     with pytest.raises(ValueError):
         DeGroote2016(**kw)
+
+
+def test_rigid_tendon_fibre_kinematics_against_finite_differences():
+    """v^M = d l^M/dt when the musculotendon length moves, and the pennation keeps the
+    fibre height l^M sin α = l^M_0 sin α₀."""
+    from symbio.model.muscle_curves import rigid_tendon_fiber
+
+    t = np.linspace(0.0, 1.0, 2001)
+    l_mt = 0.30 + 0.03 * np.sin(3 * t)
+    v_mt = 0.09 * np.cos(3 * t)
+    l_opt, l_slack, alpha = 0.12, 0.19, np.deg2rad(12.0)
+    l_m, v_m, cos_a = rigid_tendon_fiber(l_mt, v_mt, l_opt, l_slack, alpha)
+    np.testing.assert_allclose(v_m[1:-1], np.gradient(l_m, t)[1:-1], rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(l_m * np.sqrt(1 - cos_a**2), l_opt * np.sin(alpha), rtol=1e-12)
+    straight = rigid_tendon_fiber(l_mt, v_mt, l_opt, l_slack, 0.0)
+    np.testing.assert_allclose(straight[0], l_mt - l_slack)
+    with pytest.raises(ValueError):
+        rigid_tendon_fiber(l_mt, v_mt, -1.0, l_slack, alpha)
