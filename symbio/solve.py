@@ -45,7 +45,7 @@ from symbio.optimize import (
     SymbolicSource,
     problem_from_equations,
 )
-from symbio.optimize.solution import merged_solver
+from symbio.optimize.solution import concatenated, merged_solver
 from symbio.tabular import write_rows
 
 #: the costs by name: the separable costs and min–max (:class:`~symbio.optimize.Cost`), the
@@ -326,8 +326,7 @@ class MotionSolution:
         first = parts[0]
 
         def cat(name: str):
-            arrays = [getattr(x, name) for x in parts]
-            return None if arrays[0] is None else np.concatenate(arrays)
+            return concatenated(parts, name)
 
         return cls(
             model=first.model, coords=first.coords, cost=first.cost, p=first.p,
@@ -509,13 +508,9 @@ class ResultWriter:
             forces, act = _sto_columns(part)
             for rows, cols, path in (("main_rows", forces, self.path),
                                      ("act_rows", act, self.activation_path)):
-                try:
+                with _naming(path):  # the rows' scratch file: name the output
                     write_rows(self._files[rows], [part.time, *cols.values()], "\t",
                                missing="nan", engine=self.engine)
-                except OSError as exc:  # the rows' scratch file: name the output
-                    if exc.errno is None or exc.filename is not None:
-                        raise
-                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
 
     def __exit__(self, kind, value, tb) -> bool:
         stack, self._stack = self._stack, None
@@ -555,21 +550,29 @@ class ResultWriter:
                           synthetic=first.synthetic, source="symbio solve")
             for out, rows, cols, path in (("main", "main_rows", forces, self.path),
                                           ("act", "act_rows", act, self.activation_path)):
-                try:
+                with _naming(path):  # name this output (the other is open too)
                     self._files[out].write(sto_header(
                         "Static Optimization", self.tally.frames, cols, **common).encode())
                     self._files[rows].seek(0)
                     shutil.copyfileobj(self._files[rows], self._files[out], 1 << 20)
-                except OSError as exc:  # name this output (the other is open too)
-                    if exc.errno is None or exc.filename is not None:
-                        raise
-                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
             extra = {"data_format": "sto", "activation_file": self.activation_path.name}
         else:
             extra = {"data_format": "csv"}
         meta = {"data_file": self.path.name, **extra, **first.metadata(self.tally)}
         self._sidecar = Path(str(self.path) + ".json")
         write_text(self._sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
+
+
+@contextlib.contextmanager
+def _naming(path: Path) -> Iterator[None]:
+    """An OSError without a file name (a scratch file's, a write to an open output) restated
+    about ``path``, so that the message names the output the user asked for."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno is None or exc.filename is not None:
+            raise
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
 
 
 def _sto_columns(part: MotionSolution) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Solution", "STATUSES", "merged_solver"]
+__all__ = ["Solution", "STATUSES", "concatenated", "merged_solver"]
 
 #: Per-frame statuses. Only "optimal" frames carry a solution in ``sigma``.
 STATUSES = ("optimal", "infeasible", "failed")
@@ -108,8 +108,7 @@ class Solution:
         first = parts[0]
 
         def cat(name: str):
-            arrays = [getattr(s, name) for s in parts]
-            return None if arrays[0] is None else np.concatenate(arrays)
+            return concatenated(parts, name)
 
         solver, fallback = merged_solver(parts)
         info = dict(first.info)
@@ -195,3 +194,10 @@ def merged_solver(parts: Sequence[Solution]) -> tuple[str, dict[str, int]]:
         f" + {n} fallback on {c} frame(s)" for n, c in fallback.items()
     )
     return label, fallback
+
+
+def concatenated(parts: Sequence, name: str) -> np.ndarray | None:
+    """The per-frame array ``name`` of several parts (solutions of consecutive frames)
+    joined, or None when the parts carry none."""
+    arrays = [getattr(x, name) for x in parts]
+    return None if arrays[0] is None else np.concatenate(arrays)
