@@ -45,6 +45,7 @@ from symbio.optimize import (
     SymbolicSource,
     problem_from_equations,
 )
+from symbio.optimize.physiology import MUSCLE_MODELS, ActivationMap, Activations, MuscleModel
 from symbio.optimize.solution import concatenated, merged_solver
 from symbio.tabular import write_rows
 
@@ -124,6 +125,10 @@ class MotionSolution:
     force_max: np.ndarray | None = field(default=None, repr=False)  # (m,) N
     model_hash: str = field(default="", repr=False)
     source: str = field(default="", repr=False)
+    #: "ideal" (F = A σ), or the physiological model the forces came from ("phys2", …)
+    muscle_model: str = field(default="ideal", repr=False)
+    #: (K, m) the activations a of a physiological solve (None: ideal, F/F_max)
+    activations: np.ndarray | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         return f"<MotionSolution\n{self.summary()}>"
@@ -136,7 +141,8 @@ class MotionSolution:
         n_ok = t.counts["optimal"]
         lines = [
             f"{self.model}: {t.frames} frames, cost {self.cost} (p = {self.p:g}), "
-            f"{self.coords} coordinates, solver {t.solver}",
+            f"{self.coords} coordinates, solver {t.solver}"
+            + ("" if self.muscle_model == "ideal" else f", muscles {self.muscle_model}"),
             f"  optimal {n_ok}, infeasible {t.counts['infeasible']}, "
             f"failed {t.counts['failed']}",
         ]
@@ -188,9 +194,13 @@ class MotionSolution:
             for j in self.joint_names:
                 units[f"theta_{j}"] = ("rad", f"angle of joint {j}: phi_child - phi_parent")
         for m in self.muscle_names:
-            units[f"sigma_{m}"] = ("Pa", f"stress of muscle {m}")
+            units[f"sigma_{m}"] = ("Pa", f"stress of muscle {m}" + (
+                " (F/A)" if self.activations is not None else ""))
         for m in self.muscle_names:
             units[f"F_{m}"] = ("N", f"force of muscle {m}")
+        if self.activations is not None:
+            for m in self.muscle_names:
+                units[f"a_{m}"] = ("", f"activation of muscle {m} ({self.muscle_model})")
         for j in self.reactions:
             for ax in ("x", "y"):
                 units[f"R_{j}_{ax}"] = (
@@ -212,6 +222,9 @@ class MotionSolution:
             cols[f"sigma_{m}"] = self.sigma[:, i]
         for i, m in enumerate(self.muscle_names):
             cols[f"F_{m}"] = self.force[:, i]
+        if self.activations is not None:
+            for i, m in enumerate(self.muscle_names):
+                cols[f"a_{m}"] = self.activations[:, i]
         for j, r in self.reactions.items():
             cols[f"R_{j}_x"] = r[:, 0]
             cols[f"R_{j}_y"] = r[:, 1]
@@ -247,6 +260,7 @@ class MotionSolution:
             "model_file": self.source,
             "cost": self.cost,
             "p": self.p,
+            "muscle_model": self.muscle_model,
             "coordinates": self.coords,
             "solver": t.solver,
             "synthetic": self.synthetic,
@@ -270,7 +284,8 @@ class MotionSolution:
         ``solver``: the label of the whole run when this is one of its chunks."""
         lines = [
             f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
-            f"coordinates {self.coords}, solver {solver or self.solution.solver}",
+            f"coordinates {self.coords}, solver {solver or self.solution.solver}"
+            + ("" if self.muscle_model == "ideal" else f", muscles {self.muscle_model}"),
             *(
                 [
                     "SYNTHETIC motion: stands in for the recorded motion of seed 004, which is "
@@ -291,8 +306,11 @@ class MotionSolution:
         return self._write(path, ".csv")[-1]
 
     def activation(self) -> np.ndarray:
-        """F / F_max per muscle (K, m): the activation of an ideal force generator, as
-        OpenSim's StaticOptimization reports it without muscle physiology."""
+        """The activations per muscle (K, m): those solved for with muscle physiology, else
+        F / F_max (an ideal force generator's, as OpenSim's StaticOptimization reports it
+        without muscle physiology)."""
+        if self.activations is not None:
+            return self.activations
         if self.force_max is None:
             raise ValueError("this solution carries no muscle F_max (solve it with solve_motion)")
         return self.force / self.force_max
@@ -339,6 +357,7 @@ class MotionSolution:
             synthetic=first.synthetic, notes=first.notes, problem=None, theta=cat("theta"),
             coordinate_names=first.coordinate_names, reserve=cat("reserve"),
             force_max=first.force_max, model_hash=first.model_hash, source=first.source,
+            muscle_model=first.muscle_model, activations=cat("activations"),
         )
 
 
@@ -655,6 +674,7 @@ def solve_motion(
     backend: str = "auto",
     kernels_dir: str | Path | None = None,
     chunk_frames: int | None = None,
+    muscles: str | MuscleModel = "ideal",
     **motion_options,
 ) -> MotionSolution:
     """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
@@ -674,7 +694,7 @@ def solve_motion(
     parts = list(solve_chunks(
         model, motion, cost=cost, p=p, coords=coords, form=form, reserve=reserve,
         progress=progress, backend=backend, kernels_dir=kernels_dir,
-        chunk_frames=chunk_frames, **motion_options,
+        chunk_frames=chunk_frames, muscles=muscles, **motion_options,
     ))
     return MotionSolution.concatenate(parts)
 
@@ -692,6 +712,7 @@ def solve_chunks(
     backend: str = "auto",
     kernels_dir: str | Path | None = None,
     chunk_frames: int | None = None,
+    muscles: str | MuscleModel = "ideal",
     **motion_options,
 ) -> Iterator[MotionSolution]:
     """:func:`solve_motion` chunk by chunk: the motion is read and smoothed whole (a few
@@ -712,6 +733,10 @@ def solve_chunks(
     chunk_frames = int(chunk_frames)
     fm = formulation(coords, model)
     method = cost_method(cost, p)
+    physiology = muscle_model(muscles)
+    if physiology is not None and isinstance(method, PseudoInverse):
+        raise SolveError(f"the pseudoinverse (eq. 25) solves for stresses; --muscle-model "
+                         f"{physiology.name} needs an optimization cost")
     traj = (
         motion.for_model(model)
         if isinstance(motion, Trajectory)
@@ -721,14 +746,16 @@ def solve_chunks(
     kernels = package.load(backend)
     # the emitted CasADi functions are the NLPs' source: needed for costs that are neither
     # linear nor quadratic only (LPs and QPs are solved from the numbers)
+    # (a physiological problem is in activations: its NLPs are built from the numbers)
     needs_nlp = isinstance(method, Cost) and not (method.is_linear or method.is_quadratic)
-    functions = casadi_functions(package) if needs_nlp else None
+    functions = casadi_functions(package) if needs_nlp and physiology is None else None
     K = len(traj)
-    if _scaled_by_the_whole_motion(method, reserve):
+    if _scaled_by_the_whole_motion(method, reserve) or (
+            physiology is not None and physiology.sequential):
         chunk_frames = K
     if K <= chunk_frames:
         yield _solve_frames(model, fm, method, traj, kernels, functions, form=form,
-                            reserve=reserve, progress=progress)
+                            reserve=reserve, progress=progress, muscles=physiology)
         return
     bar = (_progress.bar(K, "static optimization", unit="frame")
            if _progress.shown(progress) else None)
@@ -736,7 +763,7 @@ def solve_chunks(
         for start in range(0, K, chunk_frames):
             part = traj.frames(start, min(K, start + chunk_frames))
             yield _solve_frames(model, fm, method, part, kernels, functions, form=form,
-                                reserve=reserve, progress=False)
+                                reserve=reserve, progress=False, muscles=physiology)
             if bar is not None:
                 bar.update(len(part))
     finally:
@@ -756,12 +783,22 @@ def _scaled_by_the_whole_motion(method, reserve: float | None) -> bool:
 
 def _solve_frames(
     model: Model, fm, method, traj: Trajectory, kernels, functions, *, form: str,
-    reserve: float | None, progress: bool,
+    reserve: float | None, progress: bool, muscles: MuscleModel | None = None,
 ) -> MotionSolution:
     """One chunk of :func:`solve_chunks`: the problem of ``traj``'s frames, solved, with
     the joint reactions."""
     problem = build_problem(model, traj, fm, kernels, functions=functions)
-    if isinstance(method, PseudoInverse):
+    activations = None
+    if muscles is not None:
+        amap, limits = activation_map(model, fm, kernels, traj)
+        sol = muscles.solve(StaticOptimization(method, form=form, reserve=reserve,
+                                               progress=progress),
+                            problem, amap, limits, traj.t)
+        activations = sol.sigma
+        force = amap.forces(sol.sigma)
+        sol = replace(sol, sigma=force / problem.pcsa, force=force)
+        p = method.p
+    elif isinstance(method, PseudoInverse):
         if not isinstance(problem, JointProblem):
             raise SolveError(
                 f"the pseudoinverse method (eq. 25) solves B σ = τ; the static-optimization "
@@ -806,4 +843,79 @@ def _solve_frames(
         force_max=np.array([m.force_max for m in model.muscles]),
         model_hash=content_hash(model),
         source=str(model.source or ""),
+        muscle_model="ideal" if muscles is None else muscles.name,
+        activations=activations,
     )
+
+
+#: the muscle models of a solve: ideal force generators (F = A σ), or a MuscleModel
+MUSCLE_MODEL_NAMES = ("ideal", *MUSCLE_MODELS)
+
+
+def muscle_model(muscles: str | MuscleModel | None) -> MuscleModel | None:
+    """The :class:`~symbio.optimize.physiology.MuscleModel` a name gives (None for
+    ``"ideal"``); objects are returned as they are.
+
+    >>> muscle_model("ideal") is None, muscle_model("phys2").name
+    (True, 'phys2')
+    """
+    if muscles is None or isinstance(muscles, MuscleModel):
+        return muscles
+    if muscles == "ideal":
+        return None
+    if muscles not in MUSCLE_MODELS:
+        raise SolveError(f"the muscle model must be one of {', '.join(MUSCLE_MODEL_NAMES)}, "
+                         f"got {muscles!r}")
+    return MUSCLE_MODELS[muscles]()
+
+
+def activation_map(
+    model: Model, coords, kernels, traj: Trajectory, params=None
+) -> tuple[ActivationMap, Activations]:
+    """Every frame's F = g a + p of every muscle (seed 001 eqs. 13–14) and the muscles'
+    activation limits: the musculotendon lengths and lengthening velocities from the
+    kernels, through each muscle's Hill unit (:meth:`symbio.model.hill.HillUnit.
+    force_terms`); a muscle without one is an ideal force generator (g = A σ_max, p = 0,
+    a = σ/σ_max ≥ σ_min/σ_max).
+
+    Raises :class:`SolveError` when no muscle has a Hill unit, and naming the muscle and
+    the time where the unit has no fibre: a musculotendon length at or below the tendon
+    slack length (the tendon is rigid), or shortening faster than its fibres can."""
+    fm = formulation(coords, model)
+    if not any(m.physiology is not None for m in model.muscles):
+        raise SolveError(f"model '{model.name}' gives no muscle a [muscles.NAME.physiology] "
+                         "table: a physiological solve needs Hill-type units (see "
+                         "docs/model-format.md)")
+    q, _, _ = fm.coordinates(traj)
+    l_mt = fm.kernel(kernels, "muscle_lengths")(q, traj.support_inputs(), params=params)[:, :, 0]
+    v_mt = -fm.shortening_velocities(kernels, traj, params=params)
+    K, m = l_mt.shape
+    gain, offset = np.empty((K, m)), np.zeros((K, m))
+    f0, a_min = np.empty(m), np.empty(m)
+    tau_act, tau_deact = np.zeros(m), np.zeros(m)
+    for j, muscle in enumerate(model.muscles):
+        unit = muscle.physiology
+        if unit is None:
+            gain[:, j] = f0[j] = muscle.force_max
+            a_min[j] = muscle.stress_min / muscle.stress_max
+            continue
+        key = f"muscles.{muscle.name}.physiology"
+        slack = l_mt[:, j] - unit.tendon_slack_length
+        if np.any(slack <= 0):
+            k = int(np.argmin(slack))
+            raise SolveError(
+                f"{key}.tendon_slack_length: muscle {muscle.name}'s musculotendon length "
+                f"{l_mt[k, j]:.6g} m at t = {traj.t[k]:.6g} s is not longer than its tendon "
+                f"slack length {unit.tendon_slack_length:.6g} m: a rigid tendon leaves its "
+                "fibres no length (set the path's l0 or the unit's lengths)")
+        gain[:, j], offset[:, j] = unit.force_terms(l_mt[:, j], v_mt[:, j])
+        if np.any(gain[:, j] < 0):
+            k = int(np.argmin(gain[:, j]))
+            raise SolveError(
+                f"{key}.max_contraction_velocity: muscle {muscle.name} shortens at "
+                f"{-v_mt[k, j]:.6g} m/s at t = {traj.t[k]:.6g} s, faster than its fibres can "
+                "(the force-velocity multiplier is negative)")
+        f0[j] = unit.max_isometric_force
+        a_min[j] = unit.min_activation
+        tau_act[j], tau_deact[j] = unit.activation_time, unit.deactivation_time
+    return ActivationMap(gain, offset), Activations(f0, a_min, tau_act, tau_deact)

@@ -1,6 +1,6 @@
 """Hill-type muscle curves of De Groote et al. (2016), as OpenSim's
-``DeGrooteFregly2016Muscle`` implements them (issue 15, first part: the curves only; nothing
-in the pipeline uses them yet).
+``DeGrooteFregly2016Muscle`` implements them (issue 15); :mod:`symbio.model.hill` builds a
+musculotendon unit's force from them.
 
 Every curve takes normalized quantities — fibre length l̃ = l^M / l^M_0, fibre velocity
 ṽ = v^M / v^M_max (shortening negative), tendon length l̃_T = l^T / l^T_s — and a math
@@ -24,7 +24,7 @@ from types import ModuleType
 
 import numpy as np
 
-__all__ = ["DeGroote2016", "rigid_tendon_fiber"]
+__all__ = ["CURVE_FAMILIES", "DeGroote2016", "rigid_tendon_fiber"]
 
 # active force-length: three Gaussian-like terms b1 exp(−½ (l̃ − b2)² / (b3 + b4 l̃)²)
 _B = (
@@ -87,6 +87,10 @@ class DeGroote2016:
         ``tendon_strain``)."""
         k_t = math.log((1.0 + _C3) / _C1) / self.tendon_strain
         return _C1 * lib.exp(k_t * (lt_tilde - _C2)) - _C3
+
+
+#: the curve families a model file may name (``curves = "..."`` of a muscle's physiology)
+CURVE_FAMILIES: dict[str, type[DeGroote2016]] = {"DeGroote2016": DeGroote2016}
 
 
 def rigid_tendon_fiber(l_mt, v_mt, l_opt: float, l_slack: float, alpha_opt: float,

@@ -215,7 +215,8 @@ def set_parameter(model: Model, key: str, value: Any) -> Model:
 
 def _may_add(key: str) -> bool:
     # optional keys that the SI document omits when they take their default
-    return key.split(".")[-1] in ("stress_min", "stress_max", "full_name", "title")
+    return key.split(".")[-1] in ("stress_min", "stress_max", "full_name", "title",
+                                  "physiology", "l0")
 
 
 def scale_model(

@@ -9,6 +9,10 @@ The file format (see the bundled symbio/models/upper_limb.toml for a commented e
     [segments.NAME]            mass, length, com = [ξ, η], inertia
     [joints.NAME]              parent, child, at = [ξ, η] (on the parent)
     [muscles.NAME]             pcsa, full_name, stress_min, stress_max
+    [muscles.NAME.physiology]  optional Hill-type unit (symbio.model.hill): optimal_fiber_length,
+                               tendon_slack_length, max_isometric_force, pennation_angle,
+                               max_contraction_velocity, activation_time,
+                               deactivation_time, min_activation, curves
     [muscles.NAME.path]        type = one of the path types (symbio.model.paths), e.g.
                                "points":    origin, via = [...], insertion  ({body, at})
                                "effective": origin = {body, at}, insertion = {body},
@@ -31,6 +35,7 @@ import math
 from typing import Any
 
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.hill import parse_hill_unit
 from symbio.model.names import check_name
 from symbio.model.paths import PATH_TYPES, PathBase
 from symbio.model.reader import Table, parse_point
@@ -368,8 +373,10 @@ def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:
         if lo > hi:
             raise m.error("stress_min", f"σ_min = {lo:g} Pa exceeds σ_max = {hi:g} Pa")
         path = _path(m.table("path"), model)
+        unit = (parse_hill_unit(m.table("physiology"), pcsa * hi)
+                if m.has("physiology") else None)
         m.finish()
-        out.append(Muscle(name, pcsa, path, lo, hi, full_name))
+        out.append(Muscle(name, pcsa, path, lo, hi, full_name, unit))
     return out
 
 

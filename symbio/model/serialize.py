@@ -64,6 +64,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
         if m.stress_max != model.stress_max:
             md["stress_max"] = m.stress_max
         md["path"] = m.path.to_document()
+        if m.physiology is not None:
+            md["physiology"] = m.physiology.to_document(m.pcsa * m.stress_max)
         doc["muscles"][m.name] = md
     if model.point_masses:
         doc["point_masses"] = [

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
+    from symbio.model.hill import HillUnit
     from symbio.model.paths import PathBase
 
 Vec2 = tuple[float, float]
@@ -109,7 +110,8 @@ class Joint:
 class Muscle:
     """A massless cable actuator with physiological cross-sectional area ``pcsa`` [m²];
     its control is the stress σ [Pa], its force F = A σ, bounded by
-    ``stress_min`` ≤ σ ≤ ``stress_max``."""
+    ``stress_min`` ≤ σ ≤ ``stress_max``. ``physiology``, when the model file gives it, makes
+    it a Hill-type unit for the physiological solves (:class:`symbio.model.hill.HillUnit`)."""
 
     name: str
     pcsa: float
@@ -117,6 +119,7 @@ class Muscle:
     stress_min: float
     stress_max: float
     full_name: str = ""
+    physiology: HillUnit | None = None
 
     @property
     def force_min(self) -> float:

@@ -17,7 +17,9 @@ Mapping (../shared/DESIGN.md conventions):
   control·A·σ_max and control = σ/σ_max; or a rigid-tendon Millard2012EquilibriumMuscle
   (``rigid_tendon``) with max isometric force A·σ_max, optimal fibre length = the path
   length at the reference posture and a short tendon slack length (an approximation:
-  symbio's muscles have no force–length–velocity relations). Muscles with other paths
+  symbio's muscles have no force–length–velocity relations). A muscle with a Hill unit
+  (``[muscles.NAME.physiology]``) is written as a rigid-tendon DeGrooteFregly2016Muscle
+  with its parameters instead, whatever ``muscle_kind``. Muscles with other paths
   (``effective``) are SKIPPED, with a warning listing them (OpenSim has no equivalent of a
   prescribed moment-arm polynomial).
 - Markers become OpenSim Markers on their body (same frame mapping).
@@ -142,7 +144,9 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
         f_max = mu.pcsa * mu.stress_max
         if not math.isfinite(f_max):
             raise ValueError(f"muscle {mu.name}: stress_max must be finite to export it")
-        if muscle_kind == "path_actuator":
+        if mu.physiology is not None:
+            act = _de_groote(osim, mu)
+        elif muscle_kind == "path_actuator":
             act = osim.PathActuator()
             act.setName(mu.name)
             act.setOptimalForce(f_max)
@@ -170,6 +174,29 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
     om.initSystem()
     _print_model(om, path)
     return skipped
+
+
+def _de_groote(osim, mu):
+    """A muscle with a Hill unit as OpenSim's DeGrooteFregly2016Muscle: rigid tendon, no
+    activation dynamics (static optimization needs neither), control range [a_min, 1]."""
+    unit = mu.physiology
+    act = osim.DeGrooteFregly2016Muscle()
+    act.setName(mu.name)
+    act.set_max_isometric_force(unit.max_isometric_force)
+    act.set_optimal_fiber_length(unit.optimal_fiber_length)
+    act.set_tendon_slack_length(unit.tendon_slack_length)
+    act.set_pennation_angle_at_optimal(unit.pennation_angle)
+    act.set_max_contraction_velocity(unit.max_contraction_velocity)
+    act.set_activation_time_constant(unit.activation_time)
+    act.set_deactivation_time_constant(unit.deactivation_time)
+    act.set_passive_fiber_strain_at_one_norm_force(unit.curves.passive_strain)
+    act.set_tendon_strain_at_one_norm_force(unit.curves.tendon_strain)
+    act.set_ignore_passive_fiber_force(not unit.passive_force)
+    act.set_ignore_tendon_compliance(True)
+    act.set_ignore_activation_dynamics(True)
+    act.setMinControl(unit.min_activation)
+    act.setMaxControl(1.0)
+    return act
 
 
 def _print_model(om, path: str | Path) -> None:

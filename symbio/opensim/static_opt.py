@@ -1,11 +1,15 @@
 """OpenSim StaticOptimization of an exported model over a motion (.mot), for comparison
 with ``symbio solve``. Run in a subprocess (it imports ``opensim``)::
 
-    python -m symbio.opensim.static_opt MODEL.osim MOTION.mot OUTDIR
+    python -m symbio.opensim.static_opt MODEL.osim MOTION.mot OUTDIR [--physiology]
 
 Activation exponent 2 and convergence tolerance 1e-9 (the default 1e-4 gives errors of
 several percent, ../shared/DESIGN.md). Writes OUTDIR/so_StaticOptimization_force.sto
-(actuator forces [N]) and OUTDIR/so_StaticOptimization_activation.sto.
+(actuator forces [N]) and OUTDIR/so_StaticOptimization_activation.sto. With
+``--physiology``, ``use_muscle_physiology`` is on: a muscle's force is then
+a·F₀·f_L·f_V (measured with OpenSim 4.6: SO leaves out the passive fibre force and the
+pennation's cos α, whatever the muscle's own settings; activations bounded by each
+muscle's min/max control).
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ from pathlib import Path
 
 
 def static_optimization(
-    osim_file: str, motion: str, outdir: str, exponent: float = 2.0, tolerance: float = 1e-9
+    osim_file: str, motion: str, outdir: str, exponent: float = 2.0, tolerance: float = 1e-9,
+    physiology: bool = False,
 ) -> float:
     """Run the AnalyzeTool; return its wall time [s]."""
     import opensim as osim
@@ -33,7 +38,7 @@ def static_optimization(
     so.setActivationExponent(exponent)
     so.setConvergenceCriterion(tolerance)
     so.setMaxIterations(1000)
-    so.setUseMusclePhysiology(False)
+    so.setUseMusclePhysiology(bool(physiology))
     tool = osim.AnalyzeTool()
     tool.setName("so")
     tool.setModelFilename(str(Path(osim_file).resolve()))
@@ -53,11 +58,13 @@ def static_optimization(
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
+    args = list(sys.argv[1:] if argv is None else argv)
+    physiology = "--physiology" in args
+    args = [a for a in args if a != "--physiology"]
     if len(args) != 3:
         print(__doc__, file=sys.stderr)
         return 2
-    elapsed = static_optimization(*args)
+    elapsed = static_optimization(*args, physiology=physiology)
     print(f"static optimization: {elapsed:.3f} s")
     return 0
 

@@ -175,6 +175,9 @@ class EffectivePath(PathBase):
     origin: Point
     insertion_body: str
     crossings: tuple[JointCrossing, ...]
+    #: l₀ of the length l = l₀ − Σ ∫ r dθ [m] (``l0`` in a model file); None: derived
+    #: (:meth:`constants`). A Hill-type unit needs the physical length, so it is settable.
+    length_offset: float | None = None
     type: ClassVar[str] = "effective"
 
     # -- data ----------------------------------------------------------------------------
@@ -211,7 +214,9 @@ class EffectivePath(PathBase):
     @classmethod
     def parse(cls, table: Table, model: Model) -> EffectivePath:
         """``origin = {body, at}``, ``insertion = {body}``, ``joints.J = {action,
-        moment_arm}`` for every joint between them; checked over the joints' ranges."""
+        moment_arm}`` for every joint between them, optional ``l0`` (the length at θ = 0 of
+        every crossed joint, which the moment arms integrate from); checked over the
+        joints' ranges."""
         bodies = list(model.body_names)
         origin = parse_point(table.raw("origin"), table.key("origin"), bodies)
         insertion = parse_point(
@@ -244,9 +249,11 @@ class EffectivePath(PathBase):
                 f"{', '.join(spanned)}; give a moment arm and action for {', '.join(missing)}",
                 key=jt.path,
             )
+        l0 = table.quantity("l0", "length", None, positive=True) if table.has("l0") else None
         table.finish()
         crossings.sort(key=lambda c: spanned.index(c.joint))
-        path = cls(origin=origin, insertion_body=insertion.body, crossings=tuple(crossings))
+        path = cls(origin=origin, insertion_body=insertion.body, crossings=tuple(crossings),
+                   length_offset=l0)
         path.validate(model, table.path)
         return path
 
@@ -307,6 +314,7 @@ class EffectivePath(PathBase):
                 c.joint: {"action": c.action, "moment_arm": c.moment_arm.to_document()}
                 for c in self.crossings
             },
+            **({} if self.length_offset is None else {"l0": self.length_offset}),
         }
 
     def scaled(self, length_factor: Callable[[str], float], model: Model) -> EffectivePath:
@@ -318,7 +326,9 @@ class EffectivePath(PathBase):
             )
             for c in self.crossings
         ]
-        return EffectivePath(origin, self.insertion_body, tuple(crossings))
+        # a set l₀ scales with the body of the origin (as the origin's coordinates do)
+        l0 = None if self.length_offset is None else self.length_offset * f
+        return EffectivePath(origin, self.insertion_body, tuple(crossings), l0)
 
     # -- constants and geometry ----------------------------------------------------------
     def constants(
@@ -351,7 +361,10 @@ class EffectivePath(PathBase):
         return EffectiveConstants(origin, arms, l0)
 
     def _reference_length(self, model: Model, ref: Kinematics) -> float:
-        """Straight-line length origin → crossed joint centres at θ = 0 (a plausible l₀)."""
+        """The set l₀, or the straight-line length origin → crossed joint centres at θ = 0
+        (a plausible l₀)."""
+        if self.length_offset is not None:
+            return self.length_offset
         alg = ref.alg
         pts = [ref.point(self.origin.body, self.origin.at)]
         pts += [ref.point(model.joint(c.joint).child, (0.0, 0.0)) for c in self.crossings]
