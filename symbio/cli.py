@@ -411,6 +411,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             reserve=args.reserve,
             progress=not args.quiet,
             kernels_dir=args.kernels,
+            muscles=args.muscle_model,
         )
         # a long motion is solved and written chunk by chunk: one chunk in memory at a time
         with contextlib.ExitStack() as stack:
@@ -438,6 +439,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
+#: symbio.solve.MUSCLE_MODEL_NAMES, written out so that the parser imports no solver
+MUSCLE_MODEL_CHOICES = ("ideal", "phys2", "phys3")
 #: symbio.studies.figures.FIGURE_FORMATS (parsing the command line imports no plotting)
 FIGURE_CHOICES = ("png", "pdf", "svg")
 #: symbio.solve.COSTS, spelled here so that parsing the command line imports no solver
@@ -835,6 +838,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
     p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")
+    p.add_argument(
+        "--muscle-model", default="ideal", choices=MUSCLE_MODEL_CHOICES,
+        help="ideal: F = A sigma (default); phys2: Hill-type units with a rigid tendon "
+        "(the model file's [muscles.NAME.physiology]), activations a in [a_min, 1]; "
+        "phys3: phys2 with activation dynamics between frames (seed 001 eqs. 12-17)",
+    )
     p.add_argument(
         "--task", help="with --motion synthetic: the model file's task (default: its first)"
     )

@@ -141,9 +141,21 @@ pcsa = "10 cm^2"
 type = "effective"
 origin = { body = "thigh", at = ["200 mm", "40 mm"] }
 insertion = { body = "shank" }
+l0 = "0.3 m"
 [muscles.b.path.joints.knee]
 action = "flexor"
 moment_arm = { constant = "30 mm" }
+[muscles.b.physiology]
+max_isometric_force = "800 N"
+optimal_fiber_length = "100 mm"
+tendon_slack_length = "150 mm"
+pennation_angle = "5 deg"
+max_contraction_velocity = 10
+activation_time = "15 ms"
+deactivation_time = "60 ms"
+min_activation = 0.01
+passive_force = true
+curves = "DeGroote2016"
 
 [muscles.c]
 pcsa = "10 cm^2"
