@@ -486,6 +486,7 @@ def _cannot_write(exc: OSError, default: str) -> UsageError:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from symbio.motion import MotionError
+    from symbio.solve import SolveError
     from symbio.studies import (
         CoordinatesStudy,
         CostsStudy,
@@ -506,10 +507,23 @@ def cmd_study(args: argparse.Namespace) -> int:
     which = (
         ("coordinates", "paths", "decomposition", "costs") if args.study == "all" else (args.study,)
     )
+    if args.muscle_model != "ideal" and "costs" in which:
+        # the costs study compares the pseudoinverse (25), a solve for stresses
+        if args.study == "costs":
+            raise UsageError(f"--muscle-model {args.muscle_model}: the costs study compares "
+                             "the pseudoinverse of eq. 25, which solves for stresses; study "
+                             "coordinates, paths or decomposition with physiology")
+        which = tuple(w for w in which if w != "costs")
+        print(f"note: --muscle-model {args.muscle_model}: the costs study is left out (its "
+              "pseudoinverse solves for stresses)", file=sys.stderr)
     results = []
     for name in which:
         if name == "montecarlo":
             from symbio.studies.montecarlo import montecarlo_study, parse_perturbation
+
+            if args.muscle_model != "ideal":
+                raise UsageError(f"--muscle-model {args.muscle_model}: the montecarlo study "
+                                 "samples ideal muscles only (for now)")
 
             if args.samples < 1:
                 raise UsageError(f"--samples {args.samples}: expected 1 or more")
@@ -558,11 +572,17 @@ def cmd_study(args: argparse.Namespace) -> int:
             if args.joint is not None and args.joint not in {j.name for j in model.joints}:
                 raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
             study = CostsStudy(args.P, args.joint)
-        results.append(study.run(model, traj, kernels_dir=args.kernels))
+        try:
+            results.append(study.run(model, traj, kernels_dir=args.kernels,
+                                     muscles=args.muscle_model))
+        except SolveError as exc:
+            raise UsageError(str(exc)) from None
     try:
         with figure_format(args.figures):
-            report = write_report(results, args.output,
-                                  traj=traj if args.study == "all" else None)
+            report = write_report(
+                results, args.output, traj=traj if args.study == "all" else None,
+                notes=sorted({n for r in results for n in getattr(r, "notes", ())
+                              if n.startswith("muscles: ")}))
     except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
         raise _cannot_write(exc, args.output) from None
     if traj.synthetic:  # the synthetic task, or a file made from it (its header says so)
@@ -885,6 +905,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--task", help="the model file's synthetic task to study (default: its first task)"
     )
     _add_motion_arguments(p)
+    p.add_argument(
+        "--muscle-model", default="ideal", choices=MUSCLE_MODEL_CHOICES,
+        help="the muscles of every run: ideal (default), phys2 or phys3 (Hill-type units of "
+        "the model file's [muscles.NAME.physiology]; see symbio solve --help); not for "
+        "montecarlo",
+    )
     p.add_argument(
         "--muscle",
         help="muscle to decompose (default: the one crossing the most joints, largest PCSA "

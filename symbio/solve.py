@@ -99,7 +99,8 @@ class MotionSolution:
 
     ``theta`` holds the joint angles of the motion [rad] (``joint_names``), ``reserve``
     the reserve actuators' values per equation row (``coordinate_names``; None without
-    reserves), ``force_max`` each muscle's σ_max·A [N]. Printing one gives
+    reserves), ``force_max`` each muscle's σ_max·A [N] (F₀ of a Hill unit in a
+    physiological solve). Printing one gives
     :meth:`summary`; :meth:`to_dataframe` the columns as a pandas DataFrame."""
 
     model: str
@@ -789,8 +790,10 @@ def _solve_frames(
     the joint reactions."""
     problem = build_problem(model, traj, fm, kernels, functions=functions)
     activations = None
+    force_max = np.array([m.force_max for m in model.muscles])
     if muscles is not None:
         amap, limits = activation_map(model, fm, kernels, traj)
+        force_max = limits.f0  # F₀ of a Hill unit (A σ_max of an ideal generator)
         sol = muscles.solve(StaticOptimization(method, form=form, reserve=reserve,
                                                progress=progress),
                             problem, amap, limits, traj.t)
@@ -840,7 +843,7 @@ def _solve_frames(
         theta=traj.theta,
         coordinate_names=tuple(fm.equation_row_names()),
         reserve=sol.reserve,
-        force_max=np.array([m.force_max for m in model.muscles]),
+        force_max=force_max,
         model_hash=content_hash(model),
         source=str(model.source or ""),
         muscle_model="ideal" if muscles is None else muscles.name,

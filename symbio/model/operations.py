@@ -93,6 +93,8 @@ def split_muscle(
     - ``"copy"``: each sub-muscle keeps the full A (k times the original capacity);
     - a list of k positive fractions summing to 1: sub-muscle i gets fᵢ A.
 
+    A Hill unit's F₀ is shared the same way (its other parameters are copied).
+
     Sub-muscles are named ``<muscle>a``, ``<muscle>b``, … unless ``names`` is given, and
     take the original's place in the muscle order.
     """
@@ -154,6 +156,8 @@ def split_muscle(
         for n, f in zip(names, fractions, strict=True):
             sub = copy.deepcopy(table)
             sub["pcsa"] = table["pcsa"] * f
+            if "max_isometric_force" in sub.get("physiology", {}):  # F₀ shares like A
+                sub["physiology"]["max_isometric_force"] *= f
             label = table.get("full_name") or muscle
             sub["full_name"] = f"{label} (sub-muscle {n} of {muscle})"
             muscles[n] = sub

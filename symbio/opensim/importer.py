@@ -16,11 +16,16 @@ Mapping (the inverse of :mod:`symbio.opensim.export`):
   child joint; a leaf's is the farthest path point or marker along its −y axis.
 - PathActuators and Muscles with plain PathPoints become ``points`` paths with
   pcsa = F_max / σ_max (σ_max = 0.75 MPa unless ``--sigma-max``); σ_min = min control · σ_max
-  when all actuators agree on a finite non-negative min control, else 0.
+  when all actuators agree on a finite non-negative min control, else 0. A Muscle also
+  gets a ``physiology`` table (a rigid-tendon Hill unit: F₀, optimal fibre length, tendon
+  slack length, pennation, v_max, activation time constants, a_min = its min control; a
+  DeGrooteFregly2016Muscle its passive-force switch); what that changes is noted (another
+  curve family read with De Groote's curves, a compliant tendon read as rigid).
 - with ``--fit-moment-arms``, OpenSim's moment arm of each muscle about each crossed joint
   is sampled over the joint's range (the other coordinates at their defaults), fitted by a
   cubic in the included angle α [deg] (r in mm, like seed 004 Table 1), and the muscle
-  written as an ``effective`` path — unless the fit changes sign within the range or the
+  written as an ``effective`` path (with l0 = OpenSim's length at θ = 0 for a muscle with
+  physiology) — unless the fit changes sign within the range or the
   effective geometry is impossible, in which case it keeps its ``points`` path.
 
 Anything else that matters (other joint types, rotated or out-of-plane frames, conditional,
@@ -223,6 +228,8 @@ def read_osim(
             path["via"] = pts[1:-1]
         path["insertion"] = pts[-1]
         muscles[f.getName()] = {"pcsa": float(fmax) / sigma_max, "path": path}
+        if mus is not None:
+            muscles[f.getName()]["physiology"] = _hill_unit(osim, mus, what, notes)
         paths[f.getName()] = gp
         min_controls.append(float(act.getMinControl()))
 
@@ -276,6 +283,61 @@ def read_osim(
     if fit:
         notes += _fit(osim, om, state, doc, coords, paths, posture)
     return doc, notes
+
+
+def _double(component, name: str) -> float | None:
+    """The value of a component's double property ``name``, or None without one."""
+    import opensim as osim
+
+    try:
+        return float(osim.PropertyHelper.getValueDouble(component.getPropertyByName(name)))
+    except RuntimeError:
+        return None
+
+
+#: DeGrooteFregly2016Muscle's curve parameters symbio's DeGroote2016 curves take at their
+#: defaults (a muscle with other values is read with these, and a note says so)
+DE_GROOTE_DEFAULTS = {"passive_fiber_strain_at_one_norm_force": 0.6,
+                      "tendon_strain_at_one_norm_force": 0.049, "active_force_width_scale": 1.0,
+                      "fiber_damping": 0.0}
+
+
+def _hill_unit(osim, mus, what: str, notes: list[str]) -> dict[str, Any]:
+    """A muscle's ``[muscles.NAME.physiology]`` table: F₀, fibre and tendon lengths,
+    pennation, v_max, the activation time constants and a_min (its min control), read
+    with a rigid tendon and De Groote et al. (2016) curves, with a note for what that
+    changes (another curve family, compliant tendon, non-default curve shapes)."""
+    unit: dict[str, Any] = {
+        "max_isometric_force": float(mus.getMaxIsometricForce()),
+        "optimal_fiber_length": float(mus.getOptimalFiberLength()),
+        "tendon_slack_length": float(mus.getTendonSlackLength()),
+        "pennation_angle": float(mus.getPennationAngleAtOptimalFiberLength()),
+        "max_contraction_velocity": float(mus.getMaxContractionVelocity()),
+    }
+    for key, prop in (("activation_time", "activation_time_constant"),
+                      ("deactivation_time", "deactivation_time_constant")):
+        value = _double(mus, prop)
+        if value is not None and value > 0:
+            unit[key] = value
+    a_min = float(mus.getMinControl())
+    if math.isfinite(a_min) and 0 <= a_min <= 0.99:
+        unit["min_activation"] = a_min
+    kind = mus.getConcreteClassName()
+    if kind == "DeGrooteFregly2016Muscle":
+        dg = osim.DeGrooteFregly2016Muscle.safeDownCast(mus)
+        unit["passive_force"] = not bool(dg.get_ignore_passive_fiber_force())
+        odd = [f"{p} = {_double(mus, p):g}" for p, v in DE_GROOTE_DEFAULTS.items()
+               if _double(mus, p) is not None and _double(mus, p) != v]
+        if odd:
+            notes.append(f"{what}: read with symbio's De Groote curves at their defaults, not "
+                         f"its {', '.join(odd)}")
+    else:
+        notes.append(f"{what}: its parameters read into a rigid-tendon unit with De Groote "
+                     f"et al. (2016) curves (symbio has no {kind} curves)")
+    if not mus.get_ignore_tendon_compliance():
+        notes.append(f"{what}: its compliant tendon is read as rigid (symbio's Hill units "
+                     "have rigid tendons)")
+    return unit
 
 
 def _points(path: dict) -> list[dict]:
@@ -337,6 +399,13 @@ def _fit(osim, om, state, doc, coords, paths, posture) -> list[str]:
                     jn: {k: v for k, v in c.items() if k != "_err"} for jn, c in crossings.items()
                 },
             }
+            if "physiology" in doc["muscles"][mname]:
+                # a Hill unit needs the physical length: l0 is OpenSim's with the crossed
+                # joints at θ = 0 (the rest at the reference posture)
+                for cn, c in coords.items():
+                    c.setValue(state, 0.0 if cn in crossed else posture[cn], False)
+                om.realizePosition(state)
+                eff["l0"] = float(gp.getLength(state))
             trial = copy.deepcopy({k: v for k, v in doc.items() if k != "_fit"})
             trial["muscles"][mname]["path"] = eff
             try:
@@ -413,6 +482,10 @@ def write_toml(
             else:
                 pt[k] = v
         t["path"] = pt
+        if "physiology" in m:
+            ph = tomlkit.table()
+            ph.update(m["physiology"])
+            t["physiology"] = ph
         mt[mname] = t
     out_doc["muscles"] = mt
     if "markers" in d:

@@ -173,6 +173,13 @@ class Study(ABC):
             # frames without a solution are NaN: their statistics are NaN, and judged so
             warnings.simplefilter("ignore", RuntimeWarning)
             m = self.measure(models, sols, traj)
+        muscles = solve_options.get("muscles", "ideal")
+        name = getattr(muscles, "name", muscles)
+        if name != "ideal":
+            m.notes.append(
+                f"muscles: {name} — Hill-type units with a rigid tendon (seed 001, Phys. "
+                f"{name[-1]}) where the model file gives them, ideal force generators "
+                "elsewhere; every run solves for activations")
         conclusions = [c.judge(m.values, m.context) for c in self.criteria]
         final = [
             f.conclude(conclusions) if isinstance(f, Restated) else f.judge(m.values, m.context)

@@ -153,7 +153,7 @@ class CoordinatesStudy(Study):
         model = models["model"]
         sq, sx = sols["q"], sols["x"]
         names = list(sq.muscle_names)
-        fmax = f_max(model)
+        fmax = f_max(model, sq)
         diff = np.abs(sq.force - sx.force)
         frames: dict[str, np.ndarray] = {"time": sq.time}
         for i, m in enumerate(names):

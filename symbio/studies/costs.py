@@ -154,7 +154,7 @@ class CostsStudy(Study):
         runs = sols
         ref = runs["stress_p2"] if "stress_p2" in runs else runs["stress_p1"]
         names = list(ref.muscle_names)
-        fmax = f_max(model)
+        fmax = f_max(model, ref)
         frames: dict[str, np.ndarray] = {"time": ref.time}
         for key, sol in runs.items():
             frames[f"status_{key}"] = sol.status

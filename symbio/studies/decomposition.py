@@ -151,7 +151,7 @@ class DecompositionStudy(Study):
             frames[f"F_{n}_original_model"] = a
             frames[f"F_{n}_split_model"] = b
             dF[n] = b - a
-        fmax = dict(zip(names0, f_max(model), strict=True))
+        fmax = dict(zip(names0, f_max(model, s0), strict=True))
         rank = sorted(others, key=lambda n: -float(np.nanmax(np.abs(dF[n]))))
         summary = {
             "muscle": rank,

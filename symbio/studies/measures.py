@@ -28,15 +28,23 @@ SYNTHETIC_NOTE = (
 )
 
 
-def f_max(model: Model) -> np.ndarray:
-    """Maximal isometric force σ_max·A of each muscle [N]."""
+def f_max(model: Model, sol: MotionSolution | None = None) -> np.ndarray:
+    """Maximal isometric force σ_max·A of each muscle [N]; F₀ of its Hill unit when ``sol``
+    is a physiological solve (its ``force_max``)."""
+    if sol is not None and sol.activations is not None and sol.force_max is not None:
+        return np.asarray(sol.force_max, dtype=float)
     return np.array([m.pcsa * m.stress_max for m in model.muscles])
 
 
 def active_mask(model: Model, sol: MotionSolution, margin: float | None = None) -> np.ndarray:
     """(K, m) True where a muscle's stress is above σ_min by more than ``margin``·(σ_max −
-    σ_min) (default: the ``active`` threshold)."""
+    σ_min) (default: the ``active`` threshold); in a physiological solve, where its
+    activation is above a_min by more than ``margin``·(1 − a_min)."""
     margin = threshold("active") if margin is None else margin
+    if sol.activations is not None:
+        a_min = np.array([m.physiology.min_activation if m.physiology is not None
+                          else m.stress_min / m.stress_max for m in model.muscles])
+        return np.nan_to_num(sol.activations, nan=-np.inf) > a_min + margin * (1 - a_min)
     smin = np.array([m.stress_min for m in model.muscles])
     smax = np.array([m.stress_max for m in model.muscles])
     return np.nan_to_num(sol.sigma, nan=-np.inf) > smin + margin * (smax - smin)

@@ -118,7 +118,7 @@ class PathsStudy(Study):
             for j in model.joints
             if any(j.name in oi_model.crossed_joints(m) for m in muscles)
         ]
-        fmax = f_max(model)
+        fmax = f_max(model, se)
         arms_e, arms_o = moment_arms(model, traj), moment_arms(oi_model, traj)
         jindex = {j.name: k for k, j in enumerate(model.joints)}
         frames: dict[str, np.ndarray] = {

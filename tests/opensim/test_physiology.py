@@ -89,3 +89,31 @@ def test_with_passive_force_opensim_leaves_it_out(tmp_path):
     model, sol, f_os, f0 = _solve_both(tmp_path)
     err = np.abs(f_os - sol.force) / f0
     assert np.max(err) > 1e-2, np.max(err)
+
+
+def test_import_reads_the_units_back(tmp_path):
+    """export → import: every muscle's Hill unit comes back (DeGrooteFregly2016Muscle's
+    parameters, its min control as a_min, its passive-force switch)."""
+    import tomlkit
+
+    from symbio.motion import load_motion
+
+    base = set_parameter(load_model(POINTS), "support.motion", "fixed")
+    model = _hill_model(base, load_motion(base, "synthetic"), pennation_angle="7 deg",
+                        activation_time="12 ms", min_activation=0.02)
+    model = set_parameter(model, "muscles.m2.physiology.passive_force", False)
+    toml = tmp_path / "hill.toml"
+    toml.write_text(tomlkit.dumps(model_to_document(model)))
+    osim = tmp_path / "hill.osim"
+    _run("symbio.opensim.export", str(toml), str(osim))
+    back = tmp_path / "back.toml"
+    _run("symbio.opensim.importer", str(osim), str(back))
+    again = load_model(back)
+    for mu in model.muscles:
+        ours, theirs = mu.physiology, again.muscle(mu.name).physiology
+        assert theirs is not None, mu.name
+        for field in ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length",
+                      "pennation_angle", "max_contraction_velocity", "activation_time",
+                      "deactivation_time", "min_activation", "passive_force"):
+            assert getattr(theirs, field) == pytest.approx(getattr(ours, field), rel=1e-12), (
+                mu.name, field)
