@@ -4,8 +4,8 @@ A model file argument that names no existing file but a bundled model — ``uppe
 ``upper_limb.toml`` — loads the bundled one, so the examples work from an installed wheel
 in any directory:
 
->>> sorted(bundled_models())[:2]
-['upper_limb', 'upper_limb_m4split']
+>>> "upper_limb" in bundled_models(), "upper_limb_m4split" in bundled_models()
+(True, True)
 >>> resolve_model_file("upper_limb").name
 'upper_limb.toml'
 """

@@ -91,7 +91,8 @@ THRESHOLDS: dict[str, Threshold] = {
         "rest)",
     ),
     "active": Threshold(
-        1e-3, "× (σ_max − σ_min) above σ_min", "a muscle counts as recruited (active)"
+        1e-3, "× (σ_max − σ_min) above σ_min", "a muscle counts as recruited (active); with "
+        "Hill-type muscles, its activation above a_min by this × (1 − a_min)"
     ),
     "similar_share": Threshold(
         0.5,
