@@ -876,10 +876,10 @@ def activation_map(
     model: Model, coords, kernels, traj: Trajectory, params=None
 ) -> tuple[ActivationMap, Activations]:
     """Every frame's F = g a + p of every muscle (seed 001 eqs. 13–14) and the muscles'
-    activation limits: the musculotendon lengths and lengthening velocities from the
-    kernels, through each muscle's Hill unit (:meth:`symbio.model.hill.HillUnit.
-    force_terms`); a muscle without one is an ideal force generator (g = A σ_max, p = 0,
-    a = σ/σ_max ≥ σ_min/σ_max).
+    activation limits: the kernels' ``muscle_units`` (each Hill unit's force terms from the
+    musculotendon length and lengthening velocity, emitted like every other kernel:
+    :meth:`symbio.formulations.Equations.muscle_units`); a muscle without a unit is an
+    ideal force generator (g = A σ_max, p = 0, a = σ/σ_max ≥ σ_min/σ_max).
 
     Raises :class:`SolveError` when no muscle has a Hill unit, and naming the muscle and
     the time where the unit has no fibre: a musculotendon length at or below the tendon
@@ -889,17 +889,18 @@ def activation_map(
         raise SolveError(f"model '{model.name}' gives no muscle a [muscles.NAME.physiology] "
                          "table: a physiological solve needs Hill-type units (see "
                          "docs/model-format.md)")
-    q, _, _ = fm.coordinates(traj)
-    l_mt = fm.kernel(kernels, "muscle_lengths")(q, traj.support_inputs(), params=params)[:, :, 0]
-    v_mt = -fm.shortening_velocities(kernels, traj, params=params)
-    K, m = l_mt.shape
-    gain, offset = np.empty((K, m)), np.zeros((K, m))
+    q, qd, _ = fm.coordinates(traj)
+    s = traj.support_inputs()
+    l_mt = fm.kernel(kernels, "muscle_lengths")(q, s, params=params)[:, :, 0]
+    gain, offset, _, _ = (x[:, :, 0] for x in fm.kernel(kernels, "muscle_units")(
+        q, qd, s, params=params))
+    m = len(model.muscles)
     f0, a_min = np.empty(m), np.empty(m)
     tau_act, tau_deact = np.zeros(m), np.zeros(m)
     for j, muscle in enumerate(model.muscles):
         unit = muscle.physiology
         if unit is None:
-            gain[:, j] = f0[j] = muscle.force_max
+            f0[j] = muscle.force_max
             a_min[j] = muscle.stress_min / muscle.stress_max
             continue
         key = f"muscles.{muscle.name}.physiology"
@@ -911,13 +912,12 @@ def activation_map(
                 f"{l_mt[k, j]:.6g} m at t = {traj.t[k]:.6g} s is not longer than its tendon "
                 f"slack length {unit.tendon_slack_length:.6g} m: a rigid tendon leaves its "
                 "fibres no length (set the path's l0 or the unit's lengths)")
-        gain[:, j], offset[:, j] = unit.force_terms(l_mt[:, j], v_mt[:, j])
         if np.any(gain[:, j] < 0):
             k = int(np.argmin(gain[:, j]))
             raise SolveError(
-                f"{key}.max_contraction_velocity: muscle {muscle.name} shortens at "
-                f"{-v_mt[k, j]:.6g} m/s at t = {traj.t[k]:.6g} s, faster than its fibres can "
-                "(the force-velocity multiplier is negative)")
+                f"{key}.max_contraction_velocity: muscle {muscle.name} shortens faster than "
+                f"its fibres can at t = {traj.t[k]:.6g} s (the force-velocity multiplier is "
+                "negative)")
         f0[j] = unit.max_isometric_force
         a_min[j] = unit.min_activation
         tau_act[j], tau_deact[j] = unit.activation_time, unit.deactivation_time

@@ -159,6 +159,28 @@ class Equations:
         does not change when the whole model translates with the support."""
         return -(self.muscle_lengths().jacobian(self.q) * sp.Matrix(self.qd))
 
+    def muscle_units(self) -> tuple[Any, Any, Any, Any]:
+        """(gain, offset, l̃, ṽ), each m × 1: F = gain · a + offset of every muscle with a
+        rigid tendon (seed 001 eqs. 13–14, :func:`symbio.model.hill.hill_force_terms`) from
+        its length and lengthening velocity −v; an ideal force generator has gain A σ_max,
+        offset 0 and, having no fibre, l̃ = 1, ṽ = 0."""
+        from symbio.model.hill import hill_force_terms
+
+        lengths, lengthening = self.muscle_lengths(), -self.muscle_velocities()
+        out: list[list] = [[], [], [], []]
+        for j, mus in enumerate(self.model.muscles):
+            c = self.symbols.muscles[mus.name]
+            if c.hill is None:
+                terms = (c.A * c.sigma_max, sp.S.Zero, sp.S.One, sp.S.Zero)
+            else:
+                h = c.hill
+                terms = hill_force_terms(lengths[j], lengthening[j], h.f0, h.l_opt, h.l_slack,
+                                         h.alpha0, h.v_max, mus.physiology.curves,
+                                         mus.physiology.passive_force, sp)
+            for column, value in zip(out, terms, strict=True):
+                column.append(value)
+        return tuple(sp.Matrix(column) for column in out)
+
     def moment_arm_matrix(self) -> Any:
         """Signed moment arms (rows: joints in model order, columns: muscles)."""
         joints = [j.name for j in self.model.joints]
@@ -460,6 +482,7 @@ class Formulation(ABC):
                 ("q", "qd", "s", "params"),
                 [("v", eq.muscle_velocities())],
             ),
+            *self._unit_kernels(eq),
             KernelSpec(
                 "moment_arms",
                 "signed moment arms −∂l/∂θ, rows joints "
@@ -483,6 +506,21 @@ class Formulation(ABC):
             )
         )
         return specs
+
+    def _unit_kernels(self, eq: Equations) -> list[KernelSpec]:
+        """``muscle_units`` when a muscle has a Hill unit: F = gain · a + offset and the
+        normalized fibre length and velocity (rigid tendon; seed 001 eqs. 13–14)."""
+        if not any(m.physiology is not None for m in self.model.muscles):
+            return []
+        gain, offset, l_tilde, v_tilde = eq.muscle_units()
+        return [KernelSpec(
+            "muscle_units",
+            "Hill-type units with a rigid tendon: F = gain a + offset [N], fibre length "
+            "l/l_opt and velocity v/(v_max l_opt) (ideal generators: gain A sigma_max, "
+            "offset 0, 1, 0)",
+            ("q", "qd", "s", "params"),
+            [("gain", gain), ("offset", offset), ("l_tilde", l_tilde), ("v_tilde", v_tilde)],
+        )]
 
     def inverse_dynamics_program(self, eq: Equations) -> tuple[Any, list]:
         """(τ = M q̈ + d − f_g, intermediate assignments) as emitted."""

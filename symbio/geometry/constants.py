@@ -77,13 +77,46 @@ class SegmentConstants:
 
 
 @dataclass
+class HillConstants:
+    """The constants of a muscle's Hill unit (:class:`symbio.model.hill.HillUnit`) that its
+    force terms depend on: F₀, l^M_0, l^T_s, α₀, v_max."""
+
+    f0: Any
+    l_opt: Any
+    l_slack: Any
+    alpha0: Any
+    v_max: Any
+
+
+@dataclass
 class MuscleConstants:
-    """PCSA ``A``, stress bounds and the path's own constants of one muscle."""
+    """PCSA ``A``, stress bounds and the path's own constants of one muscle, and its Hill
+    unit's (None for an ideal force generator)."""
 
     A: Any
     sigma_min: Any
     sigma_max: Any
     path: Any
+    hill: HillConstants | None = None
+
+
+def _hill_constants(mus, n: str, k: str, leaf: Leaf) -> HillConstants | None:
+    """A muscle's Hill-unit constants (after its path's in the parameter order)."""
+    u = mus.physiology
+    if u is None:
+        return None
+    k = f"{k}.physiology"
+    return HillConstants(
+        f0=leaf(f"{n}_F0", f"{k}.max_isometric_force", u.max_isometric_force, "N", "F0"),
+        l_opt=leaf(f"{n}_lopt", f"{k}.optimal_fiber_length", u.optimal_fiber_length, "m",
+                   "optimal fibre length"),
+        l_slack=leaf(f"{n}_lts", f"{k}.tendon_slack_length", u.tendon_slack_length, "m",
+                     "tendon slack length"),
+        alpha0=leaf(f"{n}_alpha0", f"{k}.pennation_angle", u.pennation_angle, "rad",
+                    "pennation angle at the optimal fibre length"),
+        v_max=leaf(f"{n}_vmax", f"{k}.max_contraction_velocity", u.max_contraction_velocity,
+                   "1/s", "maximum contraction velocity [optimal fibre lengths per s]"),
+    )
 
 
 class ModelConstants:
@@ -91,7 +124,8 @@ class ModelConstants:
     description)``, in a fixed order (the order of the kernels' parameter vector):
     gravity; per segment m, l, ξ_C, η_C, J_C; joint locations that are not structural (a
     joint off its parent's distal end, or off the support's origin); a fixed support's
-    position; per muscle A, σ_min, σ_max and its path's constants; point masses; loads.
+    position; per muscle A, σ_min, σ_max, its path's constants and its Hill unit's (F₀,
+    l^M_0, l^T_s, α₀, v_max); point masses; loads.
     """
 
     def __init__(self, model: Model, leaf: Leaf) -> None:
@@ -150,6 +184,7 @@ class ModelConstants:
                 sigma_min=leaf(f"{n}_smin", f"{k}.stress_min", mus.stress_min, "Pa", "sigma_min"),
                 sigma_max=leaf(f"{n}_smax", f"{k}.stress_max", mus.stress_max, "Pa", "sigma_max"),
                 path=mus.path.constants(model, n, k, leaf, reference),
+                hill=_hill_constants(mus, n, k, leaf),
             )
         self.point_masses: list[tuple[str, Any, Any, Any]] = []
         for i, pm in enumerate(model.point_masses):

@@ -33,7 +33,21 @@ from symbio.model.errors import ModelError
 from symbio.model.muscle_curves import CURVE_FAMILIES, DeGroote2016, rigid_tendon_fiber
 from symbio.model.reader import Table
 
-__all__ = ["HillUnit", "parse_hill_unit"]
+__all__ = ["HillUnit", "hill_force_terms", "parse_hill_unit"]
+
+
+def hill_force_terms(l_mt, v_mt, f0, l_opt, l_slack, alpha0, v_max, curves, passive: bool,
+                     lib: Any = np):
+    """(gain, offset, l̃, ṽ) of F = gain · a + offset along the tendon (seed 001 eqs.
+    13–14, rigid tendon): gain = F₀ f_L(l̃) f_V(ṽ) cos α, offset = F₀ f_PE(l̃) cos α (0
+    without ``passive``), from the musculotendon length and lengthening velocity. One
+    definition for numbers (``lib=numpy``) and for the kernels' SymPy expressions
+    (``lib=sympy``, the constants symbols)."""
+    l_m, v_m, cos_alpha = rigid_tendon_fiber(l_mt, v_mt, l_opt, l_slack, alpha0, lib)
+    l_t, v_t = l_m / l_opt, v_m / (v_max * l_opt)
+    gain = f0 * curves.active_force_length(l_t, lib) * curves.force_velocity(v_t, lib) * cos_alpha
+    offset = f0 * curves.passive_force_length(l_t, lib) * cos_alpha if passive else 0 * l_t
+    return gain, offset, l_t, v_t
 
 
 @dataclass(frozen=True)
@@ -71,12 +85,12 @@ class HillUnit:
 
     def force_terms(self, l_mt, v_mt, lib: Any = np):
         """(gain, offset) of F = gain · a + offset [N] along the tendon: gain =
-        F₀ f_L(l̃) f_V(ṽ) cos α, offset = F₀ f_PE(l̃) cos α (rigid tendon)."""
-        l_t, v_t, cos_alpha = self.fiber(l_mt, v_mt, lib)
-        c, f0 = self.curves, self.max_isometric_force
-        gain = f0 * c.active_force_length(l_t, lib) * c.force_velocity(v_t, lib) * cos_alpha
-        offset = (f0 * c.passive_force_length(l_t, lib) * cos_alpha if self.passive_force
-                  else 0 * l_t)
+        F₀ f_L(l̃) f_V(ṽ) cos α, offset = F₀ f_PE(l̃) cos α (rigid tendon;
+        :func:`hill_force_terms`)."""
+        gain, offset, _, _ = hill_force_terms(
+            l_mt, v_mt, self.max_isometric_force, self.optimal_fiber_length,
+            self.tendon_slack_length, self.pennation_angle, self.max_contraction_velocity,
+            self.curves, self.passive_force, lib)
         return gain, offset
 
     def to_document(self, default_force: float | None = None) -> dict[str, Any]:

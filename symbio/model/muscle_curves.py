@@ -93,20 +93,21 @@ class DeGroote2016:
 CURVE_FAMILIES: dict[str, type[DeGroote2016]] = {"DeGroote2016": DeGroote2016}
 
 
-def rigid_tendon_fiber(l_mt, v_mt, l_opt: float, l_slack: float, alpha_opt: float,
-                       lib: ModuleType = np):
+def rigid_tendon_fiber(l_mt, v_mt, l_opt, l_slack, alpha_opt, lib: ModuleType = np):
     """The fibre of a musculotendon unit with a rigid tendon and constant fibre height
     (the pennation model of OpenSim's muscles): from the musculotendon length ``l_mt`` and
     lengthening velocity ``v_mt`` [m, m/s], the fibre length l^M = √((l^MT − l^T_s)² + h²)
     with h = l^M_0 sin α₀, cos α = (l^MT − l^T_s) / l^M and the fibre velocity
-    v^M = v^MT cos α. Returns (l^M, v^M, cos α); l̃ = l^M / l^M_0.
+    v^M = v^MT cos α. Returns (l^M, v^M, cos α); l̃ = l^M / l^M_0. The constants may be
+    numbers (checked) or SymPy symbols (``lib=sympy``: the kernels' expressions).
 
     >>> [round(float(v), 12) for v in rigid_tendon_fiber(0.3, 0.1, 0.1, 0.2, 0.0)]
     [0.1, 0.1, 1.0]
     """
-    if not (l_opt > 0 and l_slack >= 0 and 0 <= alpha_opt < math.pi / 2):
+    numbers = all(isinstance(c, int | float) for c in (l_opt, l_slack, alpha_opt))
+    if numbers and not (l_opt > 0 and l_slack >= 0 and 0 <= alpha_opt < math.pi / 2):
         raise ValueError("need l_opt > 0, l_slack >= 0 and 0 <= alpha_opt < pi/2")
-    height = l_opt * math.sin(alpha_opt)
+    height = l_opt * (math.sin(alpha_opt) if numbers else lib.sin(alpha_opt))
     along = l_mt - l_slack
     l_m = lib.sqrt(along**2 + height**2)
     cos_alpha = along / l_m
