@@ -78,6 +78,13 @@ def cmd_check(args: argparse.Namespace) -> int:
                 "there would be extrapolated)"
             )
     print(summary(model, posture))
+    if any(m.physiology is not None for m in model.muscles):
+        from symbio.geometry.fibres import check_fibres
+
+        print("\nHill-type units (rigid tendon): fibre length l/l_opt over the crossed "
+              "joints' ranges")
+        for name, r in check_fibres(model).items():
+            print(f"  {name:<8} {r.l_tilde_min:.3f} .. {r.l_tilde_max:.3f}")
     print(f"\nOK: {args.file} is a valid model.")
     return 0
 

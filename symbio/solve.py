@@ -738,6 +738,10 @@ def solve_chunks(
     if physiology is not None and isinstance(method, PseudoInverse):
         raise SolveError(f"the pseudoinverse (eq. 25) solves for stresses; --muscle-model "
                          f"{physiology.name} needs an optimization cost")
+    if physiology is not None:
+        from symbio.geometry.fibres import check_fibres
+
+        check_fibres(model)  # a fibre over the whole range, or a ModelError with the posture
     traj = (
         motion.for_model(model)
         if isinstance(motion, Trajectory)
