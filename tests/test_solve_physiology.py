@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from symbio.cli import main
-from symbio.model import load_model, set_parameter
+from symbio.model import ModelError, load_model, set_parameter
 from symbio.solve import MUSCLE_MODEL_NAMES, SolveError, activation_map, solve_motion
 
 
@@ -103,8 +103,8 @@ def test_physiology_needs_units_and_fibres(hill):
     with pytest.raises(SolveError, match="pseudoinverse"):
         solve_motion(hill, "synthetic", cost="pseudoinverse", muscles="phys2")
     long_tendon = set_parameter(hill, "muscles.m3.physiology.tendon_slack_length", "1 m")
-    with pytest.raises(SolveError, match=r"muscles\.m3\.physiology\.tendon_slack_length.*"
-                                         r"m3.*t = "):
+    with pytest.raises(ModelError, match=r"muscles\.m3\.physiology\.tendon_slack_length.*"
+                                         r"m3.* at E = "):
         solve_motion(long_tendon, "synthetic", muscles="phys2")
     assert MUSCLE_MODEL_NAMES == ("ideal", "phys2", "phys3")
 
