@@ -523,7 +523,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         which = tuple(w for w in which if w != "costs")
         print(f"note: --muscle-model {args.muscle_model}: the costs study is left out (its "
               "pseudoinverse solves for stresses)", file=sys.stderr)
-    results = []
+    results: list = []
+    studies: list = []
     for name in which:
         if name == "montecarlo":
             from symbio.studies.montecarlo import montecarlo_study, parse_perturbation
@@ -579,22 +580,47 @@ def cmd_study(args: argparse.Namespace) -> int:
             if args.joint is not None and args.joint not in {j.name for j in model.joints}:
                 raise UsageError(f"--joint {args.joint!r}: the model has no such joint")
             study = CostsStudy(args.P, args.joint)
+        studies.append(study)
+    # with physiology, every study runs twice: with ideal muscles and with the Hill units,
+    # and the report shows each verdict under both
+    muscle_models = ["ideal"] + ([args.muscle_model] if args.muscle_model != "ideal" else [])
+    by_muscles: dict[str, list] = {}
+    for muscles in muscle_models if studies else []:
         try:
-            results.append(study.run(model, traj, kernels_dir=args.kernels,
-                                     muscles=args.muscle_model))
+            by_muscles[muscles] = [
+                study.run(model, traj, kernels_dir=args.kernels, muscles=muscles)
+                for study in studies
+            ]
         except SolveError as exc:
             raise UsageError(str(exc)) from None
+    results += by_muscles.get(args.muscle_model, [])
     try:
         with figure_format(args.figures):
-            report = write_report(
-                results, args.output, traj=traj if args.study == "all" else None,
-                notes=sorted({n for r in results for n in getattr(r, "notes", ())
-                              if n.startswith("muscles: ")}))
+            if len(by_muscles) > 1:
+                from symbio.studies.report import TaskReport, verdict_changes
+
+                changes = verdict_changes(by_muscles["ideal"], by_muscles[args.muscle_model])
+                tasks = [
+                    TaskReport("ideal", {r.name: r for r in by_muscles["ideal"]}, traj,
+                               "ideal force generators, F = A sigma (the paper's muscles)"),
+                    TaskReport(args.muscle_model,
+                               {r.name: r for r in by_muscles[args.muscle_model]}, traj,
+                               f"Hill-type units ({args.muscle_model}) where the model file "
+                               "gives them"),
+                ]
+                report = write_report(tasks, args.output, notes=[changes.summary()])
+            else:
+                report = write_report(results, args.output,
+                                      traj=traj if args.study == "all" else None)
     except OSError as exc:  # a full disk, ...: the old report, if any, is left whole
         raise _cannot_write(exc, args.output) from None
     if traj.synthetic:  # the synthetic task, or a file made from it (its header says so)
         print("SYNTHETIC motion (stands in for the paper's unavailable recording)")
-    _print_conclusions(results)
+    if len(by_muscles) > 1:
+        _print_task_verdicts({k: {r.name: r for r in v} for k, v in by_muscles.items()})
+        print(changes.summary())
+    else:
+        _print_conclusions(results)
     print(f"wrote {report} and its CSV and figure files to {args.output}/")
     return 0
 

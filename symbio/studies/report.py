@@ -30,9 +30,11 @@ from symbio.studies.tables import fmt_num, md_cell
 __all__ = [
     "ReportFolderError",
     "TaskReport",
+    "VerdictChanges",
     "oi_variant_path",
     "reproduce",
     "run_studies",
+    "verdict_changes",
     "write_report",
 ]
 
@@ -99,6 +101,48 @@ def _as_tasks(results, traj: Trajectory | None) -> list[TaskReport]:
     if items and all(isinstance(r, TaskReport) for r in items):
         return items
     return [TaskReport("task", {r.name: r for r in items}, traj)]
+
+
+@dataclass
+class VerdictChanges:
+    """The paper's conclusions judged twice on one motion — with ideal muscles and with
+    another muscle model — and those whose verdict differs (the criterion: the verdicts —
+    supported, contradicted, partly supported, not tested… without the reason after a
+    colon — differ; the numbers are in each verdict's evidence)."""
+
+    muscles: str
+    judged: int
+    changed: list[tuple[str, str, str]]  # (section and claim, ideal verdict, other verdict)
+
+    def summary(self) -> str:
+        """One line for the report and the console."""
+        head = (f"verdicts with {self.muscles} muscles against ideal ones: "
+                f"{len(self.changed)} of {self.judged} conclusions change")
+        if not self.changed:
+            return head
+        return head + ": " + "; ".join(f"{claim} ({a} -> {b})" for claim, a, b in self.changed)
+
+
+def verdict_changes(ideal: Iterable[StudyResult], other: Iterable[StudyResult],
+                    muscles: str | None = None) -> VerdictChanges:
+    """Pair the conclusions of the same studies run with ideal muscles and with another
+    muscle model (by section and claim) and list those whose verdict changed."""
+
+    def table(results: Iterable[StudyResult]) -> dict[tuple[str, str], Conclusion]:
+        items = list(results)
+        cs = [c for r in items for c in r.conclusions] + _final_conclusions(
+            {r.name: r for r in items})
+        return {(c.section, c.key or c.claim): c for c in cs}
+
+    other = list(other)
+    a, b = table(ideal), table(other)
+    if muscles is None:
+        notes = [n for r in other for n in r.notes if n.startswith("muscles: ")]
+        muscles = notes[0].split()[1] if notes else "other"
+    common = [k for k in a if k in b]
+    head = {k: (a[k].verdict.split(":")[0], b[k].verdict.split(":")[0]) for k in common}
+    changed = [(f"{k[0]} {a[k].claim}", *head[k]) for k in common if head[k][0] != head[k][1]]
+    return VerdictChanges(muscles, len(common), changed)
 
 
 def _verdict_cell(c: Conclusion) -> str:

@@ -67,4 +67,29 @@ def test_cli_study_refuses_what_has_no_physiological_form(tmp_path, capsys):
     assert "physiology" in capsys.readouterr().err
     assert main(["study", "coordinates", "upper_limb_hill", "--muscle-model", "phys2", "-q",
                  "-o", str(tmp_path / "ok")]) == 0
-    assert "muscles: phys2" in (tmp_path / "ok" / "report.md").read_text()
+    report = (tmp_path / "ok" / "report.md").read_text()
+    # each verdict with ideal muscles and with the Hill units, and what changed
+    assert "| task ideal | task phys2 |" in report
+    assert "verdicts with phys2 muscles against ideal ones: 0 of 4 conclusions change" in report
+    assert "conclusions change" in capsys.readouterr().out
+
+
+def test_verdict_changes_compare_the_verdicts_not_their_reasons():
+    from symbio.studies.criteria import Conclusion
+    from symbio.studies.report import verdict_changes
+
+    class Result:  # the two attributes verdict_changes reads of a StudyResult
+        def __init__(self, name, conclusions, notes=()):
+            self.name, self.conclusions, self.final, self.notes = name, conclusions, [], notes
+
+    def c(claim, verdict):
+        return Conclusion("§x", claim, "evidence", verdict)
+
+    ideal = [Result("s", [c("a", "supported"), c("b", "not tested on this task: reason 1"),
+                          c("d", "supported")])]
+    phys = [Result("s", [c("a", "contradicted"), c("b", "not tested on this task: reason 2"),
+                         c("d", "supported")], ["muscles: phys3 — ..."])]
+    ch = verdict_changes(ideal, phys)
+    assert ch.muscles == "phys3" and ch.judged == 3
+    assert ch.changed == [("§x a", "supported", "contradicted")]
+    assert "1 of 3 conclusions change" in ch.summary()
