@@ -4,7 +4,7 @@ Phys. 3 beside the ideal model, and beside OpenSim's StaticOptimization with
 
 The model is ``upper_limb_points`` (straight-line paths, which OpenSim can represent) with a
 rigid-tendon Hill unit on every muscle (tendon slack length half the shortest musculotendon
-length over the motion, optimal fibre length the rest of the mean length), on the
+length over the joints' ranges, optimal fibre length the rest of the mean length), on the
 SYNTHETIC task with a fixed support. symbio solves in-process with its kernels compiled
 (best of ``--repeat`` after a warm-up; stress cost, p = 2, the motion's own samples, quintic
 splines as OpenSim's); OpenSim's ``run()`` of the AnalyzeTool is timed inside its
@@ -44,7 +44,10 @@ def hill_points_model():
     for mu in model.muscles:
         ls = np.array([path_length(model, dict(zip(traj.joint_names, th, strict=True)), mu)
                        for th in traj.theta[::5]])
-        slack = 0.5 * ls.min()
+        # half the shortest length over the joints' whole ranges (the model's check)
+        slack = 0.5 * min(path_length(model, {"S": s, "E": e}, mu)
+                          for s in np.linspace(*model.joint("S").range, 13)
+                          for e in np.linspace(*model.joint("E").range, 13))
         model = set_parameter(model, f"muscles.{mu.name}.physiology", {
             "optimal_fiber_length": float(ls.mean() - slack),
             "tendon_slack_length": float(slack)})

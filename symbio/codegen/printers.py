@@ -363,6 +363,16 @@ class KernelCasadiPrinter(PythonCodePrinter):
     def _print_Pi(self, expr) -> str:  # noqa: N802
         return "math.pi"
 
+    def _print_Piecewise(self, expr) -> str:  # noqa: N802
+        """Nested ``ca.if_else`` (Python's conditional expression cannot take SX)."""
+        *pieces, (last, cond) = expr.args
+        if cond is not sp.true:
+            raise ValueError("a Piecewise for CasADi needs a final (value, True) piece")
+        out = self._print(last)
+        for value, c in reversed(pieces):
+            out = f"ca.if_else({self._print(c)}, {self._print(value)}, {out})"
+        return out
+
     def _print_Abs(self, expr) -> str:  # noqa: N802
         return f"ca.fabs({self._print(expr.args[0])})"
 

@@ -59,7 +59,8 @@ class HillUnit:
     ``activation_time`` / ``deactivation_time`` τ_act / τ_deact [s] (seed 001 eq. 15),
     ``min_activation`` a_min, ``passive_force`` (False: the passive fibre force is left
     out, OpenSim's ``ignore_passive_fiber_force``) and the ``curves`` (De Groote et al.
-    2016 by default). The defaults of v_max, τ_act, τ_deact and a_min are those of OpenSim's
+    2016 by default, or Thelen 2003: :data:`symbio.model.muscle_curves.CURVE_FAMILIES`).
+    The defaults of v_max, τ_act, τ_deact and a_min are those of OpenSim's
     ``DeGrooteFregly2016Muscle`` (10, 15 ms, 60 ms; its min_control 0)."""
 
     max_isometric_force: float
@@ -71,7 +72,7 @@ class HillUnit:
     deactivation_time: float = 0.060
     min_activation: float = 0.0
     passive_force: bool = True
-    curves: DeGroote2016 = field(default_factory=DeGroote2016)
+    curves: Any = field(default_factory=DeGroote2016)
 
     def fiber(self, l_mt, v_mt, lib: Any = np):
         """(l̃, ṽ, cos α): normalized fibre length and velocity (lengthening positive) and

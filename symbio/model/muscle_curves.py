@@ -1,6 +1,7 @@
 """Hill-type muscle curves of De Groote et al. (2016), as OpenSim's
-``DeGrooteFregly2016Muscle`` implements them (issue 15); :mod:`symbio.model.hill` builds a
-musculotendon unit's force from them.
+``DeGrooteFregly2016Muscle`` implements them, and of Thelen (2003), as its
+``Thelen2003Muscle`` does (issue 15); :mod:`symbio.model.hill` builds a musculotendon unit's
+force from them.
 
 Every curve takes normalized quantities — fibre length l̃ = l^M / l^M_0, fibre velocity
 ṽ = v^M / v^M_max (shortening negative), tendon length l̃_T = l^T / l^T_s — and a math
@@ -24,7 +25,7 @@ from types import ModuleType
 
 import numpy as np
 
-__all__ = ["CURVE_FAMILIES", "DeGroote2016", "rigid_tendon_fiber"]
+__all__ = ["CURVE_FAMILIES", "DeGroote2016", "Thelen2003", "rigid_tendon_fiber"]
 
 # active force-length: three Gaussian-like terms b1 exp(−½ (l̃ − b2)² / (b3 + b4 l̃)²)
 _B = (
@@ -89,8 +90,71 @@ class DeGroote2016:
         return _C1 * lib.exp(k_t * (lt_tilde - _C2)) - _C3
 
 
+def _where(lib: ModuleType, pieces):
+    """``pieces`` = [(value, condition), …, (value, True)] as NumPy's elementwise choice
+    or a SymPy Piecewise (emitted as conditionals in C, NumPy and CasADi)."""
+    if lib is np:
+        out = pieces[-1][0]
+        for value, cond in reversed(pieces[:-1]):
+            out = np.where(cond, value, out)
+        return out
+    return lib.Piecewise(*pieces)
+
+
+@dataclass(frozen=True)
+class Thelen2003:
+    """The curves of Thelen (2003) as OpenSim 4.6's ``Thelen2003Muscle`` computes them,
+    at full activation (the force per unit activation static optimization uses): active
+    force-length exp(−(l̃ − 1)²/γ), passive (exp(k_PE (l̃ − 1)/ε₀) − 1)/(exp(k_PE) − 1) for
+    l̃ > 1 (else 0), and the force-velocity relation inverted in closed form — shortening
+    (1 + ṽ)/(1 − ṽ/A_f) (0 below ṽ = −1), lengthening (F_len − 1 + ṽ c F_len)/(F_len − 1 + ṽ c)
+    with c = 2 + 2/A_f up to ``fv_threshold`` · F_len, linear beyond. Parameters are
+    OpenSim's defaults (``KshapeActive``, ``KshapePassive``, ``FmaxMuscleStrain``, ``Af``,
+    ``Flen``, ``fv_linear_extrap_threshold``). Thelen scales v_max by 0.25 + 0.75 a, which
+    would make the force non-affine in a; at a = 1, as here and in OpenSim's static
+    optimization, the factor is 1.
+
+    >>> c = Thelen2003()
+    >>> [round(float(v), 12) for v in (c.active_force_length(1.0), c.force_velocity(0.0),
+    ...                                c.passive_force_length(1.6), c.force_velocity(-1.5))]
+    [1.0, 1.0, 1.0, 0.0]
+    """
+
+    k_shape_active: float = 0.45
+    k_shape_passive: float = 5.0
+    fmax_muscle_strain: float = 0.6
+    af: float = 0.25
+    flen: float = 1.4
+    fv_threshold: float = 0.95
+
+    def active_force_length(self, l_tilde, lib: ModuleType = np):
+        """f_L(l̃) = exp(−(l̃ − 1)² / γ)."""
+        return lib.exp(-((l_tilde - 1.0) ** 2) / self.k_shape_active)
+
+    def passive_force_length(self, l_tilde, lib: ModuleType = np):
+        """f_PE(l̃): 0 up to the optimal length, exponential beyond (1 at 1 + ε₀)."""
+        k, e0 = self.k_shape_passive, self.fmax_muscle_strain
+        rising = (lib.exp(k * (l_tilde - 1.0) / e0) - 1.0) / (math.exp(k) - 1.0)
+        return _where(lib, [(rising, l_tilde > 1.0), (0.0 * l_tilde + 0.0, True)])
+
+    def force_velocity(self, v_tilde, lib: ModuleType = np):
+        """f_V(ṽ) at full activation (ṽ = v^M / (v_max l^M_0), lengthening positive)."""
+        af, flen = self.af, self.flen
+        c = 2.0 + 2.0 / af
+        f0 = self.fv_threshold * flen
+        v0 = (f0 - 1.0) * (flen - 1.0) / (c * (flen - f0))
+        slope = (flen - 1.0) ** 2 / (c * (flen - f0) ** 2)
+        with np.errstate(divide="ignore", invalid="ignore"):  # NumPy evaluates every piece
+            shortening = (1.0 + v_tilde) / (1.0 - v_tilde / af)
+            lengthening = (flen - 1.0 + v_tilde * c * flen) / (flen - 1.0 + v_tilde * c)
+            beyond = f0 + (v_tilde - v0) / slope
+            return _where(lib, [(0.0 * v_tilde + 0.0, v_tilde <= -1.0),
+                                (shortening, v_tilde <= 0.0),
+                                (lengthening, v_tilde < v0), (beyond, True)])
+
+
 #: the curve families a model file may name (``curves = "..."`` of a muscle's physiology)
-CURVE_FAMILIES: dict[str, type[DeGroote2016]] = {"DeGroote2016": DeGroote2016}
+CURVE_FAMILIES: dict[str, type] = {"DeGroote2016": DeGroote2016, "Thelen2003": Thelen2003}
 
 
 def rigid_tendon_fiber(l_mt, v_mt, l_opt, l_slack, alpha_opt, lib: ModuleType = np):

@@ -19,7 +19,8 @@ Mapping (../shared/DESIGN.md conventions):
   length at the reference posture and a short tendon slack length (an approximation:
   symbio's muscles have no force–length–velocity relations). A muscle with a Hill unit
   (``[muscles.NAME.physiology]``) is written as a rigid-tendon DeGrooteFregly2016Muscle
-  with its parameters instead, whatever ``muscle_kind``. Muscles with other paths
+  with its parameters instead, whatever ``muscle_kind`` (a Thelen2003Muscle for Thelen
+  curves, its tendon compliant: OpenSim 4.6 cannot make it rigid). Muscles with other paths
   (``effective``) are SKIPPED, with a warning listing them (OpenSim has no equivalent of a
   prescribed moment-arm polynomial).
 - Markers become OpenSim Markers on their body (same frame mapping).
@@ -144,7 +145,9 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
         f_max = mu.pcsa * mu.stress_max
         if not math.isfinite(f_max):
             raise ValueError(f"muscle {mu.name}: stress_max must be finite to export it")
-        if mu.physiology is not None:
+        if mu.physiology is not None and type(mu.physiology.curves).__name__ == "Thelen2003":
+            act = _thelen(osim, mu)
+        elif mu.physiology is not None:
             act = _de_groote(osim, mu)
         elif muscle_kind == "path_actuator":
             act = osim.PathActuator()
@@ -195,6 +198,28 @@ def _de_groote(osim, mu):
     act.set_ignore_tendon_compliance(True)
     act.set_ignore_activation_dynamics(True)
     act.setMinControl(unit.min_activation)
+    act.setMaxControl(1.0)
+    return act
+
+
+def _thelen(osim, mu):
+    """A muscle with Thelen (2003) curves as OpenSim's Thelen2003Muscle. OpenSim 4.6 cannot
+    make its tendon rigid (nor skip its activation dynamics): it keeps its compliant tendon,
+    which OpenSim's static optimization ignores (it takes the rigid-tendon force). OpenSim
+    bounds its activation below by 0.01: a smaller a_min is raised to it, with a warning."""
+    unit = mu.physiology
+    act = osim.Thelen2003Muscle(mu.name, unit.max_isometric_force, unit.optimal_fiber_length,
+                                unit.tendon_slack_length, unit.pennation_angle)
+    act.setMaxContractionVelocity(unit.max_contraction_velocity)
+    act.setActivationTimeConstant(unit.activation_time)
+    act.setDeactivationTimeConstant(unit.deactivation_time)
+    a_min = unit.min_activation
+    if a_min < 0.01:
+        warnings.warn(f"muscle {mu.name}: OpenSim's Thelen2003Muscle needs an activation of "
+                      f"at least 0.01; its a_min {a_min:g} is exported as 0.01", stacklevel=3)
+        a_min = 0.01
+    act.setMinimumActivation(a_min)
+    act.setMinControl(a_min)
     act.setMaxControl(1.0)
     return act
 

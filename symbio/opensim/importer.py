@@ -19,8 +19,9 @@ Mapping (the inverse of :mod:`symbio.opensim.export`):
   when all actuators agree on a finite non-negative min control, else 0. A Muscle also
   gets a ``physiology`` table (a rigid-tendon Hill unit: F₀, optimal fibre length, tendon
   slack length, pennation, v_max, activation time constants, a_min = its min control; a
-  DeGrooteFregly2016Muscle its passive-force switch); what that changes is noted (another
-  curve family read with De Groote's curves, a compliant tendon read as rigid).
+  DeGrooteFregly2016Muscle its passive-force switch, a Thelen2003Muscle Thelen curves);
+  what that changes is noted (another curve family read with De Groote's curves, a
+  compliant tendon read as rigid).
 - with ``--fit-moment-arms``, OpenSim's moment arm of each muscle about each crossed joint
   is sampled over the joint's range (the other coordinates at their defaults), fitted by a
   cubic in the included angle α [deg] (r in mm, like seed 004 Table 1), and the muscle
@@ -302,11 +303,17 @@ DE_GROOTE_DEFAULTS = {"passive_fiber_strain_at_one_norm_force": 0.6,
                       "fiber_damping": 0.0}
 
 
+#: Thelen2003Muscle's curve parameters symbio's Thelen2003 curves take at their defaults
+THELEN_DEFAULTS = {"FmaxMuscleStrain": 0.6, "KshapeActive": 0.45, "KshapePassive": 5.0,
+                   "Af": 0.25, "Flen": 1.4, "fv_linear_extrap_threshold": 0.95}
+
+
 def _hill_unit(osim, mus, what: str, notes: list[str]) -> dict[str, Any]:
     """A muscle's ``[muscles.NAME.physiology]`` table: F₀, fibre and tendon lengths,
     pennation, v_max, the activation time constants and a_min (its min control), read
-    with a rigid tendon and De Groote et al. (2016) curves, with a note for what that
-    changes (another curve family, compliant tendon, non-default curve shapes)."""
+    with a rigid tendon and De Groote et al. (2016) curves (Thelen 2003 curves for a
+    Thelen2003Muscle), with a note for what that changes (another curve family, compliant
+    tendon, non-default curve shapes)."""
     unit: dict[str, Any] = {
         "max_isometric_force": float(mus.getMaxIsometricForce()),
         "optimal_fiber_length": float(mus.getOptimalFiberLength()),
@@ -330,6 +337,13 @@ def _hill_unit(osim, mus, what: str, notes: list[str]) -> dict[str, Any]:
                if _double(mus, p) is not None and _double(mus, p) != v]
         if odd:
             notes.append(f"{what}: read with symbio's De Groote curves at their defaults, not "
+                         f"its {', '.join(odd)}")
+    elif kind == "Thelen2003Muscle":
+        unit["curves"] = "Thelen2003"
+        odd = [f"{p} = {_double(mus, p):g}" for p, v in THELEN_DEFAULTS.items()
+               if _double(mus, p) is not None and _double(mus, p) != v]
+        if odd:
+            notes.append(f"{what}: read with symbio's Thelen curves at their defaults, not "
                          f"its {', '.join(odd)}")
     else:
         notes.append(f"{what}: its parameters read into a rigid-tendon unit with De Groote "

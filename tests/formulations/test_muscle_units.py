@@ -62,3 +62,35 @@ def test_exact_derivative_of_the_gain(hill):
     down = float(g.subs({**subs, eq.q[1]: 1.6 - h}))
     assert exact == pytest.approx((up - down) / (2 * h), rel=1e-6)
     assert abs(exact) > 1.0  # N/rad: the gain does change with the angle
+
+
+def test_thelen_pieces_are_emitted_in_every_target(hill):
+    """Thelen's piecewise curves become conditionals in C, NumPy and CasADi, equal to the
+    NumPy evaluation (the motion crosses from shortening to lengthening)."""
+    from symbio.kernels import casadi_functions
+    from symbio.model import set_parameter
+
+    model = set_parameter(hill, "muscles.m1.physiology.curves", "Thelen2003")
+    model = set_parameter(model, "muscles.m5.physiology.curves", "Thelen2003")
+    fm = formulation("absolute_angles", model)
+    traj = load_motion(model, "synthetic")
+    q, qd, _ = fm.coordinates(traj)
+    s = traj.support_inputs()
+    package = kernel_package(model, ("absolute_angles",))
+    functions = casadi_functions(package)
+    for backend in ("c", "numpy"):
+        kernels = package.load(backend)
+        gain, offset, _, v_tilde = (x[:, :, 0] for x in fm.kernel(kernels, "muscle_units")(
+            q, qd, s))
+        l_mt = fm.kernel(kernels, "muscle_lengths")(q, s)[:, :, 0]
+        v_mt = -fm.shortening_velocities(kernels, traj)
+        for j in (0, 4):
+            unit = model.muscles[j].physiology
+            g, p = unit.force_terms(l_mt[:, j], v_mt[:, j])
+            np.testing.assert_allclose(gain[:, j], g, rtol=0, atol=1e-12 * 1e3)
+            np.testing.assert_allclose(offset[:, j], p, rtol=0, atol=1e-12 * 1e3)
+            assert v_tilde[:, j].min() < 0 < v_tilde[:, j].max()
+        for k in (0, 100, 250):
+            out = functions["absolute_angles_muscle_units"](
+                q[k], qd[k], s[k], functions.default_parameters)
+            np.testing.assert_allclose(np.array(out[0]).ravel(), gain[k], rtol=0, atol=1e-9)

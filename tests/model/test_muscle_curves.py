@@ -77,3 +77,47 @@ def test_rigid_tendon_fibre_kinematics_against_finite_differences():
     np.testing.assert_allclose(straight[0], l_mt - l_slack)
     with pytest.raises(ValueError):
         rigid_tendon_fiber(l_mt, v_mt, -1.0, l_slack, alpha)
+
+
+def test_thelen_published_values_and_continuity():
+    """Thelen (2003): f_L(1) = 1 and f_L(1 ± √γ) = e⁻¹; f_PE(1 + ε₀) = 1 and 0 up to l̃ = 1;
+    f_V(0) = 1, f_V(−1) = 0 (the maximum shortening velocity), f_V → F_len from below and
+    linear beyond 0.95 F_len; every piece meets the next (continuous, monotone)."""
+    import math
+
+    import sympy as sp
+
+    from symbio.model.muscle_curves import Thelen2003
+
+    c = Thelen2003()
+    assert c.active_force_length(1.0) == 1.0
+    assert c.active_force_length(1.0 + math.sqrt(0.45)) == pytest.approx(math.exp(-1))
+    assert c.passive_force_length(1.6) == pytest.approx(1.0)
+    assert c.passive_force_length(np.array([0.5, 1.0])).tolist() == [0.0, 0.0]
+    assert c.force_velocity(0.0) == 1.0 and c.force_velocity(-1.0) == 0.0
+    assert c.force_velocity(-0.5) == pytest.approx(0.5 / 3.0)  # (1 − 0.5)/(1 + 0.5/0.25)
+    v = np.linspace(-1.5, 2.0, 35_001)
+    f = c.force_velocity(v)
+    assert np.all(np.diff(f) >= -1e-15) and np.max(np.abs(np.diff(f))) < 1e-3  # no jumps
+    # 0.95 F_len is where the linear extension starts, and it rises past F_len
+    assert np.max(f) > 1.4 > 0.95 * 1.4
+    # SymPy pieces give the NumPy numbers
+    x = sp.Symbol("x")
+    for fn, pts in ((c.force_velocity, [-1.2, -0.3, 0.05, 0.6]),
+                    (c.passive_force_length, [0.8, 1.3])):
+        e = fn(x, sp)
+        for p in pts:
+            assert float(e.subs(x, p)) == pytest.approx(float(fn(p)), abs=1e-15)
+
+
+def test_thelen_units_parse_and_round_trip():
+    from symbio.model import load_model, model_to_document, set_parameter
+    from symbio.model.muscle_curves import Thelen2003
+    from symbio.model.parse import build_model
+
+    m = set_parameter(load_model("upper_limb_hill"), "muscles.m3.physiology.curves",
+                      "Thelen2003")
+    assert isinstance(m.muscle("m3").physiology.curves, Thelen2003)
+    doc = model_to_document(m)
+    assert doc["muscles"]["m3"]["physiology"]["curves"] == "Thelen2003"
+    assert build_model(doc).muscle("m3").physiology == m.muscle("m3").physiology

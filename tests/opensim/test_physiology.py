@@ -26,13 +26,16 @@ pytestmark = pytest.mark.skipif(
 
 def _hill_model(traj_model, traj, **extra):
     """The points upper limb with a Hill unit on every muscle: tendon slack length half
-    the shortest musculotendon length of the motion, the optimal fibre length the rest of
-    its mean length (so l̃ spans about 0.6–1.4)."""
+    the shortest musculotendon length over the joints' ranges, the optimal fibre length the
+    rest of its mean length over the motion."""
     model = traj_model
     for mu in model.muscles:
         ls = np.array([path_length(model, dict(zip(traj.joint_names, th, strict=True)), mu)
                        for th in traj.theta[::5]])
-        slack = 0.5 * ls.min()
+        # half the shortest length over the joints' whole ranges (the model's check)
+        slack = 0.5 * min(path_length(model, {"S": s, "E": e}, mu)
+                          for s in np.linspace(*model.joint("S").range, 13)
+                          for e in np.linspace(*model.joint("E").range, 13))
         model = set_parameter(model, f"muscles.{mu.name}.physiology", {
             "optimal_fiber_length": float(ls.mean() - slack),
             "tendon_slack_length": float(slack), **extra})
@@ -56,7 +59,8 @@ def _solve_both(tmp_path, **extra):
                     in_degrees=True)
     osim = tmp_path / "hill.osim"
     _run("symbio.opensim.export", str(toml), str(osim))
-    assert "DeGrooteFregly2016Muscle" in osim.read_text()
+    kind = "Thelen2003Muscle" if extra.get("curves") == "Thelen2003" else "DeGrooteFregly2016Muscle"
+    assert kind in osim.read_text()
     _run("symbio.opensim.static_opt", str(osim), str(mot), str(tmp_path / "so"),
          "--physiology")
     names, data = _read_osim_table(tmp_path / "so" / "so_StaticOptimization_force.sto")
@@ -117,3 +121,15 @@ def test_import_reads_the_units_back(tmp_path):
                       "deactivation_time", "min_activation", "passive_force"):
             assert getattr(theirs, field) == pytest.approx(getattr(ours, field), rel=1e-12), (
                 mu.name, field)
+
+
+def test_thelen_units_equal_opensim_thelen_muscles(tmp_path):
+    """Thelen (2003) curves, exported as Thelen2003Muscle: OpenSim's static optimization
+    takes F = a·F₀·f_L·f_V·cos α (pennation included, passive force not), which is symbio's
+    Phys. 2 with the passive force off — with pennation this time."""
+    model, sol, f_os, f0 = _solve_both(tmp_path, passive_force=False, curves="Thelen2003",
+                                       min_activation=0.01, pennation_angle="8 deg")
+    assert all(type(mu.physiology.curves).__name__ == "Thelen2003" for mu in model.muscles)
+    err = np.abs(f_os - sol.force) / f0
+    assert np.max(err) < 1e-3, (np.max(err), np.unravel_index(np.argmax(err), err.shape))
+    assert np.max(sol.force / f0) > 0.1
