@@ -741,6 +741,10 @@ def solve_chunks(
     if physiology is not None:
         from symbio.geometry.fibres import check_fibres
 
+        why = physiology.refuses(method, reserve)
+        if why is not None:
+            raise SolveError(f"--muscle-model {physiology.name} cannot take {why}; phys2 "
+                             "can")
         check_fibres(model)  # a fibre over the whole range, or a ModelError with the posture
     traj = (
         motion.for_model(model)
@@ -907,7 +911,7 @@ def activation_map(
             f0[j] = muscle.force_max
             a_min[j] = muscle.stress_min / muscle.stress_max
             continue
-        key = f"muscles.{muscle.name}.physiology"
+        key = (f"{model.source}: " if model.source else "") + f"muscles.{muscle.name}.physiology"
         slack = l_mt[:, j] - unit.tendon_slack_length
         if np.any(slack <= 0):
             k = int(np.argmin(slack))

@@ -236,8 +236,11 @@ def scale_model(
     segments keep 1). χ_L of a body scales its length, centre of mass, joint locations,
     muscle points and point-mass/load positions on it, and the moment arms of the joints
     where it is the child; χ_m scales its mass and point masses on it. The support keeps
-    its geometry unless ``length`` is a single number. PCSA is not changed. Factors that
-    leave an effective origin inside its (scaled) moment arm are rejected like a model file.
+    its geometry unless ``length`` is a single number. PCSA is not changed. A Hill unit's
+    optimal fibre and tendon slack lengths scale with the geometric mean of χ_L of its
+    origin's and insertion's bodies (OpenSim scales them with the musculotendon length; one
+    factor for the whole model is the same either way). Factors that leave an effective
+    origin inside its (scaled) moment arm are rejected like a model file.
     """
 
     segs = [s.name for s in model.segments]
@@ -300,6 +303,11 @@ def scale_model(
         j["at"] = sc(j["at"], chi_l(j["parent"]))
     for mu in model.muscles:
         doc["muscles"][mu.name]["path"] = mu.path.scaled(chi_l, model).to_document()
+        unit = doc["muscles"][mu.name].get("physiology")
+        if unit is not None:  # fibre and tendon with the bodies the unit spans
+            f = math.sqrt(chi_l(mu.path.origin_body) * chi_l(mu.path.insertion_body))
+            unit["optimal_fiber_length"] *= f
+            unit["tendon_slack_length"] *= f
     for p in doc.get("point_masses", []):
         p["at"] = sc(p["at"], chi_l(p["body"]))
         p["mass"] *= chi_m(p["body"])

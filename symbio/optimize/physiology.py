@@ -32,6 +32,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
+from symbio import progress as _progress
+
 import numpy as np
 
 from symbio.optimize.problem import JointProblem, NaturalProblem
@@ -142,6 +144,10 @@ class MuscleModel(ABC):
         if isinstance(cls.__dict__.get("name"), str):
             MUSCLE_MODELS[cls.name] = cls
 
+    def refuses(self, cost, reserve) -> str | None:
+        """Why this model cannot take ``cost`` or ``reserve``, or None (it can)."""
+        return None
+
     @abstractmethod
     def solve(self, optimizer, problem, amap: ActivationMap, limits: Activations,
               time: np.ndarray) -> Solution:
@@ -172,21 +178,48 @@ class Phys3(MuscleModel):
     name = "phys3"
     sequential = True
 
+    def refuses(self, cost, reserve) -> str | None:
+        """Why Phys. 3 cannot take ``cost`` (a :class:`~symbio.optimize.Cost`) or reserves,
+        or None. Its frames are solved one at a time with their own bounds, so nothing may
+        take a scale from the whole motion (the power cost's regularization, the reserves'
+        weight against the mean cost) or from the bounds (the relative and min-max costs
+        weigh a by 1/a_max, which Phys. 3 changes from frame to frame)."""
+        if reserve is not None:
+            return "reserve actuators (their weight is set against the whole motion's cost)"
+        if getattr(cost, "regularization", 0):
+            return "the regularized power cost (its scale is the whole motion's top speed)"
+        if getattr(cost, "kind", "") in ("relative", "minmax"):
+            return (f"the {cost.kind} cost (it weighs a by 1/a_max, and Phys. 3's a_max "
+                    "changes from frame to frame)")
+        return None
+
     def solve(self, optimizer, problem, amap, limits, time):
         K, m = amap.gain.shape
+        why = self.refuses(optimizer.cost, optimizer.reserve)
+        if why is not None:
+            raise ValueError(f"Phys. 3 cannot take {why}")
         lower = np.broadcast_to(limits.a_min, (K, m)).copy()
         upper = np.ones((K, m))
         parts = []
         previous = None
-        for k in range(K):
-            if previous is not None:
-                dt = float(time[k] - time[k - 1])
-                lower[k], upper[k] = _reachable(previous, dt, limits)
-            part = optimizer.solve(amap.subset([k]).problem(
-                problem.subset([k]), lower[k], upper[k], f0=limits.f0))
-            parts.append(part)
-            ok = part.status[0] == "optimal"
-            previous = part.sigma[0] if ok else None
+        show = _progress.shown(optimizer.progress)
+        frame = replace(optimizer, progress=False)
+        bar = _progress.bar(K, "static optimization (phys3)", unit="frame") if show else None
+        try:
+            for k in range(K):
+                if previous is not None:
+                    dt = float(time[k] - time[k - 1])
+                    lower[k], upper[k] = _reachable(previous, dt, limits)
+                part = frame.solve(amap.subset([k]).problem(
+                    problem.subset([k]), lower[k], upper[k], f0=limits.f0))
+                parts.append(part)
+                ok = part.status[0] == "optimal"
+                previous = part.sigma[0] if ok else None
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if bar is not None:
+                bar.close()
         return Solution.concatenate(parts)
 
 

@@ -124,3 +124,19 @@ def test_bundled_hill_variant_puts_fibres_at_optimal_length_at_the_reference_pos
         l_tilde, _, _ = mu.physiology.fiber(path_length(model, ref, mu), 0.0)
         assert abs(l_tilde - 1.0) < 1e-4, (mu.name, l_tilde)
     assert len(model.assumptions) > len(load_model("upper_limb").assumptions)
+
+
+def test_scaling_a_whole_model_keeps_every_fibre_length_ratio():
+    """A uniform χ_L scales every length, the unit's fibre and tendon too: l̃ = l^M/l^M_0
+    is unchanged at every posture (an identity)."""
+    from symbio.geometry.fibres import fibre_ranges
+    from symbio.model import scale_model
+
+    model = load_model("upper_limb_hill")
+    scaled = scale_model(model, length=0.8)
+    assert scaled.muscle("m4").physiology.tendon_slack_length == pytest.approx(
+        0.8 * model.muscle("m4").physiology.tendon_slack_length)
+    before, after = fibre_ranges(model), fibre_ranges(scaled)
+    for name in before:
+        assert after[name].l_tilde_min == pytest.approx(before[name].l_tilde_min, rel=1e-9)
+        assert after[name].l_tilde_max == pytest.approx(before[name].l_tilde_max, rel=1e-9)

@@ -5,8 +5,9 @@
 What OpenSim 4.6 computes there (measured, tests below and symbio/opensim/static_opt.py):
 F = a·F₀·f_L(l̃)·f_V(ṽ) — it leaves out the passive fibre force and the pennation's cos α
 even when the muscle has them. symbio's Phys. 2 is that model when the unit has no passive
-force and no pennation, which is what the agreement test compares; with either, the two
-differ by exactly what OpenSim leaves out (second test).
+force and no pennation, which is what the agreement test compares; with either, OpenSim's
+forces are its activations times symbio's F₀ f_L f_V, without what it leaves out (second
+test). Thelen2003Muscle keeps the cos α (third test).
 """
 
 from __future__ import annotations
@@ -71,6 +72,9 @@ def _solve_both(tmp_path, **extra):
     assert np.all(sol.status == "optimal")
     f_os = np.column_stack([data[:, names.index(m)] for m in sol.muscle_names])
     f0 = np.array([mu.physiology.max_isometric_force for mu in model.muscles])
+    names, act = _read_osim_table(tmp_path / "so" / "so_StaticOptimization_activation.sto")
+    a_os = np.column_stack([act[:, names.index(m)] for m in sol.muscle_names])
+    _solve_both.last = (mot, a_os)  # for the tests that look at OpenSim's activations
     return model, sol, f_os, f0
 
 
@@ -86,13 +90,33 @@ def test_phys2_equals_opensim_static_optimization_with_physiology(tmp_path):
     assert np.max(sol.force / f0) > 0.1
 
 
-def test_with_passive_force_opensim_leaves_it_out(tmp_path):
-    """With the passive force on, symbio's forces include F₀·f_PE(l̃) and balance the same
-    joint torques, so they differ from OpenSim's by far more than the agreement above:
-    OpenSim's StaticOptimization drops the passive force (helper finding, OpenSim 4.6)."""
-    model, sol, f_os, f0 = _solve_both(tmp_path)
-    err = np.abs(f_os - sol.force) / f0
-    assert np.max(err) > 1e-2, np.max(err)
+def test_opensim_leaves_out_the_passive_force_and_the_pennation(tmp_path):
+    """With the passive force on and 20° of pennation, OpenSim's static optimization
+    reports F = a·F₀·f_L·f_V (its own activations a): symbio's gain F₀ f_L f_V cos α over
+    cos α, without the offset F₀ f_PE cos α — while symbio's forces are g a + p with p ≠ 0.
+    (What OpenSim 4.6 does, measured: symbio/opensim/static_opt.py.)"""
+    from symbio.formulations import formulation
+    from symbio.kernels import kernel_package
+    from symbio.motion import load_motion
+    from symbio.solve import activation_map
+
+    model, sol, f_os, f0 = _solve_both(tmp_path, pennation_angle="20 deg")
+    mot, a_os = _solve_both.last
+    motion = load_motion(model, mot, resample=1, output="samples", spline="quintic")
+    kernels = kernel_package(model, ("absolute_angles",)).load("auto")
+    amap, _ = activation_map(model, "absolute_angles", kernels, motion)
+    q = formulation("absolute_angles", model).coordinates(motion)[0]
+    lengths = kernels.absolute_angles_muscle_lengths(q, motion.support_inputs())[:, :, 0]
+    cos_alpha = np.column_stack([mu.physiology.fiber(lengths[:, j], 0.0)[2]
+                                 for j, mu in enumerate(model.muscles)])
+    assert np.min(cos_alpha) < 0.99
+    err = np.abs(f_os - a_os * amap.gain / cos_alpha) / f0
+    assert np.max(err) < 1e-5, np.max(err)
+    # symbio's forces carry the passive part, OpenSim's do not
+    np.testing.assert_allclose(sol.force, amap.forces(sol.activation()), rtol=0,
+                               atol=1e-9 * f0.max())
+    assert np.max(amap.offset / f0) > 1e-2
+    assert np.max(np.abs(f_os - sol.force) / f0) > 1e-2
 
 
 def test_import_reads_the_units_back(tmp_path):
