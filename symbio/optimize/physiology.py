@@ -32,10 +32,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
-from symbio import progress as _progress
-
 import numpy as np
 
+from symbio import progress as _progress
 from symbio.optimize.problem import JointProblem, NaturalProblem
 from symbio.optimize.solution import Solution
 
