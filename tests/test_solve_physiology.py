@@ -133,3 +133,16 @@ def test_cli_refuses_physiology_without_units(capsys):
     assert main(["solve", "upper_limb", "--muscle-model", "phys2", "-q"]) == 2
     err = capsys.readouterr().err
     assert "physiology" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"reserve": 1.0}, "reserve"),
+    ({"cost": "relative"}, "relative"),
+    ({"cost": "minmax"}, "minmax"),
+])
+def test_phys3_refuses_what_takes_a_scale_from_the_whole_motion(hill, options, words):
+    with pytest.raises(SolveError, match=f"phys3 cannot take.*{words}"):
+        solve_motion(hill, "synthetic", muscles="phys3", **options)
+    # Phys. 2 takes them
+    assert np.all(solve_motion(hill, "synthetic", muscles="phys2", **options).status
+                  == "optimal")
