@@ -514,15 +514,16 @@ def cmd_study(args: argparse.Namespace) -> int:
     which = (
         ("coordinates", "paths", "decomposition", "costs") if args.study == "all" else (args.study,)
     )
-    if args.muscle_model != "ideal" and "costs" in which:
-        # the costs study compares the pseudoinverse (25), a solve for stresses
+    if args.muscle_model == "phys3" and "costs" in which:
+        # the costs study compares the regularized power cost, which takes its scale from the
+        # whole motion: Phys. 3 solves frame after frame
         if args.study == "costs":
-            raise UsageError(f"--muscle-model {args.muscle_model}: the costs study compares "
-                             "the pseudoinverse of eq. 25, which solves for stresses; study "
-                             "coordinates, paths or decomposition with physiology")
+            raise UsageError("--muscle-model phys3: the costs study compares the regularized "
+                             "power cost, which Phys. 3 cannot take (its scale is the whole "
+                             "motion's); study costs with phys2")
         which = tuple(w for w in which if w != "costs")
-        print(f"note: --muscle-model {args.muscle_model}: the costs study is left out (its "
-              "pseudoinverse solves for stresses)", file=sys.stderr)
+        print("note: --muscle-model phys3: the costs study is left out (it compares the "
+              "regularized power cost, which Phys. 3 cannot take)", file=sys.stderr)
     results: list = []
     studies: list = []
     for name in which:
@@ -941,8 +942,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--muscle-model", default="ideal", choices=MUSCLE_MODEL_CHOICES,
         help="the muscles of every run: ideal (default), phys2 or phys3 (Hill-type units of "
-        "the model file's [muscles.NAME.physiology]; see symbio solve --help); not for "
-        "montecarlo",
+        "the model file's [muscles.NAME.physiology]; see symbio solve --help): each study "
+        "then runs with ideal muscles and with these, and the report says which conclusions "
+        "change (the costs study leaves out the pseudoinverse, and phys3 the costs study); "
+        "not for montecarlo",
     )
     p.add_argument(
         "--muscle",

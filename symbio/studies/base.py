@@ -156,7 +156,11 @@ class Study(ABC):
         models = {name: proc(model) for name, proc in self.variants(model).items()}
         motions = self.motions(model, traj)
         sols = {}
+        muscles = solve_options.get("muscles", "ideal")
+        physiological = getattr(muscles, "name", muscles) != "ideal"
         for r in self.runs(model):
+            if physiological and str(r.cost).startswith("pseudoinverse"):
+                continue  # eq. 25 solves for stresses: no physiological form (measure says so)
             own = kernels_dir if r.variant == "model" else None
             sols[r.name] = solve_motion(
                 models[r.variant],
@@ -173,7 +177,6 @@ class Study(ABC):
             # frames without a solution are NaN: their statistics are NaN, and judged so
             warnings.simplefilter("ignore", RuntimeWarning)
             m = self.measure(models, sols, traj)
-        muscles = solve_options.get("muscles", "ideal")
         name = getattr(muscles, "name", muscles)
         if name != "ideal":
             m.notes.append(

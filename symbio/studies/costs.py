@@ -45,6 +45,12 @@ def _spread(values: list[np.ndarray]) -> np.ndarray:
     return np.nanmax(st, axis=0) - np.nanmin(st, axis=0)
 
 
+#: why the pseudoinverse claims are not judged: no frames, or no pseudoinverse run (a
+#: physiological study leaves eq. 25 out: it solves for stresses)
+PINV_ABSENT = ("no frames, or the pseudoinverse (25) was not run (it solves for stresses: "
+               "a study with Hill-type muscles has no pseudoinverse)")
+
+
 class CostsStudy(Study):
     """The stress cost for p = 1…P, the force (eq. 23) and power (24) costs at p = 2 and
     the pseudoinverse (25): forces, the reaction at ``joint`` (default: the joint most
@@ -94,7 +100,7 @@ class CostsStudy(Study):
             "equal (to {equal_text} F_max) on {pinv_equal:.0f} of {frames:.0f} frames; "
             "max |ΔF| = {pinv_max_text}",
             AllOf("pinv_equal", "frames"),
-            Premise(NonZero("frames"), "no frames"),
+            Premise(NonZero("pinv_frames"), PINV_ABSENT),
             key="pinv",
         ),
         Criterion(
@@ -104,7 +110,7 @@ class CostsStudy(Study):
             "equal (to {equal_text} F_max) on {pinv_release_equal:.0f} of {frames:.0f} "
             "frames; max |ΔF| = {pinv_release_max_text}",
             AllOf("pinv_release_equal", "frames"),
-            Premise(NonZero("frames"), "no frames"),
+            Premise(NonZero("pinv_frames"), PINV_ABSENT),
             key="pinv_release",
         ),
     )
@@ -228,6 +234,9 @@ class CostsStudy(Study):
         equal_tol = threshold("equal")
         pinv = {}
         for key in ("pseudoinverse", "pseudoinverse_release"):
+            if key not in runs:  # a physiological study (Study.run leaves eq. 25 out)
+                pinv[key] = (0, float("nan"))
+                continue
             sol = runs[key]
             per_frame = np.nanmax(np.abs(sol.force - ref.force) / fmax, axis=1)
             both = (sol.status == "optimal") & (ref.status == "optimal")
@@ -299,6 +308,7 @@ class CostsStudy(Study):
             "smaller_cost_change": min(other["force_p2"], other["power_p2_regularized"]),
             "larger_cost_change": max(other["force_p2"], other["power_p2_regularized"]),
             "pinv_equal": float(n_equal),
+            "pinv_frames": float(K) if "pseudoinverse" in runs else 0.0,
             "pinv_release_equal": float(n_equal_r),
             "equal_threshold": equal_tol,
         }

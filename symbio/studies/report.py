@@ -6,7 +6,7 @@ written whole: built in a temporary sibling and renamed into place."""
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from symbio.atomic import replacing_dir
@@ -106,21 +106,26 @@ def _as_tasks(results, traj: Trajectory | None) -> list[TaskReport]:
 @dataclass
 class VerdictChanges:
     """The paper's conclusions judged twice on one motion — with ideal muscles and with
-    another muscle model — and those whose verdict differs (the criterion: the verdicts —
-    supported, contradicted, partly supported, not tested… without the reason after a
-    colon — differ; the numbers are in each verdict's evidence)."""
+    another muscle model — and those whose verdict differs. The criterion: among the claims
+    judged both times (neither verdict "not tested…"), the verdicts — supported,
+    contradicted, partly supported…, without the reason after a colon — differ; claims
+    judged only once are listed apart (``untested``). The numbers are in the evidence."""
 
     muscles: str
     judged: int
     changed: list[tuple[str, str, str]]  # (section and claim, ideal verdict, other verdict)
+    untested: list[str] = field(default_factory=list)  # claims not judged both times
 
     def summary(self) -> str:
         """One line for the report and the console."""
         head = (f"verdicts with {self.muscles} muscles against ideal ones: "
-                f"{len(self.changed)} of {self.judged} conclusions change")
-        if not self.changed:
-            return head
-        return head + ": " + "; ".join(f"{claim} ({a} -> {b})" for claim, a, b in self.changed)
+                f"{len(self.changed)} of {self.judged} conclusions judged both times change")
+        if self.changed:
+            head += ": " + "; ".join(f"{claim} ({a} -> {b})" for claim, a, b in self.changed)
+        if self.untested:
+            head += (f"; {len(self.untested)} not judged both times (not tested on this "
+                     "task, or not defined for these muscles)")
+        return head
 
 
 def verdict_changes(ideal: Iterable[StudyResult], other: Iterable[StudyResult],
@@ -139,10 +144,12 @@ def verdict_changes(ideal: Iterable[StudyResult], other: Iterable[StudyResult],
     if muscles is None:
         notes = [n for r in other for n in r.notes if n.startswith("muscles: ")]
         muscles = notes[0].split()[1] if notes else "other"
-    common = [k for k in a if k in b]
-    head = {k: (a[k].verdict.split(":")[0], b[k].verdict.split(":")[0]) for k in common}
-    changed = [(f"{k[0]} {a[k].claim}", *head[k]) for k in common if head[k][0] != head[k][1]]
-    return VerdictChanges(muscles, len(common), changed)
+    head = {k: (a[k].verdict.split(":")[0], b[k].verdict.split(":")[0]) for k in a if k in b}
+    both = [k for k, (x, y) in head.items()
+            if not (x.startswith("not tested") or y.startswith("not tested"))]
+    changed = [(f"{k[0]} {a[k].claim}", *head[k]) for k in both if head[k][0] != head[k][1]]
+    untested = [f"{k[0]} {a[k].claim}" for k in head if k not in both]
+    return VerdictChanges(muscles, len(both), changed, untested)
 
 
 def _verdict_cell(c: Conclusion) -> str:

@@ -57,9 +57,9 @@ def test_active_means_activation_above_its_minimum(hill):
 
 
 def test_cli_study_refuses_what_has_no_physiological_form(tmp_path, capsys):
-    assert main(["study", "costs", "upper_limb_hill", "--muscle-model", "phys2", "-q",
+    assert main(["study", "costs", "upper_limb_hill", "--muscle-model", "phys3", "-q",
                  "-o", str(tmp_path / "r")]) == 2
-    assert "pseudoinverse" in capsys.readouterr().err
+    assert "regularized power" in capsys.readouterr().err
     assert main(["study", "montecarlo", "upper_limb_hill", "--muscle-model", "phys2", "-q",
                  "-o", str(tmp_path / "r")]) == 2
     assert main(["study", "coordinates", "upper_limb", "--muscle-model", "phys2", "-q",
@@ -70,8 +70,9 @@ def test_cli_study_refuses_what_has_no_physiological_form(tmp_path, capsys):
     report = (tmp_path / "ok" / "report.md").read_text()
     # each verdict with ideal muscles and with the Hill units, and what changed
     assert "| task ideal | task phys2 |" in report
-    assert "verdicts with phys2 muscles against ideal ones: 0 of 4 conclusions change" in report
-    assert "conclusions change" in capsys.readouterr().out
+    assert ("verdicts with phys2 muscles against ideal ones: 0 of 4 conclusions judged both "
+            "times change") in report
+    assert "judged both times change" in capsys.readouterr().out
 
 
 def test_verdict_changes_compare_the_verdicts_not_their_reasons():
@@ -90,6 +91,19 @@ def test_verdict_changes_compare_the_verdicts_not_their_reasons():
     phys = [Result("s", [c("a", "contradicted"), c("b", "not tested on this task: reason 2"),
                          c("d", "supported")], ["muscles: phys3 — ..."])]
     ch = verdict_changes(ideal, phys)
-    assert ch.muscles == "phys3" and ch.judged == 3
+    assert ch.muscles == "phys3" and ch.judged == 2 and ch.untested == ["§x b"]
     assert ch.changed == [("§x a", "supported", "contradicted")]
-    assert "1 of 3 conclusions change" in ch.summary()
+    assert "1 of 2 conclusions judged both times change" in ch.summary()
+    assert "1 not judged both times" in ch.summary()
+
+
+def test_costs_study_with_physiology_leaves_the_pseudoinverse_untested(hill):
+    from symbio.studies import CostsStudy
+
+    traj = load_motion(hill, "synthetic")
+    res = CostsStudy(P=2).run(hill, traj, muscles="phys2")
+    by_key = {c.key: c for c in res.conclusions}
+    assert by_key["pinv"].verdict.startswith("not tested")
+    assert "Hill-type muscles have no pseudoinverse" in by_key["pinv"].verdict or (
+        "no pseudoinverse" in by_key["pinv"].verdict)
+    assert not by_key["recruitment"].verdict.startswith("not tested")
