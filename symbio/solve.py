@@ -807,7 +807,12 @@ def _solve_frames(
                             problem, amap, limits, traj.t)
         activations = sol.sigma
         force = amap.forces(sol.sigma)
-        sol = replace(sol, sigma=force / problem.pcsa, force=force)
+        nearest = sol.sigma_least_violation  # of infeasible frames, also in activations
+        if nearest is not None:
+            nearest = amap.forces(nearest) / problem.pcsa
+        # σ = F/A from here on: the stress problem's equations, reactions and outputs hold
+        sol = replace(sol, sigma=force / problem.pcsa, force=force,
+                      sigma_least_violation=nearest)
         p = method.p
     elif isinstance(method, PseudoInverse):
         if not isinstance(problem, JointProblem):
