@@ -445,6 +445,41 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0 if ok or args.allow_infeasible else 3
 
 
+def cmd_id(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from symbio.dynamics import inverse_dynamics
+    from symbio.motion import MotionError
+
+    if args.output and Path(args.output).suffix.lower() not in (".csv", ".sto"):
+        suffix = Path(args.output).suffix or "no extension"
+        raise UsageError(f"-o {args.output}: inverse dynamics is written as OpenSim .sto or "
+                         f".csv (with a .json sidecar), not {suffix}")
+    if not (math.isfinite(args.noise) and args.noise >= 0) or args.seed < 0:
+        raise UsageError("--noise must be >= 0 and --seed an integer >= 0")
+    model = load_model(args.file)
+    try:
+        traj = _load_motion(model, args)
+        res = inverse_dynamics(model, traj, kernels_dir=args.kernels)
+    except MotionError as exc:
+        raise UsageError(str(exc)) from None
+    peak = np.max(np.abs(res.tau), axis=0)
+    print(f"{res.model}: inverse dynamics of {len(res.time)} frames (joint torques, N m)"
+          + (" — SYNTHETIC motion" if res.synthetic else ""))
+    for name, joint, value in zip(res.names, res.joints, peak, strict=True):
+        print(f"  peak |{name}_moment| {value:.4g} N m (joint {joint})")
+    if args.output:
+        try:
+            if Path(args.output).suffix.lower() == ".sto":
+                written = [res.to_sto(args.output)]
+            else:
+                written = [Path(args.output), res.to_csv(args.output)]
+        except OSError as exc:
+            raise _cannot_write(exc, args.output) from None
+        print("wrote " + ", ".join(str(w) for w in written))
+    return 0
+
+
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
 #: symbio.solve.MUSCLE_MODEL_NAMES, written out so that the parser imports no solver
 MUSCLE_MODEL_CHOICES = ("ideal", "phys2", "phys3")
@@ -775,13 +810,14 @@ def cmd_import_osim(args: argparse.Namespace) -> int:
 
 
 #: commands whose FILE argument is a model file (or a bundled model's name)
-FILE_COMMANDS = ("check", "equations", "compile", "solve", "study", "export-osim")
+FILE_COMMANDS = ("check", "equations", "compile", "solve", "id", "study", "export-osim")
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "check": cmd_check,
     "equations": cmd_equations,
     "compile": cmd_compile,
     "solve": cmd_solve,
+    "id": cmd_id,
     "study": cmd_study,
     "reproduce": cmd_reproduce,
     "plot": cmd_plot,
@@ -920,6 +956,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--allow-infeasible", action="store_true", help="exit 0 even if some frames are infeasible"
     )
+
+    p = add("id", help="inverse dynamics: the joint torques of a motion (OpenSim's layout)")
+    p.add_argument("file", help="model file (TOML)")
+    _add_motion_arguments(p)
+    p.add_argument(
+        "--task", help="with --motion synthetic: the model file's task (default: its first)"
+    )
+    p.add_argument("--noise", type=float, default=0.0, help="synthetic marker noise std [m]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic noise")
+    p.add_argument(
+        "-o", "--output",
+        help="results file: OpenSim .sto (<coordinate>_moment columns, N m, as OpenSim's "
+        "InverseDynamicsTool writes them) or .csv (with a <file>.json sidecar)",
+    )
+    p.add_argument("--kernels", metavar="DIR", help="kernel package to use (as `symbio "
+                   "compile -o DIR` wrote it, with the joint_angles set); default: the cache")
 
     p = add(
         "study", help="a sensitivity study of seed 004 §6 on a synthetic task or your motion, "
