@@ -123,6 +123,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     model = load_model(args.file)
     _need_muscles(model, "symbio compile (the kernels include the muscles' matrix B)")
+    if any(m.physiology is not None for m in model.muscles):
+        from symbio.geometry.fibres import check_fibres
+
+        check_fibres(model)  # a Hill unit's fibre over the joints' ranges (ModelError: exit 2)
     try:
         coords = sets.select(args.coords)
     except ValueError as exc:

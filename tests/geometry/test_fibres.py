@@ -42,3 +42,18 @@ def test_check_prints_the_fibre_ranges(capsys):
     assert "Hill-type units" in out and "m3 " in out
     assert main(["check", "upper_limb"]) == 0
     assert "Hill-type units" not in capsys.readouterr().out
+
+
+def test_compile_refuses_a_unit_without_fibre(tmp_path, capsys):
+    import tomlkit
+
+    from symbio.model import model_to_document
+
+    model = set_parameter(load_model("upper_limb_hill"),
+                          "muscles.m3.physiology.tendon_slack_length", "0.15 m")
+    path = tmp_path / "bad.toml"
+    path.write_text(tomlkit.dumps(model_to_document(model)))
+    assert main(["compile", str(path), "-o", str(tmp_path / "out"), "--no-build", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "muscles.m3.physiology.tendon_slack_length" in err and "E = 150 deg" in err
+    assert not (tmp_path / "out").exists()
