@@ -27,7 +27,7 @@ from symbio.codegen.options import C_FLAGS, TARGETS, PackageFolderError
 from symbio.codegen.printers import StraightLine, c_body, casadi_body, numpy_body, straight_line
 from symbio.codegen.sources import source_files
 from symbio.formulations import ModelSymbols, formulation, names
-from symbio.formulations.base import SUPPORT_INPUTS
+from symbio.formulations.base import SUPPORT_INPUTS, load_input_names
 from symbio.model import Model, content_hash
 from symbio.model.names import identifier
 
@@ -258,7 +258,7 @@ def compile_model(
         "targets": targets,
         "baked_parameters": bake,
         "support": model.support.motion,
-        "support_inputs": list(SUPPORT_INPUTS),
+        "support_inputs": list(SUPPORT_INPUTS) + load_input_names(model),
         "muscles": [m.name for m in model.muscles],
         "joints": [j.name for j in model.joints],
         # sha256 of every other file: a loaded package is checked against them (a file

@@ -59,6 +59,7 @@ def argument_vectors(eq: Equations, params: list[sp.Symbol]) -> dict[str, list[s
         s = list(sup.r) + list(sup.rd) + list(sup.rdd)
     else:
         s = [sp.Symbol(f"unused_{n}", real=True) for n in SUPPORT_INPUTS]
+    s += [x for e in sup.loads for x in e.symbols]  # the external loads' inputs
     return {
         "q": list(eq.q),
         "qd": list(eq.qd),

@@ -51,6 +51,31 @@ __all__ = [
 
 #: the support inputs of every kernel, in order: r_S, ṙ_S, r̈_S
 SUPPORT_INPUTS = ("xS", "yS", "xS_d", "yS_d", "xS_dd", "yS_dd")
+#: the inputs of one external load, after the support's in ``s`` (global frame): force,
+#: point of application and free moment
+LOAD_INPUTS = ("Fx", "Fy", "Px", "Py", "Mz")
+
+
+@dataclass
+class ExternalInputs:
+    """The input symbols of one external load (:class:`symbio.model.ExternalLoad`) on
+    ``body``: ``force`` (F_x, F_y), ``point`` (P_x, P_y), ``moment`` M_z."""
+
+    body: str
+    force: tuple
+    point: tuple
+    moment: Any
+
+    @property
+    def symbols(self) -> list:
+        return [*self.force, *self.point, self.moment]
+
+
+def load_input_names(model: Model) -> list[str]:
+    """The names of the external loads' inputs in ``s``, in order (after the support's)."""
+    from symbio.model.names import identifier
+
+    return [f"e_{identifier(e.name)}_{c}" for e in model.external_loads for c in LOAD_INPUTS]
 
 
 def R90() -> Any:
@@ -67,16 +92,24 @@ class SupportMotion:
     rd: Any
     rdd: Any
     inputs: list
+    #: the external loads' input symbols (``s`` after the support's six)
+    loads: list[ExternalInputs] = field(default_factory=list)
 
     @staticmethod
     def of(symbols: ModelSymbols) -> SupportMotion:
+        model = symbols.model
+        names = iter(load_input_names(model))
+        loads = []
+        for e in model.external_loads:
+            fx, fy, px, py, mz = (sp.Symbol(next(names), real=True) for _ in LOAD_INPUTS)
+            loads.append(ExternalInputs(e.body, (fx, fy), (px, py), mz))
         if symbols.support_position is not None:
             zero = sp.zeros(2, 1)
-            return SupportMotion(sp.Matrix(symbols.support_position), zero, zero, [])
+            return SupportMotion(sp.Matrix(symbols.support_position), zero, zero, [], loads)
         r = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[:2]]
         rd = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[2:4]]
         rdd = [sp.Symbol(n, real=True) for n in SUPPORT_INPUTS[4:]]
-        return SupportMotion(sp.Matrix(r), sp.Matrix(rd), sp.Matrix(rdd), r + rd + rdd)
+        return SupportMotion(sp.Matrix(r), sp.Matrix(rd), sp.Matrix(rdd), r + rd + rdd, loads)
 
     def time_derivative(self, expr: Any, q: Sequence, qd: Sequence) -> Any:
         """d/dt of an expression of q and r_S (chain rule; no explicit time)."""
@@ -285,14 +318,36 @@ def point_jacobian_force(
     return J.T * sp.Matrix(force)
 
 
-def gravity_and_loads(model: Model, symbols: ModelSymbols, n: int, force_at_local) -> Any:
-    """Generalized gravity (at each lumped centre of mass) and constant external loads, with
-    ``force_at_local(body, local point, force)`` the generalized force of one force."""
+def applied_loads(symbols: ModelSymbols, frames: Frames) -> list[tuple]:
+    """Every external force as (body, ξ, η, F_x, F_y) — a global force at a body-fixed
+    local point: the model's constant loads, and each time-varying external load as its
+    force at the body's origin plus a couple of its moment about that origin,
+    M = M_z + (P − r_O) × F, as ±M ê_η at the local points (1, 0) and (0, 0) (ê_ξ × ê_η = 1,
+    so the couple's moment is M). Every formulation applies them as body-fixed forces, the
+    Jacobians of fixed local points, so the inputs P, F, M_z are never differentiated."""
+    out = list(symbols.loads)
+    alg = frames.alg
+    for e in SupportMotion.of(symbols).loads:
+        fr = frames[e.body]
+        moment = e.moment + alg.cross(alg.sub(e.point, fr.origin), e.force)
+        n = alg.perp(fr.u)
+        out += [(e.body, 0, 0, e.force[0], e.force[1]),
+                (e.body, 1, 0, moment * n[0], moment * n[1]),
+                (e.body, 0, 0, -moment * n[0], -moment * n[1])]
+    return out
+
+
+def gravity_and_loads(
+    model: Model, symbols: ModelSymbols, n: int, force_at_local, frames: Frames
+) -> Any:
+    """Generalized gravity (at each lumped centre of mass) and external loads (constant and
+    time-varying: :func:`applied_loads`), with ``force_at_local(body, local point, force)``
+    the generalized force of one force."""
     f = sp.zeros(n, 1)
     for seg in model.segments:
         m, xi, eta, _ = symbols.lumped_inertia(seg.name)
         f += force_at_local(seg.name, (xi, eta), (0, -m * symbols.g))
-    for body, xi, eta, fx, fy in symbols.loads:
+    for body, xi, eta, fx, fy in applied_loads(symbols, frames):
         f += force_at_local(body, (xi, eta), (fx, fy))
     return f
 
@@ -356,6 +411,10 @@ class Formulation(ABC):
         ]
         if self.model.support.motion != "fixed":
             out += [(n, "support.motion", f"support input {n}") for n in SUPPORT_INPUTS]
+        names = iter(load_input_names(self.model))
+        for e in self.model.external_loads:
+            out += [(next(names), f"external_loads.{e.name}", f"external load input {c}")
+                    for c in LOAD_INPUTS]
         return out
 
     def equation_row_names(self) -> list[str]:
@@ -410,6 +469,7 @@ class Formulation(ABC):
             symbols,
             len(coords),
             lambda body, at, force: self.generalized_force_local(frames, coords, body, at, force),
+            frames,
         )
 
     def muscle_geometry(self, symbols: ModelSymbols, frames: Frames) -> list[PathGeometry]:
@@ -445,7 +505,8 @@ class Formulation(ABC):
                 [("d", eq.velocity_terms)],
             ),
             KernelSpec(
-                "gravity", "generalized gravity and external loads f_g", ("q", "params"),
+                "gravity", "generalized gravity and external loads f_g",
+                ("q", "s", "params") if self.model.external_loads else ("q", "params"),
                 [("f_g", eq.gravity)],
             ),
             KernelSpec(

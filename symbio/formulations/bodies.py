@@ -81,7 +81,8 @@ def body_equations(
         return out
 
     f_g = gravity_and_loads(
-        model, symbols, n, lambda body, at, force: wrench(body, frames.point(body, at), force)
+        model, symbols, n, lambda body, at, force: wrench(body, frames.point(body, at), force),
+        frames,
     )
     muscles = [m.path.geometry(model, frames, symbols.muscles[m.name].path) for m in model.muscles]
     B = distribution(model, symbols, muscles, n, wrench)

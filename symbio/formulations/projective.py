@@ -27,7 +27,12 @@ from abc import abstractmethod
 from typing import Any
 
 from symbio.formulations._sympy import sp
-from symbio.formulations.base import Formulation, ProjectedEquations, SupportMotion
+from symbio.formulations.base import (
+    Formulation,
+    ProjectedEquations,
+    SupportMotion,
+    applied_loads,
+)
 from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
@@ -233,7 +238,7 @@ class ProjectiveFormulation(Formulation):
             inertial = alg.scale(m, alg.sub(a_com[seg.name], g))
             F = inertial
             tau = J * alpha[seg.name] + alg.cross(d_com[seg.name], inertial)
-            for body, lxi, leta, fx, fy in symbols.loads:
+            for body, lxi, leta, fx, fy in applied_loads(symbols, frames):
                 if body == seg.name:
                     f = (fx, fy)
                     F = alg.sub(F, f)

@@ -24,6 +24,7 @@ from symbio.model.paths import (
 from symbio.model.serialize import content_hash, model_to_document
 from symbio.model.types import (
     Coordinate,
+    ExternalLoad,
     Joint,
     Load,
     Marker,
@@ -43,6 +44,7 @@ __all__ = [
     "Coordinate",
     "Joint",
     "JointCrossing",
+    "ExternalLoad",
     "Load",
     "Marker",
     "Model",

@@ -220,7 +220,7 @@ def set_parameter(model: Model, key: str, value: Any) -> Model:
 def _may_add(key: str) -> bool:
     # optional keys that the SI document omits when they take their default
     return key.split(".")[-1] in ("stress_min", "stress_max", "full_name", "title",
-                                  "physiology", "l0", "coordinates")
+                                  "physiology", "l0", "coordinates", "external_loads")
 
 
 def scale_model(

@@ -19,6 +19,7 @@ The file format (see the bundled symbio/models/upper_limb.toml for a commented e
                                             joints.J = {action, moment_arm}
     [[point_masses]]           body, mass, at
     [[loads]]                  body, at, force = [Fx, Fy]
+    [external_loads.NAME]      body, description (time-varying loads given with the motion)
     [markers]                  NAME = {body, at}  (default: one per joint centre, named
                                after the joint, and one per leaf segment end, "<seg>_end")
 
@@ -41,6 +42,7 @@ from symbio.model.paths import PATH_TYPES, PathBase
 from symbio.model.reader import Table, parse_point
 from symbio.model.types import (
     Coordinate,
+    ExternalLoad,
     Joint,
     Load,
     Marker,
@@ -95,6 +97,7 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
     muscles = _muscles(root.table("muscles", {}), shell, stress_min, stress_max)
     point_masses = _point_masses(root, "point_masses", seg_names)
     loads = _loads(root, "loads", seg_names)
+    external = _external_loads(root.table("external_loads", {}), shell)
     markers = _markers(root.table("markers", {}), shell)
 
     posture: dict[str, float] = {}
@@ -140,9 +143,28 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
         stress_min=stress_min,
         stress_max=stress_max,
         markers=markers,
+        external_loads=external,
         source=source,
         assumptions=assumptions,
     )
+
+
+def _external_loads(t: Table, model: Model) -> tuple[ExternalLoad, ...]:
+    """``[external_loads.NAME]``: ``body`` (a segment) and an optional ``description``."""
+    segs = [s.name for s in model.segments]
+    out = []
+    for name in list(t.data):
+        check_name(name, t.key(name), "external load")
+        e = t.table(name)
+        body = e.string("body")
+        if body not in segs:
+            hint = (" (the support takes no loads: they would do no work)"
+                    if body == model.support.name else did_you_mean(body, segs))
+            raise e.error("body", f"unknown segment '{body}'{hint}")
+        out.append(ExternalLoad(name, body, e.string("description", "")))
+        e.finish()
+    t.finish()
+    return tuple(out)
 
 
 def _tasks(t: Table, joints: list[Joint]) -> tuple[Task, ...]:

@@ -77,6 +77,11 @@ def model_to_document(model: Model) -> dict[str, Any]:
         doc["loads"] = [
             {"body": ld.body, "at": _vec(ld.at), "force": _vec(ld.force)} for ld in model.loads
         ]
+    if model.external_loads:
+        doc["external_loads"] = {
+            e.name: {"body": e.body, **({"description": e.description} if e.description else {})}
+            for e in model.external_loads
+        }
     if model.tasks:
         doc["tasks"] = {
             t.name: {

@@ -150,6 +150,19 @@ class Load:
 
 
 @dataclass(frozen=True)
+class ExternalLoad:
+    """A time-varying external load on segment ``body`` (``[external_loads.NAME]``): a
+    force (F_x, F_y) [N] at a point (P_x, P_y) [m] and a free moment M_z [N m], all in the
+    global frame, given per frame with the motion (a ground reaction, say: OpenSim's
+    ExternalForce expressed in ground). They enter every formulation's equations as
+    known inputs of the kernels (after the support inputs in ``s``)."""
+
+    name: str
+    body: str
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class Marker:
     """A named motion-capture marker fixed on a body (seed 004 §4: S, E, W)."""
 
@@ -195,6 +208,8 @@ class Model:
     stress_min: float = 0.0
     stress_max: float = math.inf
     markers: tuple[Marker, ...] = ()
+    #: time-varying loads whose values come with the motion (kernel inputs)
+    external_loads: tuple[ExternalLoad, ...] = ()
     source: str | None = field(default=None, compare=False)
     assumptions: tuple[str, ...] = field(default=(), compare=False)
 

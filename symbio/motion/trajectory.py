@@ -9,7 +9,7 @@ every coordinate set sees the same motion.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -50,6 +50,9 @@ class Trajectory:
     #: velocities and accelerations given (a file's rate columns, formulas, an analytic
     #: motion), not smoothed: the motion is used at its own frames
     exact: bool = False
+    #: (K, 5·loads): each external load's F_x, F_y, P_x, P_y, M_z (global) per frame, in the
+    #: model's ``external_loads`` order (:meth:`with_loads`); None without
+    loads: np.ndarray | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -62,12 +65,17 @@ class Trajectory:
             "r_S_d": (K, 2),
             "r_S_dd": (K, 2),
         }
+        if self.loads is not None:
+            shapes["loads"] = (K, 5 * len(self.model.external_loads))
         for name, shape in shapes.items():
             if getattr(self, name).shape != shape:
                 raise MotionError(
                     f"Trajectory.{name}: expected shape {shape}, got {getattr(self, name).shape}",
                     file=self.source,
                 )
+        if self.loads is not None and not np.all(np.isfinite(self.loads)):
+            raise MotionError("the external loads are not finite on every frame",
+                              file=self.source)
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -120,6 +128,9 @@ class Trajectory:
         first = trajectories[0]
         names = ("t", "phi", "phi_d", "phi_dd", "r_S", "r_S_d", "r_S_dd")
         arrays = {n: np.concatenate([getattr(t, n) for t in trajectories]) for n in names}
+        loads = None
+        if all(t.loads is not None for t in trajectories):
+            loads = np.concatenate([t.loads for t in trajectories])
         return cls(
             model=first.model,
             **arrays,
@@ -127,6 +138,7 @@ class Trajectory:
             source=first.source,
             notes=first.notes,
             exact=all(t.exact for t in trajectories),
+            loads=loads,
         )
 
     def for_model(self, model: Model) -> Trajectory:
@@ -142,9 +154,14 @@ class Trajectory:
                 "(other segments or joints)",
                 file=self.source,
             )
+        if [(e.name, e.body) for e in model.external_loads] != [
+                (e.name, e.body) for e in self.model.external_loads]:
+            raise MotionError(
+                f"the external loads of model '{self.model.name}' are not those of model "
+                f"'{model.name}'", file=self.source)
         return Trajectory(
             model, self.t, self.phi, self.phi_d, self.phi_dd, self.r_S, self.r_S_d,
-            self.r_S_dd, self.synthetic, self.source, self.notes, self.exact,
+            self.r_S_dd, self.synthetic, self.source, self.notes, self.exact, self.loads,
         )
 
     def frames(self, start: int, stop: int) -> Trajectory:
@@ -154,8 +171,14 @@ class Trajectory:
         return Trajectory(
             self.model, self.t[cut], self.phi[cut], self.phi_d[cut], self.phi_dd[cut],
             self.r_S[cut], self.r_S_d[cut], self.r_S_dd[cut], self.synthetic, self.source,
-            self.notes, self.exact,
+            self.notes, self.exact, None if self.loads is None else self.loads[cut],
         )
+
+    def with_loads(self, loads: np.ndarray, notes: str = "") -> Trajectory:
+        """This motion with its external loads' values (K, 5 · loads), ``notes`` saying
+        where they came from."""
+        joined = "; ".join(p for p in (self.notes, notes) if p)
+        return replace(self, loads=np.asarray(loads, dtype=float), notes=joined, _cache={})
 
     # -- access ----------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -216,8 +239,19 @@ class Trajectory:
         )
 
     def support_inputs(self) -> np.ndarray:
-        """(K, 6) = (x_S, y_S, ẋ_S, ẏ_S, ẍ_S, ÿ_S): the support inputs of the kernels."""
-        return np.concatenate([self.r_S, self.r_S_d, self.r_S_dd], axis=1)
+        """(K, 6 + 5·loads) = (x_S, y_S, ẋ_S, ẏ_S, ẍ_S, ÿ_S) and every external load's
+        (F_x, F_y, P_x, P_y, M_z): the known inputs ``s`` of the kernels. A model with
+        external loads needs their values (:meth:`with_loads`)."""
+        parts = [self.r_S, self.r_S_d, self.r_S_dd]
+        if self.model.external_loads:
+            if self.loads is None:
+                names = ", ".join(e.name for e in self.model.external_loads)
+                raise MotionError(
+                    f"model '{self.model.name}' has external loads ({names}) whose values "
+                    "come with the motion: give them (symbio solve/id --loads FILE)",
+                    file=self.source)
+            parts.append(self.loads)
+        return np.concatenate(parts, axis=1)
 
 
 def _support(model: Model, K: int, r, rd, rdd, source: str):

@@ -161,7 +161,8 @@ class MatrixR(Natural):
         q, qd, _ = self.coordinates(trajectory)
         s = trajectory.support_inputs()
         M = self.kernel(kernels, "mass_matrix")(q, params=params)
-        fg = self.kernel(kernels, "gravity")(q, params=params)[:, :, 0]
+        fg = self.kernel(kernels, "gravity")(
+            *((q, s) if self.model.external_loads else (q,)), params=params)[:, :, 0]
         B = self.kernel(kernels, "muscle_matrix")(q, s, params=params)
         A = self.kernel(kernels, "velocity_matrix")(q, s, params=params)
         a = self.kernel(kernels, "acceleration_rhs")(q, qd, s, params=params)

@@ -26,6 +26,7 @@ from symbio.formulations.base import (
     ConstrainedEquations,
     ConstrainedFormulation,
     SupportMotion,
+    applied_loads,
     point_jacobian_force,
 )
 from symbio.formulations.parameters import ModelSymbols
@@ -149,7 +150,7 @@ class Natural(ConstrainedFormulation):
             own = [x[i] for i in idx]
             m, xi, eta, J = symbols.lumped_inertia(seg.name)
             f_own = point_jacobian_force(frames, own, seg.name, (xi, eta), (0, -m * symbols.g))
-            for body, lxi, leta, fx, fy in symbols.loads:
+            for body, lxi, leta, fx, fy in applied_loads(symbols, frames):
                 if body == seg.name:
                     f_own += point_jacobian_force(frames, own, body, (lxi, leta), (fx, fy))
             for mus, geo, s in zip(model.muscles, muscles, sigma, strict=True):
