@@ -307,6 +307,24 @@ def _load_motion(model, args: argparse.Namespace):
     return traj
 
 
+def _with_loads(model, traj, args: argparse.Namespace):
+    """``traj`` with the external loads of ``--loads FILE`` (an OpenSim ExternalLoads XML)
+    at its frames, when given."""
+    if not getattr(args, "loads", None):
+        return traj
+    from symbio.motion.formats.external_loads import read_external_loads
+
+    return traj.with_loads(*read_external_loads(args.loads, model, traj.t))
+
+
+def _add_loads_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--loads", metavar="FILE",
+        help="external loads (an OpenSim ExternalLoads .xml and its data file): applied to "
+        "the model's [external_loads.NAME], interpolated at the motion's frames",
+    )
+
+
 def _no_reading_options(args: argparse.Namespace, why: str) -> None:
     """A UsageError when options that read a motion file are given without one."""
     given = [flag for flag, on in (
@@ -404,7 +422,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     _need_muscles(model, "symbio solve (static optimization shares torques among muscles)")
     _note_stale_package(model, args)
     try:
-        traj = _load_motion(model, args)
+        traj = _with_loads(model, _load_motion(model, args), args)
         cost = args.cost
         if args.regularization:
             if cost != "power":
@@ -463,7 +481,7 @@ def cmd_id(args: argparse.Namespace) -> int:
         raise UsageError("--noise must be >= 0 and --seed an integer >= 0")
     model = load_model(args.file)
     try:
-        traj = _load_motion(model, args)
+        traj = _with_loads(model, _load_motion(model, args), args)
         res = inverse_dynamics(model, traj, kernels_dir=args.kernels)
     except MotionError as exc:
         raise UsageError(str(exc)) from None
@@ -905,6 +923,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("solve", help="muscle forces from motion by static optimization")
     p.add_argument("file", help="model file (TOML)")
     _add_motion_arguments(p)
+    _add_loads_argument(p)
     p.add_argument(
         "--cost",
         default="stress",
@@ -964,6 +983,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("id", help="inverse dynamics: the joint torques of a motion (OpenSim's layout)")
     p.add_argument("file", help="model file (TOML)")
     _add_motion_arguments(p)
+    _add_loads_argument(p)
     p.add_argument(
         "--task", help="with --motion synthetic: the model file's task (default: its first)"
     )

@@ -46,6 +46,7 @@ VARIANT_HEADING = "## Variant files"
 
 #: key paths whose children are names the file chooses → the placeholder the reference uses
 NAME_TABLES = {
+    "external_loads": "<name>",
     "segments": "<name>",
     "joints": "<name>",
     "muscles": "<name>",
@@ -181,6 +182,10 @@ at = ["0.4 m", "0 m"]
 body = "shank"
 at = ["0.3 m", "0 m"]
 force = ["0 N", "-10 N"]
+
+[external_loads.reaction]
+body = "shank"
+description = "the ground's push"
 """
 
 EXTRA_VARIANT = """

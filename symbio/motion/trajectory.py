@@ -154,7 +154,7 @@ class Trajectory:
                 "(other segments or joints)",
                 file=self.source,
             )
-        if [(e.name, e.body) for e in model.external_loads] != [
+        if self.loads is not None and [(e.name, e.body) for e in model.external_loads] != [
                 (e.name, e.body) for e in self.model.external_loads]:
             raise MotionError(
                 f"the external loads of model '{self.model.name}' are not those of model "

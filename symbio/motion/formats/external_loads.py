@@ -1,0 +1,142 @@
+"""External loads given with a motion, as OpenSim's tools take them (issue 16): an
+``ExternalLoads`` XML file naming, per ``ExternalForce``, the body it is applied to and the
+columns of its force, point and torque in a data file (a ``.mot``/``.sto``, typically
+ground reaction forces, centres of pressure and free moments).
+
+Read into the values of a model's ``[external_loads.NAME]`` (:class:`symbio.model.
+ExternalLoad`) at the motion's frames: per load F_x, F_y, P_x, P_y, M_z in the global frame
+(OpenSim's ground X, Y are symbio's x, y; its Z axis is the plane's normal). An
+ExternalForce matches a model load of its name, else the one load on its body. Forces and
+points must be expressed in ground. The out-of-plane parts (F_z, the torque's x and y) do
+no work in a planar model and are left out; the notes say how large they were. The data
+are interpolated linearly at the motion's times (OpenSim interpolates them too, and does not
+filter them; at the data's own times the values are exact).
+
+The XML is data: no DOCTYPE or entities are accepted, and files over 10 MB are refused.
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from symbio.model import Model
+from symbio.motion.errors import MotionError
+from symbio.motion.formats.sto import read_sto_table
+
+__all__ = ["read_external_loads"]
+
+#: the largest ExternalLoads XML file read [bytes]
+MAX_XML_BYTES = 10_000_000
+
+
+def _text(el: ET.Element, tag: str, default: str | None = None) -> str | None:
+    child = el.find(tag)
+    if child is None or child.text is None:
+        return default
+    return child.text.strip()
+
+
+def read_external_loads(
+    path: str | os.PathLike, model: Model, t: np.ndarray
+) -> tuple[np.ndarray, str]:
+    """(values (K, 5 · loads), notes): the external loads of ``model`` at times ``t`` from
+    the ExternalLoads XML ``path`` (its ``datafile`` relative to it). Raises
+    :class:`MotionError` naming the file and what is wrong."""
+    path = Path(path)
+    where = str(path)
+    if not model.external_loads:
+        raise MotionError(f"model '{model.name}' declares no [external_loads.NAME] to apply "
+                          "these loads to", file=where)
+    try:
+        size = path.stat().st_size
+        if not path.is_file():
+            raise MotionError("not a regular file", file=where)
+        if size > MAX_XML_BYTES:
+            raise MotionError(f"{size} bytes: an ExternalLoads file is at most "
+                              f"{MAX_XML_BYTES} bytes", file=where)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MotionError(f"cannot read it: {exc.strerror or exc}", file=where) from None
+    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+        raise MotionError("a DOCTYPE or entity declaration: not accepted in an ExternalLoads "
+                          "file (it is data)", file=where)
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise MotionError(f"not well-formed XML: {exc}", file=where) from None
+    loads_el = root if root.tag == "ExternalLoads" else root.find("ExternalLoads")
+    if loads_el is None:
+        raise MotionError("no <ExternalLoads> element", file=where)
+    datafile = _text(loads_el, "datafile")
+    if not datafile:
+        raise MotionError("<ExternalLoads> names no <datafile>", file=where)
+    data_path = (path.parent / datafile) if not Path(datafile).is_absolute() else Path(datafile)
+    forces = [f for f in loads_el.iter("ExternalForce")
+              if (_text(f, "isDisabled", "false") or "false").lower() != "true"]
+    by_name = {e.name: e for e in model.external_loads}
+    matched: dict[str, ET.Element] = {}
+    for f in forces:
+        name, body = f.get("name", ""), _text(f, "applied_to_body", "")
+        target = by_name.get(name)
+        if target is None:
+            on_body = [e for e in model.external_loads if e.body == body]
+            if len(on_body) != 1:
+                raise MotionError(
+                    f"ExternalForce '{name}' on body '{body}': the model has no external "
+                    f"load named '{name}' and {len(on_body)} on that body; it has "
+                    + ", ".join(f"{e.name} (on {e.body})" for e in model.external_loads),
+                    file=where)
+            target = on_body[0]
+        if target.body != body:
+            raise MotionError(f"ExternalForce '{name}' is applied to '{body}', the model's "
+                              f"external load '{target.name}' to '{target.body}'", file=where)
+        if target.name in matched:
+            raise MotionError(f"two ExternalForces for the model's load '{target.name}'",
+                              file=where)
+        for tag in ("force_expressed_in_body", "point_expressed_in_body"):
+            frame = _text(f, tag, "ground") or "ground"
+            if frame.lower() != "ground":
+                raise MotionError(f"ExternalForce '{name}': {tag} is '{frame}'; only loads "
+                                  "expressed in ground are read", file=where)
+        matched[target.name] = f
+    missing = [e.name for e in model.external_loads if e.name not in matched]
+    if missing:
+        raise MotionError(f"no ExternalForce for the model's external load(s) "
+                          f"{', '.join(missing)}", file=where)
+    table = read_sto_table(data_path)
+    src = str(data_path)
+    t = np.asarray(t, dtype=float)
+    if t.size and (t[0] < table.t[0] - 1e-9 or t[-1] > table.t[-1] + 1e-9):
+        raise MotionError(f"the loads cover {table.t[0]:g}..{table.t[-1]:g} s, the motion "
+                          f"{t[0]:g}..{t[-1]:g} s", file=src)
+
+    def column(label: str) -> np.ndarray:
+        if label not in table.columns:
+            raise MotionError(f"no column '{label}' (named by {where})", file=src)
+        values = np.asarray(table.columns[label], dtype=float)
+        if not np.all(np.isfinite(values)):
+            raise MotionError(f"column '{label}' is not finite on every row", file=src)
+        return np.interp(t, table.t, values)
+
+    out, notes = [], []
+    for e in model.external_loads:
+        f = matched[e.name]
+        fid, pid, tid = (_text(f, k, "") or "" for k in
+                         ("force_identifier", "point_identifier", "torque_identifier"))
+        cols = [column(fid + "x"), column(fid + "y"), column(pid + "x"), column(pid + "y"),
+                column(tid + "z") if tid else np.zeros_like(t)]
+        out.append(np.column_stack(cols))
+        off = [np.max(np.abs(column(lbl)), initial=0.0) for lbl in (fid + "z", tid + "x",
+                                                                   tid + "y")
+               if lbl in table.columns]
+        notes.append(f"{e.name} on {e.body} (ExternalForce '{f.get('name', '')}'"
+                     + (f"; out-of-plane parts up to {max(off):.4g} N or N m left out"
+                        if off else "") + ")")
+    values = np.concatenate(out, axis=1) if out else np.zeros((t.size, 0))
+    text = (f"external loads from {path.name} (data {data_path.name}, interpolated linearly "
+            f"at the motion's frames): " + "; ".join(notes))
+    return values, text
