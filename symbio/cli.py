@@ -565,7 +565,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     _need_muscles(model, "symbio study (every study compares muscle forces)")
     synthetic = args.motion == "synthetic"
     try:
-        traj = _load_motion(model, args)
+        traj = _with_loads(model, _load_motion(model, args), args)
     except MotionError as exc:
         raise UsageError(str(exc)) from None
     which = (
@@ -649,7 +649,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                 study.run(model, traj, kernels_dir=args.kernels, muscles=muscles)
                 for study in studies
             ]
-        except SolveError as exc:
+        except (SolveError, MotionError) as exc:
             raise UsageError(str(exc)) from None
     results += by_muscles.get(args.muscle_model, [])
     try:
@@ -1015,6 +1015,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--task", help="the model file's synthetic task to study (default: its first task)"
     )
     _add_motion_arguments(p)
+    _add_loads_argument(p)
     p.add_argument(
         "--muscle-model", default="ideal", choices=MUSCLE_MODEL_CHOICES,
         help="the muscles of every run: ideal (default), phys2 or phys3 (Hill-type units of "

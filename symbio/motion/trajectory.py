@@ -129,7 +129,11 @@ class Trajectory:
         names = ("t", "phi", "phi_d", "phi_dd", "r_S", "r_S_d", "r_S_dd")
         arrays = {n: np.concatenate([getattr(t, n) for t in trajectories]) for n in names}
         loads = None
-        if all(t.loads is not None for t in trajectories):
+        given = [t.loads is not None for t in trajectories]
+        if any(given) and not all(given):
+            raise MotionError("some of the stacked motions carry external loads and some do "
+                              "not", file=first.source)
+        if all(given):
             loads = np.concatenate([t.loads for t in trajectories])
         return cls(
             model=first.model,

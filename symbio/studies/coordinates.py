@@ -125,6 +125,9 @@ class CoordinatesStudy(Study):
         else:
             markers, smoothing = self.markers, self.smoothing or Smoothing()
         q_paper = trajectory_from_data(model, markers, smoothing)
+        if traj.loads is not None:  # the same loads, at the re-smoothed motion's frames
+            loads = np.column_stack([np.interp(q_paper.t, traj.t, c) for c in traj.loads.T])
+            q_paper = q_paper.with_loads(loads)
         x_paper = MeasuredTrajectory.of(q_paper, smooth_markers(markers, smoothing))
         if not x_paper.marker_points(points):
             self._paper_reason = (

@@ -157,3 +157,45 @@ def test_cli_loads(tmp_path, pushed, capsys):
     assert main(["id", str(model_file), "--motion", str(mot), "-q"]) == 2
     assert "--loads" in capsys.readouterr().err
     assert main(["id", "upper_limb", "--loads", str(xml), "-q"]) == 2
+
+
+def test_a_switched_off_force_is_left_out(tmp_path, pushed):
+    """OpenSim 4 writes ``<appliesForce>false</appliesForce>`` (3: ``isDisabled``): the
+    load is then zero, and the notes say so."""
+    t = np.linspace(0, 2, 5)
+    for tag in ("<appliesForce>false</appliesForce>", "<isDisabled>true</isDisabled>"):
+        xml = _files(tmp_path, t)
+        xml.write_text(xml.read_text().replace("<applied_to_body>",
+                                               tag + "<applied_to_body>"))
+        values, notes = read_external_loads(xml, pushed, np.array([0.5, 1.0]))
+        assert np.all(values == 0) and "switched off" in notes
+
+
+def test_declarations_are_refused_in_any_encoding(tmp_path, pushed):
+    evil = tmp_path / "evil16.xml"
+    evil.write_bytes('<?xml version="1.0" encoding="UTF-16"?><!DOCTYPE a [<!ENTITY b "c">]>'
+                     '<a>&b;</a>'.encode("utf-16"))
+    with pytest.raises(MotionError, match="DOCTYPE"):
+        read_external_loads(evil, pushed, np.array([1.0]))
+
+
+def test_a_force_needs_its_point(tmp_path, pushed):
+    xml = _files(tmp_path, np.linspace(0, 2, 5))
+    xml.write_text(xml.read_text().replace("<point_identifier>f_p</point_identifier>", ""))
+    with pytest.raises(MotionError, match="ExternalForce 'push' has no <point_identifier>"):
+        read_external_loads(xml, pushed, np.array([1.0]))
+
+
+def test_cli_study_takes_the_loads(tmp_path, pushed, capsys):
+    import tomlkit
+
+    from symbio.model import model_to_document
+
+    model_file = tmp_path / "pushed.toml"
+    model_file.write_text(tomlkit.dumps(model_to_document(pushed)))
+    xml = _files(tmp_path, np.linspace(0, 2, 41))
+    assert main(["study", "coordinates", str(model_file), "-q", "-o",
+                 str(tmp_path / "r")]) == 2
+    assert "--loads" in capsys.readouterr().err
+    assert main(["study", "coordinates", str(model_file), "--loads", str(xml), "-q", "-o",
+                 str(tmp_path / "r")]) == 0

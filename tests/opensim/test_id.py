@@ -106,10 +106,7 @@ def test_external_loads_equal_opensims(tmp_path):
     theirs = np.column_stack([data[:, names.index(c)] for c in res.columns()])
     peak = np.max(np.abs(theirs), axis=0)
     err = np.max(np.abs(theirs - res.tau) / peak)
-    # OpenSim interpolates the load data with splines, symbio linearly: between the
-    # loads' samples the two differ by the curvature of the loads; both exact at the data
-    print("ERR", err)
-    assert err < 1e-4, err
+    assert err < 1e-8, err  # measured 2.6e-10 of the peak (OpenSim prints 8 decimals)
     unloaded = inverse_dynamics(set_parameter(model, "external_loads", {}), mot,
                                 spline="quintic", resample=1, output="samples")
     assert np.max(np.abs(theirs - unloaded.tau) / peak) > 1e-2

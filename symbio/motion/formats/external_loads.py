@@ -9,10 +9,14 @@ ExternalLoad`) at the motion's frames: per load F_x, F_y, P_x, P_y, M_z in the g
 ExternalForce matches a model load of its name, else the one load on its body. Forces and
 points must be expressed in ground. The out-of-plane parts (F_z, the torque's x and y) do
 no work in a planar model and are left out; the notes say how large they were. The data
-are interpolated linearly at the motion's times (OpenSim interpolates them too, and does not
-filter them; at the data's own times the values are exact).
+are interpolated linearly at the motion's times: exact at the data's own sample times, where
+OpenSim's tools (which interpolate them with splines, and do not filter them) give the same;
+between samples the two differ by the data's curvature. A force switched off
+(``<appliesForce>false</appliesForce>``, OpenSim 3's ``<isDisabled>true</isDisabled>``) is
+left out; a model load whose only force is switched off is zero, and the notes say so.
 
-The XML is data: no DOCTYPE or entities are accepted, and files over 10 MB are refused.
+The XML is data: no DOCTYPE or entity declarations are accepted (refused by the parser, in
+any encoding), and files over 10 MB are refused.
 """
 
 from __future__ import annotations
@@ -40,6 +44,33 @@ def _text(el: ET.Element, tag: str, default: str | None = None) -> str | None:
     return child.text.strip()
 
 
+def _applies(force: ET.Element) -> bool:
+    """Whether an ExternalForce is switched on (OpenSim 4's ``appliesForce``, 3's
+    ``isDisabled``)."""
+    applies = (_text(force, "appliesForce", "true") or "true").lower()
+    disabled = (_text(force, "isDisabled", "false") or "false").lower()
+    return applies != "false" and disabled != "true"
+
+
+def _parse(data: bytes, where: str) -> ET.Element:
+    """The XML tree. A first pass with expat refuses DOCTYPE and entity declarations (in
+    whatever encoding the file is); only then is the tree built."""
+    from xml.parsers import expat
+
+    def refuse(*_args) -> None:
+        raise MotionError("a DOCTYPE or entity declaration: not accepted in an "
+                          "ExternalLoads file (it is data)", file=where)
+
+    scan = expat.ParserCreate()
+    scan.StartDoctypeDeclHandler = refuse
+    scan.EntityDeclHandler = refuse
+    try:
+        scan.Parse(data, True)
+        return ET.fromstring(data)
+    except (expat.ExpatError, ET.ParseError) as exc:
+        raise MotionError(f"not well-formed XML: {exc}", file=where) from None
+
+
 def read_external_loads(
     path: str | os.PathLike, model: Model, t: np.ndarray
 ) -> tuple[np.ndarray, str]:
@@ -61,13 +92,7 @@ def read_external_loads(
         data = path.read_bytes()
     except OSError as exc:
         raise MotionError(f"cannot read it: {exc.strerror or exc}", file=where) from None
-    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
-        raise MotionError("a DOCTYPE or entity declaration: not accepted in an ExternalLoads "
-                          "file (it is data)", file=where)
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError as exc:
-        raise MotionError(f"not well-formed XML: {exc}", file=where) from None
+    root = _parse(data, where)
     loads_el = root if root.tag == "ExternalLoads" else root.find("ExternalLoads")
     if loads_el is None:
         raise MotionError("no <ExternalLoads> element", file=where)
@@ -75,10 +100,12 @@ def read_external_loads(
     if not datafile:
         raise MotionError("<ExternalLoads> names no <datafile>", file=where)
     data_path = (path.parent / datafile) if not Path(datafile).is_absolute() else Path(datafile)
-    forces = [f for f in loads_el.iter("ExternalForce")
-              if (_text(f, "isDisabled", "false") or "false").lower() != "true"]
+    every = list(loads_el.iter("ExternalForce"))
+    forces = [f for f in every if _applies(f)]
     by_name = {e.name: e for e in model.external_loads}
     matched: dict[str, ET.Element] = {}
+    switched_off = {f.get("name", "") for f in every if not _applies(f)} | {
+        _text(f, "applied_to_body", "") for f in every if not _applies(f)}
     for f in forces:
         name, body = f.get("name", ""), _text(f, "applied_to_body", "")
         target = by_name.get(name)
@@ -103,7 +130,8 @@ def read_external_loads(
                 raise MotionError(f"ExternalForce '{name}': {tag} is '{frame}'; only loads "
                                   "expressed in ground are read", file=where)
         matched[target.name] = f
-    missing = [e.name for e in model.external_loads if e.name not in matched]
+    missing = [e.name for e in model.external_loads if e.name not in matched
+               and not ({e.name, e.body} & switched_off)]
     if missing:
         raise MotionError(f"no ExternalForce for the model's external load(s) "
                           f"{', '.join(missing)}", file=where)
@@ -124,9 +152,18 @@ def read_external_loads(
 
     out, notes = [], []
     for e in model.external_loads:
+        if e.name not in matched:  # its ExternalForce is switched off
+            out.append(np.zeros((t.size, 5)))
+            notes.append(f"{e.name} on {e.body}: switched off in the file (zero)")
+            continue
         f = matched[e.name]
         fid, pid, tid = (_text(f, k, "") or "" for k in
                          ("force_identifier", "point_identifier", "torque_identifier"))
+        for key, ident in (("force_identifier", fid), ("point_identifier", pid)):
+            if not ident:
+                raise MotionError(f"ExternalForce '{f.get('name', '')}' has no <{key}>: "
+                                  "symbio needs the force and its point of application",
+                                  file=where)
         cols = [column(fid + "x"), column(fid + "y"), column(pid + "x"), column(pid + "y"),
                 column(tid + "z") if tid else np.zeros_like(t)]
         out.append(np.column_stack(cols))
