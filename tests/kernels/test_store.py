@@ -4,6 +4,7 @@ explicit package must match the model; ``symbio cache list|clean``."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -87,3 +88,30 @@ def test_cache_command_lists_and_cleans(fresh_cache, capsys):
     assert main(["cache", "clean"]) == 0
     assert "removed 1 package(s)" in capsys.readouterr().out
     assert K.entries() == []
+
+
+def test_the_cache_key_follows_the_generators_sources(tmp_path):
+    """A cached package is reused only by the code that generated it: the key holds a
+    digest of the model reader, geometry, formulations and code generator sources, which
+    changes when one of them does (and not for other files)."""
+    import shutil
+
+    from symbio import __version__
+    from symbio.kernels import store
+    from symbio.model import load_model
+
+    key = store.cache_key(load_model("upper_limb"), ("absolute_angles",))
+    assert key.version == store.generator_fingerprint()
+    assert key.version.startswith(__version__ + "+")
+    src = Path(store.__file__).resolve().parent.parent
+    copy = tmp_path / "symbio"
+    for part in store.GENERATOR_PARTS:
+        shutil.copytree(src / part, copy / part,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    before = store.sources_digest(copy)
+    assert before == store.sources_digest(src)
+    (copy / "solve.py").write_text("# not a generator file\n")
+    assert store.sources_digest(copy) == before
+    edited = copy / "codegen" / "printers.py"
+    edited.write_text(edited.read_text() + "\n# an edit\n")
+    assert store.sources_digest(copy) != before
