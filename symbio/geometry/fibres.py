@@ -10,13 +10,12 @@ True
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from symbio.geometry.posture import path_length
+from symbio.geometry.posture import path_geometry
 from symbio.model import Model, ModelError
 
 __all__ = ["FibreRange", "check_fibres", "fibre_ranges"]
@@ -38,12 +37,14 @@ class FibreRange:
     slack: float
 
 
-def _postures(model: Model, joints: list[str]):
+def _postures(model: Model, joints: list[str]) -> dict[str, np.ndarray | float]:
+    """The grid over ``joints``' ranges as one posture of arrays (the numeric geometry
+    takes arrays), the other joints at the reference posture."""
     per = max(2, int(SAMPLES ** (1 / max(1, len(joints)))))
-    grids = [np.linspace(*model.joint(j).range, per) for j in joints]
-    base = dict(model.reference_posture)
-    for values in itertools.product(*grids):
-        yield {**base, **dict(zip(joints, map(float, values), strict=True))}
+    grids = np.meshgrid(*[np.linspace(*model.joint(j).range, per) for j in joints],
+                        indexing="ij")
+    return {**model.reference_posture,
+            **{j: g.ravel() for j, g in zip(joints, grids, strict=True)}}
 
 
 def fibre_ranges(model: Model) -> dict[str, FibreRange]:
@@ -53,17 +54,17 @@ def fibre_ranges(model: Model) -> dict[str, FibreRange]:
         unit = mu.physiology
         if unit is None:
             continue
-        best, lts = None, []
-        for theta in _postures(model, model.crossed_joints(mu)):
-            l_mt = path_length(model, theta, mu)
-            if best is None or l_mt < best[0]:
-                best = (l_mt, theta)
-            along = l_mt - unit.tendon_slack_length
-            if along > 0:
-                lts.append(float(unit.fiber(l_mt, 0.0)[0]))
-        slack = best[0] - unit.tendon_slack_length
-        out[mu.name] = FibreRange(min(lts, default=math.nan), max(lts, default=math.nan),
-                                  best[1], slack)
+        joints = model.crossed_joints(mu)
+        theta = _postures(model, joints)
+        l_mt = np.broadcast_to(path_geometry(model, theta, mu).length,
+                               np.shape(theta[joints[0]]))
+        k = int(np.argmin(l_mt))
+        lts = unit.fiber(l_mt[l_mt > unit.tendon_slack_length], 0.0)[0]
+        shortest = {**model.reference_posture, **{j: float(theta[j][k]) for j in joints}}
+        out[mu.name] = FibreRange(
+            float(np.min(lts)) if lts.size else math.nan,
+            float(np.max(lts)) if lts.size else math.nan,
+            shortest, float(l_mt[k] - unit.tendon_slack_length))
     return out
 
 

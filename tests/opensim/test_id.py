@@ -17,22 +17,30 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def test_inverse_dynamics_equals_opensims(tmp_path):
+def _exported(tmp_path, model):
+    """``model`` exported to OpenSim and its synthetic task written as a .mot (degrees):
+    (the .osim, the .mot, the trajectory)."""
     import tomlkit
 
-    from symbio.dynamics import inverse_dynamics
     from symbio.motion import load_motion
     from symbio.motion.io import write_sto
 
-    model = set_parameter(load_model(POINTS), "support.motion", "fixed")
-    toml = tmp_path / "fixed.toml"
+    toml = tmp_path / "model.toml"
     toml.write_text(tomlkit.dumps(model_to_document(model)))
     traj = load_motion(model, "synthetic")
     mot = write_sto(tmp_path / "motion.mot", traj.t,
                     {j: traj.theta[:, k] for k, j in enumerate(traj.joint_names)},
                     in_degrees=True)
-    osim = tmp_path / "fixed.osim"
+    osim = tmp_path / "model.osim"
     _run("symbio.opensim.export", str(toml), str(osim))
+    return osim, mot, traj
+
+
+def test_inverse_dynamics_equals_opensims(tmp_path):
+    from symbio.dynamics import inverse_dynamics
+
+    model = set_parameter(load_model(POINTS), "support.motion", "fixed")
+    osim, mot, _ = _exported(tmp_path, model)
     _run("symbio.opensim.id_tool", str(osim), str(mot), str(tmp_path / "id.sto"))
     names, data = _read_osim_table(tmp_path / "id.sto")
     res = inverse_dynamics(model, mot, spline="quintic", resample=1, output="samples")
@@ -49,20 +57,13 @@ def test_external_loads_equal_opensims(tmp_path):
     """A time-varying force with a moving point of application and a free moment on the
     forearm, given as OpenSim's ExternalLoads (XML and data): symbio id --loads and OpenSim's
     InverseDynamicsTool with the same file agree to its printed precision."""
-    import tomlkit
-
     from symbio.dynamics import inverse_dynamics
     from symbio.motion import load_motion
     from symbio.motion.io import write_sto
 
     model = set_parameter(load_model(POINTS), "support.motion", "fixed")
     model = set_parameter(model, "external_loads", {"push": {"body": "S2"}})
-    toml = tmp_path / "loaded.toml"
-    toml.write_text(tomlkit.dumps(model_to_document(model)))
-    traj = load_motion(model, "synthetic")
-    mot = write_sto(tmp_path / "motion.mot", traj.t,
-                    {j: traj.theta[:, k] for k, j in enumerate(traj.joint_names)},
-                    in_degrees=True)
+    osim, mot, traj = _exported(tmp_path, model)
     # the loads' own samples: every motion frame and one between (at the frames both
     # tools use the data as given, whatever they interpolate with between samples)
     t = np.linspace(traj.t[0], traj.t[-1], 2 * len(traj.t) - 1)
@@ -93,8 +94,6 @@ def test_external_loads_equal_opensims(tmp_path):
   </ExternalLoads>
 </OpenSimDocument>
 """)
-    osim = tmp_path / "loaded.osim"
-    _run("symbio.opensim.export", str(toml), str(osim))
     _run("symbio.opensim.id_tool", str(osim), str(mot), str(tmp_path / "id.sto"), str(xml))
     names, data = _read_osim_table(tmp_path / "id.sto")
     from symbio.motion.formats.external_loads import read_external_loads
