@@ -824,6 +824,11 @@ def cmd_import_osim(args: argparse.Namespace) -> int:
            "--sigma-max", repr(args.sigma_max), "--support-name", args.support_name]
     if args.fit_moment_arms:
         cmd.append("--fit-moment-arms")
+    if args.loads is not None:
+        if not os.path.isfile(args.loads):
+            raise UsageError(f"--loads {args.loads}: no such file (expected an OpenSim "
+                             "ExternalLoads .xml)")
+        cmd += ["--loads", args.loads]
     try:
         return subprocess.run(cmd).returncode
     except OSError as exc:
@@ -1141,10 +1146,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = add(
         "import-osim",
         help="read a planar OpenSim model (.osim) into a model file (needs the 'opensim' extra)",
-        description="Read the planar subset of an OpenSim model: bodies, PinJoints about z, "
-        "PathActuators/Muscles with plain path points, markers. Anything non-planar is "
-        "rejected (exit 2). With --fit-moment-arms, muscles get effective paths with cubic "
-        "moment-arm polynomials fitted to OpenSim's moment arms.",
+        description="Read the planar subset of an OpenSim model: bodies, PinJoints and "
+        "CustomJoints about z (a knee whose centre moves with its angle through SimmSplines; "
+        "a planar free joint on ground as a floating base: its translations are the "
+        "support's motion), WeldJoints (lumped into the parent), PathActuators/Muscles with "
+        "path points, conditional and moving path points (with their out-of-plane offsets), "
+        "markers. Anything else (wrapping surfaces, rotations out of the plane) is rejected "
+        "naming the component (exit 2). With --fit-moment-arms, muscles get effective paths "
+        "with cubic moment-arm polynomials fitted to OpenSim's moment arms. With --loads, "
+        "the ExternalForces of an OpenSim ExternalLoads file are declared as the model's "
+        "external loads.",
     )
     p.add_argument("file", help="OpenSim model (.osim)")
     p.add_argument("-o", "--output", required=True, help="model file to write (TOML)")
@@ -1157,6 +1168,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--sigma-max", type=float, default=0.75, help="sigma_max [MPa]: pcsa = F_max/sigma_max"
     )
     p.add_argument("--support-name", default="ground", help="name of the support (ground)")
+    p.add_argument("--loads", default=None, metavar="XML",
+                   help="declare the external loads of this OpenSim ExternalLoads file")
     return parser
 
 

@@ -16,6 +16,7 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
 from symbio.codegen.functions import Kernel
+from symbio.model.functions import lower_splines
 
 
 @dataclass
@@ -145,6 +146,10 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
         list(replacements) + [(s, e) for (s, _), e in zip(inter, reduced_all, strict=False)]
     )
     assignments = _live(assignments, reduced)
+    # spline calls (moving joint centres and path points) become their Piecewise cubics
+    # now, after the CSE: each distinct call is evaluated once
+    assignments = [(s, lower_splines(e)) for s, e in assignments]
+    reduced = [lower_splines(e) for e in reduced]
     kernel.op_count_cse = op_count([e for _, e in assignments]) + op_count(reduced)
     replacements = assignments
     outputs, k = [], 0

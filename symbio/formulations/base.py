@@ -352,14 +352,20 @@ def gravity_and_loads(
     return f
 
 
-def distribution(model: Model, symbols: ModelSymbols, muscles, n: int, force_at) -> Any:
+def distribution(
+    model: Model, symbols: ModelSymbols, muscles, n: int, force_at, on_angle=None
+) -> Any:
     """B: column j is the generalized force of muscle j per unit stress (F = A σ), with
-    ``force_at(body, global point, force)`` the generalized force of one force."""
+    ``force_at(body, global point, force)`` the generalized force of one force and
+    ``on_angle(joint, value)`` that of a generalized force ``value`` on a joint angle
+    (the work a force at a moving path point does along the point's own motion)."""
     cols = []
     for mus, geo in zip(model.muscles, muscles, strict=True):
         col = sp.zeros(n, 1)
         for f in geo.forces:
             col += force_at(f.body, f.at, f.force)
+            if f.along is not None:
+                col += on_angle(f.joint, f.force[0] * f.along[0] + f.force[1] * f.along[1])
         cols.append(symbols.muscles[mus.name].A * col)
     return sp.Matrix.hstack(*cols) if cols else sp.zeros(n, 0)
 
@@ -487,6 +493,8 @@ class Formulation(ABC):
             muscles,
             len(coords),
             lambda body, at, force: self.generalized_force(frames, coords, body, at, force),
+            lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
+                list(coords)).T * value,
         )
 
     # ============================================================ kernels (what to emit)

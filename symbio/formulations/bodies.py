@@ -85,5 +85,7 @@ def body_equations(
         frames,
     )
     muscles = [m.path.geometry(model, frames, symbols.muscles[m.name].path) for m in model.muscles]
-    B = distribution(model, symbols, muscles, n, wrench)
+    B = distribution(model, symbols, muscles, n, wrench,
+                     lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
+                         list(p)).T * value)
     return BodyEquations(frames, M, f_g, B, muscles)

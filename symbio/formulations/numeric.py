@@ -9,6 +9,7 @@ import numpy as np
 import sympy as sp
 
 from symbio.formulations.base import Equations
+from symbio.model.functions import lower_splines
 
 
 class Evaluator:
@@ -53,7 +54,8 @@ class Evaluator:
         """A NumPy function of (state..., parameters...), cached per expression."""
         key = sp.ImmutableMatrix(expr)
         if key not in self._cache:
-            self._cache[key] = sp.lambdify(self.args(), key, modules="numpy", cse=self.cse)
+            self._cache[key] = sp.lambdify(self.args(), lower_splines(key), modules="numpy",
+                                           cse=self.cse)
         return self._cache[key]
 
     def batch(self, expr: sp.Matrix, params=None, **state) -> np.ndarray:
@@ -62,7 +64,8 @@ class Evaluator:
         flat = sp.ImmutableMatrix(expr).reshape(1, expr.shape[0] * expr.shape[1])
         key = ("batch", flat)
         if key not in self._cache:
-            self._cache[key] = sp.lambdify(self.args(), list(flat), modules="numpy", cse=self.cse)
+            self._cache[key] = sp.lambdify(self.args(), [lower_splines(e) for e in flat],
+                                           modules="numpy", cse=self.cse)
         n = max(np.asarray(v).shape[0] for v in state.values() if v is not None)
         cols: list = []
         for name, syms in self.groups.items():

@@ -204,6 +204,7 @@ class ProjectiveFormulation(Formulation):
         a_com: dict[str, tuple] = {}
         d_com: dict[str, tuple] = {}
         d_joint: dict[str, tuple] = {}  # child joint offset on its parent, per child
+        shift: dict[str, tuple] = {}  # ∂c_J/∂θ_J of a moving joint centre, per child
         g = (0, -symbols.g)
 
         def acc(a_p, al, w, d):
@@ -215,12 +216,20 @@ class ProjectiveFormulation(Formulation):
                 i, omega[j.parent], alpha[j.parent], eq.qd, eq.qdd, let
             )
             parent = frames[j.parent]
-            d = alg.sub(parent.point(symbols.joint_at[j.name]), parent.origin)
+            d = alg.sub(frames.joint_centre(j.name), parent.origin)
             d_joint[seg.name] = d = let2(f"dj_{seg.name}", d)
             if j.parent == sup:
                 a_p = a_origin[sup]
             else:
                 a_p = acc(a_origin[j.parent], alpha[j.parent], omega[j.parent], d)
+            if j.location is not None:  # a moving centre adds its motion relative to the parent
+                d1, d2 = _centre_rates(frames, j)
+                th_d = omega[seg.name] - omega[j.parent]
+                th_dd = alpha[seg.name] - alpha[j.parent]
+                d1 = shift[seg.name] = let2(f"dj1_{seg.name}", d1)
+                a_p = alg.add(a_p, alg.add(
+                    alg.scale(2 * omega[j.parent] * th_d, alg.perp(d1)),
+                    alg.add(alg.scale(th_d**2, d2), alg.scale(th_dd, d1))))
             a_origin[seg.name] = let2(f"aP_{seg.name}", a_p)
             m, xi, eta, _ = symbols.lumped_inertia(seg.name)
             fr = frames[seg.name]
@@ -251,5 +260,27 @@ class ProjectiveFormulation(Formulation):
             force[seg.name] = let2(f"F_{seg.name}", F)
             torque[seg.name] = let(f"tau_{seg.name}", tau)
 
-        tau_theta = sp.Matrix([torque[seg.name] for seg in model.segments])
+        # the generalized force on θ_J: the moment about the centre, plus the force along
+        # the centre's own motion when it moves (virtual work: δr_c = ∂c/∂θ δθ)
+        tau_theta = sp.Matrix([
+            torque[seg.name] + (alg.dot(force[seg.name], shift[seg.name])
+                                if seg.name in shift else 0)
+            for seg in model.segments
+        ])
         return self.from_joint_angles(tau_theta), steps
+
+
+def _centre_rates(frames, joint) -> tuple[tuple, tuple]:
+    """(∂c/∂θ, ∂²c/∂θ²) of a moving joint centre c(θ), global, as expressions of q."""
+    alg = frames.alg
+    th = sp.Dummy("theta", real=True)
+    loc = joint.location
+    a1 = [sp.diff(f.value(th), th) for f in (loc.xi, loc.eta)]
+    a2 = [sp.diff(v, th) for v in a1]
+    at = {th: frames.relative_angle(joint.name)}
+    a1 = tuple(v.xreplace(at) for v in a1)
+    a2 = tuple(v.xreplace(at) for v in a2)
+    parent = frames[joint.parent]
+    if parent.global_offsets:
+        return a1, a2
+    return alg.local(parent.u, a1), alg.local(parent.u, a2)

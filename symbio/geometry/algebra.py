@@ -47,6 +47,40 @@ class Algebra:
     def __repr__(self) -> str:
         return f"Algebra({self.name!r})"
 
+    # -- choices (conditional path points) -------------------------------------------------
+    def within(self, x: Any, lo: float, hi: float) -> Any:
+        """lo ≤ x ≤ hi (a condition)."""
+        if self.name == "sympy":
+            import sympy as sp
+
+            return sp.And(x >= sp.Float(lo), x <= sp.Float(hi))
+        return np.logical_and(np.asarray(x) >= lo, np.asarray(x) <= hi)
+
+    def negate(self, c: Any) -> Any:
+        if self.name == "sympy":
+            import sympy as sp
+
+            return sp.Not(c)
+        return np.logical_not(c)
+
+    def all_of(self, cs: Sequence) -> Any:
+        if self.name == "sympy":
+            import sympy as sp
+
+            return sp.And(*cs)
+        out = cs[0]
+        for c in cs[1:]:
+            out = np.logical_and(out, c)
+        return out
+
+    def where(self, c: Any, a: Any, b: Any) -> Any:
+        """``a`` where the condition ``c`` holds, else ``b``."""
+        if self.name == "sympy":
+            import sympy as sp
+
+            return sp.Piecewise((a, c), (b, True))
+        return np.where(c, a, b)
+
     # -- vectors -------------------------------------------------------------------------
     def vector(self, *entries: Any) -> tuple:
         return tuple(entries)

@@ -156,6 +156,10 @@ class ModelConstants:
             else:
                 distal = j.at == (model.segment(j.parent).length, 0.0)
                 base = (self.segments[j.parent].l, 0)
+            if j.location is not None:  # moving: its functions, numbers in the kernels
+                self.joint_at_distal[j.name] = False
+                self.joint_at[j.name] = j.location
+                continue
             self.joint_at_distal[j.name] = distal
             if distal:
                 self.joint_at[j.name] = base

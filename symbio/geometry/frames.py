@@ -22,6 +22,7 @@ from typing import Any
 from symbio.geometry.algebra import NUMERIC, Algebra
 from symbio.geometry.tree import absolute_angles
 from symbio.model import Model
+from symbio.model.types import JointLocation
 
 __all__ = [
     "BodyFrame",
@@ -87,10 +88,44 @@ class Frames:
         """Global position of the point ``at`` of ``body``."""
         return self.bodies[body].point(at)
 
+    def vector(self, body: str, local: Sequence) -> tuple:
+        """The global components of a vector given in ``body``'s local (ξ, η) axes."""
+        b = self.bodies[body]
+        return tuple(local) if b.global_offsets else self.alg.local(b.u, local)
+
+    def joint_location(self, joint: str) -> tuple:
+        """The joint's place (ξ, η) on its parent: fixed, or a function of its angle (a
+        moving centre, :class:`~symbio.model.types.JointLocation`)."""
+        at = self.joint_at[joint]
+        if isinstance(at, JointLocation):
+            return at.at(self.relative_angle(joint))
+        return at
+
     def joint_centre(self, joint: str) -> tuple:
         """Global position of a joint centre (on its parent)."""
         j = self.model.joint(joint)
-        return self.bodies[j.parent].point(self.joint_at[joint])
+        return self.bodies[j.parent].point(self.joint_location(joint))
+
+    def joint_centre_rate(self, joint: str) -> tuple | None:
+        """∂c_J/∂θ_J (global) of a moving joint centre; None for a fixed one."""
+        at = self.joint_at[joint]
+        if not isinstance(at, JointLocation):
+            return None
+        parent = self.bodies[self.model.joint(joint).parent]
+        rate = at.rate(self.relative_angle(joint))
+        return tuple(rate) if parent.global_offsets else self.alg.local(parent.u, rate)
+
+    def point_rate(self, body: str, at: Sequence, joint: str) -> tuple:
+        """∂r/∂θ_J (global) of the point ``at`` of ``body`` when the angle of joint ``joint``
+        turns everything distal to it about its centre (and moves the centre, if it moves):
+        ẑ × (r − c_J) + ∂c_J/∂θ_J; (0, 0) for a point that is not distal to the joint."""
+        j = self.model.joint(joint)
+        if j.child not in self.model.ancestors(body):
+            return (0, 0)
+        r = self.point(body, at)
+        v = self.alg.perp(self.alg.sub(r, self.joint_centre(joint)))
+        shift = self.joint_centre_rate(joint)
+        return v if shift is None else self.alg.add(v, shift)
 
     def relative_angle(self, joint: str) -> Any:
         """θ_J = φ_child − φ_parent."""
@@ -121,12 +156,17 @@ def frames_from_angles(
 ) -> Frames:
     """Frames from the absolute angle φ of every segment (the support's origin at
     ``support_origin``; ``joint_at`` default: the model's joint locations)."""
-    joint_at = joint_at if joint_at is not None else {j.name: j.at for j in model.joints}
+    joint_at = joint_at if joint_at is not None else {
+        j.name: j.location or j.at for j in model.joints
+    }
     sup = model.support.name
     bodies = {sup: support_frame(support_origin, alg)}
     for seg in model.segments:  # topological order: the parent is already placed
         j = model.parent_joint(seg.name)
-        origin = bodies[j.parent].point(joint_at[j.name])
+        at = joint_at[j.name]
+        if isinstance(at, JointLocation):  # a moving centre: at its angle θ = φ_c − φ_p
+            at = at.at(phi[seg.name] - bodies[j.parent].angle)
+        origin = bodies[j.parent].point(at)
         bodies[seg.name] = BodyFrame(origin, alg.axis(phi[seg.name]), phi[seg.name], alg)
     return Frames(model, bodies, joint_at, alg)
 

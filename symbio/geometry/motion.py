@@ -85,6 +85,43 @@ def body_motions(
     }
     for i, seg in enumerate(model.segments):  # topological order: parents first
         j = model.parent_joint(seg.name)
-        pos, vel, acc = point_motion(bodies[j.parent], j.at)
+        if j.location is None:
+            pos, vel, acc = point_motion(bodies[j.parent], j.at)
+        else:
+            pos, vel, acc = _moving_centre(bodies[j.parent], j.location, phi[:, i],
+                                           phi_d[:, i], phi_dd[:, i])
         bodies[seg.name] = BodyMotion(pos, vel, acc, phi[:, i], phi_d[:, i], phi_dd[:, i])
     return bodies
+
+
+def _moving_centre(parent: BodyMotion, location, phi, phi_d, phi_dd):
+    """Position, velocity, acceleration of a moving joint centre a(θ) on ``parent``
+    (θ = φ − φ_parent): r = O + R a, ṙ = Ȯ + φ̇_p R⊥a + R a′θ̇,
+    r̈ = Ö + φ̈_p R⊥a − φ̇_p² R a + 2 φ̇_p R⊥a′ θ̇ + R (a″θ̇² + a′θ̈)."""
+    if parent.rotates:
+        th = phi - parent.phi
+        th_d, th_dd = phi_d - parent.phi_d, phi_dd - parent.phi_dd
+        rot = parent.phi
+    else:
+        th, th_d, th_dd = phi, phi_d, phi_dd
+        rot = np.zeros_like(phi)
+    a = np.stack([np.broadcast_to(f.value(th), th.shape) for f in (location.xi, location.eta)],
+                 -1)
+    a1 = np.stack([np.broadcast_to(f.slope(th), th.shape) for f in (location.xi, location.eta)],
+                  -1)
+    a2 = np.stack([np.broadcast_to(f.curvature(th), th.shape)
+                   for f in (location.xi, location.eta)], -1)
+
+    def R(v):
+        if not parent.rotates:
+            return v
+        return np.stack(NUMERIC.rotate(rot, (v[:, 0], v[:, 1])), axis=-1)
+
+    d, d1 = R(a), R(a1)
+    w, al = parent.phi_d, parent.phi_dd
+    pos = parent.origin + d
+    vel = parent.origin_d + w[:, None] * _perp(d) + th_d[:, None] * d1
+    acc = (parent.origin_dd + al[:, None] * _perp(d) - (w**2)[:, None] * d
+           + 2 * (w * th_d)[:, None] * _perp(d1)
+           + R(a2 * (th_d**2)[:, None] + a1 * th_dd[:, None]))
+    return pos, vel, acc

@@ -104,7 +104,7 @@ def natural_layout(model: Model) -> NaturalLayout:
     tied: list[str] = []
     for seg in model.segments:
         j = model.parent_joint(seg.name)
-        at_distal = j.parent != model.support.name and j.at == (
+        at_distal = j.location is None and j.parent != model.support.name and j.at == (
             model.segment(j.parent).length,
             0.0,
         )

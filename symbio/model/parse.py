@@ -36,6 +36,7 @@ import math
 from typing import Any
 
 from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.functions import parse_function
 from symbio.model.hill import parse_hill_unit
 from symbio.model.names import check_name
 from symbio.model.paths import PATH_TYPES, PathBase
@@ -44,6 +45,7 @@ from symbio.model.types import (
     Coordinate,
     ExternalLoad,
     Joint,
+    JointLocation,
     Load,
     Marker,
     Model,
@@ -150,7 +152,9 @@ def build_model(doc: dict[str, Any], *, source: str | None = None) -> Model:
 
 
 def _external_loads(t: Table, model: Model) -> tuple[ExternalLoad, ...]:
-    """``[external_loads.NAME]``: ``body`` (a segment) and an optional ``description``."""
+    """``[external_loads.NAME]``: ``body`` (a segment), an optional ``description`` and
+    ``applied_to`` (the body name an ExternalLoads file applies it to, when that body is
+    lumped into this segment: a welded foot bone)."""
     segs = [s.name for s in model.segments]
     out = []
     for name in list(t.data):
@@ -161,7 +165,10 @@ def _external_loads(t: Table, model: Model) -> tuple[ExternalLoad, ...]:
             hint = (" (the support takes no loads: they would do no work)"
                     if body == model.support.name else did_you_mean(body, segs))
             raise e.error("body", f"unknown segment '{body}'{hint}")
-        out.append(ExternalLoad(name, body, e.string("description", "")))
+        applied_to = e.string("applied_to", "")
+        if applied_to:
+            check_name(applied_to, e.key("applied_to"), "body")
+        out.append(ExternalLoad(name, body, e.string("description", ""), applied_to))
         e.finish()
     t.finish()
     return tuple(out)
@@ -222,8 +229,18 @@ def _support(t: Table) -> Support:
     name = check_name(t.string("name", "S0"), t.key("name"), "support")
     motion = t.string("motion", "fixed", choices=("fixed", "prescribed"))
     position = t.vector("position", "length", [0.0, 0.0])
+    coordinates = None
+    if t.has("coordinates"):
+        cols = _strings(t, "coordinates")
+        if len(cols) != 2 or cols[0] == cols[1]:
+            raise t.error("coordinates", "expected two distinct names: the motion columns of "
+                          "the support's x and y (a floating base's tx, ty)")
+        for i, c in enumerate(cols):
+            check_name(c, f"{t.key('coordinates')}[{i}]", "coordinate")
+        coordinates = (cols[0], cols[1])
     t.finish()
-    return Support(name=name, motion=motion, position=position)  # type: ignore[arg-type]
+    return Support(name=name, motion=motion, position=position,  # type: ignore[arg-type]
+                   coordinates=coordinates)
 
 
 def _segments(t: Table, support: Support) -> list[Segment]:
@@ -247,6 +264,19 @@ def _segments(t: Table, support: Support) -> list[Segment]:
         s.finish()
         out.append(seg)
     return out
+
+
+def _location(j: Table) -> JointLocation:
+    """``location = { xi = F, eta = F }``: a centre that moves on the parent with the
+    joint's angle, each coordinate a number [m] or ``{theta = [...], value = [...]}`` (an
+    OpenSim SimmSpline of the angle in rad, values in m)."""
+    t = j.table("location")
+    xi = parse_function(t.raw("xi"), t.key("xi"))
+    eta = parse_function(t.raw("eta"), t.key("eta"))
+    t.finish()
+    if j.has("at"):
+        raise j.error("at", "a joint with a moving 'location' takes no 'at'")
+    return JointLocation(xi=xi, eta=eta)
 
 
 def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
@@ -292,9 +322,12 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
         if rng[0] < -2 * math.pi or rng[1] > 2 * math.pi:
             raise j.error("range", "expected angles within ±360 deg")
         coords = _coordinates(j)
+        location = _location(j) if j.has("location") else None
+        if location is not None:
+            at = tuple(float(v) for v in location.at(0.0))
         j.finish()
         out.append(Joint(name=name, parent=parent, child=child, at=at, range=rng,
-                         coordinates=coords))
+                         coordinates=coords, location=location))
     if not out:
         raise ModelError("expected at least one joint", key=t.path)
     _distinct_coordinates(t, out, seg_names)

@@ -36,6 +36,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
             "name": model.support.name,
             "motion": model.support.motion,
             "position": _vec(model.support.position),
+            **({"coordinates": list(model.support.coordinates)}
+               if model.support.coordinates else {}),
         },
         "segments": {
             s.name: {"mass": s.mass, "length": s.length, "com": _vec(s.com), "inertia": s.inertia}
@@ -45,7 +47,9 @@ def model_to_document(model: Model) -> dict[str, Any]:
             j.name: {
                 "parent": j.parent,
                 "child": j.child,
-                "at": _vec(j.at),
+                **({"location": {"xi": j.location.xi.to_document(),
+                                 "eta": j.location.eta.to_document()}}
+                   if j.location is not None else {"at": _vec(j.at)}),
                 "range": _vec(j.range),
                 **({"coordinates": [_coordinate(c) for c in j.coordinates]}
                    if j.coordinates else {}),
@@ -79,7 +83,8 @@ def model_to_document(model: Model) -> dict[str, Any]:
         ]
     if model.external_loads:
         doc["external_loads"] = {
-            e.name: {"body": e.body, **({"description": e.description} if e.description else {})}
+            e.name: {"body": e.body, **({"description": e.description} if e.description else {}),
+                     **({"applied_to": e.applied_to} if e.applied_to else {})}
             for e in model.external_loads
         }
     if model.tasks:

@@ -28,9 +28,10 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 if TYPE_CHECKING:
+    from symbio.model.functions import AngleFunction
     from symbio.model.hill import HillUnit
     from symbio.model.paths import PathBase
 
@@ -48,6 +49,55 @@ class Point:
 
     body: str
     at: Vec2
+    #: out-of-plane position [m] (global z; constant in a planar model): a path piece
+    #: between points at different z is longer by it, as OpenSim computes it
+    z: float = 0.0
+    #: a conditional path point (OpenSim ConditionalPathPoint): in the path only while
+    #: the joint's angle is inside the range
+    active: ActiveRange | None = None
+    #: a moving path point (OpenSim MovingPathPoint): (ξ, η) functions of a joint's angle
+    #: (``at`` is then its place at θ = 0)
+    moving: PointMotion | None = None
+
+
+@dataclass(frozen=True)
+class ActiveRange:
+    """The joint angle range [rad] (``lo`` ≤ θ ≤ ``hi``, as OpenSim's) over which a
+    conditional path point is in its path."""
+
+    joint: str
+    lo: float
+    hi: float
+
+
+@dataclass(frozen=True)
+class PointMotion:
+    """A body point whose local coordinates are functions of joint ``joint``'s angle θ:
+    (ξ(θ), η(θ)) [m] (OpenSim MovingPathPoint, its x, y locations as (η, −ξ))."""
+
+    joint: str
+    xi: AngleFunction
+    eta: AngleFunction
+
+    def at(self, theta: Any) -> tuple:
+        return (self.xi.value(theta), self.eta.value(theta))
+
+
+@dataclass(frozen=True)
+class JointLocation:
+    """A hinge whose centre moves on its parent with the joint's own angle θ: its place
+    (ξ(θ), η(θ)) [m] in the parent's frame (OpenSim CustomJoint with translations that are
+    functions of its rotation: the knee of the gait models)."""
+
+    xi: AngleFunction
+    eta: AngleFunction
+
+    def at(self, theta: Any) -> tuple:
+        return (self.xi.value(theta), self.eta.value(theta))
+
+    def rate(self, theta: Any) -> tuple:
+        """(dξ/dθ, dη/dθ)."""
+        return (self.xi.slope(theta), self.eta.slope(theta))
 
 
 @dataclass(frozen=True)
@@ -67,11 +117,22 @@ class Segment:
 class Support:
     """The base body S0: ``fixed`` at ``position``, or following a ``prescribed`` motion
     r_Sd(t) of its origin (rheonomic; the trajectory comes with the motion data and
-    ``position`` is its nominal value). The support translates but never rotates."""
+    ``position`` is its nominal value). The support translates but never rotates.
+
+    ``coordinates`` names the motion-file columns of a prescribed support's x and y (a
+    floating base read from its recorded motion: OpenSim's ``pelvis_tx``, ``pelvis_ty``);
+    default ``<name>_x``, ``<name>_y``. Inverse dynamics reports the force the support
+    exerts on the bodies as those coordinates' generalized forces (OpenSim's residuals)."""
 
     name: str
     motion: Literal["fixed", "prescribed"]
     position: Vec2 = (0.0, 0.0)
+    coordinates: tuple[str, str] | None = None
+
+    @property
+    def columns(self) -> tuple[str, str]:
+        """The motion-file columns of the support's x and y."""
+        return self.coordinates or (f"{self.name}_x", f"{self.name}_y")
 
 
 @dataclass(frozen=True)
@@ -104,6 +165,8 @@ class Joint:
     range: Vec2 = (-math.pi, math.pi)
     #: the names the angle goes by in motion files (``coordinates`` in the model file)
     coordinates: tuple[Coordinate, ...] = ()
+    #: a centre that moves with the angle (``at`` is then its place at θ = 0)
+    location: JointLocation | None = None
 
 
 @dataclass(frozen=True)
@@ -160,6 +223,9 @@ class ExternalLoad:
     name: str
     body: str
     description: str = ""
+    #: the body an OpenSim ExternalLoads file names for it, when that body was lumped into
+    #: ``body`` (a welded foot bone: calcn_r into talus_r)
+    applied_to: str = ""
 
 
 @dataclass(frozen=True)

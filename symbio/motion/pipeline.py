@@ -185,18 +185,18 @@ def save_trajectory(
     from symbio.motion.io import write_csv, write_sto
 
     path = Path(path)
-    sup = trajectory.support_name or "S0"
+    cx, cy = trajectory.model.support.columns
     columns = {n: trajectory.theta[:, i] for i, n in enumerate(trajectory.joint_names)}
-    linear: tuple[str, ...] = (f"{sup}_x", f"{sup}_y")
+    linear: tuple[str, ...] = (cx, cy)
     columns[linear[0]], columns[linear[1]] = trajectory.r_S[:, 0], trajectory.r_S[:, 1]
     if rates:
         for i, n in enumerate(trajectory.joint_names):
             columns[f"{n}_d"] = trajectory.theta_d[:, i]
             columns[f"{n}_dd"] = trajectory.theta_dd[:, i]
         for s, values in (("_d", trajectory.r_S_d), ("_dd", trajectory.r_S_dd)):
-            for a, c in enumerate(("x", "y")):
-                columns[f"{sup}_{c}{s}"] = values[:, a]
-                linear = (*linear, f"{sup}_{c}{s}")
+            for a, c in enumerate((cx, cy)):
+                columns[f"{c}{s}"] = values[:, a]
+                linear = (*linear, f"{c}{s}")
     meta = dict(
         linear=linear,
         notes=trajectory.notes,

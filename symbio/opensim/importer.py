@@ -99,6 +99,7 @@ def read_osim(
     sigma_max: float = SIGMA_MAX_DEFAULT,
     support_name: str = "ground",
     fit: bool = False,
+    loads_file: str | Path | None = None,
 ) -> tuple[dict, list[str]]:
     """The symbio document of a planar OpenSim model and the report lines (fit errors,
     notes). Raises :class:`OsimImportError` for anything outside the planar subset."""
@@ -118,9 +119,11 @@ def read_osim(
     if abs(g[0]) > PLANE_TOL or abs(g[2]) > PLANE_TOL or g[1] > 0:
         raise OsimImportError(f"model gravity {g}: expected (0, -g, 0)")
 
-    # --- joints: PinJoints about z ------------------------------------------------------
+    # --- joints: hinges about z (PinJoints, CustomJoints), welds, a planar floating base
     joints: dict[str, dict[str, Any]] = {}
     offset: dict[str, np.ndarray] = {ground: np.zeros(3)}  # body origin → proximal joint
+    welds: dict[str, tuple[str, np.ndarray]] = {}  # welded body → (parent, its origin there)
+    support: dict[str, Any] = {"name": support_name, "motion": "fixed", "position": [0.0, 0.0]}
     jset = om.getJointSet()
     raw_joints = []
     for i in range(jset.getSize()):
@@ -128,46 +131,91 @@ def read_osim(
         kind = j.getConcreteClassName()
         what = f"{kind} '{j.getName()}'"
         _name(j.getName(), what)
-        if kind != "PinJoint":
-            raise OsimImportError(f"{what}: only PinJoints (about z) are planar")
         pbody, pt = _frame_in_body(osim, j.getParentFrame(), what)
         cbody, ct = _frame_in_body(osim, j.getChildFrame(), what)
-        _check_plane(pt, f"{what} parent frame")
-        _check_plane(ct, f"{what} child frame")
-        if cbody in offset:
+        if cbody in offset or cbody in welds:
             raise OsimImportError(f"{what}: body '{cbody}' has more than one parent joint")
         if cbody == ground:
             raise OsimImportError(f"{what}: ground cannot be a joint's child")
+        if kind == "WeldJoint":  # lumped into its parent below
+            welds[cbody] = (pbody, pt - ct)
+            continue
+        if kind == "PinJoint":
+            spec = {"rotation": j.get_coordinates(0), "x": None, "y": None}
+        elif kind == "CustomJoint":
+            spec = _custom_joint(osim, osim.CustomJoint.safeDownCast(j), what)
+        else:
+            raise OsimImportError(f"{what}: only PinJoints, CustomJoints (a rotation about z, "
+                                  "translations in x-y) and WeldJoints are planar")
+        if (spec["x"] or spec["y"]) and np.any(np.abs(ct[:2]) > PLANE_TOL):
+            raise OsimImportError(f"{what}: a translating joint's child frame must sit at "
+                                  f"its body's origin in x-y (it is at {ct[:2]})")
         offset[cbody] = ct
-        raw_joints.append((j, pbody, pt, cbody))
+        raw_joints.append((j, pbody, pt, cbody, spec))
     bset = om.getBodySet()
     for i in range(bset.getSize()):
         _name(bset.get(i).getName(), f"Body '{bset.get(i).getName()}'")
-        if bset.get(i).getName() not in offset:
+        if bset.get(i).getName() not in offset and bset.get(i).getName() not in welds:
             raise OsimImportError(f"Body '{bset.get(i).getName()}' has no parent joint")
 
+    def root(body: str, p: np.ndarray) -> tuple[str, np.ndarray]:
+        """(the segment a body is lumped into, ``p`` in that segment's body frame)."""
+        while body in welds:
+            body, o = welds[body][0], welds[body][1]
+            p = p + o
+        return body, p
+
     def local(body: str, p: np.ndarray, what: str) -> list[float]:
-        _check_plane(p, what)
+        body, p = root(body, np.asarray(p, float))
         if body == ground:
             return [float(p[0]), float(p[1])]
         q = p - offset[body]
         return [float(-q[1]), float(q[0])]
 
     def name(body: str) -> str:
+        body = root(body, np.zeros(3))[0]
         return support_name if body == ground else body
+
+    def local_functions(body: str, fx, fy) -> tuple[Any, Any]:
+        """(ξ(θ), η(θ)) of a point whose body-frame x, y are functions (``fx``, ``fy``)."""
+        from symbio.model.functions import Constant
+
+        c = local(body, np.zeros(3), "")  # the body frame's origin, local
+        xi = _affine(fy if fy is not None else Constant(0.0), -1.0, c[0])
+        eta = _affine(fx if fx is not None else Constant(0.0), 1.0, c[1])
+        return xi, eta
 
     coords = {}
     posture: dict[str, float] = {}
-    for j, pbody, pt, cbody in raw_joints:
-        c = j.get_coordinates(0)
+    coord_joint: dict[str, str] = {}
+    for j, pbody, pt, cbody, spec in raw_joints:
+        c = spec["rotation"]
         coords[j.getName()] = c
+        coord_joint[c.getName()] = j.getName()
         posture[j.getName()] = float(c.getDefaultValue())
-        joints[j.getName()] = {
-            "parent": name(pbody),
-            "child": cbody,
-            "at": local(pbody, pt, f"PinJoint '{j.getName()}'"),
-            "range": [float(c.getRangeMin()), float(c.getRangeMax())],
-        }
+        jd: dict[str, Any] = {"parent": name(pbody), "child": cbody}
+        if spec.get("floating"):
+            if pbody != ground:
+                raise OsimImportError(f"{_kind(j)} '{j.getName()}': a joint that translates "
+                                      "with its own coordinates must hang from ground")
+            tx, ty = spec["floating"]
+            support.update(motion="prescribed", coordinates=[tx.getName(), ty.getName()],
+                           position=[float(tx.getDefaultValue()), float(ty.getDefaultValue())])
+            jd["at"] = local(pbody, pt, "")
+            notes.append(f"floating base: {cbody} on {_kind(j)} '{j.getName()}' — its "
+                         f"translations {tx.getName()}, {ty.getName()} are the support's motion "
+                         "(read from the motion file; inverse dynamics reports their forces)")
+        elif spec["x"] is not None or spec["y"] is not None:
+            from symbio.model.functions import Constant
+
+            fx = _affine(spec["x"] or Constant(0.0), 1.0, float(pt[0]))
+            fy = _affine(spec["y"] or Constant(0.0), 1.0, float(pt[1]))
+            xi, eta = local_functions(pbody, fx, fy)
+            jd["location"] = {"xi": xi.to_document(), "eta": eta.to_document()}
+        else:
+            jd["at"] = local(pbody, pt, f"{_kind(j)} '{j.getName()}'")
+        jd["range"] = [float(c.getRangeMin()), float(c.getRangeMax())]
+        joints[j.getName()] = jd
         if c.getName() != j.getName():  # motion files name the coordinate: keep its name
             from symbio.model.names import is_name
 
@@ -175,20 +223,37 @@ def read_osim(
                 joints[j.getName()]["coordinates"] = [c.getName()]
             else:
                 notes.append(
-                    f"coordinate {_one_line(c.getName())!r} of PinJoint '{j.getName()}' is not "
-                    "a name symbio reads (its motion columns need --map)"
+                    f"coordinate {_one_line(c.getName())!r} of {_kind(j)} '{j.getName()}' is "
+                    "not a name symbio reads (its motion columns need --map)"
                 )
+    if welds:
+        notes.append("welded bodies lumped into their parents: " + ", ".join(
+            f"{b} into {name(b)}" for b in welds))
+    out_of_plane = sorted({name(cb) for _, _, pt, cb, _ in raw_joints if abs(pt[2]) > PLANE_TOL})
+    if out_of_plane:
+        notes.append("out-of-plane (z) joint offsets do not change planar dynamics; path "
+                     "points keep their z (a piece's length is 3-D, as OpenSim's): "
+                     + ", ".join(out_of_plane))
 
     # --- markers -----------------------------------------------------------------------
     markers: dict[str, dict[str, Any]] = {}
     mset = om.getMarkerSet()
+    renamed = []
     for i in range(mset.getSize()):
         mk = mset.get(i)
-        what = f"Marker '{mk.getName()}'"
-        _name(mk.getName(), what)
+        what = f"Marker '{_one_line(mk.getName())}'"
+        mname = _marker_name(mk.getName())
+        if mname != mk.getName():
+            renamed.append(f"{_one_line(mk.getName())} -> {mname}")
+        _name(mname, what)
+        if mname in markers:
+            raise OsimImportError(f"{what}: its name becomes '{mname}', another marker's")
         body, t = _frame_in_body(osim, mk.getParentFrame(), what)
         p = t + np.array(_vec(mk.get_location()))
-        markers[mk.getName()] = {"body": name(body), "at": local(body, p, what)}
+        markers[mname] = {"body": name(body), "at": local(body, p, what)}
+    if renamed:
+        notes.append("markers renamed to symbio names (their trajectory columns keep the "
+                     "OpenSim names): " + ", ".join(renamed))
 
     # --- muscles -----------------------------------------------------------------------
     muscles: dict[str, dict[str, Any]] = {}
@@ -208,20 +273,66 @@ def read_osim(
         fmax = mus.getMaxIsometricForce() if mus is not None else act.getOptimalForce()
         gp = act.getGeometryPath()
         if gp.getWrapSet().getSize():
-            raise OsimImportError(f"{what}: wrapping surfaces are not supported (not planar)")
+            raise OsimImportError(f"{what}: wrapping surfaces are not supported (the muscle "
+                                  "would lose its wrap); remove them or the muscle")
         pps = gp.getPathPointSet()
         pts = []
         for k in range(pps.getSize()):
             pp = pps.get(k)
             pkind = pp.getConcreteClassName()
             pwhat = f"{what} point {pkind} '{pp.getName()}'"
-            if pkind != "PathPoint":
-                raise OsimImportError(
-                    f"{pwhat}: conditional and moving path points are not supported"
-                )
             body, t = _frame_in_body(osim, pp.getParentFrame(), pwhat)
-            loc = t + np.array(_vec(osim.PathPoint.safeDownCast(pp).get_location()))
-            pts.append({"body": name(body), "at": local(body, loc, pwhat)})
+            frame = pp.getParentFrame()
+            point: dict[str, Any] = {"body": name(body)}
+            if pkind in ("PathPoint", "ConditionalPathPoint"):
+                loc3 = np.array(_vec(osim.PathPoint.safeDownCast(pp).get_location())) \
+                    if pkind == "PathPoint" else np.array(_vec(
+                        osim.ConditionalPathPoint.safeDownCast(pp).get_location()))
+                point["at"] = local(body, t + loc3, pwhat)
+                z = float(frame.findStationLocationInGround(state, osim.Vec3(*loc3)).get(2))
+            elif pkind == "MovingPathPoint":
+                mp = osim.MovingPathPoint.safeDownCast(pp)
+                fns, joint_of = [], set()
+                for axis in ("x", "y", "z"):
+                    fn = getattr(mp, f"get_{axis}_location")()
+                    fn = _function(osim, fn, f"{pwhat} {axis}_location")
+                    fns.append(fn)
+                    cget = getattr(mp, f"get{axis.upper()}Coordinate")
+                    if not fn.is_constant:
+                        cn = cget().getName()
+                        if cn not in coord_joint:
+                            raise OsimImportError(f"{pwhat}: moves with coordinate '{cn}', "
+                                                  "which is no hinge's angle")
+                        joint_of.add(coord_joint[cn])
+                if not fns[2].is_constant:
+                    raise OsimImportError(f"{pwhat}: its z moves (out of the plane)")
+                if len(joint_of) > 1:
+                    raise OsimImportError(f"{pwhat}: moves with two joints' angles "
+                                          f"({sorted(joint_of)})")
+                zc = float(fns[2].value(0.0))
+                fx, fy = _affine(fns[0], 1.0, float(t[0])), _affine(fns[1], 1.0, float(t[1]))
+                xi, eta = local_functions(body, fx, fy)
+                if joint_of:
+                    point["moving"] = {"joint": joint_of.pop(), "xi": xi.to_document(),
+                                       "eta": eta.to_document()}
+                else:
+                    point["at"] = [float(xi.value(0.0)), float(eta.value(0.0))]
+                z = float(frame.findStationLocationInGround(
+                    state, osim.Vec3(0.0, 0.0, zc)).get(2))
+            else:
+                raise OsimImportError(f"{pwhat}: only PathPoints, ConditionalPathPoints and "
+                                      "MovingPathPoints are read")
+            if abs(z) > PLANE_TOL:
+                point["z"] = z
+            if pkind == "ConditionalPathPoint":
+                cp = osim.ConditionalPathPoint.safeDownCast(pp)
+                cn = cp.getCoordinate().getName()
+                if cn not in coord_joint:
+                    raise OsimImportError(f"{pwhat}: its condition is on coordinate '{cn}', "
+                                          "which is no hinge's angle")
+                point["active"] = {"joint": coord_joint[cn],
+                                   "range": [float(cp.get_range(0)), float(cp.get_range(1))]}
+            pts.append(point)
         if len(pts) < 2:
             raise OsimImportError(f"{what}: needs at least two path points")
         path: dict[str, Any] = {"type": "points", "origin": pts[0]}
@@ -239,31 +350,52 @@ def read_osim(
         if math.isfinite(min_controls[0]) and min_controls[0] >= 0:
             smin = min_controls[0] * sigma_max
 
-    # --- segments ----------------------------------------------------------------------
+    # --- segments (welded bodies lumped into the segment they hang from) ----------------
     segments: dict[str, dict[str, Any]] = {}
+    lumped: dict[str, list[tuple[float, np.ndarray, float]]] = {}  # seg → (m, com, Izz)
     for i in range(bset.getSize()):
         b = bset.get(i)
-        bn = b.getName()
+        seg, com3 = root(b.getName(), np.array(_vec(b.getMassCenter())))
+        if seg == ground:
+            notes.append(f"Body '{b.getName()}' is welded to ground: its mass is left out")
+            continue
+        lumped.setdefault(seg, []).append(
+            (float(b.getMass()), com3, float(b.getInertia().getMoments().get(2))))
+    for i in range(bset.getSize()):
+        bn = bset.get(i).getName()
+        if bn in welds:
+            continue
         what = f"Body '{bn}'"
-        com = local(bn, np.array(_vec(b.getMassCenter())), f"{what} mass_center")
-        children = [np.hypot(*jd["at"]) for jd in joints.values() if jd["parent"] == bn]
+        parts = lumped[bn]
+        mass = sum(m for m, _, _ in parts)
+        com3 = sum(m * c for m, c, _ in parts) / mass if mass > 0 else parts[0][1]
+        izz = sum(I + m * float(np.sum((c[:2] - com3[:2]) ** 2)) for m, c, I in parts)
+        com = local(bn, com3, f"{what} mass_center")
+        children = [np.hypot(*(jd["at"] if "at" in jd else _location_at0(jd)))
+                    for jd in joints.values() if jd["parent"] == bn]
         if children:
             length = max(children)
         else:
             xs = [
-                p["at"][0] for m in muscles.values() for p in _points(m["path"]) if p["body"] == bn
+                p["at"][0] for m in muscles.values() for p in _points(m["path"])
+                if p["body"] == bn and "at" in p
             ]
             xs += [mk["at"][0] for mk in markers.values() if mk["body"] == bn]
             length = max(xs, default=0.0)
             if not length > 0:
-                length = 2 * com[0]
-                notes.append(f"segment {bn}: no distal point; length taken as 2 ξ_C")
+                length = 2 * com[0] if com[0] > 0 else 0.1
+                notes.append(f"segment {bn}: no distal point; length taken as "
+                             f"{length:g} m")
         segments[bn] = {
-            "mass": float(b.getMass()),
+            "mass": float(mass),
             "length": float(length),
             "com": com,
-            "inertia": float(b.getInertia().getMoments().get(2)),
+            "inertia": float(izz),
         }
+    if loads_file is not None:
+        external = _external_loads(loads_file, name)
+    else:
+        external = {}
 
     doc: dict[str, Any] = {
         "model": {
@@ -274,16 +406,45 @@ def read_osim(
             "stress_max": sigma_max,
             "reference_posture": posture,
         },
-        "support": {"name": support_name, "motion": "fixed", "position": [0.0, 0.0]},
+        "support": support,
         "segments": segments,
         "joints": joints,
         "muscles": muscles,
     }
     if markers:
         doc["markers"] = markers
+    if external:
+        doc["external_loads"] = external
     if fit:
         notes += _fit(osim, om, state, doc, coords, paths, posture)
-    return doc, notes
+    return doc, _grouped(notes)
+
+
+def _grouped(notes: list[str]) -> list[str]:
+    """Notes that say the same of several components, said once with their names."""
+    import re
+
+    groups: dict[tuple[str, str], list[str]] = {}
+    out: list[str | tuple[str, str]] = []
+    for n in notes:
+        m = re.match(r"^(\w+) '([^']*)': (.*)$", n)
+        if m is None:
+            out.append(n)
+            continue
+        key = (m.group(1), m.group(3))
+        if key not in groups:
+            groups[key] = []
+            out.append(key)
+        groups[key].append(m.group(2))
+    lines = []
+    for item in out:
+        if isinstance(item, str):
+            lines.append(item)
+        else:
+            names = groups[item]
+            lines.append(f"{item[0]} '{names[0]}': {item[1]}" if len(names) == 1 else
+                         f"{item[0]}s {', '.join(names)}: {item[1]}")
+    return lines
 
 
 def _double(component, name: str) -> float | None:
@@ -297,6 +458,149 @@ def _double(component, name: str) -> float | None:
 
 
 #: DeGrooteFregly2016Muscle's curve parameters symbio's DeGroote2016 curves take at their
+def _marker_name(name: str) -> str:
+    """An OpenSim marker name as a symbio name: other characters become '_'."""
+    out = "".join(c if (c.isascii() and (c.isalnum() or c == "_")) else "_" for c in name)
+    return out if out[:1].isalpha() else f"m_{out}"
+
+
+def _kind(component) -> str:
+    return component.getConcreteClassName()
+
+
+def _function(osim, fn, what: str):
+    """An OpenSim Function of one coordinate as a symbio AngleFunction: Constant,
+    LinearFunction (a two-knot spline: a line), SimmSpline, and a MultiplierFunction of
+    those; anything else is an OsimImportError naming it."""
+    from symbio.model.functions import Constant, SimmSpline
+
+    kind = fn.getConcreteClassName()
+    if kind == "Constant":
+        return Constant(float(osim.Constant.safeDownCast(fn).getValue()))
+    if kind == "LinearFunction":
+        lf = osim.LinearFunction.safeDownCast(fn)
+        a, b = float(lf.getSlope()), float(lf.getIntercept())
+        return Constant(b) if a == 0 else SimmSpline((0.0, 1.0), (b, a + b))
+    if kind == "SimmSpline":
+        sp = osim.SimmSpline.safeDownCast(fn)
+        n = sp.getSize()
+        return SimmSpline(tuple(float(sp.getX(i)) for i in range(n)),
+                          tuple(float(sp.getY(i)) for i in range(n)))
+    if kind == "MultiplierFunction":
+        mf = osim.MultiplierFunction.safeDownCast(fn)
+        return _function(osim, mf.getFunction(), what).scaled(float(mf.getScale()))
+    raise OsimImportError(f"{what}: a {kind} is not read (Constant, LinearFunction, "
+                          "SimmSpline and MultiplierFunction are)")
+
+
+def _affine(fn, a: float, b: float):
+    """a·f + b (a constant shift moves a spline's values: its coefficients follow)."""
+    from symbio.model.functions import Constant, SimmSpline
+
+    if isinstance(fn, Constant):
+        return Constant(a * fn.c + b)
+    return SimmSpline(fn.x, tuple(a * v + b for v in fn.y))
+
+
+def _location_at0(jd: dict) -> tuple[float, float]:
+    from symbio.model.functions import parse_function
+
+    loc = jd["location"]
+    return (float(parse_function(loc["xi"], "xi").value(0.0)),
+            float(parse_function(loc["eta"], "eta").value(0.0)))
+
+
+def _custom_joint(osim, j, what: str) -> dict[str, Any]:
+    """A planar CustomJoint: one rotation about z that is its coordinate (slope 1), and
+    translations in x and y — {"rotation": coordinate, "x": f, "y": f} with f a function of
+    that coordinate (a moving hinge: the knee) or None, or {"floating": (tx, ty)} when both
+    translations are coordinates of their own (a planar free joint on ground)."""
+    st = j.getSpatialTransform()
+    cset = {j.get_coordinates(k).getName(): j.get_coordinates(k)
+            for k in range(j.numCoordinates())}
+    rotation = None
+    trans: dict[str, Any] = {}
+    own: dict[str, Any] = {}
+    for i in range(6):
+        ax = st.getTransformAxis(i)
+        axis = tuple(round(float(v), 12) for v in _vec(ax.getAxis()))
+        names = ax.getCoordinateNamesInArray()
+        cnames = [names.get(k) for k in range(names.getSize())]
+        fn = ax.get_function()
+        awhat = f"{what} {ax.getName()}"
+        if len(cnames) > 1:
+            raise OsimImportError(f"{awhat}: a function of {len(cnames)} coordinates")
+        if i < 3:  # rotations
+            if not cnames:
+                value = _function(osim, fn, awhat)
+                if not (value.is_constant and value.value(0.0) == 0.0):
+                    raise OsimImportError(f"{awhat}: a fixed rotation is not read")
+                continue
+            if axis != (0.0, 0.0, 1.0) or rotation is not None:
+                raise OsimImportError(f"{awhat}: rotates about {axis}; a planar joint turns "
+                                      "about z only, once")
+            lin = osim.LinearFunction.safeDownCast(fn)
+            if lin is None or lin.getSlope() != 1.0 or lin.getIntercept() != 0.0:
+                raise OsimImportError(f"{awhat}: the rotation must equal its coordinate "
+                                      "(LinearFunction 1, 0)")
+            rotation = cset[cnames[0]]
+            continue
+        key = {(1.0, 0.0, 0.0): "x", (0.0, 1.0, 0.0): "y", (0.0, 0.0, 1.0): "z"}.get(axis)
+        if key is None:
+            raise OsimImportError(f"{awhat}: translation axis {axis} is not x, y or z")
+        if not cnames:
+            value = _function(osim, fn, awhat)
+            if key != "z" and value.value(0.0) != 0.0:
+                trans[key] = value
+            continue
+        if key == "z":
+            raise OsimImportError(f"{awhat}: translates out of the plane")
+        lin = osim.LinearFunction.safeDownCast(fn)
+        if rotation is not None and cnames[0] == rotation.getName() or (
+                rotation is None and lin is None):
+            trans[key] = _function(osim, fn, awhat)
+            trans[key + "_coordinate"] = cnames[0]
+        elif lin is not None and lin.getSlope() == 1.0 and lin.getIntercept() == 0.0:
+            own[key] = cset[cnames[0]]
+        else:
+            trans[key] = _function(osim, fn, awhat)
+            trans[key + "_coordinate"] = cnames[0]
+    if rotation is None:
+        raise OsimImportError(f"{what}: no rotation about z (a joint without one is not read)")
+    for key in ("x", "y"):
+        cn = trans.pop(key + "_coordinate", None)
+        if cn is not None and cn != rotation.getName():
+            raise OsimImportError(f"{what}: its {key} translation is a function of "
+                                  f"'{cn}', not of its rotation '{rotation.getName()}'")
+    if own:
+        if set(own) != {"x", "y"} or trans:
+            raise OsimImportError(f"{what}: translates with coordinates of its own along "
+                                  f"{sorted(own)} only; a planar free joint takes both x and y")
+        return {"rotation": rotation, "x": None, "y": None, "floating": (own["x"], own["y"])}
+    return {"rotation": rotation, "x": trans.get("x"), "y": trans.get("y")}
+
+
+def _external_loads(path: str | Path, name) -> dict[str, dict[str, Any]]:
+    """``[external_loads.NAME]`` of the ExternalForces of an OpenSim ExternalLoads file:
+    each on the segment its body is lumped into (``applied_to`` keeps OpenSim's body)."""
+    from symbio.motion.formats.external_loads import _applies, _parse, _text
+
+    data = Path(path).read_bytes()
+    root = _parse(data, str(path))
+    out: dict[str, dict[str, Any]] = {}
+    for f in root.iter("ExternalForce"):
+        if not _applies(f):
+            continue
+        fname = _name(f.get("name", ""), f"ExternalForce '{f.get('name', '')}'")
+        body = _text(f, "applied_to_body", "") or ""
+        seg = name(body)
+        entry: dict[str, Any] = {"body": seg}
+        if seg != body:
+            entry["applied_to"] = body
+        out[fname] = entry
+    return out
+
+
 #: defaults (a muscle with other values is read with these, and a note says so)
 DE_GROOTE_DEFAULTS = {"passive_fiber_strain_at_one_norm_force": 0.6,
                       "tendon_strain_at_one_norm_force": 0.049, "active_force_width_scale": 1.0,
@@ -502,6 +806,13 @@ def write_toml(
             t["physiology"] = ph
         mt[mname] = t
     out_doc["muscles"] = mt
+    if "external_loads" in d:
+        el = tomlkit.table(is_super_table=True)
+        for n, v in d["external_loads"].items():
+            t = tomlkit.table()
+            t.update(v)
+            el[n] = t
+        out_doc["external_loads"] = el
     if "markers" in d:
         mk = tomlkit.table()
         for n, v in d["markers"].items():
@@ -530,13 +841,16 @@ def main(argv: list[str] | None = None) -> int:
         help="σ_max [MPa] for pcsa = F_max/σ_max (default 0.75)",
     )
     ap.add_argument("--support-name", default="ground")
+    ap.add_argument("--loads", default=None,
+                    help="an OpenSim ExternalLoads file whose forces the model declares")
     args = ap.parse_args(argv)
     if not (args.sigma_max > 0 and math.isfinite(args.sigma_max)):
         print("symbio: error: --sigma-max must be a positive number (MPa)", file=sys.stderr)
         return 2
     try:
         doc, notes = read_osim(
-            args.file, args.sigma_max * 1e6, args.support_name, args.fit_moment_arms
+            args.file, args.sigma_max * 1e6, args.support_name, args.fit_moment_arms,
+            loads_file=args.loads,
         )
     except OsimImportError as exc:
         print(f"symbio: error: {args.file}: {exc}", file=sys.stderr)

@@ -46,7 +46,7 @@ class Absolute(ConstrainedFormulation):
         alg = frames.alg
         rows, cnames = [], []
         for j in model.joints:
-            d = alg.sub(frames.point(j.parent, symbols.joint_at[j.name]), frames[j.child].origin)
+            d = alg.sub(frames.joint_centre(j.name), frames[j.child].origin)
             rows += [d[0], d[1]]
             cnames += [f"{j.name}_x", f"{j.name}_y"]
         Phi = sp.Matrix(rows)

@@ -132,7 +132,7 @@ class Natural(ConstrainedFormulation):
             cnames.append(f"length_{seg.name}")
         for jn in layout.tied:
             j = model.joint(jn)
-            d = alg.sub(frames[j.child].origin, frames.point(j.parent, symbols.joint_at[jn]))
+            d = alg.sub(frames[j.child].origin, frames.joint_centre(jn))
             rows += [d[0], d[1]]
             cnames += [f"{jn}_x", f"{jn}_y"]
         Phi = sp.Matrix(rows)
@@ -159,6 +159,13 @@ class Natural(ConstrainedFormulation):
                     if f.body == seg.name:
                         local = frames[f.body].local(f.at)
                         f_own += A * s * point_jacobian_force(frames, own, f.body, local, f.force)
+                    j_along = model.joint(f.joint) if f.along is not None else None
+                    if j_along is not None and seg.name in (j_along.parent, j_along.child):
+                        # a moving point's work along its own motion, on the two segments
+                        # whose axes make the joint's angle
+                        value = f.force[0] * f.along[0] + f.force[1] * f.along[1]
+                        f_own += A * s * value * sp.Matrix(
+                            [frames.relative_angle(f.joint)]).jacobian(own).T
             block = natural_mass_block(m, xi, eta, J, symbols.segments[seg.name].l)
             acc = sp.Matrix([xdd[i] for i in idx])
             C_own = sp.Matrix([rows[k]]).jacobian(own)
@@ -170,7 +177,20 @@ class Natural(ConstrainedFormulation):
                     tie = sp.Matrix(rows[n_len + 2 * t : n_len + 2 * t + 2])
                     lam_tie = sp.Matrix(lam[n_len + 2 * t : n_len + 2 * t + 2])
                     resid += tie.jacobian(own).T * lam_tie
-            reactions[seg.name] = resid[0:2, 0]
+            reaction = resid[0:2, 0]
+            jn = model.parent_joint(seg.name).name
+            if model.joint(jn).location is not None:
+                # a moving centre: the tie P − c(θ) = 0 also depends on P through θ, so P's
+                # rows hold J_Pᵀ R with J_P = ∂tie/∂P; the reaction R is J_P⁻ᵀ of them
+                t = layout.tied.index(jn)
+                tie = sp.Matrix(rows[n_len + 2 * t : n_len + 2 * t + 2])
+                J_P = tie.jacobian(own[0:2])
+                a, b, c, d = J_P[0, 0], J_P[0, 1], J_P[1, 0], J_P[1, 1]
+                # (J_Pᵀ)⁻¹ = [[d, −c], [−b, a]] / det
+                det = a * d - b * c
+                reaction = sp.Matrix([d * reaction[0] - c * reaction[1],
+                                      -b * reaction[0] + a * reaction[1]]) / det
+            reactions[seg.name] = reaction
         return ConstrainedEquations(
             model=model,
             formulation=self,

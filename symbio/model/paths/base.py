@@ -69,6 +69,8 @@ class Kinematics(Protocol):
     def point(self, body: str, at: Sequence) -> tuple: ...
     def joint_centre(self, joint: str) -> tuple: ...
     def relative_angle(self, joint: str) -> Any: ...
+    def point_rate(self, body: str, at: Sequence, joint: str) -> tuple: ...
+    def vector(self, body: str, local: Sequence) -> tuple: ...
 
 
 @dataclass
@@ -78,6 +80,10 @@ class AppliedForce:
     body: str
     at: tuple
     force: tuple
+    #: a moving point's own motion on its body per unit angle of joint ``joint`` (∂r/∂θ,
+    #: global): the force also does work along it, a generalized force on that angle
+    along: tuple | None = None
+    joint: str = ""
 
 
 @dataclass

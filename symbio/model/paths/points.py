@@ -24,10 +24,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from symbio.model.errors import ModelError
+from symbio.model.errors import ModelError, did_you_mean
+from symbio.model.functions import parse_function
 from symbio.model.paths.base import AppliedForce, Kinematics, Leaf, PathBase, PathGeometry
-from symbio.model.reader import Table, parse_point
-from symbio.model.types import Model, Point
+from symbio.model.reader import Table
+from symbio.model.types import ActiveRange, Model, Point, PointMotion
 
 __all__ = ["PointsPath"]
 
@@ -70,19 +71,24 @@ class PointsPath(PathBase):
     def body_points(self) -> tuple[Point, ...]:
         return self.points
 
-    def as_path_points(self) -> tuple[Point, ...]:
+    def as_path_points(self) -> tuple[Point, ...] | None:
+        if any(p.active or p.moving or p.z for p in self.points):
+            return None  # not plain fixed points in the plane
         return self.points
 
     # -- model files ---------------------------------------------------------------------
     @classmethod
     def parse(cls, table: Table, model: Model) -> PointsPath:
         """``origin``, optional ``via = [...]`` and ``insertion``, each ``{body, at}``."""
-        bodies = list(model.body_names)
-        pts = [parse_point(table.raw("origin"), table.key("origin"), bodies)]
+        pts = [_parse_path_point(table.raw("origin"), table.key("origin"), model)]
         for i, v in enumerate(table.array("via", [])):
-            pts.append(parse_point(v, f"{table.key('via')}[{i}]", bodies))
-        pts.append(parse_point(table.raw("insertion"), table.key("insertion"), bodies))
+            pts.append(_parse_path_point(v, f"{table.key('via')}[{i}]", model))
+        pts.append(_parse_path_point(table.raw("insertion"), table.key("insertion"), model))
         table.finish()
+        for k in (0, len(pts) - 1):
+            if pts[k].active is not None:
+                raise ModelError("the origin and insertion cannot be conditional",
+                                 key=table.key("origin" if k == 0 else "insertion"))
         for k, (a, b) in enumerate(zip(pts[:-1], pts[1:], strict=True)):
             if a.at == b.at and a.body == b.body:
                 raise ModelError(
@@ -120,7 +126,11 @@ class PointsPath(PathBase):
     def scaled(self, length_factor: Callable[[str], float], model: Model) -> PointsPath:
         return PointsPath(
             tuple(
-                Point(p.body, (p.at[0] * length_factor(p.body), p.at[1] * length_factor(p.body)))
+                Point(p.body, (p.at[0] * length_factor(p.body), p.at[1] * length_factor(p.body)),
+                  z=p.z, active=p.active,
+                  moving=None if p.moving is None else PointMotion(
+                      p.moving.joint, p.moving.xi.scaled(length_factor(p.body)),
+                      p.moving.eta.scaled(length_factor(p.body))))
                 for p in self.points
             )
         )
@@ -134,6 +144,7 @@ class PointsPath(PathBase):
         names = ["O"] + [f"V{i + 1}" for i in range(n - 2)] + ["I"]
         keys = ["origin"] + [f"via[{i}]" for i in range(n - 2)] + ["insertion"]
         return [
+            (pt.body, None, None) if pt.moving is not None else  # functions: numbers
             (
                 pt.body,
                 leaf(f"{name}_{nm}_xi", f"{key}.path.{kk}.at[0]", pt.at[0], "m", ""),
@@ -143,19 +154,101 @@ class PointsPath(PathBase):
         ]
 
     def geometry(self, model: Model, kin: Kinematics, c: Any) -> PathGeometry:
+        """Length, forces and moment arms. Conditional points make the path a choice
+        between the point sets active in each range of their joints' angles (every
+        quantity is chosen by the same conditions: ``alg.where``)."""
         alg = kin.alg
-        pts = [(body, kin.point(body, (xi, eta))) for body, xi, eta in c]
-        forces: list[AppliedForce] = []
-        length: Any = 0
-        for (ba, a), (bb, b) in zip(pts[:-1], pts[1:], strict=True):
-            delta = alg.sub(b, a)
-            L = alg.norm(delta)
-            w = alg.scale(1 / L, delta)
-            forces.append(AppliedForce(ba, a, w))
-            forces.append(AppliedForce(bb, b, alg.scale(-1, w)))
-            length = length + L
-        arms = {j: _moment_arm(model, kin, pts, j) for j in self.crossed_joints(model)}
-        return PathGeometry(forces, length, arms)
+        placed = []
+        for pt, (body, xi, eta) in zip(self.points, c, strict=True):
+            at = (xi, eta) if pt.moving is None else pt.moving.at(kin.relative_angle(
+                pt.moving.joint))
+            placed.append((pt, body, at, kin.point(body, at)))
+        conditional = [k for k, pt in enumerate(self.points) if pt.active is not None]
+        crossed = self.crossed_joints(model)
+        if not conditional:
+            return _straight_pieces(model, kin, placed, crossed)
+        if len(conditional) > 3:
+            raise ModelError("a path takes at most three conditional points", key="path")
+        inside = []
+        for k in conditional:
+            a = self.points[k].active
+            th = kin.relative_angle(a.joint)
+            inside.append(alg.within(th, a.lo, a.hi))
+        result: PathGeometry | None = None
+        # the last combination (all conditional points in) first, then fewer: a chain of
+        # choices on the conditions
+        for mask in reversed(range(2 ** len(conditional))):
+            keep = [k for k in range(len(placed))
+                    if k not in conditional or mask >> conditional.index(k) & 1]
+            geo = _straight_pieces(model, kin, [placed[k] for k in keep], crossed)
+            if result is None:
+                result = geo
+                continue
+            cond = alg.all_of([inside[i] if mask >> i & 1 else alg.negate(inside[i])
+                               for i in range(len(conditional))])
+            result = _choose(alg, cond, geo, result)
+        assert result is not None
+        return result
+
+
+def _straight_pieces(model: Model, kin: Kinematics, placed, crossed) -> PathGeometry:
+    """Straight pieces between consecutive placed points (point, body, local, global): a
+    piece is as long as the 3-D distance (the points' out-of-plane offsets z are constant),
+    and pulls in the plane with the in-plane part of its unit vector."""
+    alg = kin.alg
+    forces: list[AppliedForce] = []
+    length: Any = 0
+    arms: dict[str, Any] = {j: 0 for j in crossed}
+    for (pa, ba, la, a), (pb, bb, lb, b) in zip(placed[:-1], placed[1:], strict=True):
+        delta = alg.sub(b, a)
+        dz = pb.z - pa.z
+        L = alg.norm(delta) if dz == 0 else alg.sqrt(alg.dot(delta, delta) + dz * dz)
+        w = alg.scale(1 / L, delta)
+        forces.append(_force(kin, pa, ba, a, w))
+        forces.append(_force(kin, pb, bb, b, alg.scale(-1, w)))
+        length = length + L
+        for j in crossed:  # −∂L/∂θ_J = −ŵ · (∂b/∂θ_J − ∂a/∂θ_J)
+            va, vb = _rate(model, kin, pa, ba, la, j), _rate(model, kin, pb, bb, lb, j)
+            if va is None and vb is None:
+                continue
+            rel = vb if va is None else (alg.scale(-1, va) if vb is None else alg.sub(vb, va))
+            arms[j] = arms[j] - alg.dot(w, rel)
+    return PathGeometry(forces, length, arms)
+
+
+def _force(kin: Kinematics, pt: Point, body: str, r, f) -> AppliedForce:
+    """The force ``f`` at ``r`` on ``body``; a moving point also carries its own motion."""
+    if pt.moving is None:
+        return AppliedForce(body, r, f)
+    th = kin.relative_angle(pt.moving.joint)
+    own = kin.vector(body, (pt.moving.xi.slope(th), pt.moving.eta.slope(th)))
+    return AppliedForce(body, r, f, along=own, joint=pt.moving.joint)
+
+
+def _rate(model: Model, kin: Kinematics, pt: Point, body: str, at, joint: str):
+    """∂r/∂θ_J of a placed path point (None when it does not move with θ_J): turning
+    everything distal to J about its centre (which may itself move), and a moving point's
+    own motion on its body."""
+    alg = kin.alg
+    v = None
+    if model.joint(joint).child in model.ancestors(body):
+        v = kin.point_rate(body, at, joint)
+    if pt.moving is not None and pt.moving.joint == joint:
+        th = kin.relative_angle(joint)
+        own = (pt.moving.xi.slope(th), pt.moving.eta.slope(th))
+        own = kin.vector(body, own)
+        v = own if v is None else alg.add(v, own)
+    return v
+
+
+def _choose(alg, cond, a: PathGeometry, b: PathGeometry) -> PathGeometry:
+    """``a`` where ``cond`` holds, else ``b`` (forces of both, each zero where not chosen)."""
+    forces = [AppliedForce(f.body, f.at, tuple(alg.where(cond, x, 0) for x in f.force),
+                           f.along, f.joint) for f in a.forces]
+    forces += [AppliedForce(f.body, f.at, tuple(alg.where(cond, 0, x) for x in f.force),
+                            f.along, f.joint) for f in b.forces]
+    arms = {j: alg.where(cond, a.moment_arms[j], b.moment_arms[j]) for j in a.moment_arms}
+    return PathGeometry(forces, alg.where(cond, a.length, b.length), arms)
 
 
 #: the closest two consecutive points of a path may come inside the joints' ranges [m]
@@ -246,26 +339,58 @@ def _position(model: Model, p: Point, theta: dict[str, np.ndarray]) -> np.ndarra
     return np.stack([x + dx, y + dy])
 
 
-def _moment_arm(model: Model, kin: Kinematics, pts, joint: str) -> Any:
-    """−∂l/∂θ_J: each point distal to J moves with ẑ × (P − c_J) per unit θ̇_J."""
-    alg = kin.alg
-    child = model.joint(joint).child
-    centre = kin.joint_centre(joint)
-
-    def velocity(body: str, p: tuple) -> tuple | None:
-        return alg.perp(alg.sub(p, centre)) if child in model.ancestors(body) else None
-
-    dl: Any = 0
-    for (ba, a), (bb, b) in zip(pts[:-1], pts[1:], strict=True):
-        d = alg.sub(b, a)
-        u = alg.scale(1 / alg.norm(d), d)
-        va, vb = velocity(ba, a), velocity(bb, b)
-        if va is None and vb is None:
-            continue
-        rel = vb if va is None else (alg.scale(-1, va) if vb is None else alg.sub(vb, va))
-        dl = dl + alg.dot(u, rel)
-    return -dl
-
-
 def _point_doc(p: Point) -> dict[str, Any]:
-    return {"body": p.body, "at": [float(p.at[0]), float(p.at[1])]}
+    d: dict[str, Any] = {"body": p.body}
+    if p.moving is not None:
+        d["moving"] = {"joint": p.moving.joint, "xi": p.moving.xi.to_document(),
+                       "eta": p.moving.eta.to_document()}
+    else:
+        d["at"] = [float(p.at[0]), float(p.at[1])]
+    if p.z:
+        d["z"] = float(p.z)
+    if p.active is not None:
+        d["active"] = {"joint": p.active.joint, "range": [p.active.lo, p.active.hi]}
+    return d
+
+
+def _parse_path_point(value: Any, key: str, model: Model) -> Point:
+    """``{body, at = [ξ, η]}`` with optional ``z`` (out-of-plane position, m), ``active =
+    {joint, range = [lo, hi]}`` (a conditional point, angles) and, instead of ``at``,
+    ``moving = {joint, xi = F, eta = F}`` (a moving point: F a number or a SimmSpline
+    ``{theta, value}`` of the joint's angle)."""
+    bodies = list(model.body_names)
+    joints = [j.name for j in model.joints]
+    t = Table(value, key)
+    body = t.string("body")
+    if body not in bodies:
+        raise t.error("body", f"unknown body '{body}'{did_you_mean(body, bodies)}")
+
+    def joint_of(sub: Table) -> str:
+        j = sub.string("joint")
+        if j not in joints:
+            raise sub.error("joint", f"unknown joint '{j}'{did_you_mean(j, joints)}")
+        return j
+
+    moving = None
+    if t.has("moving"):
+        if t.has("at"):
+            raise t.error("at", "a moving point takes 'moving' instead of 'at'")
+        mv = t.table("moving")
+        moving = PointMotion(joint_of(mv), parse_function(mv.raw("xi"), mv.key("xi")),
+                             parse_function(mv.raw("eta"), mv.key("eta")))
+        mv.finish()
+        at = tuple(float(v) for v in moving.at(0.0))
+    else:
+        at = t.vector("at", "length")
+    z = t.quantity("z", "length", 0.0) if t.has("z") else 0.0
+    active = None
+    if t.has("active"):
+        ac = t.table("active")
+        jn = joint_of(ac)
+        lo, hi = ac.vector("range", "angle")
+        ac.finish()
+        if not lo <= hi:
+            raise ac.error("range", "expected [lower, upper] with lower <= upper")
+        active = ActiveRange(jn, lo, hi)
+    t.finish()
+    return Point(body=body, at=at, z=z, active=active, moving=moving)

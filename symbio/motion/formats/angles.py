@@ -106,8 +106,7 @@ def angles_from_table(
     mapped: dict[str, tuple[str, Coordinate]] = {}  # joint → (column, its map)
     joints = [model.parent_joint(s.name).name for s in model.segments]
     segments = [s.name for s in model.segments]
-    sup = model.support.name
-    support_cols = (f"{sup}_x", f"{sup}_y")
+    support_cols = model.support.columns
     ignore = set(ignore)
     found: dict[str, dict[str, np.ndarray]] = {"relative": {}, "absolute": {}}
     support: dict[str, np.ndarray] = {}

@@ -110,7 +110,7 @@ def read_external_loads(
         name, body = f.get("name", ""), _text(f, "applied_to_body", "")
         target = by_name.get(name)
         if target is None:
-            on_body = [e for e in model.external_loads if e.body == body]
+            on_body = [e for e in model.external_loads if body in (e.body, e.applied_to)]
             if len(on_body) != 1:
                 raise MotionError(
                     f"ExternalForce '{name}' on body '{body}': the model has no external "
@@ -118,7 +118,7 @@ def read_external_loads(
                     + ", ".join(f"{e.name} (on {e.body})" for e in model.external_loads),
                     file=where)
             target = on_body[0]
-        if target.body != body:
+        if body not in (target.body, target.applied_to):
             raise MotionError(f"ExternalForce '{name}' is applied to '{body}', the model's "
                               f"external load '{target.name}' to '{target.body}'", file=where)
         if target.name in matched:

@@ -35,7 +35,8 @@ from symbio.tabular import write_rows
 def read_sto_table(path: PathLike) -> Table:
     """An OpenSim .sto/.mot file as written (no unit conversion): header lines until
     ``endheader`` (the first line, when it has no ``=``, is the name; ``key=value`` lines
-    are meta; old .mot ``datacolumns``/``datarows``/``range`` lines are accepted), then
+    are meta; old .mot ``datacolumns``/``datarows``/``range`` lines are accepted, other
+    free text is kept as ``description``), then
     the column labels and rows (tab- or space-separated)."""
     lines = _lines(path)
     meta: dict[str, str] = {}
@@ -53,9 +54,9 @@ def read_sto_table(path: PathLike) -> Table:
         elif k == 0:
             name = s
         elif s and s.split()[0] not in ("datacolumns", "datarows", "range"):
-            raise MotionError(
-                f"unexpected header line {s!r} (expected key=value)", file=path, line=k + 1
-            )
+            # free text, as OpenSim writes it ("Units are S.I. units ...", "Angles are in
+            # degrees."): OpenSim reads past it, and so does symbio
+            meta["description"] = " ".join(p for p in (meta.get("description", ""), s) if p)
     k = end + 1
     while k < len(lines) and not lines[k].strip():
         k += 1
