@@ -45,13 +45,29 @@ class InverseDynamics:
     joints: tuple[str, ...]
     names: tuple[str, ...]
     tau: np.ndarray = field(repr=False)
+    #: a floating base's generalized forces: the force (K, 2) [N] the support exerts on
+    #: the bodies (OpenSim's residual forces of the base's translations), named after the
+    #: support's motion columns; None when the support has no coordinates
+    base_force: np.ndarray | None = field(default=None, repr=False)
+    base_names: tuple[str, str] | None = None
     synthetic: bool = False
     notes: str = field(default="", repr=False)
     model_hash: str = field(default="", repr=False)
+    #: the joints whose parent is the support (their moments come first)
+    joints_on_support: tuple[str, ...] = ()
 
     def columns(self) -> dict[str, np.ndarray]:
-        """``<coordinate>_moment`` → (K,) [N m], as OpenSim names them."""
-        return {f"{n}_moment": self.tau[:, i] for i, n in enumerate(self.names)}
+        """``<coordinate>_moment`` → (K,) [N m] and, for a floating base, ``<tx>_force``,
+        ``<ty>_force`` [N] after the moments of the joints on the support, as OpenSim names
+        and orders them."""
+        cols: dict[str, np.ndarray] = {}
+        on_base = sum(1 for j in self.joints_on_support)
+        for i, n in enumerate(self.names):
+            cols[f"{n}_moment"] = self.tau[:, i]
+            if self.base_force is not None and i == on_base - 1:
+                for k, c in enumerate(self.base_names or ()):
+                    cols[f"{c}_force"] = self.base_force[:, k]
+        return cols
 
     def to_sto(self, path: str | Path) -> Path:
         """OpenSim storage (``inverse_dynamics`` .sto), written to a temporary sibling and
@@ -73,9 +89,13 @@ class InverseDynamics:
             "synthetic": self.synthetic,
             "notes": [ln for ln in self.notes.splitlines() if ln],
             "columns": {"time": {"unit": "s"}, **{
-                c: {"unit": "N m", "meaning": f"generalized force of joint {j}'s coordinate "
-                                             f"{n}: M q'' + d - f_g"}
-                for c, j, n in zip(cols, self.joints, self.names, strict=True)}},
+                f"{n}_moment": {"unit": "N m", "meaning": f"generalized force of joint {j}'s "
+                                                         f"coordinate {n}: M q'' + d - f_g"}
+                for j, n in zip(self.joints, self.names, strict=True)}, **{
+                f"{c}_force": {"unit": "N", "meaning": f"force along {'xy'[k]} the support "
+                                                      "exerts on the bodies (the floating "
+                                                      "base's residual)"}
+                for k, c in enumerate(self.base_names or ())}},
         }
         sidecar = Path(str(path) + ".json")
         write_text(sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
@@ -101,8 +121,21 @@ def inverse_dynamics(
         coords = model.joint(j).coordinates
         names.append(coords[0].name if coords else j)
         signs.append(coords[0].sign if coords else 1.0)
+    # the joints on the support first (OpenSim's order: the base's coordinates lead)
+    sup = model.support.name
+    order = sorted(range(len(joints)), key=lambda i: model.joint(joints[i]).parent != sup)
+    on_support = tuple(joints[i] for i in order if model.joint(joints[i]).parent == sup)
+    base_force = None
+    if model.support.motion == "prescribed" and model.support.coordinates:
+        sigma = np.zeros((len(traj.t), len(model.muscles)))
+        R = fm.reactions(kernels, traj, sigma)
+        base_force = sum(R[j] for j in on_support)
     return InverseDynamics(
-        model=model.name, time=np.asarray(traj.t, float), joints=joints, names=tuple(names),
-        tau=tau * np.asarray(signs), synthetic=bool(traj.synthetic),
+        model=model.name, time=np.asarray(traj.t, float),
+        joints=tuple(joints[i] for i in order), names=tuple(names[i] for i in order),
+        tau=(tau * np.asarray(signs))[:, order], synthetic=bool(traj.synthetic),
         notes=getattr(traj, "notes", "") or "", model_hash=content_hash(model),
+        base_force=base_force,
+        base_names=model.support.coordinates if base_force is not None else None,
+        joints_on_support=on_support,
     )

@@ -175,9 +175,10 @@ def quintic_spline(t: np.ndarray, y: np.ndarray):
     tests/opensim). A scipy ``BSpline``, called as ``spline(t, nu)``."""
     from scipy.interpolate import make_interp_spline
 
-    natural = [(3, 0.0), (4, 0.0)]
-    return make_interp_spline(np.asarray(t, float), np.asarray(y, float), k=5,
-                              bc_type=(natural, natural), axis=0)
+    y = np.asarray(y, float)
+    zero = np.zeros(y.shape[1:])  # one value per column: any number of columns
+    natural = [(3, zero), (4, zero)]
+    return make_interp_spline(np.asarray(t, float), y, k=5, bc_type=(natural, natural), axis=0)
 
 
 def _cubic_spline(t: np.ndarray, y: np.ndarray, bc_type: str) -> NotAKnotSpline | CubicSpline:

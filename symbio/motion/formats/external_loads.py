@@ -9,9 +9,10 @@ ExternalLoad`) at the motion's frames: per load F_x, F_y, P_x, P_y, M_z in the g
 ExternalForce matches a model load of its name, else the one load on its body. Forces and
 points must be expressed in ground. The out-of-plane parts (F_z, the torque's x and y) do
 no work in a planar model and are left out; the notes say how large they were. The data
-are interpolated linearly at the motion's times: exact at the data's own sample times, where
-OpenSim's tools (which interpolate them with splines, and do not filter them) give the same;
-between samples the two differ by the data's curvature. A force switched off
+are interpolated at the motion's times as OpenSim's ExternalForce interpolates them: the
+natural cubic spline through the samples (its ``GCVSpline`` of degree 3 with no smoothing;
+linear for two or three samples, a constant for one); they are not filtered, as in
+OpenSim's tools. A force switched off
 (``<appliesForce>false</appliesForce>``, OpenSim 3's ``<isDisabled>true</isDisabled>``) is
 left out; a model load whose only force is switched off is zero, and the notes say so.
 
@@ -69,6 +70,19 @@ def _parse(data: bytes, where: str) -> ET.Element:
         return ET.fromstring(data)
     except (expat.ExpatError, ET.ParseError) as exc:
         raise MotionError(f"not well-formed XML: {exc}", file=where) from None
+
+
+def _interpolate(ts: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """OpenSim's ExternalForce interpolation of one data column: a constant (one sample),
+    linear (two or three), else the natural cubic spline (GCVSpline of degree 3 without
+    smoothing: knots at the samples, zero second derivative at both ends)."""
+    if ts.size == 1:
+        return np.full(t.shape, float(values[0]))
+    if ts.size < 4:
+        return np.interp(t, ts, values)
+    from scipy.interpolate import CubicSpline  # the loads path only
+
+    return CubicSpline(ts, values, bc_type="natural")(t)
 
 
 def read_external_loads(
@@ -148,7 +162,7 @@ def read_external_loads(
         values = np.asarray(table.columns[label], dtype=float)
         if not np.all(np.isfinite(values)):
             raise MotionError(f"column '{label}' is not finite on every row", file=src)
-        return np.interp(t, table.t, values)
+        return _interpolate(table.t, values, t)
 
     out, notes = [], []
     for e in model.external_loads:
@@ -174,6 +188,6 @@ def read_external_loads(
                      + (f"; out-of-plane parts up to {max(off):.4g} N or N m left out"
                         if off else "") + ")")
     values = np.concatenate(out, axis=1) if out else np.zeros((t.size, 0))
-    text = (f"external loads from {path.name} (data {data_path.name}, interpolated linearly "
-            f"at the motion's frames): " + "; ".join(notes))
+    text = (f"external loads from {path.name} (data {data_path.name}, natural cubic splines "
+            f"at the motion's frames, as OpenSim's): " + "; ".join(notes))
     return values, text
