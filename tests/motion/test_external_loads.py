@@ -14,7 +14,7 @@ from symbio.motion import MotionError, load_motion
 from symbio.motion.formats.external_loads import read_external_loads
 from symbio.motion.io import write_sto
 
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "gait10dof18musc"
+DATA = Path(__file__).resolve().parents[1] / "data" / "gait10dof18musc"
 
 FEET = """
 [model]

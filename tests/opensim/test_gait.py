@@ -1,0 +1,133 @@
+"""OpenSim's planar gait model and its walking trial (issue 16): ``symbio import-osim`` of
+``subject01.osim`` (gait10dof18musc by Ajay Seth, after Delp et al. 1990; CC BY 3.0, see
+tests/data/gait10dof18musc/README.md), checked against OpenSim 4.6 itself on every frame of
+the recorded trial (OpenSim in a subprocess, as everywhere): muscle lengths and moment
+arms, and inverse dynamics with the trial's ground reactions."""
+
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symbio.geometry.posture import path_geometry
+from symbio.model import load_model
+from symbio.motion.formats.sto import read_sto_table
+from tests.opensim.test_opensim import _opensim_available, _read_osim_table, _run
+
+pytestmark = pytest.mark.skipif(
+    not _opensim_available(),
+    reason="opensim is not importable in a subprocess (pip install 'symbio[opensim]')",
+)
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "gait10dof18musc"
+OSIM = DATA / "subject01.osim"
+IK = DATA / "subject01_walk_IK.mot"
+GRF = DATA / "subject01_walk_grf.xml"
+TRANSLATIONS = ("pelvis_tx", "pelvis_ty")
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("gait") / "subject01.toml"
+    r = _run("symbio.opensim.importer", str(OSIM), str(out), "--loads", str(GRF))
+    assert "welded bodies lumped" in r.stdout
+    return out
+
+
+def _trial() -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The IK coordinates [rad, m] by OpenSim name, and the times."""
+    tab = read_sto_table(IK)
+    return {k: (np.asarray(v, float) if k in TRANSLATIONS else np.radians(np.asarray(v)))
+            for k, v in tab.columns.items()}, np.asarray(tab.t)
+
+
+def test_the_import_keeps_the_model(imported):
+    """Structure, names and lumped masses, from the .osim's own numbers."""
+    model = load_model(imported)
+    assert model.support.motion == "prescribed"
+    assert model.support.coordinates == TRANSLATIONS
+    assert {s.name for s in model.segments} == {
+        "pelvis", "femur_r", "tibia_r", "talus_r", "femur_l", "tibia_l", "talus_l", "torso"}
+    coords = {j.coordinates[0].name for j in model.joints}
+    assert coords == {"pelvis_tilt", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+                      "hip_flexion_l", "knee_angle_l", "ankle_angle_l", "lumbar_extension"}
+    assert model.joint("knee_r").location is not None
+    assert len(model.muscles) == 18
+    masses = {b.get("name"): float(b.findtext("mass"))
+              for b in ET.parse(OSIM).getroot().iter("Body")}
+    foot = masses["talus_r"] + masses["calcn_r"] + masses["toes_r"]
+    assert model.segment("talus_r").mass == pytest.approx(foot, rel=1e-14)
+    total = sum(masses.values())
+    assert sum(s.mass for s in model.segments) == pytest.approx(total, rel=1e-14)
+    assert {(e.name, e.body, e.applied_to) for e in model.external_loads} == {
+        ("right", "talus_r", "calcn_r"), ("left", "talus_l", "calcn_l")}
+    kinds = {p.active is not None for m in model.muscles for p in m.path.points}
+    assert kinds == {True, False}
+    assert any(p.moving is not None for m in model.muscles for p in m.path.points)
+
+
+def test_lengths_and_moment_arms_equal_opensims_over_the_trial(imported, tmp_path):
+    """All 18 muscles, every frame, every coordinate (OpenSim's getLength and
+    computeMomentArm): measured 6e-16 m and 1.5e-14 m; the issue asks 1e-6 m."""
+    model = load_model(imported)
+    values, _ = _trial()
+    postures = [{k: float(v[i]) for k, v in values.items()} for i in range(len(values["pelvis_tx"]))]
+    (tmp_path / "p.json").write_text(json.dumps(postures))
+    _run("symbio.opensim.probe", str(OSIM), str(tmp_path / "p.json"), str(tmp_path / "o.json"))
+    theirs = json.loads((tmp_path / "o.json").read_text())
+    joint_of = {j.coordinates[0].name: j.name for j in model.joints}
+    theta = {joint_of[c]: v for c, v in values.items() if c in joint_of}
+    switched = 0
+    for mu in model.muscles:
+        g = path_geometry(model, theta, mu)
+        L = np.array([o["length"][mu.name] for o in theirs])
+        assert np.max(np.abs(g.length - L)) < 1e-9, mu.name
+        for c, j in joint_of.items():
+            r = np.array([o["moment_arm"][mu.name][c] for o in theirs])
+            mine = np.broadcast_to(g.moment_arms.get(j, 0.0), r.shape)
+            assert np.max(np.abs(mine - r)) < 1e-9, (mu.name, c)
+        for c in TRANSLATIONS:  # a translation of the whole model changes no length
+            assert max(abs(o["moment_arm"][mu.name][c]) for o in theirs) < 1e-12
+        for p in mu.path.points:
+            if p.active is not None:
+                th = theta[p.active.joint]
+                inside = (th >= p.active.lo) & (th <= p.active.hi)
+                switched += int(inside.any() and not inside.all())
+    assert switched >= 1  # the trial takes a conditional point in and out of its path
+
+
+@pytest.mark.slow
+def test_inverse_dynamics_equals_opensims_on_the_trial(imported, tmp_path):
+    """symbio id with OpenSim's choices (no filter, quintic splines of the coordinates,
+    natural cubic splines of the loads) against OpenSim 4.6's InverseDynamicsTool on the
+    same kinematics and ground reactions: floating base (the pelvis' residual forces),
+    branches, lumped feet, moving knees, loads on lumped bodies. Measured 5e-9 N or N m
+    (OpenSim prints 8 decimals), at most 8e-11 of a coordinate's peak."""
+    from symbio.dynamics import inverse_dynamics
+    from symbio.motion import load_motion
+    from symbio.motion.formats.external_loads import read_external_loads
+
+    model = load_model(imported)
+    _run("symbio.opensim.id_tool", str(OSIM), str(IK), str(tmp_path / "id.sto"), str(GRF))
+    names, data = _read_osim_table(tmp_path / "id.sto")
+    traj = load_motion(model, IK, spline="quintic", resample=1, output="samples")
+    traj = traj.with_loads(*read_external_loads(GRF, model, traj.t))
+    res = inverse_dynamics(model, traj)
+    cols = res.columns()
+    assert list(cols) == names[1:]  # OpenSim's columns, in its order
+    np.testing.assert_allclose(res.time, data[:, 0], atol=1e-8)
+    for c, v in cols.items():
+        ref = data[:, names.index(c)]
+        peak = np.max(np.abs(ref))
+        assert np.max(np.abs(v - ref)) < 1e-9 * peak + 1e-8, c
+    # the loads matter: without them the torques are far off
+    bare = inverse_dynamics(model, load_motion(model, IK, spline="quintic", resample=1,
+                                               output="samples").with_loads(
+        np.zeros((len(traj.t), 10))))
+    assert np.max(np.abs(bare.columns()["pelvis_ty_force"] - cols["pelvis_ty_force"])) > 100
+    assert math.isfinite(float(np.sum(res.tau)))
