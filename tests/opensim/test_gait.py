@@ -76,7 +76,8 @@ def test_lengths_and_moment_arms_equal_opensims_over_the_trial(imported, tmp_pat
     computeMomentArm): measured 6e-16 m and 1.5e-14 m; the issue asks 1e-6 m."""
     model = load_model(imported)
     values, _ = _trial()
-    postures = [{k: float(v[i]) for k, v in values.items()} for i in range(len(values["pelvis_tx"]))]
+    frames = range(len(values["pelvis_tx"]))
+    postures = [{k: float(v[i]) for k, v in values.items()} for i in frames]
     (tmp_path / "p.json").write_text(json.dumps(postures))
     _run("symbio.opensim.probe", str(OSIM), str(tmp_path / "p.json"), str(tmp_path / "o.json"))
     theirs = json.loads((tmp_path / "o.json").read_text())
