@@ -289,6 +289,10 @@ def _motion_options(args: argparse.Namespace) -> dict:
         options["lowpass"] = args.lowpass
     if getattr(args, "spline", None):
         options["spline"] = args.spline
+    if getattr(args, "filter", None):
+        if args.lowpass is None:
+            raise UsageError(f"--filter {args.filter} needs --lowpass HZ")
+        options["filter"] = args.filter
     return options
 
 
@@ -348,6 +352,12 @@ def _add_motion_arguments(p: argparse.ArgumentParser, motion: bool = True) -> No
             "(a synthetic task of the model file, --task; default)",
         )
     p.add_argument("--lowpass", type=float, help="Butterworth low-pass cutoff [Hz]")
+    p.add_argument(
+        "--filter", choices=("butterworth", "opensim"), default=None,
+        help="the low-pass: butterworth (zero-lag, order 4; default) or opensim (what "
+        "OpenSim's ID and SO tools do: 3rd-order IIR forward and backward after padding "
+        "half the samples by odd reflection)",
+    )
     p.add_argument(
         "--spline", choices=("cubic", "quintic"), default=None,
         help="splines through the samples that give q, q' and q'': cubic (the paper's, "

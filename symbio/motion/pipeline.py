@@ -100,6 +100,7 @@ def load_motion(
     bc_type: str = "not-a-knot",
     output: Output | np.ndarray = "resampled",
     spline: Spline = "cubic",
+    filter: str = "butterworth",
     units: str | None = None,
     axes: Axes = ("X", "Y"),
     in_degrees: bool | None = None,
@@ -119,7 +120,8 @@ def load_motion(
     Markers give the absolute angles per segment (and the support motion); angles and
     support motion are smoothed with cubic splines (``spline="quintic"``: OpenSim's natural
     quintic splines) refit on ``resample``·K points
-    (optionally after a zero-lag Butterworth ``lowpass`` [Hz] of ``order``) and evaluated
+    (optionally after a zero-lag Butterworth ``lowpass`` [Hz] of ``order``, or with
+    ``filter="opensim"`` OpenSim's own low-pass of its ID and SO tools) and evaluated
     at ``output`` (default: the K′ = resample·K points); θ and x follow exactly.
 
     The motion must stay inside the joints' ranges, and a file's angles must look like the
@@ -129,7 +131,7 @@ def load_motion(
     """
     smoothing = Smoothing(
         resample=resample, lowpass=lowpass, order=order, bc_type=bc_type, output=output,
-        spline=spline,
+        spline=spline, filter=filter,
     )
     unknown = sorted(set(synthetic_options) - set(SYNTHETIC_OPTIONS))
     if unknown:

@@ -83,6 +83,11 @@ class Smoothing:
       90 → 360 points); 1 or None fits once.
     - ``lowpass``: cut-off [Hz] of a zero-lag Butterworth low-pass applied to the samples
       before the splines (None: no filter); ``order``: its order (per pass).
+    - ``filter``: ``"butterworth"`` (scipy's zero-lag ``sosfiltfilt``) or ``"opensim"``:
+      what OpenSim's ID and SO tools do with their low-pass (:func:`opensim_lowpass`: pad
+      half the samples at each end by odd reflection, resample at the smallest time step
+      when the steps are not uniform, its 3rd-order Butterworth IIR forward and backward);
+      the splines are then fitted through the padded, filtered samples (``order`` is 3).
     - ``bc_type``: boundary condition of the cubic splines (scipy ``CubicSpline``).
     - ``spline``: ``"cubic"`` (the seed's) or ``"quintic"``: the natural quintic spline
       through the samples (third and fourth derivatives zero at the ends), OpenSim's
@@ -99,10 +104,14 @@ class Smoothing:
     bc_type: str = "not-a-knot"
     output: Output | np.ndarray | Rate = "resampled"
     spline: Spline = "cubic"
+    filter: str = "butterworth"
 
     def describe(self) -> str:
         parts = []
-        if self.lowpass is not None:
+        if self.lowpass is not None and self.filter == "opensim":
+            parts.append(f"OpenSim's low-pass ({self.lowpass:g} Hz, 3rd-order IIR forward and "
+                         "backward, half the samples padded by odd reflection)")
+        elif self.lowpass is not None:
             parts.append(f"zero-lag Butterworth low-pass, order {self.order}, {self.lowpass:g} Hz")
         parts.append("cubic splines" if self.spline == "cubic" else
                      "natural quintic splines (OpenSim's GCVSpline, degree 5, no smoothing)")
@@ -146,6 +155,69 @@ def butterworth(
         return sosfiltfilt(sos, np.asarray(y, float), axis=0)
     except ValueError as exc:  # too few samples for the padding
         raise MotionError(f"cannot filter {t.size} samples: {exc}", file=source) from None
+
+
+#: the low-pass filters :class:`Smoothing` knows
+FILTERS = ("butterworth", "opensim")
+
+
+def opensim_lowpass(
+    t: np.ndarray, y: np.ndarray, cutoff: float, *, source: str = ""
+) -> tuple[np.ndarray, np.ndarray]:
+    """OpenSim's low-pass of coordinates in its InverseDynamicsTool and AnalyzeTool
+    (``Storage::pad(size/2)`` then ``Storage::lowpassIIR``): (times, filtered values) of
+    the padded samples.
+
+    1. Pad K//2 samples at each end by odd reflection (value and slope kept: 2 y₀ − y_j,
+       times likewise).
+    2. If the steps are not uniform (mean step − smallest > 2.2e-16 s), resample at the
+       smallest step from the first padded time with a natural quintic spline (OpenSim's
+       ``resample(dt, 5)``).
+    3. Its 3rd-order Butterworth IIR (bilinear, pre-warped) forward, then backward, each
+       pass starting from the first four samples unfiltered (``Signal::LowpassIIR``).
+    """
+    t = check_time(t, source)
+    y = np.asarray(y, float)
+    K = t.size
+    pad = K // 2
+    if pad < 1:
+        raise MotionError(f"cannot filter {K} samples", file=source)
+
+    def reflect(v: np.ndarray) -> np.ndarray:
+        head = 2.0 * v[0] - v[pad:0:-1]
+        tail = 2.0 * v[-1] - v[-2:-2 - pad:-1]
+        return np.concatenate([head, v, tail])
+
+    tp = reflect(t)
+    yp = np.stack([reflect(c) for c in np.atleast_2d(y.T)], axis=1) if y.ndim > 1 else \
+        reflect(y)
+    dt = float(np.min(np.diff(tp)))
+    if (tp[-1] - tp[0]) / (tp.size - 1) - dt > 2.220446049250313e-16:
+        n = int(np.floor((tp[-1] - tp[0]) / dt + 1e-9)) + 1
+        grid = tp[0] + dt * np.arange(n)
+        yp = quintic_spline(tp, yp)(grid)
+        tp = grid
+    fs = 1.0 / dt
+    if not (0.0 < cutoff < fs / 2):
+        raise MotionError(f"low-pass cut-off must lie in (0, {fs / 2:g}) Hz, got {cutoff!r}",
+                          file=source)
+    wa = math.tan(math.pi * cutoff * dt)  # tan(ω_c T / 2)
+    wa2, wa3 = wa * wa, wa * wa * wa
+    denom = (wa + 1.0) * (wa2 + wa + 1.0)
+    a = np.array([wa3, 3 * wa3, 3 * wa3, wa3]) / denom
+    b = np.array([1.0, (3 * wa3 + 2 * wa2 - 2 * wa - 3) / denom,
+                  (3 * wa3 - 2 * wa2 - 2 * wa + 3) / denom,
+                  (wa - 1.0) * (wa2 - wa + 1.0) / denom])
+
+    def one_pass(x: np.ndarray) -> np.ndarray:
+        out = np.array(x, float)
+        for i in range(3, x.shape[0]):
+            out[i] = (a[0] * x[i] + a[1] * x[i - 1] + a[2] * x[i - 2] + a[3] * x[i - 3]
+                      - b[1] * out[i - 1] - b[2] * out[i - 2] - b[3] * out[i - 3])
+        return out
+
+    filtered = one_pass(one_pass(yp)[::-1])[::-1]
+    return tp, filtered
 
 
 def spline_fit(
@@ -232,9 +304,16 @@ def smooth(
             "held in memory); resample less or split the motion",
             file=source,
         )
-    if s.lowpass is not None:
-        y = butterworth(t, y, s.lowpass, s.order, source=source)
-    spline = spline_fit(t, y, s.resample, s.bc_type, s.spline)
+    if s.filter not in FILTERS:
+        raise MotionError(f"filter must be one of {', '.join(FILTERS)}, got {s.filter!r}",
+                          file=source)
+    if s.lowpass is not None and s.filter == "opensim":
+        t_fit, y_fit = opensim_lowpass(t, y, s.lowpass, source=source)
+        spline = spline_fit(t_fit, y_fit, s.resample, s.bc_type, s.spline)
+    else:
+        if s.lowpass is not None:
+            y = butterworth(t, y, s.lowpass, s.order, source=source)
+        spline = spline_fit(t, y, s.resample, s.bc_type, s.spline)
     if isinstance(s.output, str):
         if s.output == "resampled":
             k2 = int(s.resample or 1) * t.size
@@ -250,7 +329,11 @@ def smooth(
         t_out = s.output.times(t)
     else:
         t_out = check_time(np.asarray(s.output, float), source)
-        if t_out[0] < t[0] - 1e-12 or t_out[-1] > t[-1] + 1e-12:
+        # OpenSim's filter resamples from the padded start: its grid can sit a fraction of
+        # a step outside the samples (subject01's ID: −5e-7 s), inside the padded fit
+        slack = float(np.min(np.diff(t))) if (s.lowpass is not None and
+                                              s.filter == "opensim") else 1e-12
+        if t_out[0] < t[0] - slack or t_out[-1] > t[-1] + slack:
             raise MotionError(
                 f"output times {t_out[0]:g}..{t_out[-1]:g} s leave the data's interval "
                 f"{t[0]:g}..{t[-1]:g} s (no extrapolation)",

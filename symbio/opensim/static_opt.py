@@ -2,6 +2,7 @@
 with ``symbio solve``. Run in a subprocess (it imports ``opensim``)::
 
     python -m symbio.opensim.static_opt MODEL.osim MOTION.mot OUTDIR [--physiology]
+        [--loads LOADS.xml] [--actuators FORCESET.xml] [--tolerance TOL]
 
 Activation exponent 2 and convergence tolerance 1e-9 (the default 1e-4 gives errors of
 several percent, ../shared/DESIGN.md). Writes OUTDIR/so_StaticOptimization_force.sto
@@ -9,7 +10,8 @@ several percent, ../shared/DESIGN.md). Writes OUTDIR/so_StaticOptimization_force
 ``--physiology``, ``use_muscle_physiology`` is on: a muscle's force is then
 a·F₀·f_L·f_V (measured with OpenSim 4.6: SO leaves out the passive fibre force and the
 pennation's cos α, whatever the muscle's own settings; activations bounded by each
-muscle's min/max control).
+muscle's min/max control). ``--loads``: an ExternalLoads file; ``--actuators``: a force
+set appended to the model's (the reserve and residual actuators of OpenSim's pipelines).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from pathlib import Path
 
 def static_optimization(
     osim_file: str, motion: str, outdir: str, exponent: float = 2.0, tolerance: float = 1e-9,
-    physiology: bool = False,
+    physiology: bool = False, loads: str | None = None, actuators: str | None = None,
 ) -> float:
     """Run the AnalyzeTool; return its wall time [s]."""
     import opensim as osim
@@ -44,6 +46,13 @@ def static_optimization(
     tool.setModelFilename(str(Path(osim_file).resolve()))
     tool.setCoordinatesFileName(str(Path(motion).resolve()))
     tool.setLowpassCutoffFrequency(-1)
+    if loads:
+        tool.setExternalLoadsFileName(str(Path(loads).resolve()))
+    if actuators:
+        files = osim.ArrayStr()
+        files.append(str(Path(actuators).resolve()))
+        tool.setForceSetFiles(files)
+        tool.setReplaceForceSet(False)
     tool.setInitialTime(t0)
     tool.setFinalTime(t1)
     tool.setResultsDir(str(Path(outdir).resolve()))
@@ -58,13 +67,21 @@ def static_optimization(
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
-    physiology = "--physiology" in args
-    args = [a for a in args if a != "--physiology"]
-    if len(args) != 3:
-        print(__doc__, file=sys.stderr)
-        return 2
-    elapsed = static_optimization(*args, physiology=physiology)
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m symbio.opensim.static_opt",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("model")
+    ap.add_argument("motion")
+    ap.add_argument("outdir")
+    ap.add_argument("--physiology", action="store_true")
+    ap.add_argument("--loads")
+    ap.add_argument("--actuators")
+    ap.add_argument("--tolerance", type=float, default=1e-9)
+    a = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    elapsed = static_optimization(a.model, a.motion, a.outdir, tolerance=a.tolerance,
+                                  physiology=a.physiology, loads=a.loads,
+                                  actuators=a.actuators)
     print(f"static optimization: {elapsed:.3f} s")
     return 0
 

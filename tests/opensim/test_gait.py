@@ -132,3 +132,62 @@ def test_inverse_dynamics_equals_opensims_on_the_trial(imported, tmp_path):
         np.zeros((len(traj.t), 10))))
     assert np.max(np.abs(bare.columns()["pelvis_ty_force"] - cols["pelvis_ty_force"])) > 100
     assert math.isfinite(float(np.sum(res.tau)))
+
+
+def test_opensim_lowpass_equals_opensims_own(tmp_path):
+    """symbio's ``filter="opensim"`` against OpenSim's Storage.pad(size/2) + lowpassIIR
+    on the trial's IK file (times and every column)."""
+    import subprocess
+    import sys
+
+    from symbio.motion.smoothing import opensim_lowpass
+
+    out = tmp_path / "filtered.sto"
+    code = (f"import opensim as osim\ns = osim.Storage({str(IK)!r})\n"
+            "s.pad(s.getSize() // 2)\ns.lowpassIIR(6.0)\n"
+            f"s.printResult(s, 'filtered', {str(tmp_path)!r}, -1, '.sto')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    names, data = _read_osim_table(out)
+    tab = read_sto_table(IK)
+    cols = list(tab.columns)
+    t, y = opensim_lowpass(np.asarray(tab.t), np.column_stack([tab.columns[c] for c in cols]),
+                           6.0)
+    assert t.shape == data[:, 0].shape
+    np.testing.assert_allclose(t, data[:, 0], atol=1e-8)  # OpenSim prints 8 decimals
+    for k, c in enumerate(cols):
+        ref = data[:, names.index(c)]
+        assert np.max(np.abs(y[:, k] - ref)) < 1e-7 * max(1.0, np.max(np.abs(ref))), c
+
+
+@pytest.mark.slow
+def test_inverse_dynamics_equals_the_published_result_with_opensims_filter(imported):
+    """With OpenSim's choices — its 6 Hz low-pass (walk_Setup_ID.xml), quintic splines of
+    the filtered coordinates, natural cubic splines of the loads, its output times —
+    symbio id equals OpenSim's published subject01_walk_ID.sto to ≤ 2.2e-6 of each
+    coordinate's peak on every frame (measured; the issue asks 1e-5)."""
+    from symbio.dynamics import inverse_dynamics
+    from symbio.motion import load_motion
+    from symbio.motion.formats.external_loads import read_external_loads
+
+    setup = ET.parse(DATA / "walk_Setup_ID.xml").getroot()
+    cutoff = float(setup.findtext(".//lowpass_cutoff_frequency_for_coordinates"))
+    assert cutoff == 6.0
+    model = load_model(imported)
+    names, data = _read_osim_table(DATA / "subject01_walk_ID.sto")
+    traj = load_motion(model, IK, spline="quintic", resample=1, output=data[:, 0],
+                       lowpass=cutoff, filter="opensim")
+    traj = traj.with_loads(*read_external_loads(GRF, model, traj.t))
+    cols = inverse_dynamics(model, traj).columns()
+    assert sorted(cols) == sorted(names[1:])  # (OpenSim 3 wrote them in another order)
+    for c, v in cols.items():
+        ref = data[:, names.index(c)]
+        assert np.max(np.abs(v - ref)) < 5e-6 * np.max(np.abs(ref)), c
+    # without the filter the torques are far from the published ones (the comparison
+    # can fail)
+    raw = load_motion(model, IK, spline="quintic", resample=1, output=data[1:-1, 0])
+    raw = raw.with_loads(*read_external_loads(GRF, model, raw.t))
+    c = inverse_dynamics(model, raw).columns()["hip_flexion_r_moment"]
+    ref = data[1:-1, names.index("hip_flexion_r_moment")]
+    assert np.max(np.abs(c - ref)) > 1e-2 * np.max(np.abs(ref))

@@ -152,7 +152,10 @@ def read_external_loads(
     table = read_sto_table(data_path)
     src = str(data_path)
     t = np.asarray(t, dtype=float)
-    if t.size and (t[0] < table.t[0] - 1e-9 or t[-1] > table.t[-1] + 1e-9):
+    # a frame may sit a fraction of a sample outside the data (OpenSim's resampled grid
+    # starts 5e-7 s before subject01's data): the end pieces extend to half a step
+    slack = 0.5 * float(np.min(np.diff(table.t))) if table.t.size > 1 else 1e-9
+    if t.size and (t[0] < table.t[0] - slack or t[-1] > table.t[-1] + slack):
         raise MotionError(f"the loads cover {table.t[0]:g}..{table.t[-1]:g} s, the motion "
                           f"{t[0]:g}..{t[-1]:g} s", file=src)
 
