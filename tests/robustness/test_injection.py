@@ -537,17 +537,37 @@ def osim_file(tmp_path_factory) -> Path:
     return out
 
 
-@pytest.mark.parametrize("bad", ["W-1", "a.b", "1st", "W&amp;1", "x" * 65])
+@pytest.mark.parametrize("bad", ["m-1", "a.b", "1st", "m&amp;1", "x" * 65])
 def test_an_opensim_name_outside_the_grammar_is_refused(osim_file, tmp_path, bad):
     xml = osim_file.read_text(encoding="utf-8")
-    edited, count = re.subn(r'<Marker name="W">', f'<Marker name="{bad}">', xml)
+    edited, count = re.subn(r'<PathActuator name="m1">', f'<PathActuator name="{bad}">', xml)
     assert count == 1
     src = write(tmp_path, edited, "bad.osim")
     done = cli("import-osim", src, "-o", tmp_path / "out.toml", cwd=tmp_path)
     assert done.returncode == 2, done.stderr
     assert "Traceback" not in done.stderr
-    assert "Marker" in done.stderr and "is not a symbio name" in done.stderr
+    assert "PathActuator" in done.stderr and "is not a symbio name" in done.stderr
     assert not (tmp_path / "out.toml").exists()
+
+
+@pytest.mark.parametrize("bad, becomes", [("W-1", "W_1"), ("R.Heel", "R_Heel"),
+                                          ("1st", "m_1st"), ("W&amp;1", "W_1")])
+def test_an_opensim_marker_name_is_made_a_symbio_name(osim_file, tmp_path, bad, becomes):
+    """OpenSim's own models name markers R.Heel: they are renamed, and the notes say so
+    (a name that cannot be made one, 65 characters, is still refused)."""
+    xml = osim_file.read_text(encoding="utf-8")
+    edited, count = re.subn(r'<Marker name="W">', f'<Marker name="{bad}">', xml)
+    assert count == 1
+    src = write(tmp_path, edited, "bad.osim")
+    out = tmp_path / "out.toml"
+    done = cli("import-osim", src, "-o", out, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert f"-> {becomes}" in done.stdout
+    assert f"{becomes} = " in out.read_text(encoding="utf-8")
+    long = re.sub(r'<Marker name="W">', f'<Marker name="{"x" * 65}">', xml)
+    done = cli("import-osim", write(tmp_path, long, "long.osim"), "-o", tmp_path / "l.toml",
+               cwd=tmp_path)
+    assert done.returncode == 2 and "Marker" in done.stderr
 
 
 def test_an_opensim_file_name_stays_in_its_comment(osim_file, tmp_path):
