@@ -96,6 +96,7 @@ rate = "25 Hz"
 name = "base"
 motion = "fixed"
 position = ["0 m", "1 m"]
+coordinates = ["base_tx", "base_ty"]
 
 [segments.thigh]
 mass = "7 kg"
@@ -186,6 +187,15 @@ force = ["0 N", "-10 N"]
 [external_loads.reaction]
 body = "shank"
 description = "the ground's push"
+applied_to = "foot_bone"
+
+[muscles.d]
+pcsa = "5 cm^2"
+[muscles.d.path]
+type = "points"
+origin = { body = "thigh", z = "1 cm", moving = { joint = "knee", xi = { theta = [-2.0, 0.0], value = [0.1, 0.11] }, eta = { theta = [-2.0, 0.0], value = [0.03, 0.04] } } }
+via = [{ body = "thigh", z = "1 cm", active = { joint = "knee", range = ["-120 deg", "-30 deg"] }, moving = { joint = "knee", xi = { theta = [-2.0, -1.0, 0.0], value = [0.3, 0.31, 0.32] }, eta = { theta = [-2.0, 0.0], value = [0.04, 0.05] } } }]
+insertion = { body = "shank", at = ["50 mm", "30 mm"], z = "2 cm" }
 """
 
 EXTRA_VARIANT = """
