@@ -193,9 +193,25 @@ applied_to = "foot_bone"
 pcsa = "5 cm^2"
 [muscles.d.path]
 type = "points"
-origin = { body = "thigh", z = "1 cm", moving = { joint = "knee", xi = { theta = [-2.0, 0.0], value = [0.1, 0.11] }, eta = { theta = [-2.0, 0.0], value = [0.03, 0.04] } } }
-via = [{ body = "thigh", z = "1 cm", active = { joint = "knee", range = ["-120 deg", "-30 deg"] }, moving = { joint = "knee", xi = { theta = [-2.0, -1.0, 0.0], value = [0.3, 0.31, 0.32] }, eta = { theta = [-2.0, 0.0], value = [0.04, 0.05] } } }]
-insertion = { body = "shank", at = ["50 mm", "30 mm"], z = "2 cm" }
+[muscles.d.path.origin]
+body = "thigh"
+z = "1 cm"
+[muscles.d.path.origin.moving]
+joint = "knee"
+xi = { theta = [-2.0, 0.0], value = [0.1, 0.11] }
+eta = { theta = [-2.0, 0.0], value = [0.03, 0.04] }
+[[muscles.d.path.via]]
+body = "thigh"
+z = "1 cm"
+active = { joint = "knee", range = ["-120 deg", "-30 deg"] }
+[muscles.d.path.via.moving]
+joint = "knee"
+xi = { theta = [-2.0, -1.0, 0.0], value = [0.3, 0.31, 0.32] }
+eta = { theta = [-2.0, 0.0], value = [0.04, 0.05] }
+[muscles.d.path.insertion]
+body = "shank"
+at = ["50 mm", "30 mm"]
+z = "2 cm"
 """
 
 EXTRA_VARIANT = """
