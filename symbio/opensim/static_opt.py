@@ -2,7 +2,7 @@
 with ``symbio solve``. Run in a subprocess (it imports ``opensim``)::
 
     python -m symbio.opensim.static_opt MODEL.osim MOTION.mot OUTDIR [--physiology]
-        [--loads LOADS.xml] [--actuators FORCESET.xml] [--tolerance TOL]
+        [--loads LOADS.xml] [--actuators FORCESET.xml] [--tolerance TOL] [--lowpass HZ]
 
 Activation exponent 2 and convergence tolerance 1e-9 (the default 1e-4 gives errors of
 several percent, ../shared/DESIGN.md). Writes OUTDIR/so_StaticOptimization_force.sto
@@ -24,6 +24,7 @@ from pathlib import Path
 def static_optimization(
     osim_file: str, motion: str, outdir: str, exponent: float = 2.0, tolerance: float = 1e-9,
     physiology: bool = False, loads: str | None = None, actuators: str | None = None,
+    lowpass: float = -1.0,
 ) -> float:
     """Run the AnalyzeTool; return its wall time [s]."""
     import opensim as osim
@@ -45,7 +46,7 @@ def static_optimization(
     tool.setName("so")
     tool.setModelFilename(str(Path(osim_file).resolve()))
     tool.setCoordinatesFileName(str(Path(motion).resolve()))
-    tool.setLowpassCutoffFrequency(-1)
+    tool.setLowpassCutoffFrequency(lowpass)
     if loads:
         tool.setExternalLoadsFileName(str(Path(loads).resolve()))
     if actuators:
@@ -78,10 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--loads")
     ap.add_argument("--actuators")
     ap.add_argument("--tolerance", type=float, default=1e-9)
+    ap.add_argument("--lowpass", type=float, default=-1.0,
+                    help="OpenSim's low-pass of the coordinates [Hz] (default -1: none)")
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     elapsed = static_optimization(a.model, a.motion, a.outdir, tolerance=a.tolerance,
                                   physiology=a.physiology, loads=a.loads,
-                                  actuators=a.actuators)
+                                  actuators=a.actuators, lowpass=a.lowpass)
     print(f"static optimization: {elapsed:.3f} s")
     return 0
 

@@ -191,3 +191,64 @@ def test_inverse_dynamics_equals_the_published_result_with_opensims_filter(impor
     c = inverse_dynamics(model, raw).columns()["hip_flexion_r_moment"]
     ref = data[1:-1, names.index("hip_flexion_r_moment")]
     assert np.max(np.abs(c - ref)) > 1e-2 * np.max(np.abs(ref))
+
+
+def _trial_motion(model):
+    """The trial as OpenSim's SO takes it: 6 Hz OpenSim low-pass, quintic splines, the
+    IK frames, the ground reactions."""
+    from symbio.motion import load_motion
+    from symbio.motion.formats.external_loads import read_external_loads
+
+    traj = load_motion(model, IK, spline="quintic", resample=1, output="samples",
+                       lowpass=6.0, filter="opensim")
+    return traj.with_loads(*read_external_loads(GRF, model, traj.t))
+
+
+@pytest.mark.slow
+def test_static_optimization_of_the_trial(imported, tmp_path):
+    """p = 2 with ideal muscles and OpenSim's reserves (optimal force 1 on every joint, the
+    pelvis' residuals): symbio's objective J/J̄ + w Σ R² with w = 1 is OpenSim's
+    Σ a² + Σ (R/1)² (J̄ = σ_max², all σ_max equal). (1) Every frame equals SciPy's bounded least squares
+    (BVLS, an independent exact solver) on the same equations to 1e-6 × F₀; (2) OpenSim's
+    StaticOptimization (tolerance 1e-4, the only one it converges at on every frame) on the
+    same kinematics lies within its own convergence error: measured 12 N at most, median
+    0.1 N (the issue: up to ~14 N from the exact optimum)."""
+    from scipy.optimize import lsq_linear
+
+    from symbio.solve import solve_motion
+
+    model = load_model(imported)
+    traj = _trial_motion(model)
+    sol = solve_motion(model, traj, coords="joint_angles", reserve=1.0)
+    assert np.all(sol.status == "optimal")
+    F0 = np.array([m.force_max for m in model.muscles])
+    from symbio.formulations import formulation
+    from symbio.kernels import kernel_package
+    from symbio.solve import build_problem
+
+    kernels = kernel_package(model, ("joint_angles",)).load("auto")
+    pb = build_problem(model, traj, "joint_angles", kernels)
+    R = pb.B / pb.pcsa[None, None, :]  # moment arms (K, n, m)
+    assert formulation("joint_angles", model).name == "joint_angles"
+    for k in range(len(traj.t)):
+        # the reserves eliminated, r = τ − G a: min ‖a‖² + ‖τ − G a‖², 0.01 ≤ a ≤ 1, a
+        # bounded least-squares problem, solved exactly by SciPy's BVLS (an active set)
+        G = R[k] * F0[None, :]
+        m = G.shape[1]
+        ref = lsq_linear(np.vstack([np.eye(m), G]), np.concatenate([np.zeros(m), pb.tau[k]]),
+                         bounds=(0.01, 1.0), method="bvls", tol=1e-15)
+        assert ref.success, (k, ref.message)
+        np.testing.assert_allclose(sol.force[k], F0 * ref.x, rtol=0, atol=1e-6 * F0.max(),
+                                   err_msg=f"frame {k}")
+        np.testing.assert_allclose(sol.reserve[k], pb.tau[k] - G @ ref.x, rtol=0, atol=1e-6)
+    # OpenSim's StaticOptimization, the same kinematics (its own 6 Hz filter), reserves
+    _run("symbio.opensim.static_opt", str(OSIM), str(IK), str(tmp_path / "so"),
+         "--loads", str(GRF), "--actuators", str(DATA / "gait10dof_Reserve_Actuators.xml"),
+         "--tolerance", "1e-4", "--lowpass", "6")
+    names, data = _read_osim_table(tmp_path / "so" / "so_StaticOptimization_force.sto")
+    assert data.shape[0] == len(traj.t)
+    np.testing.assert_allclose(data[:, 0], traj.t, atol=2e-6)  # its grid starts −5e-7 s
+    diffs = np.column_stack([sol.force[:, i] - data[:, names.index(mu.name)]
+                             for i, mu in enumerate(model.muscles)])
+    assert np.max(np.abs(diffs)) < 20.0
+    assert np.median(np.abs(diffs)) < 0.5
