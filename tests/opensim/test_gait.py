@@ -208,8 +208,9 @@ def _trial_motion(model):
 def test_static_optimization_of_the_trial(imported, tmp_path):
     """p = 2 with ideal muscles and OpenSim's reserves (optimal force 1 on every joint, the
     pelvis' residuals): symbio's objective J/J̄ + w Σ R² with w = 1 is OpenSim's
-    Σ a² + Σ (R/1)² (J̄ = σ_max², all σ_max equal). (1) Every frame equals SciPy's bounded least squares
-    (BVLS, an independent exact solver) on the same equations to 1e-6 × F₀; (2) OpenSim's
+    Σ a² + Σ (R/1)² (J̄ = σ_max², all σ_max equal). (1) Every frame equals SciPy's
+    bounded least squares (BVLS, an independent exact solver) on the same equations to
+    1e-6 × F₀ (measured 5.6e-14); (2) OpenSim's
     StaticOptimization (tolerance 1e-4, the only one it converges at on every frame) on the
     same kinematics lies within its own convergence error: measured 12 N at most, median
     0.1 N (the issue: up to ~14 N from the exact optimum)."""
