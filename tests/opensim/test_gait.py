@@ -253,3 +253,19 @@ def test_static_optimization_of_the_trial(imported, tmp_path):
                              for i, mu in enumerate(model.muscles)])
     assert np.max(np.abs(diffs)) < 20.0
     assert np.median(np.abs(diffs)) < 0.5
+
+
+@pytest.mark.slow
+def test_the_trial_report_is_made(imported, tmp_path):
+    """examples/python/gait_trial.py writes its figure and report from the runs it makes."""
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "python" / "gait_trial.py"
+    done = subprocess.run([sys.executable, str(script), "-o", str(tmp_path), "--model",
+                           str(imported)], capture_output=True, text=True, timeout=1200)
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = (tmp_path / "gait_trial.md").read_text(encoding="utf-8")
+    assert "frames optimal: 151 of 151" in report
+    assert "CC BY 3.0" in report and "Ajay Seth" in report
+    assert (tmp_path / "gait_trial.png").stat().st_size > 10_000
