@@ -269,3 +269,42 @@ def test_the_trial_report_is_made(imported, tmp_path):
     assert "frames optimal: 151 of 151" in report
     assert "CC BY 3.0" in report and "Ajay Seth" in report
     assert (tmp_path / "gait_trial.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_three_coordinate_sets_agree_on_the_gait_model(imported):
+    """Joint (absolute angles), relative (joint angles) and natural coordinates give the
+    same forces and joint reactions on the real model (floating base, branches, lumped
+    feet, moving knees, conditional and moving path points). The pelvis' tilt and the
+    lumbar joint have no muscles, and a reserve is a different thing in each set, so two
+    test actuators are added on each (straight lines: support to pelvis, pelvis to torso)
+    and no reserves are used; frames where the test actuators cannot cope are infeasible
+    in every set alike. Measured: 1.5e-13 × F₀, reactions 7e-10 N."""
+    from symbio.model import model_to_document, set_parameter
+    from symbio.solve import solve_motion
+
+    model = load_model(imported)
+    muscles = dict(model_to_document(model)["muscles"])
+
+    def line(a, at_a, b, at_b):
+        return {"pcsa": 2e-3, "path": {"type": "points", "origin": {"body": a, "at": at_a},
+                                       "insertion": {"body": b, "at": at_b}}}
+
+    muscles["tilt_a"] = line("ground", [0.3, 0.0], "pelvis", [-0.05, 0.3])
+    muscles["tilt_b"] = line("ground", [-0.3, 0.0], "pelvis", [-0.05, -0.3])
+    muscles["back_a"] = line("pelvis", [0.0, 0.15], "torso", [-0.3, 0.1])
+    muscles["back_b"] = line("pelvis", [0.0, -0.15], "torso", [-0.3, -0.1])
+    model = set_parameter(model, "muscles", muscles)
+    traj = _trial_motion(model)
+    sols = {c: solve_motion(model, traj, coords=c)
+            for c in ("joint_angles", "absolute_angles", "natural")}
+    ok = np.logical_and.reduce([s.status == "optimal" for s in sols.values()])
+    assert ok.sum() > 0.8 * len(ok)
+    for s in sols.values():  # the same frames are infeasible in every set
+        assert np.array_equal(s.status == "optimal", ok)
+    F0 = max(mu.force_max for mu in model.muscles)
+    ref = sols["joint_angles"]
+    for c, s in sols.items():
+        assert np.max(np.abs(s.force[ok] - ref.force[ok])) < 1e-6 * F0, c
+        for j in ref.reactions:
+            assert np.max(np.abs(s.reactions[j][ok] - ref.reactions[j][ok])) < 1e-6, (c, j)
