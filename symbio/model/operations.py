@@ -300,7 +300,14 @@ def scale_model(
         s["mass"] *= chi_m(name)
         s["inertia"] *= chi_i(name)
     for j in doc["joints"].values():
-        j["at"] = sc(j["at"], chi_l(j["parent"]))
+        if "location" in j:  # a moving centre: its functions' values scale (θ does not)
+            f = chi_l(j["parent"])
+            for axis in ("xi", "eta"):
+                v = j["location"][axis]
+                j["location"][axis] = (v * f if isinstance(v, (int, float)) else
+                                       {"theta": v["theta"], "value": [y * f for y in v["value"]]})
+        else:
+            j["at"] = sc(j["at"], chi_l(j["parent"]))
     for mu in model.muscles:
         doc["muscles"][mu.name]["path"] = mu.path.scaled(chi_l, model).to_document()
         unit = doc["muscles"][mu.name].get("physiology")

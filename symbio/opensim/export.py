@@ -85,6 +85,12 @@ def export_osim(model: Model, path: str | Path, muscle_kind: str = "path_actuato
     no_log_file()  # before anything logs (every entry point does so: no opensim.log in cwd)
     if muscle_kind not in MUSCLE_KINDS:
         raise ValueError(f"muscle_kind {muscle_kind!r}: expected one of {', '.join(MUSCLE_KINDS)}")
+    moving = [j.name for j in model.joints if j.location is not None]
+    if moving:  # a PinJoint at the centre's θ = 0 place would be a different model
+        raise ValueError(
+            f"joint(s) {', '.join(moving)} have a moving centre (a location that is a "
+            "function of the angle); the export writes PinJoints only: export the original "
+            "OpenSim model instead")
     om = osim.Model()
     om.setName(model.name)
     om.setGravity(osim.Vec3(0.0, -model.gravity, 0.0))
@@ -266,6 +272,9 @@ def main(argv: list[str] | None = None) -> int:
             export_osim(model, args.out, args.muscle_kind)
         except OSError as exc:  # the old file, if any, is left as it was
             print(f"symbio: error: cannot write {args.out}: {exc}", file=sys.stderr)
+            return 2
+        except ValueError as exc:  # the model holds what the export cannot write
+            print(f"symbio: error: {args.file}: {exc}", file=sys.stderr)
             return 2
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)

@@ -417,7 +417,36 @@ def read_osim(
         doc["external_loads"] = external
     if fit:
         notes += _fit(osim, om, state, doc, coords, paths, posture)
+    notes += _drop_units_without_fibre(doc)
     return doc, _grouped(notes)
+
+
+def _drop_units_without_fibre(doc: dict) -> list[str]:
+    """Hill units whose rigid-tendon reading leaves the fibre no length somewhere in the
+    crossed joints' ranges (OpenSim's tendon is compliant there) are left out, the muscle
+    an ideal force generator, with a note giving the posture and the unit's values (a
+    model with them would be refused by symbio check: the tendon is longer than the
+    musculotendon path)."""
+    from symbio.geometry.fibres import fibre_ranges
+    from symbio.model.parse import build_model
+
+    if not any("physiology" in m for m in doc["muscles"].values()):
+        return []
+    model = build_model(copy.deepcopy({k: v for k, v in doc.items() if k != "_fit"}))
+    lines = []
+    for name, r in fibre_ranges(model).items():
+        if r.slack > 0:
+            continue
+        unit = doc["muscles"][name].pop("physiology")
+        where = ", ".join(f"{j} = {math.degrees(v):.4g} deg" for j, v in r.shortest.items()
+                          if j in model.crossed_joints(name))
+        lines.append(
+            f"{name}: Hill unit left out (ideal force generator): with a rigid tendon its "
+            f"tendon slack length {unit['tendon_slack_length']:.6g} m is not shorter than "
+            f"the path at {where}; its values: " + ", ".join(
+                f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}"
+                for k, v in unit.items()))
+    return lines
 
 
 def _grouped(notes: list[str]) -> list[str]:

@@ -66,6 +66,12 @@ def test_the_import_keeps_the_model(imported):
     assert sum(s.mass for s in model.segments) == pytest.approx(total, rel=1e-14)
     assert {(e.name, e.body, e.applied_to) for e in model.external_loads} == {
         ("right", "talus_r", "calcn_r"), ("left", "talus_l", "calcn_l")}
+    # Millard muscles: ideal generators of F_max, with rigid-tendon Hill units beside them,
+    # except where the rigid reading leaves the fibre no length in the joints' ranges
+    assert model.muscle("vasti_r").physiology is not None
+    assert model.muscle("vasti_r").force_max == pytest.approx(
+        model.muscle("vasti_r").physiology.max_isometric_force)
+    assert model.muscle("gastroc_r").physiology is None
     kinds = {p.active is not None for m in model.muscles for p in m.path.points}
     assert kinds == {True, False}
     assert any(p.moving is not None for m in model.muscles for p in m.path.points)

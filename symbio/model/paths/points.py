@@ -71,6 +71,19 @@ class PointsPath(PathBase):
     def body_points(self) -> tuple[Point, ...]:
         return self.points
 
+    def sketch(self, kin: Kinematics, theta: dict[str, float]) -> dict[str, Any]:
+        """The line through the points in the path at ``theta`` (a conditional point only
+        inside its range; a moving point where its angle puts it)."""
+        line = []
+        for p in self.points:
+            if p.active is not None:
+                th = theta.get(p.active.joint, 0.0)
+                if not p.active.lo <= th <= p.active.hi:
+                    continue
+            at = p.at if p.moving is None else p.moving.at(theta.get(p.moving.joint, 0.0))
+            line.append(kin.point(p.body, at))
+        return {"line": line}
+
     def as_path_points(self) -> tuple[Point, ...] | None:
         if any(p.active or p.moving or p.z for p in self.points):
             return None  # not plain fixed points in the plane
