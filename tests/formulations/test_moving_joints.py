@@ -131,3 +131,15 @@ def test_conditional_points_switch_at_their_range(model):
         expected = sum(np.linalg.norm(where(b) - where(a))
                        for a, b in zip(pts[:-1], pts[1:], strict=True))
         assert abs(path_geometry(model, th, "vasti").length - expected) < 1e-12
+
+
+def test_scaling_keeps_the_moving_centre_in_proportion(model):
+    from symbio.model.operations import scale
+
+    big = scale(model, length=2.0)
+    for th in (-1.5, -0.3, 0.05):
+        a = np.array(frames_from_relative_angles(model, {"knee": th}).joint_location("knee"),
+                     float)
+        b = np.array(frames_from_relative_angles(big, {"knee": th}).joint_location("knee"),
+                     float)
+        np.testing.assert_allclose(b, 2 * a, rtol=1e-14)
