@@ -134,7 +134,7 @@ def test_conditional_points_switch_at_their_range(model):
 
 
 def test_scaling_keeps_the_moving_centre_in_proportion(model):
-    from symbio.model.operations import scale
+    from symbio.model.operations import scale_model as scale
 
     big = scale(model, length=2.0)
     for th in (-1.5, -0.3, 0.05):
