@@ -53,11 +53,17 @@ def verify(name):
     _verify(_HERE, MANIFEST, name)
 
 
-verify("numpy_kernels.py")
-from . import numpy_kernels  # noqa: E402  (checked first)
+def _numpy_kernels():
+    """The NumPy kernels, imported on first use (checked first): a process that uses the C
+    kernels does not compile their Python source."""
+    verify("numpy_kernels.py")
+    from . import numpy_kernels
+
+    return numpy_kernels
+
 
 PARAMETERS = [p["name"] for p in MANIFEST["parameters"]]
-DEFAULT_PARAMETERS = numpy_kernels.DEFAULT_PARAMETERS
+DEFAULT_PARAMETERS = numpy.array([p["default"] for p in MANIFEST["parameters"]], dtype=float)
 FUNCTIONS = [f["name"] for f in MANIFEST["functions"]]
 
 
@@ -105,7 +111,7 @@ class _NumpyKernels:
 
     def __getattr__(self, name):
         if name in FUNCTIONS:
-            return getattr(numpy_kernels, name)
+            return getattr(_numpy_kernels(), name)
         raise AttributeError(name)
 
 

@@ -18,7 +18,12 @@ import numpy as np
 
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
-from symbio.motion.spline import NotAKnotSpline
+from symbio.motion.spline import (
+    QUINTIC_DENSE_KNOTS,
+    QUINTIC_DENSE_STEP_RATIO,
+    NotAKnotSpline,
+    natural_quintic_spline,
+)
 
 if TYPE_CHECKING:
     from scipy.interpolate import CubicSpline
@@ -245,9 +250,13 @@ def quintic_spline(t: np.ndarray, y: np.ndarray):
     2m − 1 = 5 that minimizes ∫ (s‴)², i.e. Woltring's GCVSPL with zero error variance,
     which OpenSim's ``GCVSpline(5, …)`` fits to coordinates (checked against it in
     tests/opensim). A scipy ``BSpline``, called as ``spline(t, nu)``."""
+    y = np.asarray(y, float)
+    steps = np.diff(np.asarray(t, float))
+    if (np.size(t) <= QUINTIC_DENSE_KNOTS
+            and steps.max() <= QUINTIC_DENSE_STEP_RATIO * steps.min()):
+        return natural_quintic_spline(t, y)  # NumPy, without loading scipy.interpolate
     from scipy.interpolate import make_interp_spline
 
-    y = np.asarray(y, float)
     zero = np.zeros(y.shape[1:])  # one value per column: any number of columns
     natural = [(3, zero), (4, zero)]
     return make_interp_spline(np.asarray(t, float), y, k=5, bc_type=(natural, natural), axis=0)

@@ -147,3 +147,141 @@ def _gtsv(sub: np.ndarray, diag: np.ndarray, sup: np.ndarray, rhs: list) -> list
     for i in range(n - 3, -1, -1):
         out[i] = (rhs[i] - a1[i] * out[i + 1] - a2[i] * out[i + 2]) / a0[i]
     return out
+
+
+class _PiecewisePolynomial:
+    """Pieces c[k] (x − x_i)^k, k = 0…degree, on [x_i, x_{i+1}], the end pieces extended
+    beyond the knots (as scipy's splines extrapolate); ``spline(xp, nu)``."""
+
+    def __init__(self, x: np.ndarray, coefficients: np.ndarray, shape: tuple) -> None:
+        self.x = x
+        self.c = coefficients  # (degree + 1, n − 1, m), lowest power first
+        self._shape = shape
+
+    def __call__(self, xp, nu: int = 0) -> np.ndarray:
+        xp = np.asarray(xp, float)
+        flat = xp.reshape(-1)
+        i = np.clip(np.searchsorted(self.x, flat, side="right") - 1, 0, self.x.size - 2)
+        h = (flat - self.x[i])[:, None]
+        degree = self.c.shape[0] - 1
+        if not 0 <= nu <= degree:
+            raise ValueError(f"nu must be 0..{degree}, got {nu!r}")
+        v = np.zeros((flat.size, self.c.shape[2]))
+        for k in range(degree, nu - 1, -1):  # Horner on the nu-th derivative
+            factor = float(np.prod(np.arange(k - nu + 1, k + 1))) if nu else 1.0
+            v = v * h + factor * self.c[k][i]
+        return v.reshape(xp.shape + self._shape)
+
+
+def natural_cubic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial:
+    """The natural cubic spline through (x, y) along axis 0 (second derivative zero at both
+    ends): ``scipy.interpolate.CubicSpline(x, y, bc_type="natural")`` without loading
+    scipy.interpolate — OpenSim's ``GCVSpline`` of degree 3 without smoothing, with which
+    its ExternalForce interpolates load data (tests/motion/test_spline.py)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if x.ndim != 1 or x.size < 3 or y.shape[:1] != x.shape:
+        raise ValueError("need x of shape (n,), n >= 3, and y of shape (n, ...)")
+    dx = np.diff(x)
+    if not np.all(dx > 0):
+        raise ValueError("x must be strictly increasing")
+    yy = y.reshape(x.size, -1)
+    n = x.size
+    slope = np.diff(yy, axis=0) / dx[:, None]
+    # knot slopes s: the natural end rows 2 s0 + s1 = 3 slope0 (and at the end likewise)
+    sub, diag, sup = np.zeros(n), np.zeros(n), np.zeros(n)
+    b = np.empty_like(yy)
+    sub[1:-1] = dx[1:]
+    diag[1:-1] = 2.0 * (dx[:-1] + dx[1:])
+    sup[1:-1] = dx[:-1]
+    b[1:-1] = 3.0 * (dx[1:, None] * slope[:-1] + dx[:-1, None] * slope[1:])
+    diag[0], sup[0], b[0] = 2.0, 1.0, 3.0 * slope[0]
+    sub[-1], diag[-1], b[-1] = 1.0, 2.0, 3.0 * slope[-1]
+    s = _tridiagonal(sub, diag, sup, b)
+    t = (s[:-1] + s[1:] - 2.0 * slope) / dx[:, None]
+    c = np.empty((4, n - 1, yy.shape[1]))
+    c[0] = yy[:-1]
+    c[1] = s[:-1]
+    c[2] = (slope - s[:-1]) / dx[:, None] - t
+    c[3] = t / dx[:, None]
+    return _PiecewisePolynomial(x, c, y.shape[1:])
+
+
+#: up to this many knots, and steps that differ by at most this ratio, the natural quintic
+#: spline is solved densely in NumPy (its Hermite form loses digits on very uneven knots);
+#: otherwise scipy's make_interp_spline (B-splines, banded) takes over
+QUINTIC_DENSE_KNOTS = 1500
+QUINTIC_DENSE_STEP_RATIO = 1.5
+
+
+def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial:
+    """The natural quintic spline through (x, y) along axis 0 (third and fourth derivatives
+    zero at both ends; C⁴ at the knots) — OpenSim's ``GCVSpline(5, …)`` without smoothing,
+    the spline its tools fit to coordinates. Quintic Hermite pieces in the knot values,
+    slopes m and second derivatives k; continuity of the third and fourth derivatives at the
+    interior knots and the four end conditions give 2n equations for (m, k), solved densely
+    (n ≤ :data:`QUINTIC_DENSE_KNOTS`). Equal to scipy's ``make_interp_spline(x, y, k=5,
+    bc_type=(natural, natural))`` to rounding (tests/motion/test_spline.py)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    n = x.size
+    if x.ndim != 1 or n < 6 or y.shape[:1] != x.shape:
+        raise ValueError("need x of shape (n,), n >= 6, and y of shape (n, ...)")
+    dx = np.diff(x)
+    if not np.all(dx > 0):
+        raise ValueError("x must be strictly increasing")
+    yy = y.reshape(n, -1)
+    h = dx
+    # a3, a4, a5 of each piece from R = (y1 − y0 − m0 h − k0 h²/2, m1 − m0 − k0 h, k1 − k0)
+    M = np.stack([np.stack([h**3, h**4, h**5], -1), np.stack([3 * h**2, 4 * h**3, 5 * h**4], -1),
+                  np.stack([6 * h, 12 * h**2, 20 * h**3], -1)], 1)
+    Minv = np.linalg.inv(M)  # (n−1, 3, 3)
+    zero, one = np.zeros_like(h), np.ones_like(h)
+    # R as rows over u = (y0, m0, k0, y1, m1, k1)
+    R = np.stack([np.stack([-one, -h, -h**2 / 2, one, zero, zero], -1),
+                  np.stack([zero, -one, -h, zero, one, zero], -1),
+                  np.stack([zero, zero, -one, zero, zero, one], -1)], 1)  # (n−1, 3, 6)
+    A = Minv @ R  # a3, a4, a5 over u
+    hh = h[:, None]
+    d3_0 = 6 * A[:, 0]
+    d3_h = 6 * A[:, 0] + 24 * hh * A[:, 1] + 60 * hh**2 * A[:, 2]
+    d4_0 = 24 * A[:, 1]
+    d4_h = 24 * A[:, 1] + 120 * hh * A[:, 2]
+    N = 2 * n  # unknowns m_j (2j), k_j (2j + 1)
+    big = np.zeros((N, N))
+    rhs = np.zeros((N, yy.shape[1]))
+
+    def put(rows: np.ndarray, pieces: np.ndarray, coef: np.ndarray, sign: float) -> None:
+        # coef (len(rows), 6) over (y0, m0, k0, y1, m1, k1) of each piece (its two knots)
+        for off in (0, 1):
+            knot = pieces + off
+            np.add.at(big, (rows, 2 * knot), sign * coef[:, 3 * off + 1])
+            np.add.at(big, (rows, 2 * knot + 1), sign * coef[:, 3 * off + 2])
+            np.add.at(rhs, rows, -sign * coef[:, 3 * off, None] * yy[knot])
+
+    j = np.arange(1, n - 1)  # C³ and C⁴ at the interior knots
+    r3, r4 = 2 * (j - 1), 2 * (j - 1) + 1
+    put(r3, j - 1, d3_h[j - 1], 1.0)
+    put(r3, j, d3_0[j], -1.0)
+    put(r4, j - 1, d4_h[j - 1], 1.0)
+    put(r4, j, d4_0[j], -1.0)
+    last = 2 * (n - 2)  # the natural ends
+    first, end = np.array([0]), np.array([n - 2])
+    put(np.array([last]), first, d3_0[:1], 1.0)
+    put(np.array([last + 1]), first, d4_0[:1], 1.0)
+    put(np.array([last + 2]), end, d3_h[-1:], 1.0)
+    put(np.array([last + 3]), end, d4_h[-1:], 1.0)
+    # equilibrate: unknowns in the units of y/h̄ and y/h̄², rows by their largest entry
+    hbar = float(np.mean(h))
+    cols = np.tile([hbar, hbar * hbar], n)
+    big = big * cols[None, :]
+    rows = np.max(np.abs(big), axis=1)
+    A_eq, b_eq = big / rows[:, None], rhs / rows[:, None]
+    sol = np.linalg.solve(A_eq, b_eq) * cols[:, None]
+    m, k = sol[0::2], sol[1::2]
+    u = np.stack([yy[:-1], m[:-1], k[:-1], yy[1:], m[1:], k[1:]], 1)  # (n−1, 6, cols)
+    a345 = np.einsum("pij,pjc->pic", A, u)
+    c = np.empty((6, n - 1, yy.shape[1]))
+    c[0], c[1], c[2] = yy[:-1], m[:-1], k[:-1] / 2.0
+    c[3], c[4], c[5] = a345[:, 0], a345[:, 1], a345[:, 2]
+    return _PiecewisePolynomial(x, c, y.shape[1:])

@@ -104,13 +104,16 @@ def test_the_c_loader_builds_only_recorded_sources(package):
 
 
 def test_import_refuses_a_modified_numpy_kernels_file(package, tmp_path):
+    """The NumPy kernels are imported on first use (the C path never compiles them): the
+    check then refuses the edited file before it runs."""
     _, out = package
     marker = tmp_path / "MARKER"
     path = out / "numpy_kernels.py"
     path.write_text(f"open({str(marker)!r}, 'w')\n" + path.read_text(encoding="utf-8"))
     probe = (
         "import sys; sys.path.insert(0, sys.argv[1])\n"
-        "try:\n    import ul\nexcept RuntimeError as e:\n"
+        "import ul\n"
+        "try:\n    getattr(ul.load('numpy'), ul.FUNCTIONS[0])\nexcept RuntimeError as e:\n"
         "    print(type(e).__name__, e); sys.exit(7)\n"
     )
     done = subprocess.run([sys.executable, "-c", probe, str(out.parent)],

@@ -79,3 +79,39 @@ def test_long_splines_by_lapack_equal_scipy_bit_for_bit(n, m, monkeypatch):
     ref, ours = CubicSpline(x, y, axis=0), NotAKnotSpline(x, y)
     for nu in range(4):
         np.testing.assert_array_equal(ours(x, nu), ref(x, nu))
+
+
+@pytest.mark.parametrize("n, m", [(6, 1), (40, 3), (301, 10)])
+def test_natural_quintic_equals_scipys(n, m):
+    """The NumPy natural quintic spline (OpenSim's GCVSpline(5) without smoothing) against
+    scipy's make_interp_spline with the same end conditions, on uneven knots, inside and
+    a little beyond them."""
+    from scipy.interpolate import make_interp_spline
+
+    from symbio.motion.spline import natural_quintic_spline
+
+    rng = np.random.default_rng(n)
+    x = np.cumsum(rng.uniform(0.8, 1.2, n)) * 0.01  # steps within the dense solve's ratio
+    y = np.cumsum(rng.normal(size=(n, m)), axis=0)
+    z = np.zeros(m)
+    ref = make_interp_spline(x, y, k=5, bc_type=([(3, z), (4, z)], [(3, z), (4, z)]), axis=0)
+    mine = natural_quintic_spline(x, y)
+    xp = np.linspace(x[0] - 0.005, x[-1] + 0.005, 997)
+    for nu in (0, 1, 2, 3):
+        scale = np.max(np.abs(ref(xp, nu)))
+        assert np.max(np.abs(mine(xp, nu) - ref(xp, nu))) < 1e-10 * scale, nu
+
+
+def test_natural_cubic_equals_scipys():
+    from scipy.interpolate import CubicSpline
+
+    from symbio.motion.spline import natural_cubic_spline
+
+    rng = np.random.default_rng(2)
+    x = np.cumsum(rng.uniform(0.5, 1.5, 500))
+    y = rng.normal(size=(500, 4))
+    ref = CubicSpline(x, y, bc_type="natural")
+    xp = np.linspace(x[0] - 1, x[-1] + 1, 3001)
+    for nu in (0, 1, 2):
+        np.testing.assert_allclose(natural_cubic_spline(x, y)(xp, nu), ref(xp, nu),
+                                   rtol=0, atol=1e-12 * np.max(np.abs(ref(xp, nu))))

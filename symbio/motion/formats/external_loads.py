@@ -80,9 +80,9 @@ def _interpolate(ts: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarra
         return np.full(t.shape, float(values[0]))
     if ts.size < 4:
         return np.interp(t, ts, values)
-    from scipy.interpolate import CubicSpline  # the loads path only
+    from symbio.motion.spline import natural_cubic_spline
 
-    return CubicSpline(ts, values, bc_type="natural")(t)
+    return natural_cubic_spline(ts, values)(t)
 
 
 def read_external_loads(
