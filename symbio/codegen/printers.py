@@ -378,6 +378,22 @@ class KernelCasadiPrinter(PythonCodePrinter):
             out = f"ca.if_else({self._print(c)}, {self._print(value)}, {out})"
         return out
 
+    def _print_And(self, expr) -> str:  # noqa: N802
+        """``ca.logic_and`` (Python's ``and`` asks an SX for its truth value)."""
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.logic_and({out}, {self._print(a)})"
+        return out
+
+    def _print_Or(self, expr) -> str:  # noqa: N802
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.logic_or({out}, {self._print(a)})"
+        return out
+
+    def _print_Not(self, expr) -> str:  # noqa: N802
+        return f"ca.logic_not({self._print(expr.args[0])})"
+
     def _print_Abs(self, expr) -> str:  # noqa: N802
         return f"ca.fabs({self._print(expr.args[0])})"
 

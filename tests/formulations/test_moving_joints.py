@@ -143,3 +143,35 @@ def test_scaling_keeps_the_moving_centre_in_proportion(model):
         b = np.array(frames_from_relative_angles(big, {"knee": th}).joint_location("knee"),
                      float)
         np.testing.assert_allclose(b, 2 * a, rtol=1e-14)
+
+
+def test_the_three_targets_agree_on_conditional_and_moving_points(model):
+    """C, NumPy and CasADi kernels of the moving-knee model (conditions print as
+    ca.logic_and / logic_not for CasADi, && / ! in C) give the same lengths, moment arms and
+    mass matrix, on both sides of the conditional points' ranges."""
+    pytest.importorskip("casadi")
+    from symbio.kernels import kernel_package
+
+    pkg = kernel_package(model, ("joint_angles",))
+    targets = {b: pkg.load(b) for b in ("c", "numpy", "casadi")}
+    rng = np.random.default_rng(9)
+    q = np.column_stack([rng.uniform(-0.4, 1.3, 40), rng.uniform(-1.9, 0.05, 40),
+                         rng.uniform(-0.6, 0.5, 40)])
+    assert np.any(q[:, 1] < -80 * np.pi / 180) and np.any(q[:, 1] > -45 * np.pi / 180)
+    s = np.zeros((40, 6))
+    s[:, 1] = 0.95
+    for kernel, args in (("muscle_lengths", (q, s)), ("mass_matrix", (q,))):
+        name = f"joint_angles_{kernel}"
+        ref = np.asarray(getattr(targets["numpy"], name)(*args))
+        for b in ("c", "casadi"):
+            f = targets[b][name] if b == "casadi" else getattr(targets[b], name)
+            if b == "casadi":
+                import casadi as ca
+
+                got = np.array([np.array(ca.DM(f(*[a[k] for a in args],
+                                                   pkg.DEFAULT_PARAMETERS))).ravel()
+                                for k in range(40)])
+                got = got.reshape(ref.shape)
+            else:
+                got = np.asarray(f(*args))
+            np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=f"{b} {kernel}")
