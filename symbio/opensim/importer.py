@@ -394,6 +394,12 @@ def read_osim(
         }
     if loads_file is not None:
         external = _external_loads(loads_file, name)
+        for fname, entry in external.items():
+            if entry["body"] not in segments:
+                raise OsimImportError(
+                    f"{loads_file}: ExternalForce '{fname}' is applied to "
+                    f"'{_one_line(entry.get('applied_to', entry['body']))}', which is not a "
+                    "body of the model (or is welded to ground)")
     else:
         external = {}
 
@@ -886,6 +892,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except RuntimeError as exc:  # OpenSim cannot read the file
         print(f"symbio: error: {args.file}: OpenSim: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bad --loads file (MotionError) or what it declares
+        from symbio.model import ModelError
+        from symbio.motion.errors import MotionError
+
+        if not isinstance(exc, (ModelError, MotionError)):
+            raise
+        print(f"symbio: error: {exc}", file=sys.stderr)
         return 2
     from symbio.model import ModelError, loads_model
 

@@ -175,3 +175,14 @@ def test_the_three_targets_agree_on_conditional_and_moving_points(model):
             else:
                 got = np.asarray(f(*args))
             np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12, err_msg=f"{b} {kernel}")
+
+
+def test_scaling_scales_a_path_in_three_dimensions(model):
+    """Uniform scaling scales every path's 3-D length (z included)."""
+    from symbio.model.operations import scale_model
+
+    big = scale_model(model, length=2.0)
+    th = {"hip": 0.4, "knee": -1.0, "ankle": 0.1}
+    for mu in model.muscles:
+        assert path_geometry(big, th, mu.name).length == pytest.approx(
+            2 * path_geometry(model, th, mu.name).length, rel=1e-12), mu.name

@@ -314,3 +314,23 @@ def test_three_coordinate_sets_agree_on_the_gait_model(imported):
         assert np.max(np.abs(s.force[ok] - ref.force[ok])) < 1e-6 * F0, c
         for j in ref.reactions:
             assert np.max(np.abs(s.reactions[j][ok] - ref.reactions[j][ok])) < 1e-6, (c, j)
+
+
+@pytest.mark.parametrize("text, says", [
+    ('<?xml version="1.0"?><OpenSimDocument><ExternalLoads><objects><ExternalForce name="x">'
+     "<applied_to_body>nobody</applied_to_body></ExternalForce></objects></ExternalLoads>"
+     "</OpenSimDocument>", "not a body of the model"),
+    ("<oops", "not well-formed XML"),
+])
+def test_a_bad_loads_file_is_a_clear_error(tmp_path, text, says):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "loads.xml"
+    bad.write_text(text)
+    done = subprocess.run([sys.executable, "-m", "symbio.cli", "import-osim", str(OSIM), "-o",
+                           str(tmp_path / "o.toml"), "--loads", str(bad)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert says in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "o.toml").exists()

@@ -140,7 +140,7 @@ class PointsPath(PathBase):
         return PointsPath(
             tuple(
                 Point(p.body, (p.at[0] * length_factor(p.body), p.at[1] * length_factor(p.body)),
-                  z=p.z, active=p.active,
+                  z=p.z * length_factor(p.body), active=p.active,
                   moving=None if p.moving is None else PointMotion(
                       p.moving.joint, p.moving.xi.scaled(length_factor(p.body)),
                       p.moving.eta.scaled(length_factor(p.body))))
