@@ -19,19 +19,26 @@ from __future__ import annotations
 import numpy as np
 
 
+def _knots(x, y, least: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, Δx) as float arrays, x of shape (n,) with n ≥ ``least`` strictly increasing
+    and y of shape (n, ...); else a ValueError."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if x.ndim != 1 or x.size < least or y.shape[:1] != x.shape:
+        raise ValueError(f"need x of shape (n,), n >= {least}, and y of shape (n, ...)")
+    dx = np.diff(x)
+    if not np.all(dx > 0):
+        raise ValueError("x must be strictly increasing")
+    return x, y, dx
+
+
 class NotAKnotSpline:
     """The not-a-knot cubic spline through (x, y) along axis 0 (x strictly increasing, at
     least 4 points); called as ``spline(xp, nu)`` for the ``nu``-th derivative (0, 1, 2, 3)
     at ``xp``, extrapolating the end pieces like scipy's ``CubicSpline``."""
 
     def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
-        x = np.asarray(x, float)
-        y = np.asarray(y, float)
-        if x.ndim != 1 or x.size < 4 or y.shape[:1] != x.shape:
-            raise ValueError("need x of shape (n,), n >= 4, and y of shape (n, ...)")
-        dx = np.diff(x)
-        if not np.all(dx > 0):
-            raise ValueError("x must be strictly increasing")
+        x, y, dx = _knots(x, y, 4)
         self.x = x
         self._shape = y.shape[1:]
         yy = y.reshape(x.size, -1)
@@ -178,13 +185,7 @@ def natural_cubic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial:
     ends): ``scipy.interpolate.CubicSpline(x, y, bc_type="natural")`` without loading
     scipy.interpolate — OpenSim's ``GCVSpline`` of degree 3 without smoothing, with which
     its ExternalForce interpolates load data (tests/motion/test_spline.py)."""
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
-    if x.ndim != 1 or x.size < 3 or y.shape[:1] != x.shape:
-        raise ValueError("need x of shape (n,), n >= 3, and y of shape (n, ...)")
-    dx = np.diff(x)
-    if not np.all(dx > 0):
-        raise ValueError("x must be strictly increasing")
+    x, y, dx = _knots(x, y, 3)
     yy = y.reshape(x.size, -1)
     n = x.size
     slope = np.diff(yy, axis=0) / dx[:, None]
@@ -222,14 +223,8 @@ def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial
     interior knots and the four end conditions give 2n equations for (m, k), solved densely
     (n ≤ :data:`QUINTIC_DENSE_KNOTS`). Equal to scipy's ``make_interp_spline(x, y, k=5,
     bc_type=(natural, natural))`` to rounding (tests/motion/test_spline.py)."""
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
+    x, y, dx = _knots(x, y, 6)
     n = x.size
-    if x.ndim != 1 or n < 6 or y.shape[:1] != x.shape:
-        raise ValueError("need x of shape (n,), n >= 6, and y of shape (n, ...)")
-    dx = np.diff(x)
-    if not np.all(dx > 0):
-        raise ValueError("x must be strictly increasing")
     yy = y.reshape(n, -1)
     h = dx
     # a3, a4, a5 of each piece from R = (y1 − y0 − m0 h − k0 h²/2, m1 − m0 − k0 h, k1 − k0)
