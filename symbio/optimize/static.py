@@ -35,6 +35,13 @@ FORMS = ("per_frame", "trajectory")
 SOLVERS = ("auto",) + bk.QP_PLUGINS + bk.NLP_PLUGINS
 
 
+def _count(info: dict, engines: dict) -> None:
+    """Add the active-set method's frames per engine to ``info["active_set_frames"]``."""
+    total = info.setdefault("active_set_frames", {"c": 0, "numpy": 0})
+    for name, n in engines.items():
+        total[name] = total.get(name, 0) + n
+
+
 @dataclass
 class StaticOptimization:
     """Solve eq. (20) or (21) frame by frame for a given cost.
@@ -50,10 +57,11 @@ class StaticOptimization:
         ``trajectory``: one sparse block-diagonal problem over all frames. Both have the same
         minimisers (frames are independent).
     solver : "auto" or a plugin
-        ``auto``: LP → HiGHS; QP → a primal–dual active-set method over all frames at once
-        (batched KKT solves in NumPy, exact certificate per frame; reported as
-        "active-set"), then for the frames it leaves: per frame DAQP (joint form: H ≻ 0) or
-        qpOASES (natural form: H ⪰ 0); trajectory CasADi ``ipqp`` + exact active-set
+        ``auto``: LP → HiGHS; QP → a primal–dual active-set method, per frame in C (built
+        on first use; ``info["active_set_frames"]`` counts its frames) and over all frames
+        at once in NumPy for the frames C leaves (batched KKT solves; exact certificate per
+        frame; reported as "active-set"), then for the frames neither certifies: per frame
+        DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi ``ipqp`` + exact active-set
         polish, PROXQP for frames the polish cannot certify; other p → IPOPT. Explicit
         choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
         "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems; non-LP
@@ -158,7 +166,7 @@ class StaticOptimization:
             info["nlp_source"] = "casadi" if symbolic else "numeric"
             if symbolic:
                 info["nlp_equations"] = std.source.equations.label
-        z, solver_ok, its, traj_iter = self._primary(plugin, std)
+        z, solver_ok, its, traj_iter = self._primary(plugin, std, info)
         info["trajectory_iterations"] = traj_iter
         good = solver_ok & self._verify(problem, std, z)
 
@@ -178,7 +186,7 @@ class StaticOptimization:
                 flagged = flagged[~infeasible]
                 if self.form == "trajectory" and inf_idx.size and flagged.size:
                     # infeasible frames spoil the whole trajectory problem: solve the rest again
-                    zr, okr, _, ti = self._primary(plugin, std.subset(flagged))
+                    zr, okr, _, ti = self._primary(plugin, std.subset(flagged), info)
                     info["trajectory_iterations_resolve"] = ti
                     okr = okr & self._verify(problem, std, zr, flagged)
                     z[flagged[okr]] = zr[okr]
@@ -223,9 +231,10 @@ class StaticOptimization:
 
         return cb
 
-    def _primary(self, plugin: str, std: StandardForm):
+    def _primary(self, plugin: str, std: StandardForm, info: dict):
         """Solve ``std`` with the chosen solver. Returns z (K, nz), solver success (K,) bool,
-        iterations (K,) and the trajectory solve's iteration count."""
+        iterations (K,) and the trajectory solve's iteration count; the active-set method
+        adds to ``info["active_set_frames"]`` how many frames C and NumPy certified."""
         K = std.K
         its = np.full(K, -1, int)
         cls = self._problem_class()
@@ -241,10 +250,12 @@ class StaticOptimization:
             return z, ok, its, None
         data = bk.lp_data(std) if cls == "lp" else bk.qp_data(std)
         if plugin == "active-set" and self.form == "per_frame":
-            return self._active_set_frames(std, data)
+            return self._active_set_frames(std, data, info)
         if plugin in ("active-set", "ipqp"):
             if plugin == "active-set":
-                z, ok, it = bk.active_set_trajectory(data, self.tol)
+                z, ok, its_f, engines = bk.active_set(data, self.tol)
+                _count(info, engines)
+                it = int(its_f.max(initial=0))
                 if not ok.all():  # not certified by the active-set method: ipqp + polish
                     bad = np.flatnonzero(~ok)
                     zb, okb, _ = bk.ipqp_polished_trajectory(data.subset(bad), self.tol)
@@ -266,25 +277,28 @@ class StaticOptimization:
         z = bk.lp_unpack(std, x) if cls == "lp" else x
         return z, (np.ones(K, bool) if ok is None else ok), its, None
 
-    def _active_set_frames(self, std: StandardForm, data):
-        """Per-frame QPs by the batched active-set method (in chunks of
-        :data:`ACTIVE_SET_CHUNK` frames, bounding the memory of the batched KKT systems);
-        the frames it does not certify by the per-frame conic solver of the structure
+    def _active_set_frames(self, std: StandardForm, data, info: dict):
+        """Per-frame QPs by the active-set method (C, then NumPy on the frames C leaves: in
+        chunks of :data:`ACTIVE_SET_CHUNK` frames, bounding the memory of NumPy's batched KKT
+        systems); the frames neither certifies by the per-frame conic solver of the structure
         (DAQP for a positive definite Hessian, the joint form; else qpOASES)."""
         K = std.K
         z = np.empty((K, data.nz))
         ok = np.empty(K, bool)
+        its = np.empty(K, int)
         for start in range(0, K, ACTIVE_SET_CHUNK):
             idx = np.arange(start, min(K, start + ACTIVE_SET_CHUNK))
             sub = data if idx.size == K else data.subset(idx)
-            z[idx], ok[idx], _ = bk.active_set_trajectory(sub, self.tol)
+            z[idx], ok[idx], its[idx], engines = bk.active_set(sub, self.tol)
+            _count(info, engines)
         if not ok.all():
             bad = np.flatnonzero(~ok)
             pd = std.L == 0 and bool(np.all(std.coef > 0))
             xb, okb = bk.conic_frames("daqp" if pd else "qpoases", data.subset(bad), self.tol)
             z[bad] = xb
             ok[bad] = True if okb is None else okb
-        return z, ok, np.full(K, -1, int), None
+            its[bad] = -1
+        return z, ok, its, None
 
     def _verify(self, problem, std: StandardForm, z: np.ndarray, frames=None) -> np.ndarray:
         """Per frame: finite, bounds within tolerance, residual within tolerance (on the

@@ -108,13 +108,13 @@ def test_failed_frames_are_flagged_not_returned(monkeypatch):
     rng = np.random.default_rng(63)
     pb, _ = random_joint(rng, K=4, n=2, m=5)
     real_frames, real_one = bk.conic_frames, bk.conic_one
-    real_active = bk.active_set_trajectory
+    real_active = bk.active_set
 
     def broken_active(data, tol, *args, **kwargs):
-        z, ok, it = real_active(data, tol, *args, **kwargs)
+        z, ok, its, engines = real_active(data, tol, *args, **kwargs)
         z = z.copy()
         z[2] = 0.5  # wrong (does not satisfy the equations), and claimed certified
-        return z, ok, it
+        return z, ok, its, engines
 
     def broken_frames(plugin, data, tol):
         x, ok = real_frames(plugin, data, tol)
@@ -131,7 +131,7 @@ def test_failed_frames_are_flagged_not_returned(monkeypatch):
         K, nz = data.A.shape[0], data.A.shape[2]
         return np.full((K, nz), np.nan), np.zeros(K, bool), np.full(K, 3)
 
-    monkeypatch.setattr(bk, "active_set_trajectory", broken_active)
+    monkeypatch.setattr(bk, "active_set", broken_active)
     monkeypatch.setattr(bk, "conic_frames", broken_frames)
     monkeypatch.setattr(bk, "conic_one", broken_one)
     monkeypatch.setattr(bk, "nlp_frames", broken_nlp)

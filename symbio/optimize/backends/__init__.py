@@ -3,8 +3,9 @@
 Three problem classes, each in a per-frame and a trajectory (block-diagonal) variant:
 
 * LP (p = 1, min–max): ``casadi.conic`` — :mod:`.conic`;
-* QP (p = 2): a vectorized primal–dual active-set method in NumPy (no CasADi), then for
-  the frames it leaves ``casadi.conic`` per frame (DAQP, qpOASES: :mod:`.conic`) or, for
+* QP (p = 2): a primal–dual active-set method per frame in C (built from ``active_set.c``
+  on first use; no CasADi) and vectorized in NumPy for the frames C leaves, then for
+  the frames neither certifies ``casadi.conic`` per frame (DAQP, qpOASES: :mod:`.conic`) or, for
   the trajectory, ``ipqp`` + an exact polish — :mod:`.active_set`;
 * NLP (other p): IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp`.
 
@@ -21,6 +22,7 @@ serialized and, for qpOASES-based solvers, silenced (see :mod:`._casadi`).
 
 from symbio.optimize.backends import conic, nlp
 from symbio.optimize.backends.active_set import (
+    active_set,
     active_set_trajectory,
     ipqp_polished_trajectory,
     polish,
@@ -51,6 +53,7 @@ __all__ = [
     "ConicData",
     "NlpData",
     "SymbolicNlpData",
+    "active_set",
     "active_set_trajectory",
     "conic_frames",
     "conic_one",

@@ -1,16 +1,20 @@
-"""Trajectory QP (p = 2): exact active-set solves over all frames at once.
+"""QPs (p = 2) of every frame: exact active-set solves.
 
-A primal–dual active-set method vectorized over the diagonal blocks (batched dense KKT
-solves, each frame certified exactly); then, for frames it leaves, CasADi's sparse
-interior-point ``ipqp`` + an exact active-set polish (PROXQP, in :mod:`.conic`, takes the
-frames the polish rejects).
+:func:`active_set`: a primal–dual active-set method per frame in C (:mod:`.c_active_set`),
+and for the frames it leaves (or without a C compiler) the same method vectorized over the
+frames in NumPy (:func:`active_set_trajectory`: batched dense KKT solves, each frame
+certified exactly, singular systems by their minimum-norm solutions); then, for frames
+neither certifies, CasADi's sparse interior-point ``ipqp`` + an exact active-set polish
+(PROXQP, in :mod:`.conic`, takes the frames the polish rejects) or a per-frame conic solver.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from symbio.kernels.native import NativeBuildError
 from symbio.optimize.backends._casadi import lazy_casadi
+from symbio.optimize.backends.c_active_set import c_active_set
 from symbio.optimize.backends.conic import ConicData, _blockdiag_values, _conic_trajectory
 
 ca = lazy_casadi(globals())
@@ -193,6 +197,30 @@ def active_set_trajectory(data: ConicData, tol: float, max_iter: int = ACTIVE_SE
             sub = data.subset(pend)
         a_lo, a_hi = n_lo[keep], n_hi[keep]
     return np.clip(z, lo, hi), ok, it
+
+
+def active_set(data: ConicData, tol: float, max_iter: int = ACTIVE_SET_MAX_ITER):
+    """Every frame by the active-set method: in C (:func:`~.c_active_set.c_active_set`)
+    where its library can be built, then by the NumPy version
+    (:func:`active_set_trajectory`) on the frames C does not certify — singular KKT
+    systems, which NumPy solves by their minimum-norm solutions, or no C compiler.
+
+    Returns z (K, nz), per-frame success, per-frame iterations (-1 where NumPy solved the
+    frame) and the number of frames each engine certified ({"c": …, "numpy": …})."""
+    K = data.K
+    engines = {"c": 0, "numpy": 0}
+    try:
+        z, ok, its = c_active_set(data, tol, max_iter)
+    except NativeBuildError:
+        z, ok, its = np.full((K, data.nz), np.nan), np.zeros(K, bool), np.full(K, -1)
+    engines["c"] = int(ok.sum())
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        zb, okb, _ = active_set_trajectory(data if bad.size == K else data.subset(bad), tol,
+                                           max_iter)
+        z[bad], ok[bad], its[bad] = zb, okb, -1
+        engines["numpy"] = int(okb.sum())
+    return z, ok, its, engines
 
 
 #: Proximal weight put on zero-cost variables (the natural form's λ̃) for the interior-point
