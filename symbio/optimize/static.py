@@ -61,8 +61,8 @@ class StaticOptimization:
         on first use; ``info["active_set_frames"]`` counts its frames) and over all frames
         at once in NumPy for the frames C leaves (batched KKT solves; exact certificate per
         frame; reported as "active-set"), then for the frames neither certifies: per frame
-        DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi ``ipqp`` + exact active-set
-        polish, PROXQP for frames the polish cannot certify; other p → IPOPT. Explicit
+        DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi
+        ``ipqp`` + exact active-set polish, PROXQP for frames the polish cannot certify; other p → IPOPT. Explicit
         choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
         "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems; non-LP
         costs, per frame only).
