@@ -62,8 +62,8 @@ class StaticOptimization:
         at once in NumPy for the frames C leaves (batched KKT solves; exact certificate per
         frame; reported as "active-set"), then for the frames neither certifies: per frame
         DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi
-        ``ipqp`` + exact active-set polish, PROXQP for frames the polish cannot certify; other p → IPOPT. Explicit
-        choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
+        ``ipqp`` + exact active-set polish, PROXQP for frames the polish cannot certify;
+        other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
         "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems; non-LP
         costs, per frame only).
         The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
