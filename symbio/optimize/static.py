@@ -63,9 +63,9 @@ class StaticOptimization:
         frame; reported as "active-set"), then for the frames neither certifies: per frame
         DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi
         ``ipqp`` + exact active-set polish, PROXQP for frames the polish cannot certify;
-        other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
-        "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems; non-LP
-        costs, per frame only).
+        other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases", "osqp",
+        "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES
+        subproblems; non-LP costs, per frame only).
         The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
         formulation's emitted CasADi functions — when it has one, else from the numbers;
         ``Solution.info["nlp_source"]`` says which ("casadi" / "numeric"; None when no NLP
