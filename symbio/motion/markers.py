@@ -8,6 +8,10 @@ For each segment, the markers whose local coordinates on it are known are
 - markers at (0, 0) of a child segment, i.e. at the child's joint, which sits at that
   joint's ``at`` on the segment.
 
+A joint whose centre moves with its angle (``[joints.NAME.location]``, the gait models'
+knee) has no fixed place on its parent: markers at it are not used for either segment
+(markers on the segments themselves are).
+
 With two or more such markers, φ of the segment is the least-squares rotation (2D
 Procrustes/Kabsch) taking the local points onto the measured ones; it is exact for
 noiseless data. The support origin r_S comes from the marker at the base joint
@@ -42,11 +46,13 @@ def segment_markers(model: Model, segment: str) -> list[tuple[str, Vec2]]:
     for m in model.markers:
         if m.body == segment:
             found.append((m.name, tuple(m.at)))
-        elif m.body == seg_joint.parent and _same(m.at, seg_joint.at):
+        elif (m.body == seg_joint.parent and seg_joint.location is None
+              and _same(m.at, seg_joint.at)):
             found.append((m.name, (0.0, 0.0)))
         else:
             for j in model.joints:
-                if j.parent == segment and m.body == j.child and _same(m.at, (0.0, 0.0)):
+                if (j.parent == segment and j.location is None and m.body == j.child
+                        and _same(m.at, (0.0, 0.0))):
                     found.append((m.name, tuple(j.at)))
     return found
 
@@ -110,10 +116,14 @@ def angles_from_markers(
                     f"{', '.join(data.markers) or 'none'})"
                 )
                 raise MotionError(msg, file=src, column=f"{missing[0]}_x")
+            moving = [j.name for j in model.joints if j.location is not None
+                      and seg.name in (j.parent, j.child)]
+            why = (f" (markers at joint {', '.join(moving)} do not count: its centre moves "
+                   "with its angle)" if moving else "")
             raise MotionError(
                 f"segment '{seg.name}' needs two markers whose positions on it are known "
                 f"(on it, or at one of its joints); model '{model.name}' has "
-                f"{len(known)}: {', '.join(n for n, _ in known) or 'none'}",
+                f"{len(known)}: {', '.join(n for n, _ in known) or 'none'}{why}",
                 file=src,
             )
         local = np.array([at for _, at in usable], float)
@@ -170,7 +180,7 @@ def _support_origin(
             continue
         at = np.asarray(j.at, float)
         marker = None
-        if support_from == "marker":
+        if support_from == "marker" and j.location is None:  # a moving centre: the fit
             for m in model.markers:
                 on_child = m.body == j.child and _same(m.at, (0.0, 0.0))
                 on_support = m.body == sup and _same(m.at, j.at)

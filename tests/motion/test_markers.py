@@ -105,3 +105,46 @@ def test_marker_data_validation():
         MarkerData(np.array([0, 0.1, 0.1, 0.3]), {"E": xy})
     with pytest.raises(MotionError, match="shape"):
         MarkerData(t, {"E": np.zeros((3, 2))})
+
+
+def _moving_knee_with_markers(*extra):
+    """tests/data/moving_knee.toml (the knee centre moves with its angle by ~3 cm) with
+    markers: on the thigh, on the shank, and at the knee — on the thigh at the knee's
+    ``at`` and at the shank's origin, neither of which is a fixed point of the other
+    segment."""
+    from pathlib import Path
+
+    from symbio.model import load_model
+    from symbio.model.types import Marker
+
+    model = load_model(Path(__file__).parents[1] / "data" / "moving_knee.toml")
+    knee = next(j for j in model.joints if j.name == "knee")
+    markers = [Marker("HIP", "ground", (0.0, 0.0)), Marker("THI", "thigh", (0.2, 0.03)),
+               Marker("SH1", "shank", (0.1, 0.02)), Marker("SH2", "shank", (0.3, -0.01)),
+               Marker("ANK", "shank", (0.43, 0.0)), Marker("TOE", "foot", (0.1, 0.05)),
+               Marker("KNE", "thigh", tuple(knee.at)), Marker("KNS", "shank", (0.0, 0.0)),
+               *extra]
+    return dataclasses.replace(model, markers=tuple(markers))
+
+
+def test_markers_at_a_moving_joint_centre_are_not_taken_as_fixed_points():
+    """The knee marker on the thigh (at the knee's θ = 0 place) and the one at the shank's
+    origin are not used across the knee: the angles stay exact."""
+    model = _moving_knee_with_markers()
+    assert [n for n, _ in segment_markers(model, "thigh")] == ["HIP", "THI", "KNE"]
+    assert [n for n, _ in segment_markers(model, "shank")] == ["SH1", "SH2", "ANK", "KNS"]
+    data = synthetic_task(model)
+    truth = synthetic_trajectory(model)
+    knee_travel = np.ptp(np.linalg.norm(data.markers["KNS"] - data.markers["KNE"], axis=1))
+    assert knee_travel > 5e-3  # the centre does move: a fixed-point fit would be off
+    got = angles_from_markers(model, data)
+    np.testing.assert_allclose(got.absolute(model), truth.phi, atol=1e-10, rtol=0)
+
+
+def test_a_segment_with_markers_only_at_a_moving_joint_says_so():
+    model = _moving_knee_with_markers()
+    only_knee = dataclasses.replace(
+        model, markers=tuple(m for m in model.markers if m.name not in ("SH1", "SH2", "KNS")))
+    data = synthetic_task(only_knee)
+    with pytest.raises(MotionError, match="knee do not count: its centre moves"):
+        angles_from_markers(only_knee, data)
