@@ -330,7 +330,7 @@ def _joints(t: Table, support: Support, segments: list[Segment]) -> list[Joint]:
                          coordinates=coords, location=location))
     if not out:
         raise ModelError("expected at least one joint", key=t.path)
-    _distinct_coordinates(t, out, seg_names)
+    _distinct_coordinates(t, out, seg_names, support)
     return out
 
 
@@ -357,16 +357,30 @@ def _coordinates(j: Table) -> tuple[Coordinate, ...]:
     return tuple(out)
 
 
-def _distinct_coordinates(t: Table, joints: list[Joint], segments: list[str]) -> None:
-    """A coordinate name belongs to one joint and names no joint or segment."""
+def _distinct_coordinates(t: Table, joints: list[Joint], segments: list[str],
+                          support: Support) -> None:
+    """A coordinate name belongs to one joint (or to the support's x or y) and names no
+    joint or segment."""
     owner: dict[str, str] = {}
+    joint_names = {x.name for x in joints}
+    for i, c in enumerate(support.coordinates or ()):
+        if c in segments or c in joint_names:
+            raise ModelError(
+                f"support coordinate '{c}' is the name of a joint or segment of the model; a "
+                "column would be ambiguous",
+                key=f"support.coordinates[{i}]",
+            )
+        owner[c] = f"the support ({'xy'[i]})"
     for j in joints:
         for i, c in enumerate(j.coordinates):
             key = f"{t.key(j.name)}.coordinates[{i}]"
             if c.name in owner:
+                first = owner[c.name]
+                both = (f"{first} and joint '{j.name}'" if first.startswith("the support")
+                        else f"joints '{first}' and '{j.name}'")
                 raise ModelError(
-                    f"coordinate name '{c.name}' is given to joints '{owner[c.name]}' and "
-                    f"'{j.name}'; a column would be ambiguous",
+                    f"coordinate name '{c.name}' is given to {both}; a column would be "
+                    "ambiguous",
                     key=key,
                 )
             if c.name in segments or (c.name != j.name and c.name in {x.name for x in joints}):

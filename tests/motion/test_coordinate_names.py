@@ -207,3 +207,27 @@ def test_the_unit_check_sees_the_values_as_the_file_wrote_them(tmp_path):
 def test_an_offset_is_an_angle_within_a_turn():
     with pytest.raises(ModelError, match="within ±360 deg"):
         _model(elbow='coordinates = [{ name = "x", offset = 90 }]')  # 90 rad, not 90°
+
+
+@pytest.mark.parametrize(
+    "support,phrase",
+    [
+        ('coordinates = ["trunk_tx", "shoulder_flex"]',
+         "'shoulder_flex' is given to the support (y) and joint 'S'"),
+        ('coordinates = ["S1", "trunk_ty"]', "support coordinate 'S1' is the name of a joint"),
+        ('coordinates = ["trunk_tx", "E"]', "support coordinate 'E' is the name of a joint"),
+    ],
+)
+def test_support_coordinates_name_one_column_each(support, phrase):
+    """The support's x/y columns cannot share a name with a joint's coordinate, a joint or a
+    segment: one column would feed two things."""
+    text = UPPER.read_text(encoding="utf-8").replace(
+        'position = ["0 m", "0 m"]          # nominal shoulder position\n',
+        f'position = ["0 m", "0 m"]\n{support}\n')
+    text = text.replace('[joints.S]                         # shoulder: trunk → arm, at the '
+                        'support origin\n', f"[joints.S]\n{NAMES}\n")
+    assert support in text
+    with pytest.raises(ModelError, match=re_escape(phrase)):
+        loads_model(text)
+    ok = text.replace(support, 'coordinates = ["trunk_tx", "trunk_ty"]')
+    assert loads_model(ok).support.coordinates == ("trunk_tx", "trunk_ty")
