@@ -243,6 +243,10 @@ def parse_function(value: Any, key: str) -> AngleFunction:
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in arr
         ):
             raise ModelError("expected an array of numbers", key=f"{key}.{name}")
+    wild = [v for v in xs if not abs(v) <= 2 * math.pi]
+    if wild:
+        raise ModelError(f"expected joint angles within ±2π rad (±360 deg), got {wild[0]:g}: "
+                         "theta is in radians (degrees typed by mistake?)", key=f"{key}.theta")
     try:
         return SimmSpline(tuple(xs), tuple(ys))
     except ValueError as e:

@@ -63,6 +63,7 @@ def test_scaling_and_documents():
     ({"theta": [0.0, 1.0], "value": [1]}, "as many values"),
     ({"theta": [0.0, 1.0], "value": ["a", 1]}, "array of numbers"),
     ({"theta": [0.0, 1.0], "value": [0, 1], "extra": 1}, "extra"),
+    ({"theta": [-120.0, -60.0, 0.0, 10.0], "value": [0, 1, 2, 3]}, "degrees typed by mistake"),
 ])
 def test_bad_splines_name_the_key(bad, message):
     with pytest.raises(ModelError, match=message) as e:
