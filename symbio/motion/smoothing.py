@@ -166,6 +166,11 @@ def butterworth(
 FILTERS = ("butterworth", "opensim")
 
 
+#: ``opensim_lowpass`` refuses to resample onto more than this many times the samples (the
+#: smallest step that far below the mean: near-duplicate times, not a sampling rate)
+OPENSIM_RESAMPLE_LIMIT = 10
+
+
 def opensim_lowpass(
     t: np.ndarray, y: np.ndarray, cutoff: float, *, source: str = ""
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -199,6 +204,14 @@ def opensim_lowpass(
     dt = float(np.min(np.diff(tp)))
     if (tp[-1] - tp[0]) / (tp.size - 1) - dt > 2.220446049250313e-16:
         n = int(np.floor((tp[-1] - tp[0]) / dt + 1e-9)) + 1
+        if n > OPENSIM_RESAMPLE_LIMIT * tp.size:
+            k = int(np.argmin(np.diff(t))) if t.size > 1 else 0
+            raise MotionError(
+                f"OpenSim's filter resamples at the smallest time step, {dt:.3g} s (between "
+                f"t = {t[k]:.9g} and {t[k + 1]:.9g} s), which would turn {tp.size} samples "
+                f"into {n}: the times are not evenly sampled (near-duplicate times?); use "
+                "--filter butterworth, or fix the time column",
+                file=source, column="time")
         grid = tp[0] + dt * np.arange(n)
         yp = quintic_spline(tp, yp)(grid)
         tp = grid

@@ -142,3 +142,20 @@ def test_spline_choice_is_checked_and_stated():
         smooth(t, t**2, Smoothing(spline="linear"))
     assert "quintic" in Smoothing(spline="quintic").describe()
     assert "cubic" in Smoothing().describe()
+
+
+def test_opensims_filter_refuses_a_near_duplicate_time():
+    """OpenSim's filter resamples at the smallest step: one near-duplicate time would turn
+    a hundred samples into millions. Refused, naming the times; even jitter is accepted."""
+    from symbio.motion import MotionError
+    from symbio.motion.smoothing import opensim_lowpass
+
+    t = np.linspace(0.0, 1.0, 101)
+    y = np.sin(2 * np.pi * t)
+    jitter = t + np.concatenate([[0.0], 1e-4 * np.sin(np.arange(99)), [0.0]])
+    tj, _ = opensim_lowpass(jitter, y, 6.0, source="walk.mot")
+    assert tj.size < 3 * 151
+    bad = t.copy()
+    bad[50] = bad[49] + 1e-7
+    with pytest.raises(MotionError, match="walk.mot: column 'time'.*smallest time step"):
+        opensim_lowpass(bad, y, 6.0, source="walk.mot")
