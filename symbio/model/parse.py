@@ -451,8 +451,13 @@ def _muscles(t: Table, model: Model, smin: float, smax: float) -> list[Muscle]:
 
 def default_markers(model: Model) -> tuple[Marker, ...]:
     """One marker per joint centre (named after the joint) and one per leaf segment's
-    distal end (``<segment>_end``), in model order."""
+    distal end (``<segment>_end``), in model order. A joint whose centre moves with its
+    angle has no fixed place on its parent: its marker (at the child's origin) fixes the
+    child only, and a second one, ``<joint>_<parent>``, sits on the parent segment at the
+    centre's θ = 0 place."""
     out = [Marker(j.name, j.child, (0.0, 0.0)) for j in model.joints]
+    out += [Marker(f"{j.name}_{j.parent}", j.parent, tuple(j.at)) for j in model.joints
+            if j.location is not None and j.parent != model.support.name]
     parents = {j.parent for j in model.joints}
     for s in model.segments:
         if s.name not in parents:
@@ -466,9 +471,11 @@ def _markers(t: Table, model: Model) -> tuple[Marker, ...]:
         names = [j.name for j in model.joints]
         for mk in markers[len(names) :]:
             if mk.name in names:
+                what = (f"the end of segment '{mk.body}'" if mk.name.endswith("_end")
+                        else f"a point of '{mk.body}' at a moving joint centre")
                 raise ModelError(
-                    f"joint '{mk.name}' and the end of segment '{mk.body}' would both name "
-                    f"the default marker '{mk.name}'; rename one, or declare [markers]",
+                    f"joint '{mk.name}' and {what} would both name the default marker "
+                    f"'{mk.name}'; rename one, or declare [markers]",
                     key=f"joints.{mk.name}",
                 )
         return markers

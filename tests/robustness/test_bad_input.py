@@ -445,6 +445,24 @@ def test_points_that_coincide_within_the_range(tmp_path, capsys):
         assert "nan" not in err
 
 
+def test_points_that_meet_when_a_conditional_point_drops_out(tmp_path, capsys):
+    """Origin and insertion meet at 90° of the elbow, where the via point between them is
+    out of the path (active only below 60°): the piece they then form is checked too."""
+    head = UPPER_TEXT[: UPPER_TEXT.index("[muscles.")]
+    via = ('via = [ { body = "S1", at = ["0.2 m", "0.03 m"], '
+           'active = { joint = "E", range = ["0 deg", "60 deg"] } } ]\n')
+    text = head + (
+        '[muscles.m1]\npcsa = "150 mm^2"\n[muscles.m1.path]\ntype = "points"\n'
+        'origin = { body = "S1", at = ["0.261 m", "0 m"] }\n' + via
+        + 'insertion = { body = "S2", at = ["0 m", "0.05 m"] }\n'
+    )
+    err = error_of(capsys, "check", model_file(tmp_path, text))
+    assert "muscles.m1.path.insertion" in err and "meet inside the joints' ranges" in err
+    assert "with via[0] out of the path" in err
+    always = text.replace('range = ["0 deg", "60 deg"]', 'range = ["-180 deg", "180 deg"]')
+    assert cli(capsys, "check", model_file(tmp_path, always))[0] == 0  # never drops out
+
+
 def test_points_that_meet_outside_the_range_are_fine(tmp_path, capsys):
     head = UPPER_TEXT[: UPPER_TEXT.index("[muscles.")]
     text = head + (

@@ -18,7 +18,7 @@ on the distal side moves with ẑ × (P − c_J) per unit θ̇_J::
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -115,17 +115,33 @@ class PointsPath(PathBase):
                 "the path crosses no joint (all its points are on one body)", key=table.path
             )
         names = ["origin"] + [f"via[{i}]" for i in range(len(pts) - 2)] + ["insertion"]
-        for k, (a, b) in enumerate(zip(pts[:-1], pts[1:], strict=True)):
-            gap, where = closest_approach(model, a, b)
+        # every piece the path can have: consecutive points, and the pieces that form when
+        # the conditional points between two points drop out
+        pieces = []
+        for k in range(len(pts) - 1):
+            for n in range(k + 1, len(pts)):
+                pieces.append((k, n))
+                if pts[n].active is None:
+                    break
+        for k, n in pieces:
+            a, b = pts[k], pts[n]
+            gap, where = math.inf, {}
+            for sub in _without(model, pts[k + 1:n]):  # the postures where the piece exists
+                g, w = closest_approach(sub, a, b)
+                if g < gap:
+                    gap, where = g, w
             if gap < MIN_PIECE_LENGTH:
                 posture = ", ".join(f"{j} = {math.degrees(v):.4g} deg" for j, v in where.items())
                 near = "meet" if gap < 1e-9 else f"come within {gap * 1e3:.3g} mm of each other"
+                between = ("" if n == k + 1 else
+                           f" (with {', '.join(names[k + 1:n])} out of the path)")
                 raise ModelError(
-                    f"path points {names[k]} (on {a.body}) and {names[k + 1]} (on {b.body}) "
-                    f"{near} inside the joints' ranges (at {posture}): there the piece "
-                    "between them has no direction, and the muscle's line of action and "
-                    "moment arms are undefined; move one of the points or narrow the range",
-                    key=table.key(names[k + 1].split("[")[0]),
+                    f"path points {names[k]} (on {a.body}) and {names[n]} (on {b.body}) "
+                    f"{near} inside the joints' ranges (at {posture}){between}: there the "
+                    "piece between them has no direction, and the muscle's line of action "
+                    "and moment arms are undefined; move one of the points or narrow the "
+                    "range",
+                    key=table.key(names[n].split("[")[0]),
                 )
         return path
 
@@ -262,6 +278,33 @@ def _choose(alg, cond, a: PathGeometry, b: PathGeometry) -> PathGeometry:
                             f.along, f.joint) for f in b.forces]
     arms = {j: alg.where(cond, a.moment_arms[j], b.moment_arms[j]) for j in a.moment_arms}
     return PathGeometry(forces, alg.where(cond, a.length, b.length), arms)
+
+
+def _without(model: Model, dropped: Sequence[Point]) -> list[Model]:
+    """``model`` with its joints' ranges narrowed to the postures where every point of
+    ``dropped`` (conditional points) is out of its path — one model per combination of the
+    parts of the ranges left (none when a point is always in)."""
+    import dataclasses
+    import itertools
+
+    if not dropped:
+        return [model]
+    parts: dict[str, list[tuple[float, float]]] = {}
+    for p in dropped:
+        j = p.active.joint  # type: ignore[union-attr]
+        ranges = parts.get(j, [model.joint(j).range])
+        lo, hi = p.active.lo, p.active.hi  # type: ignore[union-attr]
+        parts[j] = [r for a, b in ranges for r in ((a, min(b, lo)), (max(a, hi), b))
+                    if r[1] > r[0]]
+    if any(not r for r in parts.values()):
+        return []
+    models = []
+    for combo in itertools.product(*parts.values()):
+        ranges = dict(zip(parts, combo, strict=True))
+        joints = tuple(dataclasses.replace(j, range=ranges[j.name]) if j.name in ranges else j
+                       for j in model.joints)
+        models.append(dataclasses.replace(model, joints=joints))
+    return models
 
 
 #: the closest two consecutive points of a path may come inside the joints' ranges [m]
