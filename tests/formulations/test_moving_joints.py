@@ -80,9 +80,10 @@ def test_inverse_dynamics_equals_the_virtual_power_of_the_motion(model):
         np.testing.assert_allclose(tau, Q, rtol=0, atol=1e-5 * max(1.0, np.max(np.abs(Q))))
 
 
-def test_the_knee_centre_moves_and_matters(model):
-    """The centre follows its splines (the knee joint is off its fixed-at-θ=0 place when
-    flexed), and the inverse dynamics changes with it."""
+def test_the_knee_centre_moves_with_its_angle(model):
+    """The centre follows its splines: at θ = 0 it is the joint's ``at``, flexed it is off
+    that place by more than 5 mm (what that does to the inverse dynamics is checked in
+    test_inverse_dynamics_equals_the_virtual_power_of_the_motion)."""
     knee = model.joint("knee")
     f0 = frames_from_relative_angles(model, {"knee": 0.0})
     f1 = frames_from_relative_angles(model, {"knee": -1.5})
