@@ -208,10 +208,47 @@ def natural_cubic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial:
     return _PiecewisePolynomial(x, c, y.shape[1:])
 
 
+def _block_tridiagonal(L: np.ndarray, D: np.ndarray, U: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """X (n, 2, C) of  L_j X_{j−1} + D_j X_j + U_j X_{j+1} = R_j  (2 × 2 blocks; L_0 and
+    U_{n−1} unused) by block elimination (the block Thomas algorithm): O(n), each 2 × 2
+    pivot block inverted in closed form. Raises ValueError when a pivot block is singular."""
+    n = D.shape[0]
+    G = np.empty((n, 2, 2))  # D′_j⁻¹ U_j
+    Y = np.empty_like(R)  # D′_j⁻¹ R′_j
+    Ll, Dl, Ul = L.tolist(), D.tolist(), U.tolist()
+    g = [[0.0, 0.0], [0.0, 0.0]]
+    prev_y = np.zeros(R.shape[1:])
+    for j in range(n):
+        (a, b), (c, d) = Dl[j]
+        rj = R[j]
+        if j:
+            (l00, l01), (l10, l11) = Ll[j]
+            a -= l00 * g[0][0] + l01 * g[1][0]
+            b -= l00 * g[0][1] + l01 * g[1][1]
+            c -= l10 * g[0][0] + l11 * g[1][0]
+            d -= l10 * g[0][1] + l11 * g[1][1]
+            rj = rj - np.array([[l00, l01], [l10, l11]]) @ prev_y
+        det = a * d - b * c
+        if not abs(det) > 1e-300:
+            raise ValueError("the spline's system is singular")
+        inv = [[d / det, -b / det], [-c / det, a / det]]
+        (u00, u01), (u10, u11) = Ul[j]
+        g = [[inv[0][0] * u00 + inv[0][1] * u10, inv[0][0] * u01 + inv[0][1] * u11],
+             [inv[1][0] * u00 + inv[1][1] * u10, inv[1][0] * u01 + inv[1][1] * u11]]
+        G[j] = g
+        prev_y = Y[j] = np.array(inv) @ rj
+    X = np.empty_like(R)
+    X[-1] = Y[-1]
+    for j in range(n - 2, -1, -1):
+        X[j] = Y[j] - G[j] @ X[j + 1]
+    return X
+
+
 #: up to this many knots, and steps that differ by at most this ratio, the natural quintic
-#: spline is solved densely in NumPy (its Hermite form loses digits on very uneven knots);
-#: otherwise scipy's make_interp_spline (B-splines, banded) takes over
-QUINTIC_DENSE_KNOTS = 1500
+#: spline is solved in NumPy (block elimination, about 17 µs per knot in Python; its
+#: Hermite form loses digits on very uneven knots); otherwise scipy's make_interp_spline
+#: (B-splines, banded, a third of a second to import) takes over
+QUINTIC_DENSE_KNOTS = 5000
 QUINTIC_DENSE_STEP_RATIO = 1.5
 
 
@@ -220,7 +257,8 @@ def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial
     zero at both ends; C⁴ at the knots) — OpenSim's ``GCVSpline(5, …)`` without smoothing,
     the spline its tools fit to coordinates. Quintic Hermite pieces in the knot values,
     slopes m and second derivatives k; continuity of the third and fourth derivatives at the
-    interior knots and the four end conditions give 2n equations for (m, k), solved densely
+    interior knots and the four end conditions give 2n equations for (m, k), block
+    tridiagonal in the knots (2 × 2 blocks), solved by block elimination in O(n)
     (n ≤ :data:`QUINTIC_DENSE_KNOTS`). Equal to scipy's ``make_interp_spline(x, y, k=5,
     bc_type=(natural, natural))`` to rounding (tests/motion/test_spline.py)."""
     x, y, dx = _knots(x, y, 6)
@@ -242,37 +280,36 @@ def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial
     d3_h = 6 * A[:, 0] + 24 * hh * A[:, 1] + 60 * hh**2 * A[:, 2]
     d4_0 = 24 * A[:, 1]
     d4_h = 24 * A[:, 1] + 120 * hh * A[:, 2]
-    N = 2 * n  # unknowns m_j (2j), k_j (2j + 1)
-    big = np.zeros((N, N))
-    rhs = np.zeros((N, yy.shape[1]))
+    # the 2n equations in blocks of two rows per knot over (m_j, k_j): block row 0 the
+    # natural start (third and fourth derivatives of piece 0 vanish at its start), block row
+    # j the C³ and C⁴ continuity at interior knot j, block row n − 1 the natural end — a
+    # block-tridiagonal system  L_j X_{j−1} + D_j X_j + U_j X_{j+1} = B_j  (2 × 2 blocks)
+    d0 = np.stack([d3_0, d4_0], 1)  # (n−1, 2, 6): at the start of each piece
+    dh = np.stack([d3_h, d4_h], 1)  # at its end
+    C = yy.shape[1]
+    L, D, U = np.zeros((n, 2, 2)), np.zeros((n, 2, 2)), np.zeros((n, 2, 2))
+    B = np.zeros((n, 2, C))
 
-    def put(rows: np.ndarray, pieces: np.ndarray, coef: np.ndarray, sign: float) -> None:
-        # coef (len(rows), 6) over (y0, m0, k0, y1, m1, k1) of each piece (its two knots)
-        for off in (0, 1):
-            knot = pieces + off
-            np.add.at(big, (rows, 2 * knot), sign * coef[:, 3 * off + 1])
-            np.add.at(big, (rows, 2 * knot + 1), sign * coef[:, 3 * off + 2])
-            np.add.at(rhs, rows, -sign * coef[:, 3 * off, None] * yy[knot])
+    def y_terms(coef: np.ndarray, first: int) -> np.ndarray:  # coef (p, 2, 6), knots first..
+        return (coef[:, :, 0, None] * yy[first:first + coef.shape[0], None, :]
+                + coef[:, :, 3, None] * yy[first + 1:first + 1 + coef.shape[0], None, :])
 
-    j = np.arange(1, n - 1)  # C³ and C⁴ at the interior knots
-    r3, r4 = 2 * (j - 1), 2 * (j - 1) + 1
-    put(r3, j - 1, d3_h[j - 1], 1.0)
-    put(r3, j, d3_0[j], -1.0)
-    put(r4, j - 1, d4_h[j - 1], 1.0)
-    put(r4, j, d4_0[j], -1.0)
-    last = 2 * (n - 2)  # the natural ends
-    first, end = np.array([0]), np.array([n - 2])
-    put(np.array([last]), first, d3_0[:1], 1.0)
-    put(np.array([last + 1]), first, d4_0[:1], 1.0)
-    put(np.array([last + 2]), end, d3_h[-1:], 1.0)
-    put(np.array([last + 3]), end, d4_h[-1:], 1.0)
+    D[0], U[0], B[0] = d0[0, :, 1:3], d0[0, :, 4:6], -y_terms(d0[:1], 0)[0]
+    L[1:-1] = dh[:-1, :, 1:3]
+    D[1:-1] = dh[:-1, :, 4:6] - d0[1:, :, 1:3]
+    U[1:-1] = -d0[1:, :, 4:6]
+    B[1:-1] = -y_terms(dh[:-1], 0) + y_terms(d0[1:], 1)
+    L[-1], D[-1], B[-1] = dh[-1, :, 1:3], dh[-1, :, 4:6], -y_terms(dh[-1:], n - 2)[0]
     # equilibrate: unknowns in the units of y/h̄ and y/h̄², rows by their largest entry
     hbar = float(np.mean(h))
-    cols = np.tile([hbar, hbar * hbar], n)
-    big = big * cols[None, :]
-    rows = np.max(np.abs(big), axis=1)
-    A_eq, b_eq = big / rows[:, None], rhs / rows[:, None]
-    sol = np.linalg.solve(A_eq, b_eq) * cols[:, None]
+    cols = np.array([hbar, hbar * hbar])
+    L, D, U = L * cols, D * cols, U * cols
+    rows = np.maximum(np.abs(L).max(axis=2), np.maximum(np.abs(D).max(axis=2),
+                                                         np.abs(U).max(axis=2)))
+    L, D, U, B = (L / rows[..., None], D / rows[..., None], U / rows[..., None],
+                  B / rows[..., None])
+    sol = _block_tridiagonal(L, D, U, B) * cols[None, :, None]  # (n, 2, C)
+    sol = sol.reshape(2 * n, C)
     m, k = sol[0::2], sol[1::2]
     u = np.stack([yy[:-1], m[:-1], k[:-1], yy[1:], m[1:], k[1:]], 1)  # (n−1, 6, cols)
     a345 = np.einsum("pij,pjc->pic", A, u)
