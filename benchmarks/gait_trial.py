@@ -18,7 +18,8 @@ joint-angle kernels compiled once (untimed). Then, interleaved, ``--repeat`` tim
 
 And in-process: symbio's solver alone (the static optimization of the 151 frames' built
 problem, best of ``--repeat``) against OpenSim's ``run()``. Ratios are of times measured in
-this run (best, and median over median). Prints a table and, last, one JSON line.
+this run (best, and median over median). Both tools run with Python's bytecode cache
+allowed, as for an installed wheel. Prints a table and, last, one JSON line.
 
     python benchmarks/gait_trial.py [--repeat 5]
 """
@@ -62,7 +63,10 @@ def main() -> None:
         raise SystemExit("this benchmark needs OpenSim (pip install 'symbio[opensim]'): the "
                          "model is imported from its .osim")
     work = Path(tempfile.mkdtemp(prefix="symbio-gait-"))
-    env = dict(os.environ, SYMBIO_CACHE=str(work / "cache"))
+    # Python's bytecode cache allowed, as for an installed wheel (PYTHONDONTWRITEBYTECODE=1
+    # would time the compilation of every module at every start), for both tools
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["SYMBIO_CACHE"] = str(work / "cache")
     toml = work / "subject01.toml"
     timed([sys.executable, "-m", "symbio.cli", "import-osim", str(OSIM), "-o", str(toml),
            "--loads", str(GRF)], env, work)
