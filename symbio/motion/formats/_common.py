@@ -219,7 +219,7 @@ def _fast_rows(body: list[str], n_columns: int, sep: str | None) -> np.ndarray |
 
 
 #: from this many data lines a column file is parsed by :func:`_fast_rows` first
-FAST_FROM_ROWS = 2_000
+FAST_FROM_ROWS = 200
 
 
 def _body_table(
