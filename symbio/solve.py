@@ -676,13 +676,16 @@ def solve_motion(
     kernels_dir: str | Path | None = None,
     chunk_frames: int | None = None,
     muscles: str | MuscleModel = "ideal",
+    solver: str = "auto",
     **motion_options,
 ) -> MotionSolution:
     """Solve the muscle forces of ``motion`` (a file, ``"synthetic"``, or a
     :class:`~symbio.motion.Trajectory`) in coordinate set ``coords`` with the given cost
     (eqs. 22–24, relative, min–max, or the pseudoinverse of eq. 25). ``kernels_dir`` names
     a kernel package to use (as ``symbio compile`` wrote it); by default one is found or
-    compiled (:mod:`symbio.kernels`).
+    compiled (:mod:`symbio.kernels`). ``solver`` is :class:`StaticOptimization`'s
+    (``"auto"``: the active-set method for p = 2, Newton steps of exact QPs for other p,
+    HiGHS for the LPs; ``"ipopt"`` the NLP built from the emitted CasADi functions).
 
     A motion longer than ``chunk_frames`` (default :data:`CHUNK_FRAMES`) is solved in chunks
     of that many frames (:func:`solve_chunks`; the frames are independent: the numbers are
@@ -695,7 +698,7 @@ def solve_motion(
     parts = list(solve_chunks(
         model, motion, cost=cost, p=p, coords=coords, form=form, reserve=reserve,
         progress=progress, backend=backend, kernels_dir=kernels_dir,
-        chunk_frames=chunk_frames, muscles=muscles, **motion_options,
+        chunk_frames=chunk_frames, muscles=muscles, solver=solver, **motion_options,
     ))
     return MotionSolution.concatenate(parts)
 
@@ -714,6 +717,7 @@ def solve_chunks(
     kernels_dir: str | Path | None = None,
     chunk_frames: int | None = None,
     muscles: str | MuscleModel = "ideal",
+    solver: str = "auto",
     **motion_options,
 ) -> Iterator[MotionSolution]:
     """:func:`solve_motion` chunk by chunk: the motion is read and smoothed whole (a few
@@ -764,7 +768,8 @@ def solve_chunks(
         chunk_frames = K
     if K <= chunk_frames:
         yield _solve_frames(model, fm, method, traj, kernels, functions, form=form,
-                            reserve=reserve, progress=progress, muscles=physiology)
+                            reserve=reserve, progress=progress, muscles=physiology,
+                            solver=solver)
         return
     bar = (_progress.bar(K, "static optimization", unit="frame")
            if _progress.shown(progress) else None)
@@ -772,7 +777,8 @@ def solve_chunks(
         for start in range(0, K, chunk_frames):
             part = traj.frames(start, min(K, start + chunk_frames))
             yield _solve_frames(model, fm, method, part, kernels, functions, form=form,
-                                reserve=reserve, progress=False, muscles=physiology)
+                                reserve=reserve, progress=False, muscles=physiology,
+                                solver=solver)
             if bar is not None:
                 bar.update(len(part))
     finally:
@@ -793,6 +799,7 @@ def _scaled_by_the_whole_motion(method, reserve: float | None) -> bool:
 def _solve_frames(
     model: Model, fm, method, traj: Trajectory, kernels, functions, *, form: str,
     reserve: float | None, progress: bool, muscles: MuscleModel | None = None,
+    solver: str = "auto",
 ) -> MotionSolution:
     """One chunk of :func:`solve_chunks`: the problem of ``traj``'s frames, solved, with
     the joint reactions."""
@@ -803,7 +810,7 @@ def _solve_frames(
         amap, limits = activation_map(model, fm, kernels, traj)
         force_max = limits.f0  # F₀ of a Hill unit (A σ_max of an ideal generator)
         sol = muscles.solve(StaticOptimization(method, form=form, reserve=reserve,
-                                               progress=progress),
+                                               progress=progress, solver=solver),
                             problem, amap, limits, traj.t)
         activations = sol.sigma
         force = amap.forces(sol.sigma)
@@ -825,7 +832,7 @@ def _solve_frames(
         p = 2.0
     else:
         sol = StaticOptimization(
-            method, form=form, reserve=reserve, progress=progress
+            method, form=form, reserve=reserve, progress=progress, solver=solver
         ).solve(problem)
         p = method.p
     bad = sol.status != "optimal"

@@ -1,5 +1,7 @@
 """The NLPs of static optimization are built from the formulation's emitted CasADi
-functions (issue 10, "one derivation, several printers, for real").
+functions (issue 10, "one derivation, several printers, for real"): IPOPT's, asked for by
+``solver="ipopt"`` (the default for the smooth costs is Newton's method on the numbers,
+tests/optimize/test_newton.py, with IPOPT from the source for the frames it leaves).
 
 ``solve_motion`` attaches the kernel package's CasADi functions to its problem (a symbolic
 source); IPOPT / sqpmethod, per frame and whole trajectory, then evaluate the equations of
@@ -48,11 +50,12 @@ def _numeric(problem):
 @pytest.mark.parametrize("cost", ["stress", "power"])
 @pytest.mark.parametrize("form", ["per_frame", "trajectory"])
 def test_symbolic_nlp_equals_numeric_nlp(coords, cost, form):
-    res = solve_motion(MODEL, TRAJ, cost=cost, p=3, coords=coords, form=form)
+    res = solve_motion(MODEL, TRAJ, cost=cost, p=3, solver="ipopt", coords=coords, form=form)
     sol = res.solution
     assert sol.info["nlp_source"] == "casadi"
     assert sol.info["nlp_equations"] == f"{res.coords}_static_terms (CasADi)"
-    ref = StaticOptimization(Cost(cost, 3), form=form).solve(_numeric(res.problem))
+    ref = StaticOptimization(Cost(cost, 3), form=form, solver="ipopt").solve(
+        _numeric(res.problem))
     assert ref.info["nlp_source"] == "numeric"
     assert (sol.status == "optimal").all() and (ref.status == "optimal").all()
     smax = res.problem.sigma_max.max()
@@ -66,8 +69,9 @@ def test_symbolic_nlp_equals_numeric_nlp(coords, cost, form):
 
 
 def test_per_frame_and_trajectory_agree_through_the_source():
-    a = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural")
-    b = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural", form="trajectory")
+    a = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt", coords="natural")
+    b = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt", coords="natural",
+                     form="trajectory")
     assert a.solution.info["nlp_source"] == b.solution.info["nlp_source"] == "casadi"
     assert np.abs(a.sigma - b.sigma).max() < SIGMA_TOL * a.problem.sigma_max.max()
 
@@ -78,7 +82,8 @@ def test_per_frame_and_trajectory_agree_through_the_source():
      ("stress", dict(reserve=1e3, form="trajectory"))],
 )
 def test_sqpmethod_and_reserves_through_the_source(cost, kw):
-    pb = solve_motion(MODEL, TRAJ, cost=cost, p=3, coords="matrix_r").problem
+    pb = solve_motion(MODEL, TRAJ, cost=cost, p=3, solver="ipopt", coords="matrix_r").problem
+    kw = {"solver": "ipopt", **kw}
     sym = StaticOptimization(Cost(cost, 3), **kw).solve(pb)
     num = StaticOptimization(Cost(cost, 3), **kw).solve(_numeric(pb))
     assert sym.info["nlp_source"] == "casadi" and num.info["nlp_source"] == "numeric"
@@ -96,7 +101,7 @@ def test_lp_and_qp_take_the_numbers():
         assert res.problem.source is None
         assert res.solution.info["nlp_source"] is None
         assert "ipopt" not in res.solution.solver
-    assert solve_motion(MODEL, TRAJ, cost="stress", p=3).problem.source is not None
+    assert solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt").problem.source is not None
 
 
 def _wrong(source: SymbolicSource, factor: float) -> SymbolicSource:
@@ -116,10 +121,11 @@ def test_the_nlp_evaluates_the_source_and_the_numbers_check_it(form):
     """A source whose rhs is 0.1 % off: the NLP solves *its* equations (σ scales with the
     rhs where no bound is active), and the verification on the numbers rejects every frame
     — nothing is returned as a solution."""
-    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="absolute_angles", form=form)
+    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt", coords="absolute_angles",
+                       form=form)
     pb = res.problem
     wrong = dataclasses.replace(pb, source=_wrong(pb.source, 1.001))
-    sol = StaticOptimization(Cost("stress", 3), form=form).solve(wrong)
+    sol = StaticOptimization(Cost("stress", 3), form=form, solver="ipopt").solve(wrong)
     assert sol.info["nlp_source"] == "casadi"
     assert not (sol.status == "optimal").any()
     assert np.isnan(sol.sigma).all()
@@ -149,9 +155,10 @@ def _quick_flicks(model, frames=121):
 @pytest.mark.parametrize("form", ["per_frame", "trajectory"])
 def test_infeasible_frames_still_reported(form):
     oi = load_model("upper_limb_oi")
-    res = solve_motion(oi, _quick_flicks(oi), cost="stress", p=3, form=form)
+    res = solve_motion(oi, _quick_flicks(oi), cost="stress", p=3, solver="ipopt", form=form)
     assert res.solution.info["nlp_source"] == "casadi"
-    ref = StaticOptimization(Cost("stress", 3), form=form).solve(_numeric(res.problem))
+    ref = StaticOptimization(Cost("stress", 3), form=form, solver="ipopt").solve(
+        _numeric(res.problem))
     bad = res.status == "infeasible"
     assert bad.any() and (res.status[~bad] == "optimal").all()
     np.testing.assert_array_equal(res.status, ref.status)
@@ -161,13 +168,13 @@ def test_infeasible_frames_still_reported(form):
 
 
 def test_concurrent_symbolic_solves_match_serial():
-    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural")
+    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt", coords="natural")
     pb = res.problem.subset(np.arange(0, 360, 6))
-    serial = StaticOptimization(Cost("stress", 3)).solve(pb).sigma
+    serial = StaticOptimization(Cost("stress", 3), solver="ipopt").solve(pb).sigma
     out = [None] * 3
 
     def run(i):
-        out[i] = StaticOptimization(Cost("stress", 3)).solve(pb).sigma
+        out[i] = StaticOptimization(Cost("stress", 3), solver="ipopt").solve(pb).sigma
 
     threads = [threading.Thread(target=run, args=(i,)) for i in range(3)]
     for t in threads:
@@ -179,7 +186,7 @@ def test_concurrent_symbolic_solves_match_serial():
 
 
 def test_problem_checks_its_source():
-    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural")
+    res = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt", coords="natural")
     pb = res.problem
     src = pb.source
     assert src.n_frames == 360 and src.theta().shape == (360, src.equations.n_theta)
@@ -195,7 +202,8 @@ def test_problem_checks_its_source():
     with pytest.raises(ValueError, match="columns"):
         SymbolicSource(src.equations, {**src.arguments, "q": src.arguments["q"][:, :2]})
     # equal keys, equal equations (the solvers are cached by them)
-    again = solve_motion(MODEL, TRAJ, cost="stress", p=3, coords="natural").problem.source
+    again = solve_motion(MODEL, TRAJ, cost="stress", p=3, solver="ipopt",
+                         coords="natural").problem.source
     assert again.equations == src.equations and hash(again.equations) == hash(src.equations)
     assert isinstance(src.equations, SymbolicEquations)
 

@@ -32,7 +32,7 @@ ACTIVE_TOL = 1e-7
 ACTIVE_SET_CHUNK = 20_000
 
 FORMS = ("per_frame", "trajectory")
-SOLVERS = ("auto",) + bk.QP_PLUGINS + bk.NLP_PLUGINS
+SOLVERS = ("auto", "newton") + bk.QP_PLUGINS + bk.NLP_PLUGINS
 
 
 def _count(info: dict, engines: dict) -> None:
@@ -63,14 +63,17 @@ class StaticOptimization:
         frame; reported as "active-set"), then for the frames neither certifies: per frame
         DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi
         ``ipqp`` + exact active-set polish, PROXQP for frames the polish cannot certify;
-        other p → IPOPT. Explicit choices: "highs" (LP, QP), "daqp", "qpoases", "osqp",
-        "proxqp", "ipqp" (QP), "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES
-        subproblems; non-LP costs, per frame only).
+        other p → "newton": Newton steps, each an exact QP by the same active-set method
+        (:mod:`~symbio.optimize.backends.newton`; a frame is accepted when its KKT
+        residual is below ``tol``), IPOPT per frame for the frames it leaves. Explicit
+        choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
+        "newton", "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems;
+        non-LP costs, per frame only).
         The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
         formulation's emitted CasADi functions — when it has one, else from the numbers;
         ``Solution.info["nlp_source"]`` says which ("casadi" / "numeric"; None when no NLP
-        was solved). LP/QP solvers take the numbers. Either way every frame is verified on
-        the numbers.
+        was solved). LP/QP solvers and Newton take the numbers. Either way every frame is
+        verified on the numbers.
     tol : float
         Solver tolerance: IPOPT ``tol`` and ``constr_viol_tol`` = 0.01·tol (1e-12 by default);
         HiGHS feasibility tolerances = tol, floored at HiGHS's minimum 1e-10; PROXQP
@@ -134,11 +137,17 @@ class StaticOptimization:
                 # solves and certifies each one (batched, in NumPy: no solver plugin to load);
                 # per frame, DAQP or qpOASES take the frames it leaves (_per_frame_fallback)
                 return "active-set"
-            return "ipopt"
+            # the smooth costs: Newton steps, each an exact QP by the active-set method
+            # (IPOPT takes the frames it leaves)
+            return "newton"
         if cls == "lp" and s not in ("highs", "ipopt"):
             raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
-        if cls == "nlp" and s not in bk.NLP_PLUGINS:
-            raise ValueError(f"{self.cost.label()} is an NLP: use 'ipopt' or 'sqpmethod'")
+        if cls == "nlp" and s not in ("newton",) + bk.NLP_PLUGINS:
+            raise ValueError(f"{self.cost.label()} is an NLP: use 'newton', 'ipopt' or "
+                             "'sqpmethod'")
+        if s == "newton" and cls != "nlp":
+            raise ValueError(f"'newton' is for the smooth costs other than p = 2; "
+                             f"{self.cost.label()} is {'an LP' if cls == 'lp' else 'a QP'}")
         if s == "sqpmethod" and self.form == "trajectory":
             raise ValueError("sqpmethod is available for form='per_frame' only")
         if s == "daqp" and not (std.L == 0 and np.all(std.coef > 0)):
@@ -238,6 +247,9 @@ class StaticOptimization:
         K = std.K
         its = np.full(K, -1, int)
         cls = self._problem_class()
+        if plugin == "newton":
+            z, ok, its = bk.newton_active_set(std, self.tol)
+            return z, ok, its, None
         if plugin in ("ipopt", "sqpmethod"):
             data, unpack = bk.nlp_data(std)
             if self.form == "trajectory":

@@ -85,8 +85,8 @@ def test_progress_is_silent_without_a_terminal(capsys):
 
 def test_warm_start_saves_ipopt_iterations():
     pb = flexion_task(40)
-    cold = StaticOptimization(Cost("stress", 3), warm_start=False).solve(pb)
-    warm = StaticOptimization(Cost("stress", 3), warm_start=True).solve(pb)
+    cold = StaticOptimization(Cost("stress", 3), solver="ipopt", warm_start=False).solve(pb)
+    warm = StaticOptimization(Cost("stress", 3), solver="ipopt", warm_start=True).solve(pb)
     assert cold.ok and warm.ok
     assert warm.iterations.sum() < cold.iterations.sum()
     np.testing.assert_allclose(warm.objective, cold.objective, rtol=1e-8)

@@ -7,7 +7,9 @@ Three problem classes, each in a per-frame and a trajectory (block-diagonal) var
   on first use; no CasADi) and vectorized in NumPy for the frames C leaves, then for
   the frames neither certifies ``casadi.conic`` per frame (DAQP, qpOASES: :mod:`.conic`) or, for
   the trajectory, ``ipqp`` + an exact polish — :mod:`.active_set`;
-* NLP (other p): IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp`.
+* NLP (other p): Newton steps, each an exact QP by the active-set method — :mod:`.newton`;
+  IPOPT or sqpmethod through ``casadi.nlpsol`` — :mod:`.nlp` — for the frames it leaves
+  and when asked for.
 
 The LP/QP builders take the kernels' numbers (matrices per frame); the NLP builders take the
 emitted CasADi functions of the formulation when the problem has a symbolic source, else
@@ -38,6 +40,7 @@ from symbio.optimize.backends.conic import (
     phase1_data,
     qp_data,
 )
+from symbio.optimize.backends.newton import newton_active_set
 from symbio.optimize.backends.nlp import (
     NLP_PLUGINS,
     NlpData,
@@ -62,6 +65,7 @@ __all__ = [
     "ipqp_polished_trajectory",
     "lp_data",
     "lp_unpack",
+    "newton_active_set",
     "nlp_data",
     "nlp_frames",
     "nlp_trajectory",

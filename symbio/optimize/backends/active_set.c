@@ -14,7 +14,9 @@
  * multipliers grad = h z + g + Aᵀν of the fixed ones have the right sign (≥ 0 at a lower
  * bound, ≤ 0 at an upper one): then it satisfies the KKT conditions, i.e. it is the optimum.
  * Otherwise a fixed bound stays active iff its multiplier has the right sign and a free
- * variable out of its box is fixed at the violated bound. A frame is reported unsolved
+ * variable out of its box is fixed at the violated bound — every such change at once for
+ * the first SINGLE_FROM iterations, then only the most violated one (the simultaneous
+ * step can cycle on problems whose KKT matrix is not an M-matrix). A frame is reported unsolved
  * (ok = 0) when its system is singular (relative pivot ≤ 1e-13), its set stops changing or
  * it is still pending after max_iter iterations: the caller solves it by other means.
  *
@@ -26,6 +28,9 @@
 #include <string.h>
 
 enum { FREE = 0, AT_LO = 1, AT_HI = 2 };
+
+/* from this iteration on, one index changes per iteration */
+#define SINGLE_FROM 8
 
 /* M x = r, M n×n row-major (overwritten), r overwritten by x. 0 when singular. */
 static int solve_dense(long n, double *M, double *r)
@@ -159,8 +164,13 @@ int symbio_qp_active_set(long K, long nz, long nr, const double *h, const double
             }
             if (good) { ok[k] = 1; break; }
             if (!finite) break;
-            /* the update */
+            /* the update: every violated index at once (the primal–dual active-set step);
+             * after SINGLE_FROM iterations only the most violated one, which breaks the
+             * cycles the simultaneous step can enter on problems that are not M-matrices */
             int changed = 0;
+            long worst = -1;
+            double worst_v = 0.0;
+            signed char worst_s = FREE;
             for (long j = 0; j < nz; ++j) {
                 const int fl = isfinite(lk[j]), fh = isfinite(uk[j]);
                 const int nlo = fl && ((state[j] == AT_LO && grad[j] > 0.0)
@@ -168,8 +178,15 @@ int symbio_qp_active_set(long K, long nz, long nr, const double *h, const double
                 const int nhi = !nlo && fh && ((state[j] == AT_HI && grad[j] < 0.0)
                                                || (state[j] == FREE && zk[j] > uk[j]));
                 const signed char s = nlo ? AT_LO : (nhi ? AT_HI : FREE);
-                if (s != state[j]) { state[j] = s; changed = 1; }
+                if (s == state[j]) continue;
+                if (it < SINGLE_FROM) { state[j] = s; changed = 1; continue; }
+                /* violation: a free variable's distance out of its box, or a fixed one's
+                 * multiplier of the wrong sign (relative to the gradients' scale) */
+                double v = state[j] == FREE ? (nlo ? lk[j] - zk[j] : zk[j] - uk[j])
+                                            : fabs(grad[j]) / gscale;
+                if (worst < 0 || v > worst_v) { worst = j; worst_v = v; worst_s = s; }
             }
+            if (worst >= 0) { state[worst] = worst_s; changed = 1; }
             if (!changed) break;
         }
         for (long j = 0; j < nz; ++j) {  /* onto the box (NaN stays NaN) */

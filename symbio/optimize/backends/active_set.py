@@ -199,25 +199,28 @@ def active_set_trajectory(data: ConicData, tol: float, max_iter: int = ACTIVE_SE
     return np.clip(z, lo, hi), ok, it
 
 
-def active_set(data: ConicData, tol: float, max_iter: int = ACTIVE_SET_MAX_ITER):
+def active_set(data: ConicData, tol: float, max_iter: int = ACTIVE_SET_MAX_ITER,
+               start: tuple[np.ndarray, np.ndarray] | None = None):
     """Every frame by the active-set method: in C (:func:`~.c_active_set.c_active_set`)
     where its library can be built, then by the NumPy version
     (:func:`active_set_trajectory`) on the frames C does not certify — singular KKT
     systems, which NumPy solves by their minimum-norm solutions, or no C compiler.
+    ``start``: initial (at lower, at upper) masks (K, nz), as for both engines.
 
     Returns z (K, nz), per-frame success, per-frame iterations (-1 where NumPy solved the
     frame) and the number of frames each engine certified ({"c": …, "numpy": …})."""
     K = data.K
     engines = {"c": 0, "numpy": 0}
     try:
-        z, ok, its = c_active_set(data, tol, max_iter)
+        z, ok, its = c_active_set(data, tol, max_iter, start)
     except NativeBuildError:
         z, ok, its = np.full((K, data.nz), np.nan), np.zeros(K, bool), np.full(K, -1)
     engines["c"] = int(ok.sum())
     if not ok.all():
         bad = np.flatnonzero(~ok)
-        zb, okb, _ = active_set_trajectory(data if bad.size == K else data.subset(bad), tol,
-                                           max_iter)
+        sub = data if bad.size == K else data.subset(bad)
+        st = None if start is None else (start[0][bad], start[1][bad])
+        zb, okb, _ = active_set_trajectory(sub, tol, max_iter, st)
         z[bad], ok[bad], its[bad] = zb, okb, -1
         engines["numpy"] = int(okb.sum())
     return z, ok, its, engines
