@@ -451,6 +451,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             kernels_dir=args.kernels,
             muscles=args.muscle_model,
+            solver=args.solver,
         )
         # a long motion is solved and written chunk by chunk: one chunk in memory at a time
         with contextlib.ExitStack() as stack:
@@ -515,6 +516,9 @@ def cmd_id(args: argparse.Namespace) -> int:
 STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all")
 #: symbio.solve.MUSCLE_MODEL_NAMES, written out so that the parser imports no solver
 MUSCLE_MODEL_CHOICES = ("ideal", "phys2", "phys3")
+#: symbio.optimize.static.SOLVERS, written out so that the parser imports no solver
+SOLVER_CHOICES = ("auto", "newton", "daqp", "qpoases", "proxqp", "osqp", "highs", "ipqp",
+                  "ipopt", "sqpmethod")
 #: symbio.studies.figures.FIGURE_FORMATS (parsing the command line imports no plotting)
 FIGURE_CHOICES = ("png", "pdf", "svg")
 #: symbio.solve.COSTS, spelled here so that parsing the command line imports no solver
@@ -965,6 +969,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"coordinate set: {_sets_help()} (default: absolute_angles)",
     )
     p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
+    p.add_argument(
+        "--solver", default="auto", choices=SOLVER_CHOICES, metavar="SOLVER",
+        help="auto (default): HiGHS for p = 1 and min-max, the active-set method for p = 2, "
+        "Newton steps of exact QPs for other p; or one of "
+        f"{', '.join(SOLVER_CHOICES[1:])} (ipopt: the NLP from the emitted CasADi functions)",
+    )
     p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")
     p.add_argument(
         "--muscle-model", default="ideal", choices=MUSCLE_MODEL_CHOICES,

@@ -738,6 +738,13 @@ def solve_chunks(
     chunk_frames = int(chunk_frames)
     fm = formulation(coords, model)
     method = cost_method(cost, p)
+    if isinstance(method, Cost):
+        try:  # the solver and the cost together (before any work)
+            StaticOptimization(method, form=form, solver=solver)
+        except ValueError as e:
+            raise SolveError(str(e)) from None
+    elif solver != "auto":
+        raise SolveError(f"the pseudoinverse (eq. 25) takes no solver, got {solver!r}")
     physiology = muscle_model(muscles)
     if physiology is not None and isinstance(method, PseudoInverse):
         raise SolveError(f"the pseudoinverse (eq. 25) solves for stresses; --muscle-model "

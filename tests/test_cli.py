@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from symbio.cli import main
@@ -187,6 +188,9 @@ def test_usage_error_exits_with_argparse_status():
         ["solve", "upper_limb", "--cost", "pseudoinverse", "--coords", "natural"],
         ["solve", "upper_limb", "-o", "/proc/no/such/dir/r.csv"],
         ["compile", "upper_limb", "-o", "/proc/no/such/dir", "--no-build"],
+        ["solve", "upper_limb", "--solver", "newton"],  # p = 2: a QP
+        ["solve", "upper_limb", "--p", "1", "--solver", "daqp"],
+        ["solve", "upper_limb", "--cost", "pseudoinverse", "--solver", "ipopt"],
     ],
 )
 def test_bad_command_line_values_exit_2(args):
@@ -378,3 +382,32 @@ def test_reproduce_reads_an_angle_csv_of_mapped_names(tmp_path):
                "elbow_flex=E", "-o", tmp_path / "r", "-q")
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "r" / "report.md").is_file()
+
+
+def test_solver_choices_are_static_optimizations():
+    """The parser's --solver choices (written out: it imports no solver) are
+    StaticOptimization's."""
+    from symbio.cli import SOLVER_CHOICES
+    from symbio.optimize.static import SOLVERS
+
+    assert set(SOLVER_CHOICES) == set(SOLVERS) and SOLVER_CHOICES[0] == "auto"
+
+
+def test_solve_p3_by_newton_or_by_ipopt(tmp_path):
+    """``--p 3`` by Newton steps (the default) and by IPOPT give the same forces."""
+    import json
+
+    out = {}
+    for solver in ("auto", "ipopt"):
+        csv = tmp_path / f"{solver}.csv"
+        r = run("solve", "upper_limb", "--p", "3", "--solver", solver, "-q", "-o", csv)
+        assert r.returncode == 0, r.stderr
+        out[solver] = np.genfromtxt(csv, delimiter=",", names=True, dtype=None,
+                                    encoding="utf-8")
+        meta = json.loads(csv.with_name(csv.name + ".json").read_text())
+        assert meta["solver"].startswith("newton" if solver == "auto" else "ipopt"), meta
+    a, b = out["auto"], out["ipopt"]
+    forces = [n for n in a.dtype.names if n.startswith("F_")]
+    assert len(forces) == 8 and (a["status"] == "optimal").all()
+    for name in forces:
+        np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-6 * np.abs(b[name]).max())

@@ -119,6 +119,20 @@ class StaticOptimization:
             raise ValueError("reserve must be None or a positive weight")
         if not (self.tol > 0 and self.feasibility_tol > 0):
             raise ValueError("tolerances must be positive")
+        cls, s = self._problem_class(), self.solver
+        if s != "auto":
+            if cls == "lp" and s not in ("highs", "ipopt"):
+                raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
+            if s == "newton" and cls != "nlp":
+                raise ValueError(f"'newton' is for the smooth costs other than p = 2; "
+                                 f"{self.cost.label()} is a QP")
+            if cls == "nlp" and s not in ("newton",) + bk.NLP_PLUGINS:
+                raise ValueError(f"{self.cost.label()} is an NLP: use 'newton', 'ipopt' or "
+                                 "'sqpmethod'")
+            if s == "sqpmethod" and self.form == "trajectory":
+                raise ValueError("sqpmethod is available for form='per_frame' only")
+            if s == "ipqp" and self.form != "trajectory":
+                raise ValueError("ipqp (+ polish) is used for form='trajectory' only")
 
     # ------------------------------------------------------------------ solver choice
     def _problem_class(self) -> str:
@@ -140,20 +154,9 @@ class StaticOptimization:
             # the smooth costs: Newton steps, each an exact QP by the active-set method
             # (IPOPT takes the frames it leaves)
             return "newton"
-        if cls == "lp" and s not in ("highs", "ipopt"):
-            raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
-        if cls == "nlp" and s not in ("newton",) + bk.NLP_PLUGINS:
-            raise ValueError(f"{self.cost.label()} is an NLP: use 'newton', 'ipopt' or "
-                             "'sqpmethod'")
-        if s == "newton" and cls != "nlp":
-            raise ValueError(f"'newton' is for the smooth costs other than p = 2; "
-                             f"{self.cost.label()} is {'an LP' if cls == 'lp' else 'a QP'}")
-        if s == "sqpmethod" and self.form == "trajectory":
-            raise ValueError("sqpmethod is available for form='per_frame' only")
+        # (the solver and cost were checked together when this object was made)
         if s == "daqp" and not (std.L == 0 and np.all(std.coef > 0)):
             raise ValueError("daqp needs a positive definite Hessian (joint form)")
-        if s == "ipqp" and self.form != "trajectory":
-            raise ValueError("ipqp (+ polish) is used for form='trajectory' only")
         return s
 
     # ------------------------------------------------------------------------ solve
