@@ -517,8 +517,8 @@ STUDIES = ("coordinates", "paths", "decomposition", "costs", "montecarlo", "all"
 #: symbio.solve.MUSCLE_MODEL_NAMES, written out so that the parser imports no solver
 MUSCLE_MODEL_CHOICES = ("ideal", "phys2", "phys3")
 #: symbio.optimize.static.SOLVERS, written out so that the parser imports no solver
-SOLVER_CHOICES = ("auto", "newton", "daqp", "qpoases", "proxqp", "osqp", "highs", "ipqp",
-                  "ipopt", "sqpmethod")
+SOLVER_CHOICES = ("auto", "simplex", "newton", "daqp", "qpoases", "proxqp", "osqp", "highs",
+                  "ipqp", "ipopt", "sqpmethod")
 #: symbio.studies.figures.FIGURE_FORMATS (parsing the command line imports no plotting)
 FIGURE_CHOICES = ("png", "pdf", "svg")
 #: symbio.solve.COSTS, spelled here so that parsing the command line imports no solver
@@ -971,8 +971,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--form", default="per_frame", choices=("per_frame", "trajectory"))
     p.add_argument(
         "--solver", default="auto", choices=SOLVER_CHOICES, metavar="SOLVER",
-        help="auto (default): HiGHS for p = 1 and min-max, the active-set method for p = 2, "
-        "Newton steps of exact QPs for other p; or one of "
+        help="auto (default): the simplex method for p = 1 and min-max, the active-set "
+        "method for p = 2, Newton steps of exact QPs for other p; or one of "
         f"{', '.join(SOLVER_CHOICES[1:])} (ipopt: the NLP from the emitted CasADi functions)",
     )
     p.add_argument("--reserve", type=float, help="add reserve actuators with this cost weight")

@@ -32,7 +32,7 @@ ACTIVE_TOL = 1e-7
 ACTIVE_SET_CHUNK = 20_000
 
 FORMS = ("per_frame", "trajectory")
-SOLVERS = ("auto", "newton") + bk.QP_PLUGINS + bk.NLP_PLUGINS
+SOLVERS = ("auto", "simplex", "newton") + bk.QP_PLUGINS + bk.NLP_PLUGINS
 
 
 def _count(info: dict, engines: dict) -> None:
@@ -57,8 +57,11 @@ class StaticOptimization:
         ``trajectory``: one sparse block-diagonal problem over all frames. Both have the same
         minimisers (frames are independent).
     solver : "auto" or a plugin
-        ``auto``: LP → HiGHS; QP → a primal–dual active-set method, per frame in C (built
-        on first use; ``info["active_set_frames"]`` counts its frames) and over all frames
+        ``auto``: LP → a bounded-variable simplex method per frame in C, each frame's
+        optimum certified from the original data (``info["simplex_frames"]``; HiGHS for the
+        frames it leaves, and for all without a C compiler); QP → a primal–dual active-set
+        method, per frame in C (built on first use; ``info["active_set_frames"]`` counts its
+        frames) and over all frames
         at once in NumPy for the frames C leaves (batched KKT solves; exact certificate per
         frame; reported as "active-set"), then for the frames neither certifies: per frame
         DAQP (joint form: H ≻ 0) or qpOASES (natural form: H ⪰ 0); trajectory CasADi
@@ -66,7 +69,7 @@ class StaticOptimization:
         other p → "newton": Newton steps, each an exact QP by the same active-set method
         (:mod:`~symbio.optimize.backends.newton`; a frame is accepted when its KKT
         residual is below ``tol``), IPOPT per frame for the frames it leaves. Explicit
-        choices: "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
+        choices: "simplex" (LP), "highs" (LP, QP), "daqp", "qpoases", "osqp", "proxqp", "ipqp" (QP),
         "newton", "ipopt" (any cost), "sqpmethod" (CasADi SQP with qpOASES subproblems;
         non-LP costs, per frame only).
         The NLPs (IPOPT, sqpmethod) are built from the problem's symbolic source — the
@@ -121,8 +124,12 @@ class StaticOptimization:
             raise ValueError("tolerances must be positive")
         cls, s = self._problem_class(), self.solver
         if s != "auto":
-            if cls == "lp" and s not in ("highs", "ipopt"):
-                raise ValueError(f"{self.cost.label()} is an LP: use solver 'highs' or 'ipopt'")
+            if cls == "lp" and s not in ("simplex", "highs", "ipopt"):
+                raise ValueError(f"{self.cost.label()} is an LP: use solver 'simplex', "
+                                 "'highs' or 'ipopt'")
+            if s == "simplex" and cls != "lp":
+                raise ValueError(f"'simplex' is for the LP costs (p = 1, min-max); "
+                                 f"{self.cost.label()} is not one")
             if s == "newton" and cls != "nlp":
                 raise ValueError(f"'newton' is for the smooth costs other than p = 2; "
                                  f"{self.cost.label()} is a QP")
@@ -145,7 +152,9 @@ class StaticOptimization:
         s = self.solver
         if s == "auto":
             if cls == "lp":
-                return "highs"
+                # the C simplex, each frame certified (HiGHS takes the frames it leaves);
+                # HiGHS for all when the C library cannot be built
+                return "simplex" if bk.c_simplex_unavailable() is None else "highs"
             if cls == "qp":
                 # per frame too: the frames' QPs are independent, and the active-set method
                 # solves and certifies each one (batched, in NumPy: no solver plugin to load);
@@ -253,6 +262,13 @@ class StaticOptimization:
         if plugin == "newton":
             z, ok, its = bk.newton_active_set(std, self.tol)
             return z, ok, its, None
+        if plugin == "simplex":
+            x, status, its = bk.simplex_lp(bk.lp_data(std), self.tol)
+            info["simplex_frames"] = {"optimal": int(np.sum(status == bk.SIMPLEX_OPTIMAL)),
+                                      "infeasible": int(np.sum(status == bk.SIMPLEX_INFEASIBLE)),
+                                      "left": int(np.sum((status != bk.SIMPLEX_OPTIMAL)
+                                                         & (status != bk.SIMPLEX_INFEASIBLE)))}
+            return bk.lp_unpack(std, x), status == bk.SIMPLEX_OPTIMAL, its, None
         if plugin in ("ipopt", "sqpmethod"):
             data, unpack = bk.nlp_data(std)
             if self.form == "trajectory":

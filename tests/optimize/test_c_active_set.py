@@ -8,6 +8,7 @@ from symbio.kernels import native
 from symbio.optimize import Cost, StaticOptimization, check_kkt
 from symbio.optimize import backends as bk
 from symbio.optimize._standard import standardize
+from symbio.optimize.backends import _native
 from symbio.optimize.backends import c_active_set as cas
 from symbio.optimize.backends.conic import ConicData
 
@@ -122,8 +123,14 @@ def test_without_a_compiler_numpy_solves_the_same(monkeypatch):
         raise native.NativeBuildError("no C compiler found (set CC, or install gcc)")
 
     monkeypatch.setattr(native, "_compiler", no_compiler)
-    monkeypatch.setattr(cas, "_state", {})
-    assert "no C compiler" in cas.unavailable()
-    sol = StaticOptimization(Cost("stress", 2)).solve(pb)
+    _native.forget()
+    try:
+        assert "no C compiler" in cas.unavailable()
+        sol = StaticOptimization(Cost("stress", 2)).solve(pb)
+        lp = StaticOptimization(Cost("stress", 1)).solve(pb)
+    finally:
+        monkeypatch.undo()
+        _native.forget()
     assert sol.ok and sol.info["active_set_frames"] == {"c": 0, "numpy": 40}
     np.testing.assert_allclose(sol.sigma, with_c.sigma, rtol=0, atol=1e-9 * SIGMA_MAX)
+    assert lp.ok and lp.solver == "highs"  # the LPs by HiGHS

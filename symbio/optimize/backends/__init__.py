@@ -2,7 +2,8 @@
 
 Three problem classes, each in a per-frame and a trajectory (block-diagonal) variant:
 
-* LP (p = 1, min–max): ``casadi.conic`` — :mod:`.conic`;
+* LP (p = 1, min–max): a bounded-variable simplex method per frame in C — :mod:`.c_simplex`
+  —, ``casadi.conic`` with HiGHS for the frames it leaves and when asked — :mod:`.conic`;
 * QP (p = 2): a primal–dual active-set method per frame in C (built from ``active_set.c``
   on first use; no CasADi) and vectorized in NumPy for the frames C leaves, then for
   the frames neither certifies ``casadi.conic`` per frame (DAQP, qpOASES: :mod:`.conic`) or, for
@@ -29,6 +30,10 @@ from symbio.optimize.backends.active_set import (
     ipqp_polished_trajectory,
     polish,
 )
+from symbio.optimize.backends.c_simplex import INFEASIBLE as SIMPLEX_INFEASIBLE
+from symbio.optimize.backends.c_simplex import OPTIMAL as SIMPLEX_OPTIMAL
+from symbio.optimize.backends.c_simplex import c_simplex as simplex_lp
+from symbio.optimize.backends.c_simplex import unavailable as c_simplex_unavailable
 from symbio.optimize.backends.conic import (
     QP_PLUGINS,
     ConicData,
@@ -51,6 +56,8 @@ from symbio.optimize.backends.nlp import (
 )
 
 __all__ = [
+    "SIMPLEX_INFEASIBLE",
+    "SIMPLEX_OPTIMAL",
     "NLP_PLUGINS",
     "QP_PLUGINS",
     "ConicData",
@@ -58,6 +65,7 @@ __all__ = [
     "SymbolicNlpData",
     "active_set",
     "active_set_trajectory",
+    "c_simplex_unavailable",
     "conic_frames",
     "conic_one",
     "conic_trajectory",
@@ -72,6 +80,7 @@ __all__ = [
     "phase1_data",
     "polish",
     "qp_data",
+    "simplex_lp",
 ]
 
 

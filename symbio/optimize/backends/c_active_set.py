@@ -23,40 +23,23 @@ version is used (:func:`unavailable` says why).
 from __future__ import annotations
 
 import ctypes
-import threading
-from pathlib import Path
 
 import numpy as np
 
-from symbio.kernels.native import NativeBuildError, load_library
+from symbio.kernels.native import NativeBuildError
+from symbio.optimize.backends._native import BYTE_P, DOUBLE_P, LONG_P, c_function
 from symbio.optimize.backends.conic import ConicData
 
 __all__ = ["c_active_set", "unavailable"]
 
-_SOURCE = Path(__file__).with_name("active_set.c")
-_D = ctypes.POINTER(ctypes.c_double)
-_S = ctypes.POINTER(ctypes.c_byte)
-_L = ctypes.POINTER(ctypes.c_long)
-_lock = threading.Lock()
-_state: dict = {}
+_D, _S, _L = DOUBLE_P, BYTE_P, LONG_P
+_ARGS = [ctypes.c_long, ctypes.c_long, ctypes.c_long, _D, _D, _D, _D, _D, _D,
+         ctypes.c_double, ctypes.c_long, _S, _D, _S, _L]
 
 
 def _function():
-    """The C entry point, built and loaded once per process (or the reason it cannot be)."""
-    with _lock:
-        if "fn" not in _state and "error" not in _state:
-            try:
-                lib = load_library(_SOURCE, "symbio_active_set")
-                fn = lib.symbio_qp_active_set
-                fn.argtypes = [ctypes.c_long, ctypes.c_long, ctypes.c_long, _D, _D, _D, _D, _D,
-                               _D, ctypes.c_double, ctypes.c_long, _S, _D, _S, _L]
-                fn.restype = ctypes.c_int
-                _state["fn"] = fn
-            except NativeBuildError as exc:
-                _state["error"] = str(exc)
-    if "error" in _state:
-        raise NativeBuildError(_state["error"])
-    return _state["fn"]
+    """The C entry point, built and loaded once per process."""
+    return c_function("active_set.c", "symbio_qp_active_set", _ARGS)
 
 
 def unavailable() -> str | None:
