@@ -73,13 +73,14 @@ def _parse(data: bytes, where: str) -> ET.Element:
 
 
 def _interpolate(ts: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """OpenSim's ExternalForce interpolation of one data column: a constant (one sample),
-    linear (two or three), else the natural cubic spline (GCVSpline of degree 3 without
-    smoothing: knots at the samples, zero second derivative at both ends)."""
+    """OpenSim's ExternalForce interpolation of data columns ``values`` (samples, columns):
+    a constant (one sample), linear (two or three), else the natural cubic spline
+    (GCVSpline of degree 3 without smoothing: knots at the samples, zero second derivative
+    at both ends) — each column on its own, all columns in one solve."""
     if ts.size == 1:
-        return np.full(t.shape, float(values[0]))
+        return np.broadcast_to(values[:1], (t.size, values.shape[1])).copy()
     if ts.size < 4:
-        return np.interp(t, ts, values)
+        return np.column_stack([np.interp(t, ts, v) for v in values.T])
     from symbio.motion.spline import natural_cubic_spline
 
     return natural_cubic_spline(ts, values)(t)
@@ -159,13 +160,35 @@ def read_external_loads(
         raise MotionError(f"the loads cover {table.t[0]:g}..{table.t[-1]:g} s, the motion "
                           f"{t[0]:g}..{t[-1]:g} s", file=src)
 
-    def column(label: str) -> np.ndarray:
+    # every column the loads use, checked, then interpolated together
+    wanted: list[str] = []
+    for e in model.external_loads:
+        if e.name not in matched:
+            continue
+        f = matched[e.name]
+        fid, pid, tid = (_text(f, k, "") or "" for k in
+                         ("force_identifier", "point_identifier", "torque_identifier"))
+        for key, ident in (("force_identifier", fid), ("point_identifier", pid)):
+            if not ident:
+                raise MotionError(f"ExternalForce '{f.get('name', '')}' has no <{key}>: "
+                                  "symbio needs the force and its point of application",
+                                  file=where)
+        labels = [fid + "x", fid + "y", pid + "x", pid + "y"] + ([tid + "z"] if tid else [])
+        wanted += [lb for lb in labels if lb not in wanted]
+        wanted += [lb for lb in (fid + "z", tid + "x", tid + "y")
+                   if lb in table.columns and lb not in wanted]
+    for label in wanted:
         if label not in table.columns:
             raise MotionError(f"no column '{label}' (named by {where})", file=src)
-        values = np.asarray(table.columns[label], dtype=float)
-        if not np.all(np.isfinite(values)):
+        if not np.all(np.isfinite(np.asarray(table.columns[label], dtype=float))):
             raise MotionError(f"column '{label}' is not finite on every row", file=src)
-        return _interpolate(table.t, values, t)
+    raw = np.column_stack([np.asarray(table.columns[lb], dtype=float) for lb in wanted]) \
+        if wanted else np.zeros((table.t.size, 0))
+    at_t = _interpolate(table.t, raw, t) if wanted else np.zeros((t.size, 0))
+    interpolated = {lb: at_t[:, i] for i, lb in enumerate(wanted)}
+
+    def column(label: str) -> np.ndarray:
+        return interpolated[label]
 
     out, notes = [], []
     for e in model.external_loads:
@@ -176,11 +199,6 @@ def read_external_loads(
         f = matched[e.name]
         fid, pid, tid = (_text(f, k, "") or "" for k in
                          ("force_identifier", "point_identifier", "torque_identifier"))
-        for key, ident in (("force_identifier", fid), ("point_identifier", pid)):
-            if not ident:
-                raise MotionError(f"ExternalForce '{f.get('name', '')}' has no <{key}>: "
-                                  "symbio needs the force and its point of application",
-                                  file=where)
         cols = [column(fid + "x"), column(fid + "y"), column(pid + "x"), column(pid + "y"),
                 column(tid + "z") if tid else np.zeros_like(t)]
         out.append(np.column_stack(cols))
