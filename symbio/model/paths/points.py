@@ -354,8 +354,8 @@ def _closest_approach(model: Model, a: Point, b: Point) -> tuple[float, dict[str
         axes = [np.linspace(max(c - w, l), min(c + w, h), n) for c, w, l, h in
                 zip(centre, span, lo, hi, strict=True)]
         grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
-        theta = dict(zip(walk, grid.T, strict=True))
-        d = np.hypot(*(_position(model, a, theta) - _position(model, b, theta)))
+        trig = {j: (np.cos(g), np.sin(g)) for j, g in zip(walk, grid.T, strict=True)}
+        d = np.hypot(*(_position(model, a, trig) - _position(model, b, trig)))
         i = int(np.argmin(d))
         best, gap = grid[i], float(d[i])
         step = np.array([(ax[-1] - ax[0]) / (n - 1) if n > 1 else 0.0 for ax in axes])
@@ -367,31 +367,36 @@ def _closest_approach(model: Model, a: Point, b: Point) -> tuple[float, dict[str
     return gap, {j: float(v) for j, v in zip(walk, best, strict=True)}
 
 
-def _position(model: Model, p: Point, theta: dict[str, np.ndarray]) -> np.ndarray:
-    """Global (2, N) position of body point ``p`` for joint angles ``theta`` (others 0),
-    with seed 004's eq. 3 on segments and plain (x, y) offsets on the support."""
+def _position(model: Model, p: Point,
+              trig: dict[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """Global (2, N) position of body point ``p`` for the joint angles θ whose (cos θ,
+    sin θ) ``trig`` gives (others 0), with seed 004's eq. 3 on segments and plain (x, y)
+    offsets on the support; each segment's angle φ accumulated as (cos φ, sin φ) by the
+    angle-addition formulas (no trigonometric function per segment)."""
     chain = list(reversed(model.ancestors(p.body)))  # support first
-    size = len(next(iter(theta.values()))) if theta else 1
+    size = len(next(iter(trig.values()))[0]) if trig else 1
     x = np.full(size, float(model.support.position[0]))
     y = np.full(size, float(model.support.position[1]))
-    phi = np.zeros(size)
+    c, s = np.ones(size), np.zeros(size)  # cos φ, sin φ
 
-    def local(at, angle):
+    def local(at):
         xi, eta = at
-        return xi * np.sin(angle) + eta * np.cos(angle), -xi * np.cos(angle) + eta * np.sin(angle)
+        return xi * s + eta * c, -xi * c + eta * s
 
     for parent, child in zip(chain[:-1], chain[1:], strict=True):
         joint = model.parent_joint(child)
         if parent == model.support.name:
             dx, dy = joint.at
         else:
-            dx, dy = local(joint.at, phi)
+            dx, dy = local(joint.at)
         x, y = x + dx, y + dy
-        phi = phi + theta.get(joint.name, 0.0)
+        if joint.name in trig:
+            ct, st = trig[joint.name]
+            c, s = c * ct - s * st, s * ct + c * st
     if p.body == model.support.name:
         dx, dy = p.at
     else:
-        dx, dy = local(p.at, phi)
+        dx, dy = local(p.at)
     return np.stack([x + dx, y + dy])
 
 
