@@ -19,7 +19,8 @@ from symbio.geometry.frames import frames_from_relative_angles
 from symbio.model import Model, Muscle, Point
 from symbio.model.paths import PathBase, PathGeometry
 
-__all__ = ["joint_position", "moment_arm", "path_geometry", "path_length", "point_position"]
+__all__ = ["joint_position", "moment_arm", "path_geometry", "path_length", "path_lengths",
+           "point_position"]
 
 
 def point_position(
@@ -55,6 +56,15 @@ def path_length(
 ) -> float:
     """Length of a muscle's path [m] at ``theta``."""
     return float(path_geometry(model, theta, muscle).length)
+
+
+def path_lengths(model: Model, theta: Mapping[str, float]) -> np.ndarray:
+    """Lengths [m] of every muscle's path at ``theta`` (model order): the frames and the
+    model's constants built once for all of them."""
+    frames = frames_from_relative_angles(model, theta)
+    constants = ModelConstants.numeric(model).muscles
+    return np.array([float(m.path.geometry(model, frames, constants[m.name].path).length)
+                     for m in model.muscles], float)
 
 
 def moment_arm(

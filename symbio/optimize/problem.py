@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbio.geometry.posture import path_length
+from symbio.geometry.posture import path_lengths
 
 __all__ = [
     "JointProblem",
@@ -489,7 +489,6 @@ def problem_from_equations(
 def reference_lengths(model) -> np.ndarray | None:
     """Path lengths at the model's reference posture, or None if one is not positive (an
     effective path's length offset is a default, not a measured length)."""
-    theta = dict(model.reference_posture)
-    lengths = np.array([path_length(model, theta, m) for m in model.muscles], float)
+    lengths = path_lengths(model, dict(model.reference_posture))
     return lengths if np.all(np.isfinite(lengths)) and np.all(lengths > 0) else None
 
