@@ -49,30 +49,63 @@ DELTA = 1e-6
 _TINY = 1e-300
 
 
-def _cost(std: StandardForm, z: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """J(z) per frame (the standard form's scaled cost)."""
-    m, L = std.m, std.L
-    J = np.sum(std.coef[idx] * np.abs(z[:, :m]) ** std.p, axis=1)
-    if std.nres:
-        J = J + np.sum(std.wres[idx] * z[:, m + L:] ** 2, axis=1)
-    return J
+def _power(a: np.ndarray, q: float) -> np.ndarray:
+    """a**q for a ≥ 0, by multiplications for the small integer powers (np.power is some
+    ten times slower)."""
+    if q == 0.0:
+        return np.ones_like(a)
+    if q == 1.0:
+        return a
+    if q == 2.0:
+        return a * a
+    if q == 3.0:
+        return a * a * a
+    return a ** q
 
 
-def _model(std: StandardForm, z: np.ndarray, idx: np.ndarray):
-    """(H diagonal, g, ∇J) of the second-order model at z (frames ``idx``)."""
-    m, L, p = std.m, std.L, std.p
-    c = std.coef[idx]
-    u = z[:, :m]
-    a = np.abs(u)
-    grad = np.zeros_like(z)
-    h = np.zeros_like(z)
-    grad[:, :m] = p * c * a ** (p - 1.0) * np.sign(u)
-    h[:, :m] = p * (p - 1.0) * c * np.maximum(a, DELTA) ** (p - 2.0)
-    if std.nres:
-        w = std.wres[idx]
-        grad[:, m + L:] = 2.0 * w * z[:, m + L:]
-        h[:, m + L:] = 2.0 * w
-    return h, grad - h * z, grad
+class _Cost:
+    """J, ∇J and the model's H of the standard form's cost on a set of frames (their
+    coefficients taken once)."""
+
+    def __init__(self, std: StandardForm, idx: np.ndarray) -> None:
+        self.m, self.L, self.p, self.nres = std.m, std.L, std.p, std.nres
+        self.c = std.coef[idx]
+        self.w = std.wres[idx] if std.nres else None
+
+    def subset(self, keep: np.ndarray) -> _Cost:
+        out = object.__new__(_Cost)
+        out.m, out.L, out.p, out.nres = self.m, self.L, self.p, self.nres
+        out.c = self.c[keep]
+        out.w = None if self.w is None else self.w[keep]
+        return out
+
+    def value(self, z: np.ndarray, rows=slice(None)) -> np.ndarray:
+        m, L = self.m, self.L
+        J = np.sum(self.c[rows] * _power(np.abs(z[:, :m]), self.p), axis=1)
+        if self.nres:
+            r = z[:, m + L:]
+            J = J + np.sum(self.w[rows] * r * r, axis=1)
+        return J
+
+    def gradient(self, z: np.ndarray) -> np.ndarray:
+        m, L, p = self.m, self.L, self.p
+        u = z[:, :m]
+        grad = np.zeros_like(z)
+        grad[:, :m] = p * self.c * _power(np.abs(u), p - 1.0) * np.sign(u)
+        if self.nres:
+            grad[:, m + L:] = 2.0 * self.w * z[:, m + L:]
+        return grad
+
+    def model(self, z: np.ndarray):
+        """(H diagonal, g, ∇J) of the second-order model at z."""
+        m, L, p = self.m, self.L, self.p
+        grad = self.gradient(z)
+        h = np.zeros_like(z)
+        h[:, :m] = p * (p - 1.0) * self.c * _power(np.maximum(np.abs(z[:, :m]), DELTA),
+                                                      p - 2.0)
+        if self.nres:
+            h[:, m + L:] = 2.0 * self.w
+        return h, grad - h * z, grad
 
 
 def newton_active_set(std: StandardForm, tol: float, max_iter: int = NEWTON_MAX_ITER,
@@ -92,20 +125,20 @@ def newton_active_set(std: StandardForm, tol: float, max_iter: int = NEWTON_MAX_
     zk, okk, _, _ = active_set(data, tol)
     pend = np.flatnonzero(okk)
     zc = zk[pend]
-    lo_all, hi_all = std.lo, std.hi
+    cost = _Cost(std, pend)
+    A, rhs, lo, hi = std.A[pend], std.rhs[pend], std.lo[pend], std.hi[pend]
+    fin_lo, fin_hi = np.isfinite(lo), np.isfinite(hi)
     for it in range(1, max_iter + 1):
         if not pend.size:
             break
-        lo, hi = lo_all[pend], hi_all[pend]
-        h, g, grad = _model(std, zc, pend)
-        start = (np.isfinite(lo) & (zc <= lo), np.isfinite(hi) & (zc >= hi))
-        sub = ConicData(h, g, std.A[pend], std.rhs[pend], std.rhs[pend], lo, hi)
-        zn, okq, _, _ = active_set(sub, tol, start=start)
+        h, g, grad = cost.model(zc)
+        start = (fin_lo & (zc <= lo), fin_hi & (zc >= hi))
+        zn, okq, _, _ = active_set(ConicData(h, g, A, rhs, rhs, lo, hi), tol, start=start)
         d = zn - zc
         size = np.abs(d).max(axis=1) / np.maximum(np.abs(zc).max(axis=1), _TINY)
         # the cost's KKT conditions at zn: the QP's hold for the model's gradient
         # g + H zn = ∇J(zc) + H d, so ∇J(zn) + Aᵀν − μ = ∇J(zn) − ∇J(zc) − H d exactly
-        grad_n = _model(std, zn, pend)[2]
+        grad_n = cost.gradient(zn)
         kkt = np.abs(grad_n - grad - h * d).max(axis=1)
         kkt_scale = np.maximum(np.abs(grad_n).max(axis=1), _TINY)
         done = okq & ((size <= step_tol) | (kkt <= tol * kkt_scale))
@@ -114,7 +147,9 @@ def newton_active_set(std: StandardForm, tol: float, max_iter: int = NEWTON_MAX_
         ok[pend[done]] = True
         # the others: a backtracking line search on J along the (feasible) step
         go = okq & ~done & np.all(np.isfinite(d), axis=1)
-        J0 = _cost(std, zc, pend)
+        if not go.any():
+            break
+        J0 = cost.value(zc)
         slope = np.sum(grad * d, axis=1)
         t = np.ones(pend.size)
         todo = go.copy()
@@ -122,12 +157,14 @@ def newton_active_set(std: StandardForm, tol: float, max_iter: int = NEWTON_MAX_
             if not todo.any():
                 break
             k = np.flatnonzero(todo)
-            Jt = _cost(std, zc[k] + t[k, None] * d[k], pend[k])
+            Jt = cost.value(zc[k] + t[k, None] * d[k], k)
             good = Jt <= J0[k] + 1e-4 * t[k] * np.minimum(slope[k], 0.0) + 1e-15 * np.abs(J0[k])
             todo[k[good]] = False
             t[k[~good]] *= 0.5
         go &= ~todo
         zc = np.clip(zc + t[:, None] * d, lo, hi)
-        keep = go
-        pend, zc = pend[keep], zc[keep]
+        if not go.all():  # the frames still pending
+            pend, zc, cost = pend[go], zc[go], cost.subset(go)
+            A, rhs, lo, hi = A[go], rhs[go], lo[go], hi[go]
+            fin_lo, fin_hi = fin_lo[go], fin_hi[go]
     return z, ok, its

@@ -4,7 +4,9 @@
  * Every frame k is   min gᵀx   s.t.  A x = b,  lo ≤ x ≤ hi   (A: m × n, row-major; bounds
  * may be ±inf). Phase 1 adds one artificial variable per row (its column ±e_i, so that the
  * start is feasible with every structural variable at a finite bound, or at 0 when free)
- * and minimises their sum; phase 2 fixes them at 0 and minimises gᵀx. The entering variable
+ * — except where a structural column is a multiple of e_i (a slack, a reserve) and can take
+ * up the row's residual within its bounds: it starts basic there (a crash basis) — and
+ * minimises their sum; phase 2 fixes them at 0 and minimises gᵀx. The entering variable
  * is the one of largest reduced cost (Dantzig), and after DEGENERATE_RUN pivots in a row
  * that do not move, the first eligible one (Bland's rule, which cannot cycle); ties of the
  * ratio test go to the smallest index.
@@ -245,13 +247,35 @@ int symbio_lp_simplex(long K, long n, long m, const double *g, const double *A,
         for (long i = 0; i < m; ++i) {
             double res = bk[i];
             for (long j = 0; j < n; ++j) res -= Ak[i * n + j] * lp.x[j];
-            sgn[i] = res >= 0.0 ? 1.0 : -1.0;
             const long a = n + i;
-            lp.x[a] = fabs(res); lp.lo[a] = 0.0; lp.hi[a] = INFINITY;
-            lp.state[a] = BASIC; lp.basis[i] = a; lp.c[a] = 1.0;
+            lp.lo[a] = 0.0; lp.hi[a] = INFINITY; lp.c[a] = 1.0;
             double *row = lp.T + i * N;
-            for (long j = 0; j < n; ++j) row[j] = sgn[i] * Ak[i * n + j];
-            for (long j = n; j < N; ++j) row[j] = j - n == i ? 1.0 : 0.0;
+            /* a crash basis: a column that is a multiple of e_i (a slack, a reserve) takes
+             * up the row's residual where its bounds allow, else the row's artificial */
+            long crash = -1;
+            for (long j = 0; j < n && crash < 0; ++j) {
+                const double aij = Ak[i * n + j];
+                if (aij == 0.0 || lp.state[j] == BASIC) continue;
+                int unit = 1;
+                for (long q = 0; q < m && unit; ++q) if (q != i && Ak[q * n + j] != 0.0) unit = 0;
+                if (!unit) continue;
+                const double xj = lp.x[j] + res / aij;
+                if (xj >= lk[j] && xj <= uk[j]) crash = j;
+            }
+            if (crash >= 0) {
+                const double aij = Ak[i * n + crash];
+                sgn[i] = 1.0;
+                lp.x[crash] += res / aij;
+                lp.state[crash] = BASIC; lp.basis[i] = crash;
+                lp.x[a] = 0.0; lp.state[a] = AT_LO;
+                for (long j = 0; j < n; ++j) row[j] = Ak[i * n + j] / aij;
+                for (long j = n; j < N; ++j) row[j] = j - n == i ? 1.0 / aij : 0.0;
+            } else {
+                sgn[i] = res >= 0.0 ? 1.0 : -1.0;
+                lp.x[a] = fabs(res); lp.state[a] = BASIC; lp.basis[i] = a;
+                for (long j = 0; j < n; ++j) row[j] = sgn[i] * Ak[i * n + j];
+                for (long j = n; j < N; ++j) row[j] = j - n == i ? 1.0 : 0.0;
+            }
         }
         int st = phase(&lp, ftol, max_iter, &iters[k]);
         if (st != 1) goto out;  /* phase 1 is bounded below: the iteration limit */
