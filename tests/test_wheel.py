@@ -67,6 +67,14 @@ def test_the_package_comes_from_the_wheel(installed):
     assert not (site / "symbio" / "models").is_relative_to(ROOT)
     assert (site / "symbio" / "models" / "upper_limb.toml").is_file()
     assert (site / "symbio" / "codegen" / "templates" / "kernels.c.j2").is_file()
+    for name in ("active_set.c", "simplex.c"):  # the C solvers' sources are package data
+        assert (site / "symbio" / "optimize" / "backends" / name).is_file(), name
+    # and they build from the wheel (without them the NumPy / HiGHS fallbacks would hide it)
+    check = ("from symbio.optimize.backends import c_active_set as a\n"
+             "import importlib; s = importlib.import_module('symbio.optimize.backends.c_simplex')\n"
+             "assert a.unavailable() is None and s.unavailable() is None, "
+             "(a.unavailable(), s.unavailable())\n")
+    subprocess.run([sys.executable, "-P", "-c", check], cwd=work, env=env, check=True)
 
 
 def test_leg_check_compile_solve(installed):

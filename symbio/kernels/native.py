@@ -57,7 +57,11 @@ def build_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS) -> 
     :class:`NativeBuildError` when it cannot be built."""
     source = Path(source)
     cc = _compiler()
-    blob = source.read_bytes() + "\0".join((*flags, cc)).encode()
+    try:
+        code = source.read_bytes()
+    except OSError as exc:
+        raise NativeBuildError(f"cannot read {source}: {exc.strerror or exc}") from None
+    blob = code + "\0".join((*flags, cc)).encode()
     digest = hashlib.sha256(blob).hexdigest()[:16]
     try:
         folder = cache_root() / "libs" / f"{stem}-{digest}"

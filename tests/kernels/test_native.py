@@ -69,3 +69,18 @@ def test_another_users_cache_is_refused(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("SYMBIO_CACHE", str(bad))
     with pytest.raises(native.NativeBuildError, match="writable by others"):
         native.build_library(cache, "twice")
+
+
+def test_a_missing_source_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYMBIO_CACHE", str(tmp_path / "cache"))
+    with pytest.raises(native.NativeBuildError, match="cannot read"):
+        native.build_library(tmp_path / "absent.c", "absent")
+
+
+def test_the_solver_sources_ship_with_the_package():
+    """The C sources the solvers build from are package data (pyproject's package-data)."""
+    from importlib.resources import files
+
+    backends = files("symbio.optimize.backends")
+    for name in ("active_set.c", "simplex.c"):
+        assert backends.joinpath(name).is_file(), name
