@@ -264,10 +264,12 @@ class StaticOptimization:
             return z, ok, its, None
         if plugin == "simplex":
             x, status, its = bk.simplex_lp(bk.lp_data(std), self.tol)
-            info["simplex_frames"] = {"optimal": int(np.sum(status == bk.SIMPLEX_OPTIMAL)),
-                                      "infeasible": int(np.sum(status == bk.SIMPLEX_INFEASIBLE)),
-                                      "left": int(np.sum((status != bk.SIMPLEX_OPTIMAL)
-                                                         & (status != bk.SIMPLEX_INFEASIBLE)))}
+            counts = info.setdefault("simplex_frames", {"optimal": 0, "infeasible": 0,
+                                                        "left": 0})
+            counts["optimal"] += int(np.sum(status == bk.SIMPLEX_OPTIMAL))
+            counts["infeasible"] += int(np.sum(status == bk.SIMPLEX_INFEASIBLE))
+            counts["left"] += int(np.sum((status != bk.SIMPLEX_OPTIMAL)
+                                         & (status != bk.SIMPLEX_INFEASIBLE)))
             return bk.lp_unpack(std, x), status == bk.SIMPLEX_OPTIMAL, its, None
         if plugin in ("ipopt", "sqpmethod"):
             data, unpack = bk.nlp_data(std)

@@ -134,3 +134,17 @@ def test_without_a_compiler_numpy_solves_the_same(monkeypatch):
     assert sol.ok and sol.info["active_set_frames"] == {"c": 0, "numpy": 40}
     np.testing.assert_allclose(sol.sigma, with_c.sigma, rtol=0, atol=1e-9 * SIGMA_MAX)
     assert lp.ok and lp.solver == "highs"  # the LPs by HiGHS
+
+
+def test_bad_data_is_refused_or_left_unsolved():
+    data = _two_rows_one_muscle_free()
+    lp = ConicData(None, data.g, data.A, data.lba, data.uba, data.lbx, data.ubx)
+    with pytest.raises(ValueError, match="data.h"):
+        cas.c_active_set(lp, 1e-10)  # an LP's layout (found in review: a segfault)
+    wrong = ConicData(data.h[:, :2], data.g, data.A, data.lba, data.uba, data.lbx, data.ubx)
+    with pytest.raises(ValueError, match="h must have shape"):
+        cas.c_active_set(wrong, 1e-10)
+    nan = ConicData(np.array([[np.nan, 2.0, 2.0]]), data.g, data.A, data.lba, data.uba,
+                    data.lbx, data.ubx)
+    z, ok, _ = cas.c_active_set(nan, 1e-10)
+    assert not ok[0] and np.isnan(z).all()

@@ -101,3 +101,35 @@ def test_infeasible_frames_are_reported_infeasible():
     sol = StaticOptimization(Cost("stress", 1)).solve(pb)
     assert sol.status.tolist() == ["optimal", "infeasible"]
     assert sol.info["simplex_frames"] == {"optimal": 1, "infeasible": 1, "left": 0}
+
+
+def test_a_row_that_is_an_inequality_in_one_frame_and_an_equality_in_another():
+    """Frame 0: 0 ≤ z1 + z2 ≤ 2; frame 1: z1 + z2 = 1 (found in review: frame 1 solved
+    z1 + z2 = 2 and said optimal)."""
+    data = ConicData(h=None, g=np.array([[-1.0, -1.0], [1.0, 2.0]]),
+                     A=np.array([[[1.0, 1.0]], [[1.0, 1.0]]]), lba=np.array([[0.0], [1.0]]),
+                     uba=np.array([[2.0], [1.0]]), lbx=np.zeros((2, 2)),
+                     ubx=np.full((2, 2), 5.0))
+    x, status, _ = cs.c_simplex(data, 1e-10)
+    assert status.tolist() == [cs.OPTIMAL, cs.OPTIMAL]
+    assert x[0].sum() == pytest.approx(2.0) and x[1].tolist() == pytest.approx([1.0, 0.0])
+
+
+def test_non_finite_data_is_not_certified():
+    A = np.array([[[1.0, 1.0]]] * 3)
+    A[2, 0, 1] = np.nan
+    data = ConicData(h=None, g=np.array([[np.nan, 1.0], [1.0, 1.0], [1.0, 1.0]]), A=A,
+                     lba=np.ones((3, 1)), uba=np.ones((3, 1)), lbx=np.zeros((3, 2)),
+                     ubx=np.ones((3, 2)))
+    _, status, _ = cs.c_simplex(data, 1e-10)
+    assert status.tolist() == [0, cs.OPTIMAL, 0]
+
+
+def test_tiny_rows_are_judged_relative_to_their_scale():
+    """A and b of order 1e-11 and infeasible (z ≤ 1 cannot reach b): infeasible, not z = 0
+    certified with a residual the size of b (found in review)."""
+    data = ConicData(h=None, g=np.array([[1.0, 1.0]]), A=np.array([[[1e-11, 1e-11]]]),
+                     lba=np.array([[3e-11]]), uba=np.array([[3e-11]]), lbx=np.zeros((1, 2)),
+                     ubx=np.ones((1, 2)))
+    _, status, _ = cs.c_simplex(data, 1e-10)
+    assert status.tolist() == [cs.INFEASIBLE]

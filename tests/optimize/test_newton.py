@@ -104,3 +104,17 @@ def test_newton_is_for_the_smooth_costs_only():
         StaticOptimization(Cost("stress", 2), solver="newton").solve(flexion_task(3))
     with pytest.raises(ValueError, match="is an LP"):
         StaticOptimization(Cost("stress", 1), solver="newton").solve(flexion_task(3))
+
+
+@pytest.mark.parametrize("reserve", [None, 1.0])
+def test_every_frame_it_accepts_passes_the_kkt_check_at_p_near_one(reserve):
+    """p = 1.1: ∇J is not Lipschitz at σ = 0 and an iterate can oscillate there with tiny
+    steps; a frame is accepted on its KKT residual only (found in review: accepted on the
+    step size with a residual of 4.5 %), the others go to IPOPT."""
+    rng = np.random.default_rng(5)
+    pb, _ = random_joint(rng, K=40, n=3, m=7)
+    cost = Cost("stress", 1.1)
+    sol = StaticOptimization(cost, reserve=reserve).solve(pb)
+    assert sol.ok, sol.summary()
+    rep = check_kkt(pb, cost, sol, tol=1e-7)
+    assert rep.all_ok, rep.summary()

@@ -241,6 +241,20 @@ static long eliminate(long nz, long nr, const double *hk, const double *gk, cons
     return L;
 }
 
+/* A frame the method can take: finite h ≥ 0, g, A and b; bounds not NaN, lo ≤ hi. */
+static int well_formed(long nz, long nr, const double *hk, const double *gk, const double *Ak,
+                       const double *bk, const double *lk, const double *uk)
+{
+    for (long j = 0; j < nz; ++j)
+        if (!(isfinite(hk[j]) && hk[j] >= 0.0 && isfinite(gk[j]) && lk[j] <= uk[j]))
+            return 0;
+    for (long i = 0; i < nr; ++i) {
+        if (!isfinite(bk[i])) return 0;
+        for (long j = 0; j < nz; ++j) if (!isfinite(Ak[i * nz + j])) return 0;
+    }
+    return 1;
+}
+
 /* Returns 0, or -1 when the workspace cannot be allocated. ok[k] = 1 for a certified frame,
  * iters[k] its iterations; start (K × nz, may be NULL): initial sets, 0 free, 1 lower, 2 upper. */
 int symbio_qp_active_set(long K, long nz, long nr, const double *h, const double *g,
@@ -272,6 +286,10 @@ int symbio_qp_active_set(long K, long nz, long nr, const double *h, const double
         double *zk = z + k * nz;
         ok[k] = 0;
         iters[k] = 0;
+        if (!well_formed(nz, nr, hk, gk, Ak, bk, lk, uk)) {  /* not solved: the caller says */
+            for (long j = 0; j < nz; ++j) zk[j] = NAN;
+            continue;
+        }
         for (long j = 0; j < nz; ++j) {
             signed char s = start ? start[k * nz + j] : FREE;
             if (s == AT_LO && !isfinite(lk[j])) s = FREE;

@@ -66,6 +66,15 @@ def c_active_set(data: ConicData, tol: float, max_iter: int = 40,
     Raises :class:`~symbio.kernels.native.NativeBuildError` when the library cannot be built."""
     fn = _function()
     K, rows, nz = data.K, data.rows, data.nz
+    if data.h is None:
+        raise ValueError("the C active set solves QPs: data.h (the Hessian diagonal) is None")
+    for name, arr, shape in (("h", data.h, (K, nz)), ("g", data.g, (K, nz)),
+                             ("lba", data.lba, (K, rows)), ("uba", data.uba, (K, rows)),
+                             ("lbx", data.lbx, (K, nz)), ("ubx", data.ubx, (K, nz))):
+        if np.shape(arr) != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {np.shape(arr)}")
+    if start is not None and not (np.shape(start[0]) == np.shape(start[1]) == (K, nz)):
+        raise ValueError(f"start masks must have shape {(K, nz)}")
     if not np.array_equal(data.lba, data.uba):
         raise ValueError("the C active set takes equality rows only (lba = uba)")
     h, g, A, b = _c(data.h), _c(data.g), _c(data.A), _c(data.lba)
@@ -76,7 +85,7 @@ def c_active_set(data: ConicData, tol: float, max_iter: int = 40,
         st = np.ascontiguousarray(st)
     z = np.empty((K, nz))
     ok = np.zeros(K, np.int8)
-    its = np.zeros(K, np.int_)
+    its = np.zeros(K, np.dtype(ctypes.c_long))
     if K:
         code = fn(K, nz, rows, h.ctypes.data_as(_D), g.ctypes.data_as(_D),
                   A.ctypes.data_as(_D), b.ctypes.data_as(_D), lo.ctypes.data_as(_D),

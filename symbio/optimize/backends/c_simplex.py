@@ -58,12 +58,18 @@ def c_simplex(data: ConicData, tol: float, max_iter: int = 500):
     :class:`~symbio.kernels.native.NativeBuildError` when the library cannot be built."""
     fn = _function()
     K, rows, nz = data.K, data.rows, data.nz
+    for name, arr, shape in (("g", data.g, (K, nz)), ("lba", data.lba, (K, rows)),
+                             ("uba", data.uba, (K, rows)), ("lbx", data.lbx, (K, nz)),
+                             ("ubx", data.ubx, (K, nz))):
+        if np.shape(arr) != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {np.shape(arr)}")
     ineq = np.flatnonzero(np.any(data.lba != data.uba, axis=0))
     n = nz + ineq.size
     A = np.zeros((K, rows, n))
     A[:, :, :nz] = data.A
     A[:, ineq, nz + np.arange(ineq.size)] = -1.0
-    b = np.where(data.lba == data.uba, data.lba, 0.0)
+    b = np.array(data.lba, dtype=float)
+    b[:, ineq] = 0.0  # A_i z − s_i = 0 on a row with a slack, in every frame
     g = np.zeros((K, n))
     g[:, :nz] = data.g
     lo = np.concatenate([data.lbx, data.lba[:, ineq]], axis=1)
@@ -71,7 +77,7 @@ def c_simplex(data: ConicData, tol: float, max_iter: int = 500):
     g, A, b, lo, hi = (np.ascontiguousarray(a, dtype=float) for a in (g, A, b, lo, hi))
     x = np.empty((K, n))
     status = np.zeros(K, np.int8)
-    its = np.zeros(K, np.int_)
+    its = np.zeros(K, np.dtype(ctypes.c_long))
     if K:
         code = fn(K, n, rows, g.ctypes.data_as(DOUBLE_P), A.ctypes.data_as(DOUBLE_P),
                   b.ctypes.data_as(DOUBLE_P), lo.ctypes.data_as(DOUBLE_P),

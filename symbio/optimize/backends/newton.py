@@ -12,7 +12,8 @@ from the active set of z_k; a backtracking line search on J (every iterate is fe
 keeps J decreasing. A frame is done when the QP's certificate (free variables inside their
 bounds, multipliers of the fixed ones of the right sign) holds for the cost too: at the QP's
 solution z the cost's stationarity residual is exactly ∇J(z) − ∇J(z_k) − H_k (z − z_k),
-accepted below ``tol`` × ‖∇J(z)‖∞ (or a step below ``step_tol`` × ‖z‖∞). Where the cost is
+accepted below ``tol`` × ‖∇J(z)‖∞ (a frame whose step falls below ``step_tol`` × ‖z‖∞
+without that is left unsolved). Where the cost is
 flat — p > 2 and a muscle whose optimum is σ = 0 with a zero multiplier — its σ is
 determined only to that residual, as with any solver of the same tolerance. The floor δ
 on |u| keeps H finite (1 < p < 2) and positive (p > 2) at u = 0; it changes the steps, not
@@ -141,12 +142,16 @@ def newton_active_set(std: StandardForm, tol: float, max_iter: int = NEWTON_MAX_
         grad_n = cost.gradient(zn)
         kkt = np.abs(grad_n - grad - h * d).max(axis=1)
         kkt_scale = np.maximum(np.abs(grad_n).max(axis=1), _TINY)
-        done = okq & ((size <= step_tol) | (kkt <= tol * kkt_scale))
+        done = okq & (kkt <= tol * kkt_scale)
+        # (a step below step_tol that leaves a larger residual — 1 < p < 2, where ∇J is not
+        # Lipschitz at u = 0 and an iterate can oscillate there — is not accepted: the
+        # frame ends unsolved after max_iter and goes to the fallback)
+        stalled = okq & ~done & (size <= step_tol)
         its[pend] = it
         z[pend[done]] = zn[done]
         ok[pend[done]] = True
         # the others: a backtracking line search on J along the (feasible) step
-        go = okq & ~done & np.all(np.isfinite(d), axis=1)
+        go = okq & ~done & ~stalled & np.all(np.isfinite(d), axis=1)
         if not go.any():
             break
         J0 = cost.value(zc)

@@ -164,7 +164,7 @@ static int phase(LP *lp, double tol, long max_iter, long *iters)
 
 /* The certificate from the original data (see the file's comment): 1 or 0. */
 static int certify(LP *lp, const double *A, const double *b, const double *sgn, double tol,
-                   double *M, double *r)
+                   double rscale, double *M, double *r)
 {
     const long m = lp->m, n = lp->n, N = lp->N;
 #define COL(i, j) ((j) < n ? A[(i) * n + (j)] : ((j) - n == (i) ? sgn[i] : 0.0))
@@ -180,7 +180,9 @@ static int certify(LP *lp, const double *A, const double *b, const double *sgn, 
     for (long j = 0; j < N; ++j) if (isfinite(lp->x[j]) && fabs(lp->x[j]) > scale) scale = fabs(lp->x[j]);
     for (long k = 0; k < m; ++k) {
         const long j = lp->basis[k];
-        if (!(r[k] >= lp->lo[j] - tol * scale && r[k] <= lp->hi[j] + tol * scale)) return 0;
+        /* an artificial left in the basis is a residual of its row: relative to the rows */
+        const double slack = j >= n ? tol * rscale : tol * scale;
+        if (!(r[k] >= lp->lo[j] - slack && r[k] <= lp->hi[j] + slack)) return 0;
         lp->x[j] = r[k] < lp->lo[j] ? lp->lo[j] : (r[k] > lp->hi[j] ? lp->hi[j] : r[k]);
     }
     /* duals: Bᵀ y = c_B */
@@ -213,12 +215,13 @@ int symbio_lp_simplex(long K, long n, long m, const double *g, const double *A,
     LP lp;
     lp.n = n; lp.m = m; lp.N = N;
     lp.T = malloc(sizeof(double) * (size_t)(m * N > 0 ? m * N : 1));
-    lp.x = malloc(sizeof(double) * (size_t)N);
-    lp.lo = malloc(sizeof(double) * (size_t)N);
-    lp.hi = malloc(sizeof(double) * (size_t)N);
-    lp.c = malloc(sizeof(double) * (size_t)N);
-    lp.d = malloc(sizeof(double) * (size_t)N);
-    lp.state = malloc((size_t)N);
+    const size_t Ns = (size_t)(N > 0 ? N : 1);
+    lp.x = malloc(sizeof(double) * Ns);
+    lp.lo = malloc(sizeof(double) * Ns);
+    lp.hi = malloc(sizeof(double) * Ns);
+    lp.c = malloc(sizeof(double) * Ns);
+    lp.d = malloc(sizeof(double) * Ns);
+    lp.state = malloc(Ns);
     lp.basis = malloc(sizeof(long) * (size_t)(m > 0 ? m : 1));
     double *sgn = malloc(sizeof(double) * (size_t)(m > 0 ? m : 1));
     double *M = malloc(sizeof(double) * (size_t)(m * m > 0 ? m * m : 1));
@@ -235,6 +238,25 @@ int symbio_lp_simplex(long K, long n, long m, const double *g, const double *A,
         const double *lk = lo + k * n, *uk = hi + k * n;
         status[k] = 0;
         iters[k] = 0;
+        int formed = 1;  /* finite g, A and b; bounds not NaN, lo ≤ hi */
+        double ascale = 0.0, bscale = 0.0;
+        for (long j = 0; j < n; ++j)
+            if (!(isfinite(gk[j]) && lk[j] <= uk[j])) formed = 0;
+        for (long i = 0; i < m; ++i) {
+            if (!isfinite(bk[i])) formed = 0;
+            if (fabs(bk[i]) > bscale) bscale = fabs(bk[i]);
+            for (long j = 0; j < n; ++j) {
+                if (!isfinite(Ak[i * n + j])) formed = 0;
+                if (fabs(Ak[i * n + j]) > ascale) ascale = fabs(Ak[i * n + j]);
+            }
+        }
+        if (!formed) {
+            for (long j = 0; j < n; ++j) x[k * n + j] = NAN;
+            continue;
+        }
+        /* the rows' scale, for the feasibility tolerances (relative: no floor of 1) */
+        const double rscale = (bscale > ascale ? bscale : ascale) > 0.0
+                                  ? (bscale > ascale ? bscale : ascale) : 1.0;
         /* the start: structural variables at a finite bound (or 0), artificials take up
          * the residual */
         for (long j = 0; j < n; ++j) {
@@ -279,12 +301,9 @@ int symbio_lp_simplex(long K, long n, long m, const double *g, const double *A,
         }
         int st = phase(&lp, ftol, max_iter, &iters[k]);
         if (st != 1) goto out;  /* phase 1 is bounded below: the iteration limit */
-        double infeas = 0.0, bscale = 1.0;
-        for (long i = 0; i < m; ++i) {
-            infeas += lp.x[n + i];
-            if (fabs(bk[i]) > bscale) bscale = fabs(bk[i]);
-        }
-        if (infeas > ftol * bscale * (double)(m > 0 ? m : 1)) { status[k] = 2; goto out; }
+        double infeas = 0.0;
+        for (long i = 0; i < m; ++i) infeas += lp.x[n + i];
+        if (infeas > ftol * rscale * (double)(m > 0 ? m : 1)) { status[k] = 2; goto out; }
         /* phase 2: artificials fixed at 0 */
         for (long i = 0; i < m; ++i) {
             const long a = n + i;
@@ -295,7 +314,7 @@ int symbio_lp_simplex(long K, long n, long m, const double *g, const double *A,
         st = phase(&lp, ftol, max_iter, &iters[k]);
         if (st == 3) { status[k] = 3; goto out; }
         if (st != 1) goto out;
-        status[k] = (signed char)certify(&lp, Ak, bk, sgn, ftol, M, r);
+        status[k] = (signed char)certify(&lp, Ak, bk, sgn, ftol, rscale, M, r);
     out:
         for (long j = 0; j < n; ++j) x[k * n + j] = lp.x[j];
     }
