@@ -77,12 +77,16 @@ def _loaded(modules: set[str], name: str) -> bool:
     return name in modules or any(m.startswith(name + ".") for m in modules)
 
 
-@pytest.mark.parametrize("which", ["mot", "synthetic"])
-def test_solve_imports_only_what_it_uses(which, kernels, motion, tmp_path):
+@pytest.mark.parametrize("which,cost", [("mot", []), ("synthetic", []),
+                                        ("mot", ["--p", "1"]), ("mot", ["--p", "3"]),
+                                        ("mot", ["--cost", "minmax"])])
+def test_solve_imports_only_what_it_uses(which, cost, kernels, motion, tmp_path):
+    """Every cost: the LPs by the C simplex, p = 2 by the C active set, other p by Newton
+    steps of it — no CasADi, no SciPy."""
     source = str(motion) if which == "mot" else "synthetic"
     modules = _modules_after(
         ["solve", "upper_limb", "--motion", source, "--kernels", str(kernels),
-         "-o", str(tmp_path / "forces.csv"), "-q"],
+         "-o", str(tmp_path / "forces.csv"), "-q", *cost],
         tmp_path,
     )
     loaded = [name for name in NOT_IMPORTED if _loaded(modules, name)]
