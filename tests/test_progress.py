@@ -47,8 +47,10 @@ def test_no_bar_without_a_terminal(capsys):
 
 
 def test_a_bar_with_an_eta_on_a_terminal():
-    shownd = _with_terminal("solve", "upper_limb", "--cost", "stress", "--p", "3")
+    # a long solve: IPOPT frame by frame (the default for p = 3, Newton, takes milliseconds)
+    long = ("solve", "upper_limb", "--cost", "stress", "--p", "3", "--solver", "ipopt")
+    shownd = _with_terminal(*long)
     assert "static optimization" in shownd and "frame" in shownd
     assert "<" in shownd  # tqdm's elapsed<remaining
-    quiet = _with_terminal("solve", "upper_limb", "--cost", "stress", "--p", "3", "-q")
+    quiet = _with_terminal(*long, "-q")
     assert "static optimization" not in quiet
