@@ -67,7 +67,7 @@ def test_the_package_comes_from_the_wheel(installed):
     assert not (site / "symbio" / "models").is_relative_to(ROOT)
     assert (site / "symbio" / "models" / "upper_limb.toml").is_file()
     assert (site / "symbio" / "codegen" / "templates" / "kernels.c.j2").is_file()
-    for name in ("active_set.c", "simplex.c"):  # the C solvers' sources are package data
+    for name in ("active_set.c", "simplex.c", "dense.h"):  # the C solvers' sources ship
         assert (site / "symbio" / "optimize" / "backends" / name).is_file(), name
     # and they build from the wheel (without them the NumPy / HiGHS fallbacks would hide it)
     check = ("from symbio.optimize.backends import c_active_set as a\n"

@@ -16,6 +16,7 @@ import os
 import shutil
 import subprocess
 import uuid
+from collections.abc import Sequence
 from pathlib import Path
 
 from symbio.codegen.options import C_FLAGS
@@ -51,16 +52,20 @@ def _trusted(lib: Path) -> bool:
         return False
 
 
-def build_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS) -> Path:
-    """The shared library of the C file ``source``: this user's build of exactly these bytes
-    with these flags and compiler, compiled now if there is none. Raises
-    :class:`NativeBuildError` when it cannot be built."""
+def build_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS,
+                  includes: Sequence[Path] = ()) -> Path:
+    """The shared library of the C file ``source`` (and the headers ``includes`` it
+    includes, next to it): this user's build of exactly these bytes with these flags and
+    compiler, compiled now if there is none. Raises :class:`NativeBuildError` when it
+    cannot be built."""
     source = Path(source)
     cc = _compiler()
-    try:
-        code = source.read_bytes()
-    except OSError as exc:
-        raise NativeBuildError(f"cannot read {source}: {exc.strerror or exc}") from None
+    code = b""
+    for path in (source, *map(Path, includes)):
+        try:
+            code += path.name.encode() + b"\0" + path.read_bytes() + b"\0"
+        except OSError as exc:
+            raise NativeBuildError(f"cannot read {path}: {exc.strerror or exc}") from None
     blob = code + "\0".join((*flags, cc)).encode()
     digest = hashlib.sha256(blob).hexdigest()[:16]
     try:
@@ -96,9 +101,10 @@ def build_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS) -> 
     return lib
 
 
-def load_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS) -> ctypes.CDLL:
+def load_library(source: Path, stem: str, flags: tuple[str, ...] = C_FLAGS,
+                 includes: Sequence[Path] = ()) -> ctypes.CDLL:
     """:func:`build_library`, loaded (checked again just before it is loaded)."""
-    lib = build_library(source, stem, flags)
+    lib = build_library(source, stem, flags, includes)
     if not _trusted(lib):
         raise NativeBuildError(f"{lib} changed while it was being loaded; not loaded")
     try:

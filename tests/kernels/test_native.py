@@ -82,5 +82,20 @@ def test_the_solver_sources_ship_with_the_package():
     from importlib.resources import files
 
     backends = files("symbio.optimize.backends")
-    for name in ("active_set.c", "simplex.c"):
+    for name in ("active_set.c", "simplex.c", "dense.h"):
         assert backends.joinpath(name).is_file(), name
+
+
+def test_a_changed_header_is_another_library(tmp_path, monkeypatch):
+    """The headers a source includes are part of its library's name: editing one builds
+    anew (a stale library would otherwise be reused)."""
+    monkeypatch.setenv("SYMBIO_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "k.h").write_text("#define K 2.0\n")
+    src = tmp_path / "k.c"
+    src.write_text('#include "k.h"\ndouble symbio_test_twice(double x) { return K * x; }\n')
+    first = native.build_library(src, "k", includes=[tmp_path / "k.h"])
+    assert _twice(native.load_library(src, "k", includes=[tmp_path / "k.h"]), 1.0) == 2.0
+    (tmp_path / "k.h").write_text("#define K 3.0\n")
+    second = native.build_library(src, "k", includes=[tmp_path / "k.h"])
+    assert second != first
+    assert _twice(native.load_library(src, "k", includes=[tmp_path / "k.h"]), 1.0) == 3.0

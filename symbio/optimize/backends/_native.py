@@ -8,11 +8,14 @@ import ctypes
 import threading
 from pathlib import Path
 
-from symbio.kernels.native import load_library
+from symbio.kernels.native import NativeBuildError, load_library
 
 DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 BYTE_P = ctypes.POINTER(ctypes.c_byte)
 LONG_P = ctypes.POINTER(ctypes.c_long)
+
+#: the headers the C files include (part of each library's digest)
+HEADERS = ("dense.h",)
 
 _lock = threading.Lock()
 _state: dict[str, object] = {}
@@ -26,12 +29,23 @@ def c_function(source: str, symbol: str, argtypes: list, restype=ctypes.c_int):
     key = f"{source}:{symbol}"
     with _lock:
         if key not in _state:
-            lib = load_library(Path(__file__).with_name(source), "symbio_" + Path(source).stem)
+            here = Path(__file__).parent
+            lib = load_library(here / source, "symbio_" + Path(source).stem,
+                               includes=[here / h for h in HEADERS])
             fn = getattr(lib, symbol)
             fn.argtypes = argtypes
             fn.restype = restype
             _state[key] = fn
     return _state[key]
+
+
+def unavailable(source: str, symbol: str, argtypes: list) -> str | None:
+    """None when :func:`c_function` can give the function, else why not."""
+    try:
+        c_function(source, symbol, argtypes)
+    except NativeBuildError as exc:
+        return str(exc)
+    return None
 
 
 def forget() -> None:

@@ -26,7 +26,7 @@ import ctypes
 
 import numpy as np
 
-from symbio.kernels.native import NativeBuildError
+from symbio.optimize.backends import _native
 from symbio.optimize.backends._native import BYTE_P, DOUBLE_P, LONG_P, c_function
 from symbio.optimize.backends.conic import ConicData
 
@@ -44,11 +44,7 @@ def _function():
 
 def unavailable() -> str | None:
     """None when the C active set can be used, else why not (no compiler, ...)."""
-    try:
-        _function()
-    except NativeBuildError as exc:
-        return str(exc)
-    return None
+    return _native.unavailable("active_set.c", "symbio_qp_active_set", _ARGS)
 
 
 def _c(a: np.ndarray) -> np.ndarray:

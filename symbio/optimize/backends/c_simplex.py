@@ -24,7 +24,7 @@ import ctypes
 
 import numpy as np
 
-from symbio.kernels.native import NativeBuildError
+from symbio.optimize.backends import _native
 from symbio.optimize.backends._native import BYTE_P, DOUBLE_P, LONG_P, c_function
 from symbio.optimize.backends.conic import ConicData
 
@@ -43,11 +43,7 @@ def _function():
 
 def unavailable() -> str | None:
     """None when the C simplex can be used, else why not (no compiler, ...)."""
-    try:
-        _function()
-    except NativeBuildError as exc:
-        return str(exc)
-    return None
+    return _native.unavailable("simplex.c", "symbio_lp_simplex", _ARGS)
 
 
 def c_simplex(data: ConicData, tol: float, max_iter: int = 500):
