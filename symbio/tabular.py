@@ -98,19 +98,25 @@ def _python_rows(cols: list, sep: str, missing: str) -> str:
 
 
 def _polars_rows(fh: BinaryIO, cols: list, sep: str, missing: str) -> None:
+    """The rows by Polars' CSV writer: a frame of the columns as they are (no stacking),
+    text columns from their distinct strings (a few statuses), non-finite numbers as
+    nulls (written as ``missing``)."""
     import polars as pl
 
-    numeric = [i for i, c in enumerate(cols) if not _is_text(c)]
-    values = np.column_stack([cols[i] for i in numeric]) if numeric else np.zeros((len(cols[0]), 0))
-    finite = np.isfinite(values)
-    frame = pl.from_numpy(values, schema=[f"c{i}" for i in numeric])
-    if not finite.all():  # non-finite → NaN → null, which Polars writes as ``null_value``
-        values[~finite] = np.nan
-        frame = pl.from_numpy(values, schema=[f"c{i}" for i in numeric]).fill_nan(None)
+    series = []
     for i, c in enumerate(cols):
-        if _is_text(c):
-            frame = frame.insert_column(i, pl.Series(f"c{i}", np.asarray(c, dtype=str)))
-    frame.write_csv(
+        if _is_text(c):  # a few distinct strings: each once, then gathered row by row
+            words, rows = np.unique(np.asarray(c, dtype=str), return_inverse=True)
+            series.append(pl.Series(f"c{i}", words.tolist(), dtype=pl.String)
+                          .gather(rows.astype(np.uint32)))
+        else:
+            c = np.asarray(c, dtype=float)
+            if not np.isfinite(c).all():  # ±inf → NaN → null, written as ``missing``
+                c = np.where(np.isfinite(c), c, np.nan)
+                series.append(pl.Series(f"c{i}", c, nan_to_null=True))
+            else:
+                series.append(pl.Series(f"c{i}", c))
+    pl.DataFrame(series).write_csv(
         fh, separator=sep, include_header=False, null_value=missing,
         line_terminator="\n", quote_style="never",
     )
