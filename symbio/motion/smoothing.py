@@ -19,8 +19,8 @@ import numpy as np
 from symbio.motion.data import check_time
 from symbio.motion.errors import MotionError
 from symbio.motion.spline import (
-    QUINTIC_DENSE_KNOTS,
-    QUINTIC_DENSE_STEP_RATIO,
+    QUINTIC_NUMPY_KNOTS,
+    QUINTIC_NUMPY_STEP_RATIO,
     NotAKnotSpline,
     natural_quintic_spline,
 )
@@ -265,8 +265,8 @@ def quintic_spline(t: np.ndarray, y: np.ndarray):
     tests/opensim). A scipy ``BSpline``, called as ``spline(t, nu)``."""
     y = np.asarray(y, float)
     steps = np.diff(np.asarray(t, float))
-    if (np.size(t) <= QUINTIC_DENSE_KNOTS
-            and steps.max() <= QUINTIC_DENSE_STEP_RATIO * steps.min()):
+    if (np.size(t) <= QUINTIC_NUMPY_KNOTS
+            and steps.max() <= QUINTIC_NUMPY_STEP_RATIO * steps.min()):
         return natural_quintic_spline(t, y)  # NumPy, without loading scipy.interpolate
     from scipy.interpolate import make_interp_spline
 

@@ -248,8 +248,8 @@ def _block_tridiagonal(L: np.ndarray, D: np.ndarray, U: np.ndarray, R: np.ndarra
 #: spline is solved in NumPy (block elimination, about 17 µs per knot in Python; its
 #: Hermite form loses digits on very uneven knots); otherwise scipy's make_interp_spline
 #: (B-splines, banded, a third of a second to import) takes over
-QUINTIC_DENSE_KNOTS = 5000
-QUINTIC_DENSE_STEP_RATIO = 1.5
+QUINTIC_NUMPY_KNOTS = 5000
+QUINTIC_NUMPY_STEP_RATIO = 1.5
 
 
 def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial:
@@ -259,7 +259,7 @@ def natural_quintic_spline(x: np.ndarray, y: np.ndarray) -> _PiecewisePolynomial
     slopes m and second derivatives k; continuity of the third and fourth derivatives at the
     interior knots and the four end conditions give 2n equations for (m, k), block
     tridiagonal in the knots (2 × 2 blocks), solved by block elimination in O(n)
-    (n ≤ :data:`QUINTIC_DENSE_KNOTS`). Equal to scipy's ``make_interp_spline(x, y, k=5,
+    (n ≤ :data:`QUINTIC_NUMPY_KNOTS`). Equal to scipy's ``make_interp_spline(x, y, k=5,
     bc_type=(natural, natural))`` to rounding (tests/motion/test_spline.py)."""
     x, y, dx = _knots(x, y, 6)
     n = x.size
