@@ -9,6 +9,15 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* In 2 parts: compiled with -DSYMBIO_PART=k, only part k (the package's loader
+ * compiles the parts side by side and links them); without it, everything. */
+#if defined(SYMBIO_PART)
+#define SYMBIO_IN_PART(k) ((k) == SYMBIO_PART)
+#else
+#define SYMBIO_IN_PART(k) 1
+#endif
+#if SYMBIO_IN_PART(0)
+
 const char *const upper_limb_param_names[UPPER_LIMB_NP] = {
     "g",
     "S1_m",
@@ -188,9 +197,11 @@ const double upper_limb_default_params[UPPER_LIMB_NP] = {
     0.025, /* m8_S_r */
     0.06324555320336758, /* m8_l0 */
 };
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 82 before CSE, 42 after */
+ * operations: 62 before CSE, 51 after */
 void upper_limb_absolute_angles_mass_matrix(const double *q, const double *params, double *M)
 {
     const double q_0 = q[0];
@@ -204,19 +215,27 @@ void upper_limb_absolute_angles_mass_matrix(const double *q, const double *param
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = sin(q_0);
-    const double t1 = (params_2*params_2)*params_6;
-    const double t2 = cos(q_0);
-    const double t3 = cos(q_1);
-    const double t4 = sin(q_1);
-    const double t5 = params_9*t3 + params_8*t4;
-    const double t6 = params_2*params_6;
-    const double t7 = -params_9*t4 + params_8*t3;
-    const double t8 = t0*t5*t6 + t2*t6*t7;
-    M[0] = params_5 + params_1*((-params_4*t0 + params_3*t2)*(-params_4*t0 + params_3*t2)) + params_1*((params_4*t2 + params_3*t0)*(params_4*t2 + params_3*t0)) + (t0*t0)*t1 + t1*(t2*t2);
-    M[1] = t8;
-    M[2] = t8;
-    M[3] = params_10 + params_6*(t5*t5) + params_6*(t7*t7);
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = cos(q_1);
+    const double t3 = sin(q_1);
+    const double crb_dC_S1_x = t0*params_4 + t1*params_3;
+    const double crb_dC_S1_y = t1*params_4 - t0*params_3;
+    const double crb_dj_S2_x = t1*params_2;
+    const double crb_dj_S2_y = -t0*params_2;
+    const double crb_dC_S2_x = t2*params_9 + t3*params_8;
+    const double crb_dC_S2_y = t3*params_9 - t2*params_8;
+    const double crb_h_S2_x = params_6*crb_dC_S2_x;
+    const double t4 = crb_dj_S2_x*crb_h_S2_x;
+    const double crb_h_S2_y = params_6*crb_dC_S2_y;
+    const double t5 = crb_dj_S2_y*crb_h_S2_y;
+    const double t6 = t4 + t5;
+    const double crb_I_S2 = params_10 + params_6*((crb_dC_S2_x*crb_dC_S2_x) + (crb_dC_S2_y*crb_dC_S2_y));
+    const double crb_I_S1 = params_5 + crb_I_S2 + params_1*((crb_dC_S1_x*crb_dC_S1_x) + (crb_dC_S1_y*crb_dC_S1_y)) + params_6*((crb_dj_S2_x*crb_dj_S2_x) + (crb_dj_S2_y*crb_dj_S2_y)) + 2.0*crb_dj_S2_x*crb_h_S2_x + 2.0*crb_dj_S2_y*crb_h_S2_y;
+    M[0] = crb_I_S1 - crb_I_S2 - 2.0*t4 - 2.0*t5;
+    M[1] = t6;
+    M[2] = t6;
+    M[3] = crb_I_S2;
 }
 
 void upper_limb_absolute_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M)
@@ -225,9 +244,11 @@ void upper_limb_absolute_angles_mass_matrix_batch(long n, const double *q, const
         upper_limb_absolute_angles_mass_matrix(q + i*2, params + i*params_stride, M + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
- * operations: 111 before CSE, 47 after */
+ * operations: 69 before CSE, 56 after */
 void upper_limb_absolute_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
     const double q_0 = q[0];
@@ -243,21 +264,35 @@ void upper_limb_absolute_angles_velocity_terms(const double *q, const double *qd
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = -params_4*t1 + params_3*t0;
-    const double t5 = params_2*t3;
-    const double t6 = (qd_1*qd_1);
-    const double t7 = sin(q_1);
-    const double t8 = cos(q_1);
-    const double t9 = -params_9*t7 + params_8*t8;
-    const double t10 = params_6*(t0*t5 + t6*t9 + s_5);
-    const double t11 = params_9*t8 + params_8*t7;
-    const double t12 = params_6*(-t1*t5 - t11*t6 + s_4);
-    d[0] = params_2*t0*t12 + params_2*t1*t10 + params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4);
-    d[1] = t10*t11 + t12*t9;
+    const double t7 = cos(q_0);
+    const double t8 = sin(q_0);
+    const double t9 = -s_4;
+    const double t10 = (qd_0*qd_0);
+    const double t11 = -s_5;
+    const double t12 = cos(q_1);
+    const double t13 = sin(q_1);
+    const double t14 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t7*params_4 + t8*params_3;
+    const double rne_dC_S1_y = t8*params_4 - t7*params_3;
+    const double rne_aC_S1_x = -t9 - t10*rne_dC_S1_x;
+    const double t16 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = -t11 - t10*rne_dC_S1_y;
+    const double t17 = params_1*rne_aC_S1_y;
+    const double rne_dj_S2_x = t8*params_2;
+    const double rne_dj_S2_y = -t7*params_2;
+    const double rne_aP_S2_x = -t9 - t10*rne_dj_S2_x;
+    const double rne_aP_S2_y = -t11 - t10*rne_dj_S2_y;
+    const double rne_dC_S2_x = t12*params_9 + t13*params_8;
+    const double rne_dC_S2_y = t13*params_9 - t12*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t14*rne_dC_S2_x;
+    const double t15 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y - t14*rne_dC_S2_y;
+    const double rne_F_S2_x = t15;
+    const double rne_F_S2_y = params_6*rne_aC_S2_y;
+    const double rne_tau_S2 = -t15*rne_dC_S2_y + params_6*rne_aC_S2_y*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t17*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x - t16*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    d[0] = rne_tau_S1 - rne_tau_S2;
+    d[1] = rne_tau_S2;
 }
 
 void upper_limb_absolute_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -266,9 +301,11 @@ void upper_limb_absolute_angles_velocity_terms_batch(long n, const double *q, co
         upper_limb_absolute_angles_velocity_terms(q + i*2, qd + i*2, s + i*6, params + i*params_stride, d + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
- * operations: 21 before CSE, 19 after */
+ * operations: 24 before CSE, 21 after */
 void upper_limb_absolute_angles_gravity(const double *q, const double *params, double *f_g)
 {
     const double q_0 = q[0];
@@ -281,10 +318,21 @@ void upper_limb_absolute_angles_gravity(const double *q, const double *params, d
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_0);
-    const double t1 = params_6*params_0;
-    f_g[0] = -params_2*t0*t1 - params_1*params_0*(params_4*cos(q_0) + params_3*t0);
-    f_g[1] = -t1*(params_9*cos(q_1) + params_8*sin(q_1));
+    const double t18 = cos(q_0);
+    const double t19 = sin(q_0);
+    const double t20 = cos(q_1);
+    const double t21 = sin(q_1);
+    const double t22 = params_6*params_0;
+    const double t23 = params_1*params_0;
+    const double rne_dC_S1_x = t18*params_4 + t19*params_3;
+    const double rne_dj_S2_x = t19*params_2;
+    const double rne_dC_S2_x = t20*params_9 + t21*params_8;
+    const double rne_F_S2_y = t22;
+    const double rne_tau_S2 = t22*rne_dC_S2_x;
+    const double t24 = -rne_tau_S2;
+    const double rne_tau_S1 = rne_tau_S2 + t23*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x;
+    f_g[0] = -t24 - rne_tau_S1;
+    f_g[1] = t24;
 }
 
 void upper_limb_absolute_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -293,7 +341,9 @@ void upper_limb_absolute_angles_gravity_batch(long n, const double *q, const dou
         upper_limb_absolute_angles_gravity(q + i*2, params + i*params_stride, f_g + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
  * operations: 172 before CSE, 58 after */
 void upper_limb_absolute_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B)
@@ -337,29 +387,28 @@ void upper_limb_absolute_angles_muscle_matrix(const double *q, const double *s, 
     const double params_78 = params[78];
     const double params_80 = params[80];
     const double params_85 = params[85];
-    const double t0 = q_0 - q_1 + M_PI;
-    const double t1 = params_11*(params_19 + t0*(params_18 + t0*(params_17 + params_16*t0)));
-    const double t2 = params_21*(params_29 + t0*(params_28 + t0*(params_27 + params_26*t0)));
-    const double t3 = params_31*(params_39 + t0*(params_38 + t0*(params_37 + params_36*t0)));
-    const double t4 = params_41*(params_50 + t0*(params_49 + t0*(params_48 + params_47*t0)));
-    const double t5 = params_52*(-params_61 - t0*(params_60 + t0*(params_59 + params_58*t0)));
-    const double t6 = params_63*(-params_71 - t0*(params_70 + t0*(params_69 + params_68*t0)));
-    B[0] = -t1;
-    B[1] = -t2;
-    B[2] = -t3;
-    B[3] = params_41*params_46 - t4;
-    B[4] = -params_52*params_57 - t5;
-    B[5] = -t6;
+    const double t25 = M_PI + q_0 - q_1;
+    const double t26 = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    const double t27 = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    const double t28 = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    const double t29 = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    const double t30 = params_52*(-params_61 - t25*(params_60 + t25*(params_59 + t25*params_58)));
+    const double t31 = params_63*(-params_71 - t25*(params_70 + t25*(params_69 + t25*params_68)));
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
+    B[0] = -t26;
+    B[1] = -t27;
+    B[2] = -t28;
+    B[3] = -t29 + params_41*params_46;
+    B[4] = -t30 - params_52*params_57;
+    B[5] = -t31;
     B[6] = -params_73*params_78;
     B[7] = params_80*params_85;
-    B[8] = t1;
-    B[9] = t2;
-    B[10] = t3;
-    B[11] = t4;
-    B[12] = t5;
-    B[13] = t6;
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = t26;
+    B[9] = t27;
+    B[10] = t28;
+    B[11] = t29;
+    B[12] = t30;
+    B[13] = t31;
 }
 
 void upper_limb_absolute_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -368,9 +417,11 @@ void upper_limb_absolute_angles_muscle_matrix_batch(long n, const double *q, con
         upper_limb_absolute_angles_muscle_matrix(q + i*2, s + i*6, params + i*params_stride, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 85 before CSE, 70 after */
+ * operations: 84 before CSE, 70 after */
 void upper_limb_absolute_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -391,33 +442,33 @@ void upper_limb_absolute_angles_inverse_dynamics(const double *q, const double *
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = cos(q_1);
-    const double t5 = sin(q_1);
-    const double t6 = (qd_1*qd_1);
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
-    const double t9 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
-    const double t10 = params_1*(params_0 + rne_aC_S1_y);
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
-    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t4 + params_8*t5;
-    const double rne_dC_S2_y = params_9*t5 - params_8*t4;
-    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
-    const double t7 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
-    const double t8 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t7;
-    const double rne_F_S2_y = t8;
-    const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    const double t32 = cos(q_0);
+    const double t33 = sin(q_0);
+    const double t34 = -s_4;
+    const double t35 = (qd_0*qd_0);
+    const double t36 = cos(q_1);
+    const double t37 = sin(q_1);
+    const double t38 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t32*params_4 + t33*params_3;
+    const double rne_dC_S1_y = t33*params_4 - t32*params_3;
+    const double rne_aC_S1_x = -t34 - t35*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double t41 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t35*rne_dC_S1_y;
+    const double t42 = params_1*(params_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = t33*params_2;
+    const double rne_dj_S2_y = -t32*params_2;
+    const double rne_aP_S2_x = -t34 - t35*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t35*rne_dj_S2_y;
+    const double rne_dC_S2_x = t36*params_9 + t37*params_8;
+    const double rne_dC_S2_y = t37*params_9 - t36*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t38*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double t39 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t38*rne_dC_S2_y;
+    const double t40 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t39;
+    const double rne_F_S2_y = t40;
+    const double rne_tau_S2 = t40*rne_dC_S2_x + params_10*qdd_1 - t39*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t42*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t41*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
 }
@@ -428,9 +479,11 @@ void upper_limb_absolute_angles_inverse_dynamics_batch(long n, const double *q, 
         upper_limb_absolute_angles_inverse_dynamics(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 257 before CSE, 128 after */
+ * operations: 256 before CSE, 128 after */
 void upper_limb_absolute_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -487,58 +540,57 @@ void upper_limb_absolute_angles_static_terms(const double *q, const double *qd, 
     const double params_78 = params[78];
     const double params_80 = params[80];
     const double params_85 = params[85];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = cos(q_1);
-    const double t5 = sin(q_1);
-    const double t6 = (qd_1*qd_1);
-    const double t11 = q_0 - q_1 + M_PI;
-    const double t12 = params_11*(params_19 + t11*(params_18 + t11*(params_17 + params_16*t11)));
-    const double t13 = params_21*(params_29 + t11*(params_28 + t11*(params_27 + params_26*t11)));
-    const double t14 = params_31*(params_39 + t11*(params_38 + t11*(params_37 + params_36*t11)));
-    const double t15 = params_41*(params_50 + t11*(params_49 + t11*(params_48 + params_47*t11)));
-    const double t16 = params_52*(-params_61 - t11*(params_60 + t11*(params_59 + params_58*t11)));
-    const double t17 = params_63*(-params_71 - t11*(params_70 + t11*(params_69 + params_68*t11)));
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
-    const double t9 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
-    const double t10 = params_1*(params_0 + rne_aC_S1_y);
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
-    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t4 + params_8*t5;
-    const double rne_dC_S2_y = params_9*t5 - params_8*t4;
-    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
-    const double t7 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
-    const double t8 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t7;
-    const double rne_F_S2_y = t8;
-    const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    const double t32 = cos(q_0);
+    const double t33 = sin(q_0);
+    const double t34 = -s_4;
+    const double t35 = (qd_0*qd_0);
+    const double t36 = cos(q_1);
+    const double t37 = sin(q_1);
+    const double t38 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t32*params_4 + t33*params_3;
+    const double rne_dC_S1_y = t33*params_4 - t32*params_3;
+    const double rne_aC_S1_x = -t34 - t35*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double t41 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t35*rne_dC_S1_y;
+    const double t42 = params_1*(params_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = t33*params_2;
+    const double rne_dj_S2_y = -t32*params_2;
+    const double rne_aP_S2_x = -t34 - t35*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t35*rne_dj_S2_y;
+    const double rne_dC_S2_x = t36*params_9 + t37*params_8;
+    const double rne_dC_S2_y = t37*params_9 - t36*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t38*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double t39 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t38*rne_dC_S2_y;
+    const double t40 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t39;
+    const double rne_F_S2_y = t40;
+    const double rne_tau_S2 = t40*rne_dC_S2_x + params_10*qdd_1 - t39*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t42*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t41*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    const double t25 = M_PI + q_0 - q_1;
+    const double t26 = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    const double t27 = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    const double t28 = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    const double t29 = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    const double t30 = params_52*(-params_61 - t25*(params_60 + t25*(params_59 + t25*params_58)));
+    const double t31 = params_63*(-params_71 - t25*(params_70 + t25*(params_69 + t25*params_68)));
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
-    B[0] = -t12;
-    B[1] = -t13;
-    B[2] = -t14;
-    B[3] = params_41*params_46 - t15;
-    B[4] = -params_52*params_57 - t16;
-    B[5] = -t17;
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
+    B[0] = -t26;
+    B[1] = -t27;
+    B[2] = -t28;
+    B[3] = -t29 + params_41*params_46;
+    B[4] = -t30 - params_52*params_57;
+    B[5] = -t31;
     B[6] = -params_73*params_78;
     B[7] = params_80*params_85;
-    B[8] = t12;
-    B[9] = t13;
-    B[10] = t14;
-    B[11] = t15;
-    B[12] = t16;
-    B[13] = t17;
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = t26;
+    B[9] = t27;
+    B[10] = t28;
+    B[11] = t29;
+    B[12] = t30;
+    B[13] = t31;
 }
 
 void upper_limb_absolute_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B)
@@ -547,7 +599,9 @@ void upper_limb_absolute_angles_static_terms_batch(long n, const double *q, cons
         upper_limb_absolute_angles_static_terms(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle lengths l
  * operations: 188 before CSE, 124 after */
 void upper_limb_absolute_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -591,33 +645,33 @@ void upper_limb_absolute_angles_muscle_lengths(const double *q, const double *s,
     const double params_79 = params[79];
     const double params_85 = params[85];
     const double params_86 = params[86];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = q_0 - q_1 + M_PI;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = ((1.0/2.0))*params_60;
-    const double t14 = ((1.0/3.0))*params_59;
-    const double t15 = ((1.0/4.0))*params_58;
-    const double t16 = ((1.0/2.0))*params_70;
-    const double t17 = ((1.0/3.0))*params_69;
-    const double t18 = ((1.0/4.0))*params_68;
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_0 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = params_57*q_0 + params_62 - t3*(params_61 + t3*(t13 + t3*(t14 + t15*t3))) + M_PI*(params_61 + M_PI*(t13 + M_PI*(t14 + M_PI*t15)));
-    l[5] = params_72 - t3*(params_71 + t3*(t16 + t3*(t17 + t18*t3))) + M_PI*(params_71 + M_PI*(t16 + M_PI*(t17 + M_PI*t18)));
-    l[6] = params_78*q_0 + params_79;
-    l[7] = -params_85*q_0 + params_86;
+    const double t43 = ((1.0/2.0))*params_18;
+    const double t44 = ((1.0/3.0))*params_17;
+    const double t45 = M_PI + q_0 - q_1;
+    const double t46 = ((1.0/4.0))*params_16;
+    const double t47 = ((1.0/2.0))*params_28;
+    const double t48 = ((1.0/3.0))*params_27;
+    const double t49 = ((1.0/4.0))*params_26;
+    const double t50 = ((1.0/2.0))*params_38;
+    const double t51 = ((1.0/3.0))*params_37;
+    const double t52 = ((1.0/4.0))*params_36;
+    const double t53 = ((1.0/2.0))*params_49;
+    const double t54 = ((1.0/3.0))*params_48;
+    const double t55 = ((1.0/4.0))*params_47;
+    const double t56 = ((1.0/2.0))*params_60;
+    const double t57 = ((1.0/3.0))*params_59;
+    const double t58 = ((1.0/4.0))*params_58;
+    const double t59 = ((1.0/2.0))*params_70;
+    const double t60 = ((1.0/3.0))*params_69;
+    const double t61 = ((1.0/4.0))*params_68;
+    l[0] = params_20 + t45*(params_19 + t45*(t43 + t45*(t44 + t45*t46))) - M_PI*(params_19 + M_PI*(t43 + M_PI*(t44 + M_PI*t46)));
+    l[1] = params_30 + t45*(params_29 + t45*(t47 + t45*(t48 + t45*t49))) - M_PI*(params_29 + M_PI*(t47 + M_PI*(t48 + M_PI*t49)));
+    l[2] = params_40 + t45*(params_39 + t45*(t50 + t45*(t51 + t45*t52))) - M_PI*(params_39 + M_PI*(t50 + M_PI*(t51 + M_PI*t52)));
+    l[3] = params_51 + t45*(params_50 + t45*(t53 + t45*(t54 + t45*t55))) - M_PI*(params_50 + M_PI*(t53 + M_PI*(t54 + M_PI*t55))) - params_46*q_0;
+    l[4] = params_62 + M_PI*(params_61 + M_PI*(t56 + M_PI*(t57 + M_PI*t58))) + params_57*q_0 - t45*(params_61 + t45*(t56 + t45*(t57 + t45*t58)));
+    l[5] = params_72 + M_PI*(params_71 + M_PI*(t59 + M_PI*(t60 + M_PI*t61))) - t45*(params_71 + t45*(t59 + t45*(t60 + t45*t61)));
+    l[6] = params_79 + params_78*q_0;
+    l[7] = params_86 - params_85*q_0;
 }
 
 void upper_limb_absolute_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -626,9 +680,11 @@ void upper_limb_absolute_angles_muscle_lengths_batch(long n, const double *q, co
         upper_limb_absolute_angles_muscle_lengths(q + i*2, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 516 before CSE, 152 after */
+ * operations: 93 before CSE, 54 after */
 void upper_limb_absolute_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -664,43 +720,14 @@ void upper_limb_absolute_angles_muscle_velocities(const double *q, const double 
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = q_0 - q_1 + M_PI;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = t1 + ((1.0/2.0))*t2;
-    const double t4 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t5 = params_19 + t0*t4;
-    const double t6 = ((1.0/3.0))*params_27;
-    const double t7 = params_26*t0;
-    const double t8 = t6 + ((1.0/2.0))*t7;
-    const double t9 = ((1.0/2.0))*params_28 + t0*(t6 + ((1.0/4.0))*t7);
-    const double t10 = params_29 + t0*t9;
-    const double t11 = ((1.0/3.0))*params_37;
-    const double t12 = params_36*t0;
-    const double t13 = t11 + ((1.0/2.0))*t12;
-    const double t14 = ((1.0/2.0))*params_38 + t0*(t11 + ((1.0/4.0))*t12);
-    const double t15 = params_39 + t0*t14;
-    const double t16 = ((1.0/3.0))*params_48;
-    const double t17 = params_47*t0;
-    const double t18 = t16 + ((1.0/2.0))*t17;
-    const double t19 = ((1.0/2.0))*params_49 + t0*(t16 + ((1.0/4.0))*t17);
-    const double t20 = params_50 + t0*t19;
-    const double t21 = ((1.0/3.0))*params_59;
-    const double t22 = params_58*t0;
-    const double t23 = t21 + ((1.0/2.0))*t22;
-    const double t24 = ((1.0/2.0))*params_60 + t0*(t21 + ((1.0/4.0))*t22);
-    const double t25 = params_61 + t0*t24;
-    const double t26 = ((1.0/3.0))*params_69;
-    const double t27 = params_68*t0;
-    const double t28 = t26 + ((1.0/2.0))*t27;
-    const double t29 = ((1.0/2.0))*params_70 + t0*(t26 + ((1.0/4.0))*t27);
-    const double t30 = params_71 + t0*t29;
-    v[0] = -qd_0*(t0*(t0*t3 + t4) + t5) - qd_1*(t0*(-t0*t3 - t4) - t5);
-    v[1] = -qd_0*(t0*(t0*t8 + t9) + t10) - qd_1*(t0*(-t0*t8 - t9) - t10);
-    v[2] = -qd_0*(t0*(t0*t13 + t14) + t15) - qd_1*(t0*(-t0*t13 - t14) - t15);
-    v[3] = -qd_0*(-params_46 + t0*(t0*t18 + t19) + t20) - qd_1*(t0*(-t0*t18 - t19) - t20);
-    v[4] = -qd_0*(params_57 - t0*(t0*t23 + t24) - t25) - qd_1*(-t0*(-t0*t23 - t24) + t25);
-    v[5] = -qd_0*(-t0*(t0*t28 + t29) - t30) - qd_1*(-t0*(-t0*t28 - t29) + t30);
+    const double t62 = M_PI + q_0 - q_1;
+    const double t63 = qd_1 - qd_0;
+    v[0] = t63*(params_19 + t62*(params_18 + t62*(params_17 + t62*params_16)));
+    v[1] = t63*(params_29 + t62*(params_28 + t62*(params_27 + t62*params_26)));
+    v[2] = t63*(params_39 + t62*(params_38 + t62*(params_37 + t62*params_36)));
+    v[3] = t63*(params_50 + t62*(params_49 + t62*(params_48 + t62*params_47))) + params_46*qd_0;
+    v[4] = t63*(-params_61 - t62*(params_60 + t62*(params_59 + t62*params_58))) - params_57*qd_0;
+    v[5] = t63*(-params_71 - t62*(params_70 + t62*(params_69 + t62*params_68)));
     v[6] = -params_78*qd_0;
     v[7] = params_85*qd_0;
 }
@@ -711,7 +738,9 @@ void upper_limb_absolute_angles_muscle_velocities_batch(long n, const double *q,
         upper_limb_absolute_angles_muscle_velocities(q + i*2, qd + i*2, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
  * operations: 76 before CSE, 42 after */
 void upper_limb_absolute_angles_moment_arms(const double *q, const double *s, const double *params, double *r)
@@ -747,23 +776,18 @@ void upper_limb_absolute_angles_moment_arms(const double *q, const double *s, co
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = q_0 - q_1 + M_PI;
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t64 = M_PI + q_0 - q_1;
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
-    r[5] = 0.0;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t0*(params_18 + t0*(params_17 + params_16*t0));
-    r[9] = params_29 + t0*(params_28 + t0*(params_27 + params_26*t0));
-    r[10] = params_39 + t0*(params_38 + t0*(params_37 + params_36*t0));
-    r[11] = params_50 + t0*(params_49 + t0*(params_48 + params_47*t0));
-    r[12] = -params_61 - t0*(params_60 + t0*(params_59 + params_58*t0));
-    r[13] = -params_71 - t0*(params_70 + t0*(params_69 + params_68*t0));
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t64*(params_18 + t64*(params_17 + t64*params_16));
+    r[9] = params_29 + t64*(params_28 + t64*(params_27 + t64*params_26));
+    r[10] = params_39 + t64*(params_38 + t64*(params_37 + t64*params_36));
+    r[11] = params_50 + t64*(params_49 + t64*(params_48 + t64*params_47));
+    r[12] = -params_61 - t64*(params_60 + t64*(params_59 + t64*params_58));
+    r[13] = -params_71 - t64*(params_70 + t64*(params_69 + t64*params_68));
 }
 
 void upper_limb_absolute_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -772,9 +796,11 @@ void upper_limb_absolute_angles_moment_arms_batch(long n, const double *q, const
         upper_limb_absolute_angles_moment_arms(q + i*2, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 3903 before CSE, 404 after */
+ * operations: 2917 before CSE, 417 after */
 void upper_limb_absolute_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -853,109 +879,176 @@ void upper_limb_absolute_angles_reactions(const double *q, const double *qd, con
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = sin(q_0);
-    const double t1 = cos(q_0);
-    const double t2 = -params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_4*t1 + params_3*t0;
-    const double t5 = params_2*t1;
-    const double t6 = -params_15*t0 + params_14*t1 - t5;
-    const double t7 = -params_2*t0;
-    const double t8 = -params_15*t1 - params_14*t0 - t7;
-    const double t9 = (t6*t6) + (t8*t8);
-    const double t10 = (1.0/(t9));
-    const double t11 = q_0 - q_1 + M_PI;
-    const double t12 = params_19 + t11*(params_18 + t11*(params_17 + params_16*t11));
-    const double t13 = t10*t12;
-    const double t14 = (1.0/sqrt(t9));
-    const double t15 = sqrt(-t10*(t12*t12) + 1.0);
-    const double t16 = t13*t6 - t14*t15*t8;
-    const double t17 = params_11*sigma_0;
-    const double t18 = -params_25*t0 + params_24*t1 - t5;
-    const double t19 = -params_25*t1 - params_24*t0 - t7;
-    const double t20 = (t18*t18) + (t19*t19);
-    const double t21 = (1.0/(t20));
-    const double t22 = params_29 + t11*(params_28 + t11*(params_27 + params_26*t11));
-    const double t23 = t21*t22;
-    const double t24 = (1.0/sqrt(t20));
-    const double t25 = sqrt(-t21*(t22*t22) + 1.0);
-    const double t26 = t18*t23 - t19*t24*t25;
-    const double t27 = params_21*sigma_1;
-    const double t28 = -params_35*t0 + params_34*t1 - t5;
-    const double t29 = -params_35*t1 - params_34*t0 - t7;
-    const double t30 = (t28*t28) + (t29*t29);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_39 + t11*(params_38 + t11*(params_37 + params_36*t11));
-    const double t33 = t31*t32;
-    const double t34 = (1.0/sqrt(t30));
-    const double t35 = sqrt(-t31*(t32*t32) + 1.0);
-    const double t36 = t28*t33 - t29*t34*t35;
-    const double t37 = params_31*sigma_2;
-    const double t38 = (params_45*params_45) + (params_44*params_44);
-    const double t39 = (1.0/(t38));
-    const double t40 = sqrt(-(params_46*params_46)*t39 + 1.0)/sqrt(t38);
-    const double t41 = params_46*t39;
-    const double t42 = params_50 - params_46 + t11*(params_49 + t11*(params_48 + params_47*t11));
-    const double t43 = (params_2*params_2);
-    const double t44 = (t0*t0)*t43 + (t1*t1)*t43;
-    const double t45 = (1.0/(t44));
-    const double t46 = t45*t5;
-    const double t47 = sqrt(-(t42*t42)*t45 + 1.0);
-    const double t48 = (1.0/sqrt(t44));
-    const double t49 = params_2*t0;
-    const double t50 = t48*t49;
-    const double t51 = t42*t46 + t47*t50;
-    const double t52 = params_41*sigma_3;
-    const double t53 = (params_56*params_56) + (params_55*params_55);
-    const double t54 = (1.0/(t53));
-    const double t55 = params_57*t54;
-    const double t56 = sqrt(-(params_57*params_57)*t54 + 1.0);
-    const double t57 = (1.0/sqrt(t53));
-    const double t58 = -params_61 + params_57 - t11*(params_60 + t11*(params_59 + params_58*t11));
-    const double t59 = sqrt(-t45*(t58*t58) + 1.0);
-    const double t60 = t46*t58 + t50*t59;
-    const double t61 = params_52*sigma_4;
-    const double t62 = -params_67*t0 + params_66*t1 - t5;
-    const double t63 = -params_67*t1 - params_66*t0 - t7;
-    const double t64 = (t62*t62) + (t63*t63);
-    const double t65 = (1.0/(t64));
-    const double t66 = -params_71 - t11*(params_70 + t11*(params_69 + params_68*t11));
-    const double t67 = t65*t66;
-    const double t68 = (1.0/sqrt(t64));
-    const double t69 = sqrt(-t65*(t66*t66) + 1.0);
-    const double t70 = t62*t67 - t63*t68*t69;
-    const double t71 = params_63*sigma_5;
-    const double t72 = (params_77*params_77) + (params_76*params_76);
-    const double t73 = (1.0/(t72));
-    const double t74 = params_78*t73;
-    const double t75 = sqrt(-(params_78*params_78)*t73 + 1.0)/sqrt(t72);
-    const double t76 = params_73*sigma_6;
-    const double t77 = (params_84*params_84) + (params_83*params_83);
-    const double t78 = (1.0/(t77));
-    const double t79 = params_85*t78;
-    const double t80 = (1.0/sqrt(t77));
-    const double t81 = sqrt(-(params_85*params_85)*t78 + 1.0);
-    const double t82 = params_80*sigma_7;
-    const double t83 = sin(q_1);
-    const double t84 = cos(q_1);
-    const double t85 = -params_9*t83 + params_8*t84;
-    const double t86 = (qd_1*qd_1);
-    const double t87 = params_9*t84 + params_8*t83;
-    const double t88 = -params_6*(qdd_0*t5 + qdd_1*t85 - t3*t49 - t86*t87 + s_4) + t16*t17 + t26*t27 + t36*t37 - t51*t52 - t60*t61 + t70*t71;
-    const double t89 = t13*t8 + t14*t15*t6;
-    const double t90 = t18*t24*t25 + t19*t23;
-    const double t91 = t28*t34*t35 + t29*t33;
-    const double t92 = t45*t49;
-    const double t93 = t42*t92;
-    const double t94 = t48*t5;
-    const double t95 = t47*t94;
-    const double t96 = -t58*t92 + t59*t94;
-    const double t97 = t62*t68*t69 + t63*t67;
-    const double t98 = -params_6*params_0 - params_6*(qdd_0*t49 + qdd_1*t87 + t3*t5 + t85*t86 + s_5) - t17*t89 - t27*t90 - t37*t91 + t52*(-t93 + t95) + t61*t96 - t71*t97;
-    R[0] = params_1*(qdd_0*t2 - t3*t4 + s_4) + t16*t17 + t26*t27 + t36*t37 - t52*(-params_45*t41 + params_44*t40 + t51) - t61*(params_56*t55 + params_55*t56*t57 + t60) + t70*t71 - t76*(params_77*t74 + params_76*t75) - t82*(-params_84*t79 + params_83*t80*t81) - t88;
-    R[1] = params_1*params_0 + params_1*(qdd_0*t4 + t2*t3 + s_5) - t17*t89 - t27*t90 - t37*t91 - t52*(params_45*t40 + params_44*t41 + t93 - t95) - t61*(params_56*t56*t57 - params_55*t55 - t96) - t71*t97 - t76*(params_77*t75 - params_76*t74) - t82*(params_84*t80*t81 + params_83*t79) - t98;
-    R[2] = -t88;
-    R[3] = -t98;
+    const double t65 = cos(q_0);
+    const double t66 = sin(q_0);
+    const double t67 = -s_4;
+    const double t68 = (qd_0*qd_0);
+    const double t69 = t66*params_2;
+    const double t70 = t65*params_2;
+    const double t71 = cos(q_1);
+    const double t72 = sin(q_1);
+    const double t73 = (qd_1*qd_1);
+    const double t74 = t66*params_15 - t65*params_14;
+    const double t75 = -t70 - t74;
+    const double t76 = -t66*params_2;
+    const double t77 = t65*params_15 + t66*params_14;
+    const double t78 = -t76 - t77;
+    const double t79 = (t75*t75) + (t78*t78);
+    const double t80 = (1.0/(t79));
+    const double t81 = M_PI + q_0 - q_1;
+    const double t82 = params_19 + t81*(params_18 + t81*(params_17 + t81*params_16));
+    const double t83 = t80*t82;
+    const double t84 = sqrt(1.0 - t80*(t82*t82))/sqrt(t79);
+    const double t85 = t75*t83 - t78*t84;
+    const double t86 = params_11*sigma_0;
+    const double t87 = t85*t86;
+    const double t88 = t66*params_25 - t65*params_24;
+    const double t89 = -t70 - t88;
+    const double t90 = t65*params_25 + t66*params_24;
+    const double t91 = -t76 - t90;
+    const double t92 = (t89*t89) + (t91*t91);
+    const double t93 = (1.0/(t92));
+    const double t94 = params_29 + t81*(params_28 + t81*(params_27 + t81*params_26));
+    const double t95 = t93*t94;
+    const double t96 = sqrt(1.0 - t93*(t94*t94))/sqrt(t92);
+    const double t97 = t89*t95 - t91*t96;
+    const double t98 = params_21*sigma_1;
+    const double t99 = t97*t98;
+    const double t100 = t66*params_35 - t65*params_34;
+    const double t101 = -t100 - t70;
+    const double t102 = t65*params_35 + t66*params_34;
+    const double t103 = -t102 - t76;
+    const double t104 = (t101*t101) + (t103*t103);
+    const double t105 = (1.0/(t104));
+    const double t106 = params_39 + t81*(params_38 + t81*(params_37 + t81*params_36));
+    const double t107 = t105*t106;
+    const double t108 = sqrt(1.0 - t105*(t106*t106))/sqrt(t104);
+    const double t109 = t101*t107 - t103*t108;
+    const double t110 = params_31*sigma_2;
+    const double t111 = t109*t110;
+    const double t112 = (params_2*params_2);
+    const double t113 = t112*(t65*t65) + t112*(t66*t66);
+    const double t114 = (1.0/(t113));
+    const double t115 = params_50 + t81*(params_49 + t81*(params_48 + t81*params_47));
+    const double t116 = t115 - params_46;
+    const double t117 = sqrt(1.0 - t114*(t116*t116));
+    const double t118 = (1.0/sqrt(t113));
+    const double t119 = t118*t69;
+    const double t120 = t114*t70;
+    const double t121 = t116*t120 + t117*t119;
+    const double t122 = params_41*sigma_3;
+    const double t123 = -t121*t122;
+    const double t124 = params_61 + t81*(params_60 + t81*(params_59 + t81*params_58));
+    const double t125 = params_57 - t124;
+    const double t126 = sqrt(1.0 - t114*(t125*t125));
+    const double t127 = t119*t126 + t120*t125;
+    const double t128 = params_52*sigma_4;
+    const double t129 = -t127*t128;
+    const double t130 = t66*params_67 - t65*params_66;
+    const double t131 = -t130 - t70;
+    const double t132 = t65*params_67 + t66*params_66;
+    const double t133 = -t132 - t76;
+    const double t134 = (t131*t131) + (t133*t133);
+    const double t135 = (1.0/(t134));
+    const double t136 = params_71 + t81*(params_70 + t81*(params_69 + t81*params_68));
+    const double t137 = -t136;
+    const double t138 = t135*t137;
+    const double t139 = sqrt(1.0 - t135*(t137*t137))/sqrt(t134);
+    const double t140 = t131*t138 - t133*t139;
+    const double t141 = params_63*sigma_5;
+    const double t142 = t140*t141;
+    const double t144 = t75*t84 + t78*t83;
+    const double t145 = -t144;
+    const double t146 = t145*t86;
+    const double t147 = t89*t96 + t91*t95;
+    const double t148 = -t147;
+    const double t149 = t148*t98;
+    const double t150 = t101*t108 + t103*t107;
+    const double t151 = -t150;
+    const double t152 = t110*t151;
+    const double t153 = t118*t70;
+    const double t154 = t114*t69;
+    const double t155 = t117*t153 - t116*t154;
+    const double t156 = t122*t155;
+    const double t157 = t126*t153 - t125*t154;
+    const double t158 = t128*t157;
+    const double t159 = t131*t139 + t133*t138;
+    const double t160 = -t159;
+    const double t161 = t141*t160;
+    const double t164 = -t85;
+    const double t169 = -t97;
+    const double t174 = -t109;
+    const double t187 = -t140;
+    const double t190 = t164*t86;
+    const double t191 = t169*t98;
+    const double t192 = t110*t174;
+    const double t193 = (params_45*params_45) + (params_44*params_44);
+    const double t194 = (1.0/(t193));
+    const double t195 = t194*params_46;
+    const double t196 = sqrt(1.0 - t194*(params_46*params_46));
+    const double t197 = (1.0/sqrt(t193));
+    const double t198 = t195*params_45 - t196*t197*params_44;
+    const double t199 = -t122*t198;
+    const double t200 = t121*t122;
+    const double t201 = (params_56*params_56) + (params_55*params_55);
+    const double t202 = (1.0/(t201));
+    const double t203 = t202*params_57;
+    const double t204 = sqrt(1.0 - t202*(params_57*params_57))/sqrt(t201);
+    const double t205 = t203*params_56 + t204*params_55;
+    const double t206 = t128*t205;
+    const double t207 = t127*t128;
+    const double t208 = t141*t187;
+    const double t209 = (params_77*params_77) + (params_76*params_76);
+    const double t210 = (1.0/(t209));
+    const double t211 = t210*params_78;
+    const double t212 = sqrt(1.0 - t210*(params_78*params_78))/sqrt(t209);
+    const double t213 = t211*params_77 + t212*params_76;
+    const double t214 = params_73*sigma_6;
+    const double t215 = t213*t214;
+    const double t216 = (params_84*params_84) + (params_83*params_83);
+    const double t217 = (1.0/(t216));
+    const double t218 = t217*params_85;
+    const double t219 = sqrt(1.0 - t217*(params_85*params_85));
+    const double t220 = (1.0/sqrt(t216));
+    const double t221 = t218*params_84 - t219*t220*params_83;
+    const double t222 = params_80*sigma_7;
+    const double t223 = -t221*t222;
+    const double t225 = t144*t86;
+    const double t226 = t147*t98;
+    const double t227 = t110*t150;
+    const double t228 = t195*params_44 + t196*t197*params_45;
+    const double t229 = t122*t228;
+    const double t230 = -t122*t155;
+    const double t231 = t204*params_56 - t203*params_55;
+    const double t232 = t128*t231;
+    const double t233 = -t128*t157;
+    const double t234 = t141*t159;
+    const double t235 = t212*params_77 - t211*params_76;
+    const double t236 = t214*t235;
+    const double t237 = t218*params_83 + t219*t220*params_84;
+    const double t238 = t222*t237;
+    const double rne_dC_S1_x = t65*params_4 + t66*params_3;
+    const double rne_dC_S1_y = t66*params_4 - t65*params_3;
+    const double rne_aC_S1_x = -t67 - t68*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t68*rne_dC_S1_y;
+    const double t224 = params_0 + rne_aC_S1_y;
+    const double rne_dj_S2_x = t69;
+    const double rne_dj_S2_y = -t70;
+    const double rne_aP_S2_x = -t67 - t68*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t68*rne_dj_S2_y;
+    const double rne_dC_S2_x = t71*params_9 + t72*params_8;
+    const double rne_dC_S2_y = t72*params_9 - t71*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t73*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t73*rne_dC_S2_y;
+    const double t143 = params_0 + rne_aC_S2_y;
+    const double rne_F_S2_x = -t111 - t123 - t129 - t142 - t87 - t99 + params_6*rne_aC_S2_x;
+    const double rne_F_S2_y = -t146 - t149 - t152 - t156 - t158 - t161 + t143*params_6;
+    const double rne_F_S1_x = rne_F_S2_x - t190 - t191 - t192 - t199 - t200 - t206 - t207 - t208 - t215 - t223 + params_1*rne_aC_S1_x;
+    const double rne_F_S1_y = rne_F_S2_y - t225 - t226 - t227 - t229 - t230 - t232 - t233 - t234 - t236 - t238 + t224*params_1;
+    R[0] = rne_F_S1_x;
+    R[1] = rne_F_S1_y;
+    R[2] = rne_F_S2_x;
+    R[3] = rne_F_S2_y;
 }
 
 void upper_limb_absolute_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R)
@@ -964,9 +1057,11 @@ void upper_limb_absolute_angles_reactions_batch(long n, const double *q, const d
         upper_limb_absolute_angles_reactions(q + i*2, qd + i*2, qdd + i*2, s + i*6, sigma + i*8, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 143 before CSE, 48 after */
+ * operations: 61 before CSE, 48 after */
 void upper_limb_joint_angles_mass_matrix(const double *q, const double *params, double *M)
 {
     const double q_0 = q[0];
@@ -985,16 +1080,21 @@ void upper_limb_joint_angles_mass_matrix(const double *q, const double *params, 
     const double t2 = q_1 + q_0;
     const double t3 = cos(t2);
     const double t4 = sin(t2);
-    const double t5 = params_9*t3 + params_8*t4;
-    const double t6 = params_2*t1 + t5;
-    const double t7 = params_9*t4;
-    const double t8 = params_2*t0 + params_8*t3 - t7;
-    const double t9 = params_8*t3 - t7;
-    const double t10 = params_10 + params_6*t5*t6 + params_6*t8*t9;
-    M[0] = params_5 + params_1*((params_4*t0 + params_3*t1)*(params_4*t0 + params_3*t1)) + params_1*((-params_4*t1 + params_3*t0)*(-params_4*t1 + params_3*t0)) + params_10 + params_6*(t6*t6) + params_6*(t8*t8);
-    M[1] = t10;
-    M[2] = t10;
-    M[3] = params_10 + params_6*(t5*t5) + params_6*(t9*t9);
+    const double crb_dC_S1_x = t0*params_4 + t1*params_3;
+    const double crb_dC_S1_y = t1*params_4 - t0*params_3;
+    const double crb_dj_S2_x = t1*params_2;
+    const double crb_dj_S2_y = -t0*params_2;
+    const double crb_dC_S2_x = t3*params_9 + t4*params_8;
+    const double crb_dC_S2_y = t4*params_9 - t3*params_8;
+    const double crb_h_S2_x = params_6*crb_dC_S2_x;
+    const double crb_h_S2_y = params_6*crb_dC_S2_y;
+    const double crb_I_S2 = params_10 + params_6*((crb_dC_S2_x*crb_dC_S2_x) + (crb_dC_S2_y*crb_dC_S2_y));
+    const double t5 = crb_I_S2 + crb_dj_S2_x*crb_h_S2_x + crb_dj_S2_y*crb_h_S2_y;
+    const double crb_I_S1 = params_5 + crb_I_S2 + params_1*((crb_dC_S1_x*crb_dC_S1_x) + (crb_dC_S1_y*crb_dC_S1_y)) + params_6*((crb_dj_S2_x*crb_dj_S2_x) + (crb_dj_S2_y*crb_dj_S2_y)) + 2.0*crb_dj_S2_x*crb_h_S2_x + 2.0*crb_dj_S2_y*crb_h_S2_y;
+    M[0] = crb_I_S1;
+    M[1] = t5;
+    M[2] = t5;
+    M[3] = crb_I_S2;
 }
 
 void upper_limb_joint_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M)
@@ -1003,9 +1103,11 @@ void upper_limb_joint_angles_mass_matrix_batch(long n, const double *q, const do
         upper_limb_joint_angles_mass_matrix(q + i*2, params + i*params_stride, M + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
- * operations: 249 before CSE, 61 after */
+ * operations: 73 before CSE, 57 after */
 void upper_limb_joint_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
     const double q_0 = q[0];
@@ -1021,26 +1123,37 @@ void upper_limb_joint_angles_velocity_terms(const double *q, const double *qd, c
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = -params_4*t1 + params_3*t0;
-    const double t5 = q_1 + q_0;
-    const double t6 = cos(t5);
-    const double t7 = sin(t5);
-    const double t8 = params_9*t6 + params_8*t7;
-    const double t9 = params_2*t1 + t8;
-    const double t10 = params_9*t7;
-    const double t11 = params_8*t6 - t10;
-    const double t12 = t11*qd_1;
-    const double t13 = params_2*t0 + params_8*t6 - t10;
-    const double t14 = params_6*(qd_1*(t11*qd_0 + t12) + qd_0*(t12 + t13*qd_0) + s_5);
-    const double t15 = -t8;
-    const double t16 = t15*qd_1;
-    const double t17 = params_6*(qd_1*(t15*qd_0 + t16) + qd_0*(t16 - t9*qd_0) + s_4);
-    d[0] = params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4) + t13*t17 + t14*t9;
-    d[1] = t11*t17 + t14*t8;
+    const double t6 = cos(q_0);
+    const double t7 = sin(q_0);
+    const double t8 = -s_4;
+    const double t9 = (qd_0*qd_0);
+    const double t10 = -s_5;
+    const double t11 = q_1 + q_0;
+    const double t12 = cos(t11);
+    const double t13 = sin(t11);
+    const double rne_dC_S1_x = t6*params_4 + t7*params_3;
+    const double rne_dC_S1_y = t7*params_4 - t6*params_3;
+    const double rne_aC_S1_x = -t8 - t9*rne_dC_S1_x;
+    const double t16 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = -t10 - t9*rne_dC_S1_y;
+    const double t17 = params_1*rne_aC_S1_y;
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t14 = (rne_w_S2*rne_w_S2);
+    const double rne_dj_S2_x = t7*params_2;
+    const double rne_dj_S2_y = -t6*params_2;
+    const double rne_aP_S2_x = -t8 - t9*rne_dj_S2_x;
+    const double rne_aP_S2_y = -t10 - t9*rne_dj_S2_y;
+    const double rne_dC_S2_x = t12*params_9 + t13*params_8;
+    const double rne_dC_S2_y = t13*params_9 - t12*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t14*rne_dC_S2_x;
+    const double t15 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y - t14*rne_dC_S2_y;
+    const double rne_F_S2_x = t15;
+    const double rne_F_S2_y = params_6*rne_aC_S2_y;
+    const double rne_tau_S2 = -t15*rne_dC_S2_y + params_6*rne_aC_S2_y*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t17*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x - t16*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    d[0] = rne_tau_S1;
+    d[1] = rne_tau_S2;
 }
 
 void upper_limb_joint_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -1049,9 +1162,11 @@ void upper_limb_joint_angles_velocity_terms_batch(long n, const double *q, const
         upper_limb_joint_angles_velocity_terms(q + i*2, qd + i*2, s + i*6, params + i*params_stride, d + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* generalized gravity and external loads f_g
- * operations: 31 before CSE, 21 after */
+ * operations: 24 before CSE, 21 after */
 void upper_limb_joint_angles_gravity(const double *q, const double *params, double *f_g)
 {
     const double q_0 = q[0];
@@ -1064,12 +1179,21 @@ void upper_limb_joint_angles_gravity(const double *q, const double *params, doub
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_0);
-    const double t1 = q_1 + q_0;
-    const double t2 = params_9*cos(t1) + params_8*sin(t1);
-    const double t3 = params_6*params_0;
-    f_g[0] = -params_1*params_0*(params_4*cos(q_0) + params_3*t0) - t3*(params_2*t0 + t2);
-    f_g[1] = -t2*t3;
+    const double t18 = cos(q_0);
+    const double t19 = sin(q_0);
+    const double t20 = q_1 + q_0;
+    const double t21 = cos(t20);
+    const double t22 = sin(t20);
+    const double t23 = params_6*params_0;
+    const double t24 = params_1*params_0;
+    const double rne_dC_S1_x = t18*params_4 + t19*params_3;
+    const double rne_dj_S2_x = t19*params_2;
+    const double rne_dC_S2_x = t21*params_9 + t22*params_8;
+    const double rne_F_S2_y = t23;
+    const double rne_tau_S2 = t23*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t24*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x;
+    f_g[0] = -rne_tau_S1;
+    f_g[1] = -rne_tau_S2;
 }
 
 void upper_limb_joint_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -1078,7 +1202,9 @@ void upper_limb_joint_angles_gravity_batch(long n, const double *q, const double
         upper_limb_joint_angles_gravity(q + i*2, params + i*params_stride, f_g + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
  * operations: 68 before CSE, 51 after */
 void upper_limb_joint_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B)
@@ -1121,23 +1247,18 @@ void upper_limb_joint_angles_muscle_matrix(const double *q, const double *s, con
     const double params_78 = params[78];
     const double params_80 = params[80];
     const double params_85 = params[85];
-    const double t0 = M_PI - q_1;
-    B[0] = 0.0;
-    B[1] = 0.0;
-    B[2] = 0.0;
+    const double t25 = M_PI - q_1;
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
     B[3] = params_41*params_46;
     B[4] = -params_52*params_57;
-    B[5] = 0.0;
     B[6] = -params_73*params_78;
     B[7] = params_80*params_85;
-    B[8] = params_11*(params_19 + t0*(params_18 + t0*(params_17 + params_16*t0)));
-    B[9] = params_21*(params_29 + t0*(params_28 + t0*(params_27 + params_26*t0)));
-    B[10] = params_31*(params_39 + t0*(params_38 + t0*(params_37 + params_36*t0)));
-    B[11] = params_41*(params_50 + t0*(params_49 + t0*(params_48 + params_47*t0)));
-    B[12] = params_52*(-params_61 - t0*(params_60 + t0*(params_59 + params_58*t0)));
-    B[13] = params_63*(-params_71 - t0*(params_70 + t0*(params_69 + params_68*t0)));
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    B[9] = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    B[10] = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    B[11] = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    B[12] = params_52*(-params_61 - t25*(params_60 + t25*(params_59 + t25*params_58)));
+    B[13] = params_63*(-params_71 - t25*(params_70 + t25*(params_69 + t25*params_68)));
 }
 
 void upper_limb_joint_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -1146,9 +1267,11 @@ void upper_limb_joint_angles_muscle_matrix_batch(long n, const double *q, const 
         upper_limb_joint_angles_muscle_matrix(q + i*2, s + i*6, params + i*params_stride, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 90 before CSE, 72 after */
+ * operations: 89 before CSE, 72 after */
 void upper_limb_joint_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -1169,36 +1292,36 @@ void upper_limb_joint_angles_inverse_dynamics(const double *q, const double *qd,
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = q_1 + q_0;
-    const double t5 = cos(t4);
-    const double t6 = sin(t4);
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
-    const double t10 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
-    const double t11 = params_1*(params_0 + rne_aC_S1_y);
+    const double t26 = cos(q_0);
+    const double t27 = sin(q_0);
+    const double t28 = -s_4;
+    const double t29 = (qd_0*qd_0);
+    const double t30 = q_1 + q_0;
+    const double t31 = cos(t30);
+    const double t32 = sin(t30);
+    const double rne_dC_S1_x = t26*params_4 + t27*params_3;
+    const double rne_dC_S1_y = t27*params_4 - t26*params_3;
+    const double rne_aC_S1_x = -t28 - t29*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double t36 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t29*rne_dC_S1_y;
+    const double t37 = params_1*(params_0 + rne_aC_S1_y);
     const double rne_w_S2 = qd_1 + qd_0;
-    const double t7 = (rne_w_S2*rne_w_S2);
+    const double t33 = (rne_w_S2*rne_w_S2);
     const double rne_al_S2 = qdd_1 + qdd_0;
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
-    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t5 + params_8*t6;
-    const double rne_dC_S2_y = params_9*t6 - params_8*t5;
-    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
-    const double t8 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
-    const double t9 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t8;
-    const double rne_F_S2_y = t9;
-    const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    const double rne_dj_S2_x = t27*params_2;
+    const double rne_dj_S2_y = -t26*params_2;
+    const double rne_aP_S2_x = -t28 - t29*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t29*rne_dj_S2_y;
+    const double rne_dC_S2_x = t31*params_9 + t32*params_8;
+    const double rne_dC_S2_y = t32*params_9 - t31*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t33*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double t34 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t33*rne_dC_S2_y;
+    const double t35 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t34;
+    const double rne_F_S2_y = t35;
+    const double rne_tau_S2 = t35*rne_dC_S2_x + params_10*rne_al_S2 - t34*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t37*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t36*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
 }
@@ -1209,9 +1332,11 @@ void upper_limb_joint_angles_inverse_dynamics_batch(long n, const double *q, con
         upper_limb_joint_angles_inverse_dynamics(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 158 before CSE, 123 after */
+ * operations: 157 before CSE, 123 after */
 void upper_limb_joint_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -1268,55 +1393,50 @@ void upper_limb_joint_angles_static_terms(const double *q, const double *qd, con
     const double params_78 = params[78];
     const double params_80 = params[80];
     const double params_85 = params[85];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = q_1 + q_0;
-    const double t5 = cos(t4);
-    const double t6 = sin(t4);
-    const double t12 = M_PI - q_1;
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
-    const double t10 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
-    const double t11 = params_1*(params_0 + rne_aC_S1_y);
+    const double t26 = cos(q_0);
+    const double t27 = sin(q_0);
+    const double t28 = -s_4;
+    const double t29 = (qd_0*qd_0);
+    const double t30 = q_1 + q_0;
+    const double t31 = cos(t30);
+    const double t32 = sin(t30);
+    const double rne_dC_S1_x = t26*params_4 + t27*params_3;
+    const double rne_dC_S1_y = t27*params_4 - t26*params_3;
+    const double rne_aC_S1_x = -t28 - t29*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double t36 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t29*rne_dC_S1_y;
+    const double t37 = params_1*(params_0 + rne_aC_S1_y);
     const double rne_w_S2 = qd_1 + qd_0;
-    const double t7 = (rne_w_S2*rne_w_S2);
+    const double t33 = (rne_w_S2*rne_w_S2);
     const double rne_al_S2 = qdd_1 + qdd_0;
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
-    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t5 + params_8*t6;
-    const double rne_dC_S2_y = params_9*t6 - params_8*t5;
-    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
-    const double t8 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
-    const double t9 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t8;
-    const double rne_F_S2_y = t9;
-    const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    const double rne_dj_S2_x = t27*params_2;
+    const double rne_dj_S2_y = -t26*params_2;
+    const double rne_aP_S2_x = -t28 - t29*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t29*rne_dj_S2_y;
+    const double rne_dC_S2_x = t31*params_9 + t32*params_8;
+    const double rne_dC_S2_y = t32*params_9 - t31*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t33*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double t34 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t33*rne_dC_S2_y;
+    const double t35 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t34;
+    const double rne_F_S2_y = t35;
+    const double rne_tau_S2 = t35*rne_dC_S2_x + params_10*rne_al_S2 - t34*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t37*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t36*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    const double t25 = M_PI - q_1;
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
-    B[0] = 0.0;
-    B[1] = 0.0;
-    B[2] = 0.0;
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
     B[3] = params_41*params_46;
     B[4] = -params_52*params_57;
-    B[5] = 0.0;
     B[6] = -params_73*params_78;
     B[7] = params_80*params_85;
-    B[8] = params_11*(params_19 + t12*(params_18 + t12*(params_17 + params_16*t12)));
-    B[9] = params_21*(params_29 + t12*(params_28 + t12*(params_27 + params_26*t12)));
-    B[10] = params_31*(params_39 + t12*(params_38 + t12*(params_37 + params_36*t12)));
-    B[11] = params_41*(params_50 + t12*(params_49 + t12*(params_48 + params_47*t12)));
-    B[12] = params_52*(-params_61 - t12*(params_60 + t12*(params_59 + params_58*t12)));
-    B[13] = params_63*(-params_71 - t12*(params_70 + t12*(params_69 + params_68*t12)));
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    B[9] = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    B[10] = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    B[11] = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    B[12] = params_52*(-params_61 - t25*(params_60 + t25*(params_59 + t25*params_58)));
+    B[13] = params_63*(-params_71 - t25*(params_70 + t25*(params_69 + t25*params_68)));
 }
 
 void upper_limb_joint_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B)
@@ -1325,7 +1445,9 @@ void upper_limb_joint_angles_static_terms_batch(long n, const double *q, const d
         upper_limb_joint_angles_static_terms(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
  * operations: 164 before CSE, 123 after */
 void upper_limb_joint_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -1369,33 +1491,33 @@ void upper_limb_joint_angles_muscle_lengths(const double *q, const double *s, co
     const double params_79 = params[79];
     const double params_85 = params[85];
     const double params_86 = params[86];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = M_PI - q_1;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = ((1.0/2.0))*params_60;
-    const double t14 = ((1.0/3.0))*params_59;
-    const double t15 = ((1.0/4.0))*params_58;
-    const double t16 = ((1.0/2.0))*params_70;
-    const double t17 = ((1.0/3.0))*params_69;
-    const double t18 = ((1.0/4.0))*params_68;
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_0 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = params_57*q_0 + params_62 - t3*(params_61 + t3*(t13 + t3*(t14 + t15*t3))) + M_PI*(params_61 + M_PI*(t13 + M_PI*(t14 + M_PI*t15)));
-    l[5] = params_72 - t3*(params_71 + t3*(t16 + t3*(t17 + t18*t3))) + M_PI*(params_71 + M_PI*(t16 + M_PI*(t17 + M_PI*t18)));
-    l[6] = params_78*q_0 + params_79;
-    l[7] = -params_85*q_0 + params_86;
+    const double t38 = M_PI - q_1;
+    const double t39 = ((1.0/2.0))*params_18;
+    const double t40 = ((1.0/3.0))*params_17;
+    const double t41 = ((1.0/4.0))*params_16;
+    const double t42 = ((1.0/2.0))*params_28;
+    const double t43 = ((1.0/3.0))*params_27;
+    const double t44 = ((1.0/4.0))*params_26;
+    const double t45 = ((1.0/2.0))*params_38;
+    const double t46 = ((1.0/3.0))*params_37;
+    const double t47 = ((1.0/4.0))*params_36;
+    const double t48 = ((1.0/2.0))*params_49;
+    const double t49 = ((1.0/3.0))*params_48;
+    const double t50 = ((1.0/4.0))*params_47;
+    const double t51 = ((1.0/2.0))*params_60;
+    const double t52 = ((1.0/3.0))*params_59;
+    const double t53 = ((1.0/4.0))*params_58;
+    const double t54 = ((1.0/2.0))*params_70;
+    const double t55 = ((1.0/3.0))*params_69;
+    const double t56 = ((1.0/4.0))*params_68;
+    l[0] = params_20 + t38*(params_19 + t38*(t39 + t38*(t40 + t38*t41))) - M_PI*(params_19 + M_PI*(t39 + M_PI*(t40 + M_PI*t41)));
+    l[1] = params_30 + t38*(params_29 + t38*(t42 + t38*(t43 + t38*t44))) - M_PI*(params_29 + M_PI*(t42 + M_PI*(t43 + M_PI*t44)));
+    l[2] = params_40 + t38*(params_39 + t38*(t45 + t38*(t46 + t38*t47))) - M_PI*(params_39 + M_PI*(t45 + M_PI*(t46 + M_PI*t47)));
+    l[3] = params_51 + t38*(params_50 + t38*(t48 + t38*(t49 + t38*t50))) - M_PI*(params_50 + M_PI*(t48 + M_PI*(t49 + M_PI*t50))) - params_46*q_0;
+    l[4] = params_62 + M_PI*(params_61 + M_PI*(t51 + M_PI*(t52 + M_PI*t53))) + params_57*q_0 - t38*(params_61 + t38*(t51 + t38*(t52 + t38*t53)));
+    l[5] = params_72 + M_PI*(params_71 + M_PI*(t54 + M_PI*(t55 + M_PI*t56))) - t38*(params_71 + t38*(t54 + t38*(t55 + t38*t56)));
+    l[6] = params_79 + params_78*q_0;
+    l[7] = params_86 - params_85*q_0;
 }
 
 void upper_limb_joint_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -1404,9 +1526,11 @@ void upper_limb_joint_angles_muscle_lengths_batch(long n, const double *q, const
         upper_limb_joint_angles_muscle_lengths(q + i*2, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 216 before CSE, 115 after */
+ * operations: 69 before CSE, 52 after */
 void upper_limb_joint_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_1 = q[1];
@@ -1441,31 +1565,13 @@ void upper_limb_joint_angles_muscle_velocities(const double *q, const double *qd
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = M_PI - q_1;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t4 = ((1.0/3.0))*params_27;
-    const double t5 = params_26*t0;
-    const double t6 = ((1.0/2.0))*params_28 + t0*(t4 + ((1.0/4.0))*t5);
-    const double t7 = ((1.0/3.0))*params_37;
-    const double t8 = params_36*t0;
-    const double t9 = ((1.0/2.0))*params_38 + t0*(t7 + ((1.0/4.0))*t8);
-    const double t10 = ((1.0/3.0))*params_48;
-    const double t11 = params_47*t0;
-    const double t12 = ((1.0/2.0))*params_49 + t0*(t10 + ((1.0/4.0))*t11);
-    const double t13 = ((1.0/3.0))*params_59;
-    const double t14 = params_58*t0;
-    const double t15 = ((1.0/2.0))*params_60 + t0*(t13 + ((1.0/4.0))*t14);
-    const double t16 = ((1.0/3.0))*params_69;
-    const double t17 = params_68*t0;
-    const double t18 = ((1.0/2.0))*params_70 + t0*(t16 + ((1.0/4.0))*t17);
-    v[0] = -qd_1*(-params_19 - t0*t3 + t0*(t0*(-t1 - (1.0/2.0)*t2) - t3));
-    v[1] = -qd_1*(-params_29 - t0*t6 + t0*(t0*(-t4 - (1.0/2.0)*t5) - t6));
-    v[2] = -qd_1*(-params_39 - t0*t9 + t0*(t0*(-t7 - (1.0/2.0)*t8) - t9));
-    v[3] = params_46*qd_0 - qd_1*(-params_50 - t0*t12 + t0*(t0*(-t10 - (1.0/2.0)*t11) - t12));
-    v[4] = -params_57*qd_0 - qd_1*(params_61 + t0*t15 - t0*(t0*(-t13 - (1.0/2.0)*t14) - t15));
-    v[5] = -qd_1*(params_71 + t0*t18 - t0*(t0*(-t16 - (1.0/2.0)*t17) - t18));
+    const double t57 = M_PI - q_1;
+    v[0] = qd_1*(params_19 + t57*(params_18 + t57*(params_17 + t57*params_16)));
+    v[1] = qd_1*(params_29 + t57*(params_28 + t57*(params_27 + t57*params_26)));
+    v[2] = qd_1*(params_39 + t57*(params_38 + t57*(params_37 + t57*params_36)));
+    v[3] = params_46*qd_0 + qd_1*(params_50 + t57*(params_49 + t57*(params_48 + t57*params_47)));
+    v[4] = qd_1*(-params_61 - t57*(params_60 + t57*(params_59 + t57*params_58))) - params_57*qd_0;
+    v[5] = qd_1*(-params_71 - t57*(params_70 + t57*(params_69 + t57*params_68)));
     v[6] = -params_78*qd_0;
     v[7] = params_85*qd_0;
 }
@@ -1476,7 +1582,9 @@ void upper_limb_joint_angles_muscle_velocities_batch(long n, const double *q, co
         upper_limb_joint_angles_muscle_velocities(q + i*2, qd + i*2, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
  * operations: 58 before CSE, 41 after */
 void upper_limb_joint_angles_moment_arms(const double *q, const double *s, const double *params, double *r)
@@ -1511,23 +1619,18 @@ void upper_limb_joint_angles_moment_arms(const double *q, const double *s, const
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = M_PI - q_1;
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t58 = M_PI - q_1;
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
-    r[5] = 0.0;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t0*(params_18 + t0*(params_17 + params_16*t0));
-    r[9] = params_29 + t0*(params_28 + t0*(params_27 + params_26*t0));
-    r[10] = params_39 + t0*(params_38 + t0*(params_37 + params_36*t0));
-    r[11] = params_50 + t0*(params_49 + t0*(params_48 + params_47*t0));
-    r[12] = -params_61 - t0*(params_60 + t0*(params_59 + params_58*t0));
-    r[13] = -params_71 - t0*(params_70 + t0*(params_69 + params_68*t0));
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t58*(params_18 + t58*(params_17 + t58*params_16));
+    r[9] = params_29 + t58*(params_28 + t58*(params_27 + t58*params_26));
+    r[10] = params_39 + t58*(params_38 + t58*(params_37 + t58*params_36));
+    r[11] = params_50 + t58*(params_49 + t58*(params_48 + t58*params_47));
+    r[12] = -params_61 - t58*(params_60 + t58*(params_59 + t58*params_58));
+    r[13] = -params_71 - t58*(params_70 + t58*(params_69 + t58*params_68));
 }
 
 void upper_limb_joint_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -1536,9 +1639,11 @@ void upper_limb_joint_angles_moment_arms_batch(long n, const double *q, const do
         upper_limb_joint_angles_moment_arms(q + i*2, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 3845 before CSE, 417 after */
+ * operations: 2779 before CSE, 419 after */
 void upper_limb_joint_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -1617,115 +1722,179 @@ void upper_limb_joint_angles_reactions(const double *q, const double *qd, const 
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = sin(q_0);
-    const double t1 = cos(q_0);
-    const double t2 = -params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_4*t1 + params_3*t0;
-    const double t5 = params_2*t1;
-    const double t6 = -params_15*t0 + params_14*t1 - t5;
-    const double t7 = params_2*t0;
-    const double t8 = -t7;
-    const double t9 = -params_15*t1 - params_14*t0 - t8;
-    const double t10 = (t6*t6) + (t9*t9);
-    const double t11 = (1.0/(t10));
-    const double t12 = M_PI - q_1;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
-    const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
-    const double t17 = t14*t6 - t15*t16*t9;
-    const double t18 = params_11*sigma_0;
-    const double t19 = -params_25*t0 + params_24*t1 - t5;
-    const double t20 = -params_25*t1 - params_24*t0 - t8;
-    const double t21 = (t19*t19) + (t20*t20);
-    const double t22 = (1.0/(t21));
-    const double t23 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
-    const double t24 = t22*t23;
-    const double t25 = (1.0/sqrt(t21));
-    const double t26 = sqrt(-t22*(t23*t23) + 1.0);
-    const double t27 = t19*t24 - t20*t25*t26;
-    const double t28 = params_21*sigma_1;
-    const double t29 = -params_35*t0 + params_34*t1 - t5;
-    const double t30 = -params_35*t1 - params_34*t0 - t8;
-    const double t31 = (t29*t29) + (t30*t30);
-    const double t32 = (1.0/(t31));
-    const double t33 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
-    const double t34 = t32*t33;
-    const double t35 = (1.0/sqrt(t31));
-    const double t36 = sqrt(-t32*(t33*t33) + 1.0);
-    const double t37 = t29*t34 - t30*t35*t36;
-    const double t38 = params_31*sigma_2;
-    const double t39 = (params_45*params_45) + (params_44*params_44);
-    const double t40 = (1.0/(t39));
-    const double t41 = sqrt(-(params_46*params_46)*t40 + 1.0)/sqrt(t39);
-    const double t42 = params_46*t40;
-    const double t43 = params_50 - params_46 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t44 = (params_2*params_2);
-    const double t45 = (t0*t0)*t44 + (t1*t1)*t44;
-    const double t46 = (1.0/(t45));
-    const double t47 = t46*t5;
-    const double t48 = sqrt(-(t43*t43)*t46 + 1.0);
-    const double t49 = (1.0/sqrt(t45));
-    const double t50 = t49*t7;
-    const double t51 = t43*t47 + t48*t50;
-    const double t52 = params_41*sigma_3;
-    const double t53 = (params_56*params_56) + (params_55*params_55);
-    const double t54 = (1.0/(t53));
-    const double t55 = params_57*t54;
-    const double t56 = sqrt(-(params_57*params_57)*t54 + 1.0);
-    const double t57 = (1.0/sqrt(t53));
-    const double t58 = -params_61 + params_57 - t12*(params_60 + t12*(params_59 + params_58*t12));
-    const double t59 = sqrt(-t46*(t58*t58) + 1.0);
-    const double t60 = t47*t58 + t50*t59;
-    const double t61 = params_52*sigma_4;
-    const double t62 = -params_67*t0 + params_66*t1 - t5;
-    const double t63 = -params_67*t1 - params_66*t0 - t8;
-    const double t64 = (t62*t62) + (t63*t63);
-    const double t65 = (1.0/(t64));
-    const double t66 = -params_71 - t12*(params_70 + t12*(params_69 + params_68*t12));
-    const double t67 = t65*t66;
-    const double t68 = (1.0/sqrt(t64));
-    const double t69 = sqrt(-t65*(t66*t66) + 1.0);
-    const double t70 = t62*t67 - t63*t68*t69;
-    const double t71 = params_63*sigma_5;
-    const double t72 = (params_77*params_77) + (params_76*params_76);
-    const double t73 = (1.0/(t72));
-    const double t74 = params_78*t73;
-    const double t75 = sqrt(-(params_78*params_78)*t73 + 1.0)/sqrt(t72);
-    const double t76 = params_73*sigma_6;
-    const double t77 = (params_84*params_84) + (params_83*params_83);
-    const double t78 = (1.0/(t77));
-    const double t79 = params_85*t78;
-    const double t80 = (1.0/sqrt(t77));
-    const double t81 = sqrt(-(params_85*params_85)*t78 + 1.0);
-    const double t82 = params_80*sigma_7;
-    const double t83 = q_1 + q_0;
-    const double t84 = sin(t83);
-    const double t85 = params_9*t84;
-    const double t86 = cos(t83);
-    const double t87 = params_8*t86 - t85;
-    const double t88 = params_8*t86 + t5 - t85;
-    const double t89 = params_9*t86 + params_8*t84;
-    const double t90 = -t89;
-    const double t91 = t90*qd_1;
-    const double t92 = t7 + t89;
-    const double t93 = -params_6*(t87*qdd_1 + t88*qdd_0 + qd_1*(t90*qd_0 + t91) + qd_0*(t91 - t92*qd_0) + s_4) + t17*t18 + t27*t28 + t37*t38 - t51*t52 - t60*t61 + t70*t71;
-    const double t94 = t14*t9 + t15*t16*t6;
-    const double t95 = t19*t25*t26 + t20*t24;
-    const double t96 = t29*t35*t36 + t30*t34;
-    const double t97 = t46*t7;
-    const double t98 = t43*t97;
-    const double t99 = t49*t5;
-    const double t100 = t48*t99;
-    const double t101 = -t58*t97 + t59*t99;
-    const double t102 = t62*t68*t69 + t63*t67;
-    const double t103 = t87*qd_1;
-    const double t104 = -params_6*params_0 - params_6*(t89*qdd_1 + t92*qdd_0 + qd_1*(t103 + t87*qd_0) + qd_0*(t103 + t88*qd_0) + s_5) + t101*t61 - t102*t71 - t18*t94 - t28*t95 - t38*t96 + t52*(t100 - t98);
-    R[0] = params_1*(t2*qdd_0 - t3*t4 + s_4) + t17*t18 + t27*t28 + t37*t38 - t52*(-params_45*t42 + params_44*t41 + t51) - t61*(params_56*t55 + params_55*t56*t57 + t60) + t70*t71 - t76*(params_77*t74 + params_76*t75) - t82*(-params_84*t79 + params_83*t80*t81) - t93;
-    R[1] = params_1*params_0 + params_1*(t2*t3 + t4*qdd_0 + s_5) - t102*t71 - t104 - t18*t94 - t28*t95 - t38*t96 - t52*(params_45*t41 + params_44*t42 - t100 + t98) - t61*(params_56*t56*t57 - params_55*t55 - t101) - t76*(params_77*t75 - params_76*t74) - t82*(params_84*t80*t81 + params_83*t79);
-    R[2] = -t93;
-    R[3] = -t104;
+    const double t59 = cos(q_0);
+    const double t60 = sin(q_0);
+    const double t61 = -s_4;
+    const double t62 = (qd_0*qd_0);
+    const double t63 = t60*params_2;
+    const double t64 = t59*params_2;
+    const double t65 = q_1 + q_0;
+    const double t66 = cos(t65);
+    const double t67 = sin(t65);
+    const double t69 = t60*params_15 - t59*params_14;
+    const double t70 = -t64 - t69;
+    const double t71 = -t60*params_2;
+    const double t72 = t59*params_15 + t60*params_14;
+    const double t73 = -t71 - t72;
+    const double t74 = (t70*t70) + (t73*t73);
+    const double t75 = (1.0/(t74));
+    const double t76 = M_PI - q_1;
+    const double t77 = params_19 + t76*(params_18 + t76*(params_17 + t76*params_16));
+    const double t78 = t75*t77;
+    const double t79 = sqrt(1.0 - t75*(t77*t77))/sqrt(t74);
+    const double t80 = t70*t78 - t73*t79;
+    const double t81 = params_11*sigma_0;
+    const double t82 = t80*t81;
+    const double t83 = t60*params_25 - t59*params_24;
+    const double t84 = -t64 - t83;
+    const double t85 = t59*params_25 + t60*params_24;
+    const double t86 = -t71 - t85;
+    const double t87 = (t84*t84) + (t86*t86);
+    const double t88 = (1.0/(t87));
+    const double t89 = params_29 + t76*(params_28 + t76*(params_27 + t76*params_26));
+    const double t90 = t88*t89;
+    const double t91 = sqrt(1.0 - t88*(t89*t89))/sqrt(t87);
+    const double t92 = t84*t90 - t86*t91;
+    const double t93 = params_21*sigma_1;
+    const double t94 = t92*t93;
+    const double t95 = t60*params_35 - t59*params_34;
+    const double t96 = -t64 - t95;
+    const double t97 = t59*params_35 + t60*params_34;
+    const double t98 = -t71 - t97;
+    const double t99 = (t96*t96) + (t98*t98);
+    const double t100 = (1.0/(t99));
+    const double t101 = params_39 + t76*(params_38 + t76*(params_37 + t76*params_36));
+    const double t102 = t100*t101;
+    const double t103 = sqrt(1.0 - t100*(t101*t101))/sqrt(t99);
+    const double t104 = t102*t96 - t103*t98;
+    const double t105 = params_31*sigma_2;
+    const double t106 = t104*t105;
+    const double t107 = (params_2*params_2);
+    const double t108 = t107*(t59*t59) + t107*(t60*t60);
+    const double t109 = (1.0/(t108));
+    const double t110 = params_50 + t76*(params_49 + t76*(params_48 + t76*params_47));
+    const double t111 = t110 - params_46;
+    const double t112 = sqrt(1.0 - t109*(t111*t111));
+    const double t113 = (1.0/sqrt(t108));
+    const double t114 = t113*t63;
+    const double t115 = t109*t64;
+    const double t116 = t111*t115 + t112*t114;
+    const double t117 = params_41*sigma_3;
+    const double t118 = -t116*t117;
+    const double t119 = params_61 + t76*(params_60 + t76*(params_59 + t76*params_58));
+    const double t120 = params_57 - t119;
+    const double t121 = sqrt(1.0 - t109*(t120*t120));
+    const double t122 = t114*t121 + t115*t120;
+    const double t123 = params_52*sigma_4;
+    const double t124 = -t122*t123;
+    const double t125 = t60*params_67 - t59*params_66;
+    const double t126 = -t125 - t64;
+    const double t127 = t59*params_67 + t60*params_66;
+    const double t128 = -t127 - t71;
+    const double t129 = (t126*t126) + (t128*t128);
+    const double t130 = (1.0/(t129));
+    const double t131 = params_71 + t76*(params_70 + t76*(params_69 + t76*params_68));
+    const double t132 = -t131;
+    const double t133 = t130*t132;
+    const double t134 = sqrt(1.0 - t130*(t132*t132))/sqrt(t129);
+    const double t135 = t126*t133 - t128*t134;
+    const double t136 = params_63*sigma_5;
+    const double t137 = t135*t136;
+    const double t139 = t70*t79 + t73*t78;
+    const double t140 = -t139;
+    const double t141 = t140*t81;
+    const double t142 = t84*t91 + t86*t90;
+    const double t143 = -t142;
+    const double t144 = t143*t93;
+    const double t145 = t102*t98 + t103*t96;
+    const double t146 = -t145;
+    const double t147 = t105*t146;
+    const double t148 = t113*t64;
+    const double t149 = t109*t63;
+    const double t150 = t112*t148 - t111*t149;
+    const double t151 = t117*t150;
+    const double t152 = t121*t148 - t120*t149;
+    const double t153 = t123*t152;
+    const double t154 = t126*t134 + t128*t133;
+    const double t155 = -t154;
+    const double t156 = t136*t155;
+    const double t159 = -t80;
+    const double t164 = -t92;
+    const double t169 = -t104;
+    const double t182 = -t135;
+    const double t185 = t159*t81;
+    const double t186 = t164*t93;
+    const double t187 = t105*t169;
+    const double t188 = (params_45*params_45) + (params_44*params_44);
+    const double t189 = (1.0/(t188));
+    const double t190 = t189*params_46;
+    const double t191 = sqrt(1.0 - t189*(params_46*params_46));
+    const double t192 = (1.0/sqrt(t188));
+    const double t193 = t190*params_45 - t191*t192*params_44;
+    const double t194 = -t117*t193;
+    const double t195 = t116*t117;
+    const double t196 = (params_56*params_56) + (params_55*params_55);
+    const double t197 = (1.0/(t196));
+    const double t198 = t197*params_57;
+    const double t199 = sqrt(1.0 - t197*(params_57*params_57))/sqrt(t196);
+    const double t200 = t198*params_56 + t199*params_55;
+    const double t201 = t123*t200;
+    const double t202 = t122*t123;
+    const double t203 = t136*t182;
+    const double t204 = (params_77*params_77) + (params_76*params_76);
+    const double t205 = (1.0/(t204));
+    const double t206 = t205*params_78;
+    const double t207 = sqrt(1.0 - t205*(params_78*params_78))/sqrt(t204);
+    const double t208 = t206*params_77 + t207*params_76;
+    const double t209 = params_73*sigma_6;
+    const double t210 = t208*t209;
+    const double t211 = (params_84*params_84) + (params_83*params_83);
+    const double t212 = (1.0/(t211));
+    const double t213 = t212*params_85;
+    const double t214 = sqrt(1.0 - t212*(params_85*params_85));
+    const double t215 = (1.0/sqrt(t211));
+    const double t216 = t213*params_84 - t214*t215*params_83;
+    const double t217 = params_80*sigma_7;
+    const double t218 = -t216*t217;
+    const double t220 = t139*t81;
+    const double t221 = t142*t93;
+    const double t222 = t105*t145;
+    const double t223 = t190*params_44 + t191*t192*params_45;
+    const double t224 = t117*t223;
+    const double t225 = -t117*t150;
+    const double t226 = t199*params_56 - t198*params_55;
+    const double t227 = t123*t226;
+    const double t228 = -t123*t152;
+    const double t229 = t136*t154;
+    const double t230 = t207*params_77 - t206*params_76;
+    const double t231 = t209*t230;
+    const double t232 = t213*params_83 + t214*t215*params_84;
+    const double t233 = t217*t232;
+    const double rne_dC_S1_x = t59*params_4 + t60*params_3;
+    const double rne_dC_S1_y = t60*params_4 - t59*params_3;
+    const double rne_aC_S1_x = -t61 - t62*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t62*rne_dC_S1_y;
+    const double t219 = params_0 + rne_aC_S1_y;
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t68 = (rne_w_S2*rne_w_S2);
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = t63;
+    const double rne_dj_S2_y = -t64;
+    const double rne_aP_S2_x = -t61 - t62*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t62*rne_dj_S2_y;
+    const double rne_dC_S2_x = t66*params_9 + t67*params_8;
+    const double rne_dC_S2_y = t67*params_9 - t66*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t68*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t68*rne_dC_S2_y;
+    const double t138 = params_0 + rne_aC_S2_y;
+    const double rne_F_S2_x = -t106 - t118 - t124 - t137 - t82 - t94 + params_6*rne_aC_S2_x;
+    const double rne_F_S2_y = -t141 - t144 - t147 - t151 - t153 - t156 + t138*params_6;
+    const double rne_F_S1_x = rne_F_S2_x - t185 - t186 - t187 - t194 - t195 - t201 - t202 - t203 - t210 - t218 + params_1*rne_aC_S1_x;
+    const double rne_F_S1_y = rne_F_S2_y - t220 - t221 - t222 - t224 - t225 - t227 - t228 - t229 - t231 - t233 + t219*params_1;
+    R[0] = rne_F_S1_x;
+    R[1] = rne_F_S1_y;
+    R[2] = rne_F_S2_x;
+    R[3] = rne_F_S2_y;
 }
 
 void upper_limb_joint_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R)
@@ -1734,9 +1903,11 @@ void upper_limb_joint_angles_reactions_batch(long n, const double *q, const doub
         upper_limb_joint_angles_reactions(q + i*2, qd + i*2, qdd + i*2, s + i*6, sigma + i*8, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 262 before CSE, 61 after */
+ * operations: 342 before CSE, 61 after */
 void upper_limb_natural_mass_matrix(const double *q, const double *params, double *M)
 {
     (void)q;
@@ -1751,61 +1922,48 @@ void upper_limb_natural_mass_matrix(const double *q, const double *params, doubl
     const double params_9 = params[9];
     const double params_10 = params[10];
     const double t0 = (1.0/(params_2*params_2));
-    const double t1 = params_5*t0;
-    const double t2 = (params_4*params_4)*t0;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -params_3*t3 + 1.0;
-    const double t5 = params_1*(t2 + (t4*t4)) + t1;
-    const double t6 = params_1*(params_3*t3*t4 - t2) - t1;
-    const double t7 = params_4*params_3*t0 + params_4*t3*t4;
-    const double t8 = -params_1*t7;
-    const double t9 = params_1*t7;
+    const double t1 = t0*params_5;
+    const double t2 = (1.0/(params_2));
+    const double t3 = 1.0 - t2*params_3;
+    const double t4 = t0*(params_4*params_4);
+    const double t5 = t1 + params_1*(t4 + (t3*t3));
+    const double t6 = -t1 + params_1*(-t4 + t2*t3*params_3);
+    const double t7 = t0*params_4*params_3 + t2*t3*params_4;
+    const double t8 = -t7*params_1;
+    const double t9 = t7*params_1;
     const double t10 = (1.0/(params_7*params_7));
-    const double t11 = params_10*t10;
-    const double t12 = (params_9*params_9)*t10;
-    const double t13 = (1.0/(params_7));
-    const double t14 = -params_8*t13 + 1.0;
-    const double t15 = params_1*((params_3*params_3)*t0 + t2) + params_6*(t12 + (t14*t14)) + t1 + t11;
-    const double t16 = params_6*(params_8*t13*t14 - t12) - t11;
-    const double t17 = params_9*params_8*t10 + params_9*t13*t14;
-    const double t18 = -params_6*t17;
-    const double t19 = params_6*t17;
-    const double t20 = params_6*((params_8*params_8)*t10 + t12) + t11;
+    const double t11 = t10*params_10;
+    const double t12 = (1.0/(params_7));
+    const double t13 = 1.0 - t12*params_8;
+    const double t14 = t10*(params_9*params_9);
+    const double t15 = t1 + t11 + params_1*(t4 + t0*(params_3*params_3)) + params_6*(t14 + (t13*t13));
+    const double t16 = -t11 + params_6*(-t14 + t12*t13*params_8);
+    const double t17 = t10*params_9*params_8 + t12*t13*params_9;
+    const double t18 = -t17*params_6;
+    const double t19 = t17*params_6;
+    const double t20 = t11 + params_6*(t14 + t10*(params_8*params_8));
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = t5;
-    M[1] = 0.0;
     M[2] = t6;
     M[3] = t8;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = t5;
     M[8] = t9;
     M[9] = t6;
-    M[10] = 0.0;
-    M[11] = 0.0;
     M[12] = t6;
     M[13] = t9;
     M[14] = t15;
-    M[15] = 0.0;
     M[16] = t16;
     M[17] = t18;
     M[18] = t8;
     M[19] = t6;
-    M[20] = 0.0;
     M[21] = t15;
     M[22] = t19;
     M[23] = t16;
-    M[24] = 0.0;
-    M[25] = 0.0;
     M[26] = t16;
     M[27] = t19;
     M[28] = t20;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
     M[32] = t18;
     M[33] = t16;
-    M[34] = 0.0;
     M[35] = t20;
 }
 
@@ -1815,7 +1973,9 @@ void upper_limb_natural_mass_matrix_batch(long n, const double *q, const double 
         upper_limb_natural_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_natural_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -1824,12 +1984,7 @@ void upper_limb_natural_velocity_terms(const double *q, const double *qd, const 
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_natural_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -1838,9 +1993,11 @@ void upper_limb_natural_velocity_terms_batch(long n, const double *q, const doub
         upper_limb_natural_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
- * operations: 32 before CSE, 23 after */
+ * operations: 36 before CSE, 16 after */
 void upper_limb_natural_gravity(const double *q, const double *params, double *f_g)
 {
     (void)q;
@@ -1853,20 +2010,20 @@ void upper_limb_natural_gravity(const double *q, const double *params, double *f
     const double params_7 = params[7];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_1*params_0;
-    const double t2 = params_4*t0*t1;
-    const double t3 = params_3*t0;
-    const double t4 = (1.0/(params_7));
-    const double t5 = params_6*params_0;
-    const double t6 = -params_9*t4*t5;
-    const double t7 = params_8*t4;
-    f_g[0] = t2;
-    f_g[1] = -t1*(1.0 - t3);
-    f_g[2] = -t2 - t6;
-    f_g[3] = -t1*t3 - t5*(1.0 - t7);
-    f_g[4] = t6;
-    f_g[5] = -t5*t7;
+    const double t21 = params_1*params_0;
+    const double t22 = t21/params_2;
+    const double t23 = t22*params_4;
+    const double t24 = t22*params_3;
+    const double t25 = params_6*params_0;
+    const double t26 = t25/params_7;
+    const double t27 = -t26*params_9;
+    const double t28 = -t26*params_8;
+    f_g[0] = t23;
+    f_g[1] = t24 - t21;
+    f_g[2] = -t23 - t27;
+    f_g[3] = -t24 - t25 - t28;
+    f_g[4] = t27;
+    f_g[5] = t28;
 }
 
 void upper_limb_natural_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -1875,9 +2032,11 @@ void upper_limb_natural_gravity_batch(long n, const double *q, const double *par
         upper_limb_natural_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 61728 before CSE, 756 after */
+ * operations: 35912 before CSE, 724 after */
 void upper_limb_natural_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -1942,295 +2101,296 @@ void upper_limb_natural_muscle_matrix(const double *q, const double *s, const do
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t0*t2;
-    const double t4 = params_14*t3;
-    const double t5 = -q_3;
-    const double t6 = t5 + q_1;
-    const double t7 = -t0*t6;
-    const double t8 = params_15*t7;
-    const double t9 = -t2 - t4 + t8;
-    const double t10 = params_15*t3 + params_14*t7;
-    const double t11 = -t10 - t6;
-    const double t12 = (t11*t11) + (t9*t9);
-    const double t13 = (1.0/(t12));
-    const double t14 = -q_3 + q_5;
-    const double t15 = (1.0/(params_7));
-    const double t16 = t15*t3;
-    const double t17 = -q_2 + q_4;
-    const double t18 = t15*t7;
-    const double t19 = M_PI - atan2(t14*t16 - t17*t18, t14*t18 + t16*t17);
-    const double t20 = params_19 + t19*(params_18 + t19*(params_17 + params_16*t19));
-    const double t21 = t13*t20;
-    const double t22 = sqrt(-t13*(t20*t20) + 1.0);
-    const double t23 = (1.0/sqrt(t12));
-    const double t24 = t11*t22*t23 + t21*t9;
-    const double t25 = t4 - t8;
-    const double t26 = t0*(t10*t3 - t25*t7);
-    const double t27 = t24*t26;
-    const double t28 = t0*(t10*t7 + t25*t3);
-    const double t29 = 1.0 - t28;
-    const double t30 = t11*t21 - t22*t23*t9;
-    const double t31 = -t30;
-    const double t32 = params_24*t3;
-    const double t33 = params_25*t7;
-    const double t34 = -t2 - t32 + t33;
-    const double t35 = params_25*t3 + params_24*t7;
-    const double t36 = -t35 - t6;
-    const double t37 = (t34*t34) + (t36*t36);
-    const double t38 = (1.0/(t37));
-    const double t39 = params_29 + t19*(params_28 + t19*(params_27 + params_26*t19));
-    const double t40 = t38*t39;
-    const double t41 = sqrt(-t38*(t39*t39) + 1.0);
-    const double t42 = (1.0/sqrt(t37));
-    const double t43 = t34*t40 + t36*t41*t42;
-    const double t44 = t32 - t33;
-    const double t45 = t0*(t3*t35 - t44*t7);
-    const double t46 = t43*t45;
-    const double t47 = t0*(t3*t44 + t35*t7);
-    const double t48 = 1.0 - t47;
-    const double t49 = -t34*t41*t42 + t36*t40;
-    const double t50 = -t49;
-    const double t51 = params_34*t3;
-    const double t52 = params_35*t7;
-    const double t53 = -t2 - t51 + t52;
-    const double t54 = params_35*t3 + params_34*t7;
-    const double t55 = -t54 - t6;
-    const double t56 = (t53*t53) + (t55*t55);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_39 + t19*(params_38 + t19*(params_37 + params_36*t19));
-    const double t59 = t57*t58;
-    const double t60 = sqrt(-t57*(t58*t58) + 1.0);
-    const double t61 = (1.0/sqrt(t56));
-    const double t62 = t53*t59 + t55*t60*t61;
-    const double t63 = t51 - t52;
-    const double t64 = t0*(t3*t54 - t63*t7);
-    const double t65 = t62*t64;
-    const double t66 = t0*(t3*t63 + t54*t7);
-    const double t67 = 1.0 - t66;
-    const double t68 = -t53*t60*t61 + t55*t59;
-    const double t69 = -t68;
-    const double t70 = (params_45*params_45) + (params_44*params_44);
-    const double t71 = (1.0/(t70));
-    const double t72 = params_46*t71;
-    const double t73 = sqrt(-(params_46*params_46)*t71 + 1.0)/sqrt(t70);
-    const double t74 = params_45*t73 + params_44*t72;
-    const double t75 = params_45*t72 - params_44*t73;
-    const double t76 = s_1 - q_1;
-    const double t77 = params_46*t75 + t76;
-    const double t78 = s_0 - q_0;
-    const double t79 = params_46*t74 + t78;
-    const double t80 = t0*(t3*t77 - t7*t79);
-    const double t81 = t74*t80;
-    const double t82 = -t75;
-    const double t83 = t0*(t3*t79 + t7*t77);
-    const double t84 = 1.0 - t83;
-    const double t85 = -t1 - s_0;
-    const double t86 = -t5 - s_1;
-    const double t87 = (t85*t85) + (t86*t86);
-    const double t88 = (1.0/(t87));
-    const double t89 = params_50 + t19*(params_49 + t19*(params_48 + params_47*t19));
-    const double t90 = -params_46 + t89;
-    const double t91 = t88*t90;
-    const double t92 = (1.0/sqrt(t87));
-    const double t93 = t92*sqrt(-t88*(t90*t90) + 1.0);
-    const double t94 = t85*t91 + t86*t93;
-    const double t95 = t85*t93 - t86*t91;
-    const double t96 = params_46*t95 + t76;
-    const double t97 = -t94;
-    const double t98 = params_46*t97 + t78;
-    const double t99 = t0*(t3*t96 - t7*t98);
-    const double t100 = t94*t99;
-    const double t101 = t0*(t3*t98 + t7*t96);
-    const double t102 = 1.0 - t101;
-    const double t103 = (params_56*params_56) + (params_55*params_55);
-    const double t104 = (1.0/(t103));
-    const double t105 = params_57*t104;
-    const double t106 = sqrt(-(params_57*params_57)*t104 + 1.0)/sqrt(t103);
-    const double t107 = params_56*t106 - params_55*t105;
-    const double t108 = params_56*t105 + params_55*t106;
-    const double t109 = -s_1 + q_1;
-    const double t110 = params_57*t108 - t109;
-    const double t111 = -s_0 + q_0;
-    const double t112 = -params_57*t107 - t111;
-    const double t113 = t0*(t110*t3 - t112*t7);
-    const double t114 = t107*t113;
-    const double t115 = t0*(t110*t7 + t112*t3);
-    const double t116 = 1.0 - t115;
-    const double t117 = params_61 + t19*(params_60 + t19*(params_59 + params_58*t19));
-    const double t118 = params_57 - t117;
-    const double t119 = t118*t88;
-    const double t120 = t92*sqrt(-(t118*t118)*t88 + 1.0);
-    const double t121 = t119*t85 + t120*t86;
-    const double t122 = -t119*t86 + t120*t85;
-    const double t123 = -params_57*t122 - t109;
-    const double t124 = -t121;
-    const double t125 = -params_57*t124 - t111;
-    const double t126 = t0*(t123*t3 - t125*t7);
-    const double t127 = t121*t126;
-    const double t128 = t0*(t123*t7 + t125*t3);
-    const double t129 = 1.0 - t128;
-    const double t130 = params_66*t3;
-    const double t131 = params_67*t7;
-    const double t132 = -t130 + t131 - t2;
-    const double t133 = params_67*t3 + params_66*t7;
-    const double t134 = -t133 - t6;
-    const double t135 = (t132*t132) + (t134*t134);
-    const double t136 = (1.0/(t135));
-    const double t137 = params_71 + t19*(params_70 + t19*(params_69 + params_68*t19));
-    const double t138 = -t137;
-    const double t139 = t136*t138;
-    const double t140 = sqrt(-t136*(t138*t138) + 1.0);
-    const double t141 = (1.0/sqrt(t135));
-    const double t142 = t132*t139 + t134*t140*t141;
-    const double t143 = t130 - t131;
-    const double t144 = t0*(t133*t3 - t143*t7);
-    const double t145 = t142*t144;
-    const double t146 = t0*(t133*t7 + t143*t3);
-    const double t147 = 1.0 - t146;
-    const double t148 = -t132*t140*t141 + t134*t139;
-    const double t149 = -t148;
-    const double t150 = (params_77*params_77) + (params_76*params_76);
-    const double t151 = (1.0/(t150));
-    const double t152 = params_78*t151;
-    const double t153 = sqrt(-(params_78*params_78)*t151 + 1.0)/sqrt(t150);
-    const double t154 = params_77*t153 - params_76*t152;
-    const double t155 = params_77*t152 + params_76*t153;
-    const double t156 = params_78*t155 - t109;
-    const double t157 = -params_78*t154 - t111;
-    const double t158 = t0*(t156*t3 - t157*t7);
-    const double t159 = t154*t158;
-    const double t160 = t156*t7 + t157*t3;
-    const double t161 = t0*t160;
-    const double t162 = 1.0 - t161;
-    const double t163 = (params_84*params_84) + (params_83*params_83);
-    const double t164 = (1.0/(t163));
-    const double t165 = params_85*t164;
-    const double t166 = sqrt(-(params_85*params_85)*t164 + 1.0)/sqrt(t163);
-    const double t167 = params_84*t166 + params_83*t165;
-    const double t168 = params_84*t165 - params_83*t166;
-    const double t169 = params_85*t168 + t76;
-    const double t170 = params_85*t167 + t78;
-    const double t171 = t0*(t169*t3 - t170*t7);
-    const double t172 = t167*t171;
-    const double t173 = -t168;
-    const double t174 = t169*t7 + t170*t3;
-    const double t175 = t0*t174;
-    const double t176 = 1.0 - t175;
-    const double t177 = t26*t31;
-    const double t178 = t45*t50;
-    const double t179 = t64*t69;
-    const double t180 = t80*t82;
-    const double t181 = t95*t99;
-    const double t182 = t108*t113;
-    const double t183 = t122*t126;
-    const double t184 = t144*t149;
-    const double t185 = t155*t158;
-    const double t186 = t171*t173;
-    const double t187 = -t24;
-    const double t188 = -t20;
-    const double t189 = t15*t188;
-    const double t190 = t189*t31;
-    const double t191 = t15*(t14*t15*t187*t188 - t17*t190);
-    const double t192 = t187*t191;
-    const double t193 = t15*(-t14*t190 - t17*t187*t189);
-    const double t194 = 1.0 - t193;
-    const double t195 = -t43;
-    const double t196 = -t39;
-    const double t197 = t15*t196;
-    const double t198 = t197*t50;
-    const double t199 = t15*(t14*t15*t195*t196 - t17*t198);
-    const double t200 = t195*t199;
-    const double t201 = t15*(-t14*t198 - t17*t195*t197);
-    const double t202 = 1.0 - t201;
-    const double t203 = -t62;
-    const double t204 = -t58;
-    const double t205 = t15*t204;
-    const double t206 = t205*t69;
-    const double t207 = t15*(t14*t15*t203*t204 - t17*t206);
-    const double t208 = t203*t207;
-    const double t209 = t15*(-t14*t206 - t17*t203*t205);
-    const double t210 = 1.0 - t209;
-    const double t211 = -t89;
-    const double t212 = t15*t211;
-    const double t213 = t212*t95;
-    const double t214 = t15*(t14*t15*t211*t97 - t17*t213);
-    const double t215 = t214*t97;
-    const double t216 = -t95;
-    const double t217 = -t14*t213 - t17*t212*t97;
-    const double t218 = t15*t217;
-    const double t219 = 1.0 - t218;
-    const double t220 = t117*t15;
-    const double t221 = t122*t220;
-    const double t222 = t15*(t117*t124*t14*t15 - t17*t221);
-    const double t223 = t124*t222;
-    const double t224 = -t122;
-    const double t225 = -t124*t17*t220 - t14*t221;
-    const double t226 = t15*t225;
-    const double t227 = 1.0 - t226;
-    const double t228 = -t142;
-    const double t229 = t137*t15;
-    const double t230 = t149*t229;
-    const double t231 = t15*(t137*t14*t15*t228 - t17*t230);
-    const double t232 = t228*t231;
-    const double t233 = t15*(-t14*t230 - t17*t228*t229);
-    const double t234 = 1.0 - t233;
-    const double t235 = t191*t30;
-    const double t236 = t199*t49;
-    const double t237 = t207*t68;
-    const double t238 = t214*t216;
-    const double t239 = t222*t224;
-    const double t240 = t148*t231;
-    B[0] = params_11*(-t27 + t29*t31);
-    B[1] = params_21*(-t46 + t48*t50);
-    B[2] = params_31*(-t65 + t67*t69);
-    B[3] = params_41*(-t100 + t102*t95 - t81 + t82*t84);
-    B[4] = params_52*(t108*t116 - t114 + t122*t129 - t127);
-    B[5] = params_63*(-t145 + t147*t149);
-    B[6] = params_73*(t155*t162 - t159);
-    B[7] = params_80*(-t172 + t173*t176);
-    B[8] = params_11*(t177 + t24*t29);
-    B[9] = params_21*(t178 + t43*t48);
-    B[10] = params_31*(t179 + t62*t67);
-    B[11] = params_41*(t102*t94 + t180 + t181 + t74*t84);
-    B[12] = params_52*(t107*t116 + t121*t129 + t182 + t183);
-    B[13] = params_63*(t142*t147 + t184);
-    B[14] = params_73*(t154*t162 + t185);
-    B[15] = params_80*(t167*t176 + t186);
-    B[16] = params_11*(-t192 + t194*t30 + t27 + t28*t31);
-    B[17] = params_21*(-t200 + t202*t49 + t46 + t47*t50);
-    B[18] = params_31*(-t208 + t210*t68 + t65 + t66*t69);
-    B[19] = params_41*(t100 + t101*t95 - t215 + t216*t219 + t81 + t82*t83);
-    B[20] = params_52*(t108*t115 + t114 + t122*t128 + t127 - t223 + t224*t227);
-    B[21] = params_63*(t145 + t146*t149 + t148*t234 - t232);
-    B[22] = params_73*(t155*t161 + t159);
-    B[23] = params_80*(t172 + t173*t175);
-    B[24] = params_11*(-t177 + t187*t194 + t235 + t24*t28);
-    B[25] = params_21*(-t178 + t195*t202 + t236 + t43*t47);
-    B[26] = params_31*(-t179 + t203*t210 + t237 + t62*t66);
-    B[27] = params_41*(t101*t94 - t180 - t181 + t219*t97 + t238 + t74*t83);
-    B[28] = params_52*(t107*t115 + t121*t128 + t124*t227 - t182 - t183 + t239);
-    B[29] = params_63*(t142*t146 - t184 + t228*t234 + t240);
-    B[30] = params_73*(t0*t154*t160 - t185);
-    B[31] = params_80*(t0*t167*t174 - t186);
-    B[32] = params_11*(t192 + t193*t30);
-    B[33] = params_21*(t200 + t201*t49);
-    B[34] = params_31*(t208 + t209*t68);
-    B[35] = params_41*(t215 + t216*t218);
-    B[36] = params_52*(t223 + t224*t226);
-    B[37] = params_63*(t148*t233 + t232);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t187*t193 - t235);
-    B[41] = params_21*(t195*t201 - t236);
-    B[42] = params_31*(t203*t209 - t237);
-    B[43] = params_41*(t15*t217*t97 - t238);
-    B[44] = params_52*(t124*t15*t225 - t239);
-    B[45] = params_63*(t228*t233 - t240);
-    B[46] = 0.0;
-    B[47] = 0.0;
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
+    const double t98 = (1.0/(t97));
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double t218 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double t220 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double t219 = mf_g_S1_x_6 + mf_g_S1_x_7 - mf_w_m5_2_x;
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double t221 = mf_g_S1_y_6 + mf_g_S1_y_7 - mf_w_m5_2_y;
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t218 - mf_w_m4_0_x);
+    B[4] = params_52*(-t219 - mf_w_m5_0_x);
+    B[5] = params_63*(mf_w_m6_0_x - mf_g_S1_x_8);
+    B[6] = params_73*(-mf_g_S1_x_9 - mf_w_m7_0_x);
+    B[7] = params_80*(-mf_g_S1_x_10 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t220 - mf_w_m4_0_y);
+    B[12] = params_52*(-t221 - mf_w_m5_0_y);
+    B[13] = params_63*(mf_w_m6_0_y - mf_g_S1_y_8);
+    B[14] = params_73*(-mf_g_S1_y_9 - mf_w_m7_0_y);
+    B[15] = params_80*(-mf_g_S1_y_10 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t218 - mf_g_S2_x_4);
+    B[20] = params_52*(t219 - mf_g_S2_x_5);
+    B[21] = params_63*(mf_g_S1_x_8 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_73*mf_g_S1_x_9;
+    B[23] = params_80*mf_g_S1_x_10;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t220 - mf_g_S2_y_4);
+    B[28] = params_52*(t221 - mf_g_S2_y_5);
+    B[29] = params_63*(mf_g_S1_y_8 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_73*mf_g_S1_y_9;
+    B[31] = params_80*mf_g_S1_y_10;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_63*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_63*mf_g_S2_y_6;
 }
 
 void upper_limb_natural_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -2239,9 +2399,11 @@ void upper_limb_natural_muscle_matrix_batch(long n, const double *q, const doubl
         upper_limb_natural_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 334 before CSE, 115 after */
+ * operations: 424 before CSE, 115 after */
 void upper_limb_natural_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     (void)q;
@@ -2264,41 +2426,43 @@ void upper_limb_natural_inverse_dynamics(const double *q, const double *qd, cons
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
+    const double t222 = (1.0/(params_2*params_2));
+    const double t223 = t222*params_5;
+    const double t224 = t222*(params_4*params_4);
+    const double t225 = (1.0/(params_2));
+    const double t226 = t225*params_3;
+    const double t227 = 1.0 - t226;
+    const double t228 = -t223 + params_1*(-t224 + t225*t227*params_3);
+    const double t229 = t223 + params_1*(t224 + (t227*t227));
+    const double t230 = t225*params_4;
+    const double t231 = t227*t230 + t222*params_4*params_3;
+    const double t232 = -t231*params_1;
+    const double t233 = params_1*params_0;
+    const double t234 = t230*t233;
+    const double t235 = t231*params_1;
+    const double t236 = t226*t233;
+    const double t237 = (1.0/(params_7*params_7));
+    const double t238 = t237*params_10;
+    const double t239 = (1.0/(params_7));
+    const double t240 = t239*params_8;
+    const double t241 = 1.0 - t240;
+    const double t242 = t237*(params_9*params_9);
+    const double t243 = t223 + t238 + params_1*(t224 + t222*(params_3*params_3)) + params_6*(t242 + (t241*t241));
+    const double t244 = -t238 + params_6*(-t242 + t239*t241*params_8);
+    const double t245 = t239*params_9;
+    const double t246 = t241*t245 + t237*params_9*params_8;
+    const double t247 = -t246*params_6;
+    const double t248 = params_6*params_0;
+    const double t249 = t245*t248;
+    const double t250 = t246*params_6;
+    const double t251 = t240*t248;
+    const double t252 = t238 + params_6*(t242 + t237*(params_8*params_8));
+    tau[0] = -t234 + t228*qdd_2 + t229*qdd_0 + t232*qdd_3;
+    tau[1] = t233 - t236 + t228*qdd_3 + t229*qdd_1 + t235*qdd_2;
+    tau[2] = t234 - t249 + t228*qdd_0 + t235*qdd_1 + t243*qdd_2 + t244*qdd_4 + t247*qdd_5;
+    tau[3] = t236 + t248 - t251 + t228*qdd_1 + t232*qdd_0 + t243*qdd_3 + t244*qdd_5 + t250*qdd_4;
+    tau[4] = t249 + t244*qdd_2 + t250*qdd_3 + t252*qdd_4;
+    tau[5] = t251 + t244*qdd_3 + t247*qdd_2 + t252*qdd_5;
 }
 
 void upper_limb_natural_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau)
@@ -2307,9 +2471,11 @@ void upper_limb_natural_inverse_dynamics_batch(long n, const double *q, const do
         upper_limb_natural_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 62086 before CSE, 883 after */
+ * operations: 36364 before CSE, 853 after */
 void upper_limb_natural_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C)
 {
     const double q_0 = q[0];
@@ -2390,358 +2556,350 @@ void upper_limb_natural_static_terms(const double *q, const double *qd, const do
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    const double t29 = -q_2;
-    const double t30 = t29 + q_0;
-    const double t31 = -t0*t30;
-    const double t32 = params_14*t31;
-    const double t33 = -q_3;
-    const double t34 = t33 + q_1;
-    const double t35 = -t0*t34;
-    const double t36 = params_15*t35;
-    const double t37 = -t30 - t32 + t36;
-    const double t38 = params_15*t31 + params_14*t35;
-    const double t39 = -t34 - t38;
-    const double t40 = (t37*t37) + (t39*t39);
-    const double t41 = (1.0/(t40));
-    const double t42 = -q_3 + q_5;
-    const double t43 = t14*t31;
-    const double t44 = -q_2 + q_4;
-    const double t45 = t14*t35;
-    const double t46 = M_PI - atan2(t42*t43 - t44*t45, t42*t45 + t43*t44);
-    const double t47 = params_19 + t46*(params_18 + t46*(params_17 + params_16*t46));
-    const double t48 = t41*t47;
-    const double t49 = sqrt(-t41*(t47*t47) + 1.0);
-    const double t50 = (1.0/sqrt(t40));
-    const double t51 = t37*t48 + t39*t49*t50;
-    const double t52 = t32 - t36;
-    const double t53 = t0*(t31*t38 - t35*t52);
-    const double t54 = t51*t53;
-    const double t55 = t0*(t31*t52 + t35*t38);
-    const double t56 = 1.0 - t55;
-    const double t57 = -t37*t49*t50 + t39*t48;
-    const double t58 = -t57;
-    const double t59 = params_24*t31;
-    const double t60 = params_25*t35;
-    const double t61 = -t30 - t59 + t60;
-    const double t62 = params_25*t31 + params_24*t35;
-    const double t63 = -t34 - t62;
-    const double t64 = (t61*t61) + (t63*t63);
-    const double t65 = (1.0/(t64));
-    const double t66 = params_29 + t46*(params_28 + t46*(params_27 + params_26*t46));
-    const double t67 = t65*t66;
-    const double t68 = sqrt(-t65*(t66*t66) + 1.0);
-    const double t69 = (1.0/sqrt(t64));
-    const double t70 = t61*t67 + t63*t68*t69;
-    const double t71 = t59 - t60;
-    const double t72 = t0*(t31*t62 - t35*t71);
-    const double t73 = t70*t72;
-    const double t74 = t0*(t31*t71 + t35*t62);
-    const double t75 = 1.0 - t74;
-    const double t76 = -t61*t68*t69 + t63*t67;
-    const double t77 = -t76;
-    const double t78 = params_34*t31;
-    const double t79 = params_35*t35;
-    const double t80 = -t30 - t78 + t79;
-    const double t81 = params_35*t31 + params_34*t35;
-    const double t82 = -t34 - t81;
-    const double t83 = (t80*t80) + (t82*t82);
-    const double t84 = (1.0/(t83));
-    const double t85 = params_39 + t46*(params_38 + t46*(params_37 + params_36*t46));
-    const double t86 = t84*t85;
-    const double t87 = sqrt(-t84*(t85*t85) + 1.0);
-    const double t88 = (1.0/sqrt(t83));
-    const double t89 = t80*t86 + t82*t87*t88;
-    const double t90 = t78 - t79;
-    const double t91 = t0*(t31*t81 - t35*t90);
-    const double t92 = t89*t91;
-    const double t93 = t0*(t31*t90 + t35*t81);
-    const double t94 = 1.0 - t93;
-    const double t95 = -t80*t87*t88 + t82*t86;
-    const double t96 = -t95;
-    const double t97 = (params_45*params_45) + (params_44*params_44);
+    const double t222 = (1.0/(params_2*params_2));
+    const double t223 = t222*params_5;
+    const double t224 = t222*(params_4*params_4);
+    const double t225 = (1.0/(params_2));
+    const double t226 = t225*params_3;
+    const double t227 = 1.0 - t226;
+    const double t228 = -t223 + params_1*(-t224 + t225*t227*params_3);
+    const double t229 = t223 + params_1*(t224 + (t227*t227));
+    const double t230 = t225*params_4;
+    const double t231 = t227*t230 + t222*params_4*params_3;
+    const double t232 = -t231*params_1;
+    const double t233 = params_1*params_0;
+    const double t234 = t230*t233;
+    const double t235 = t231*params_1;
+    const double t236 = t226*t233;
+    const double t237 = (1.0/(params_7*params_7));
+    const double t238 = t237*params_10;
+    const double t239 = (1.0/(params_7));
+    const double t240 = t239*params_8;
+    const double t241 = 1.0 - t240;
+    const double t242 = t237*(params_9*params_9);
+    const double t243 = t223 + t238 + params_1*(t224 + t222*(params_3*params_3)) + params_6*(t242 + (t241*t241));
+    const double t244 = -t238 + params_6*(-t242 + t239*t241*params_8);
+    const double t245 = t239*params_9;
+    const double t246 = t241*t245 + t237*params_9*params_8;
+    const double t247 = -t246*params_6;
+    const double t248 = params_6*params_0;
+    const double t249 = t245*t248;
+    const double t250 = t246*params_6;
+    const double t251 = t240*t248;
+    const double t252 = t238 + params_6*(t242 + t237*(params_8*params_8));
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
     const double t98 = (1.0/(t97));
-    const double t99 = params_46*t98;
-    const double t100 = sqrt(-(params_46*params_46)*t98 + 1.0)/sqrt(t97);
-    const double t101 = params_45*t100 + params_44*t99;
-    const double t102 = params_45*t99 - params_44*t100;
-    const double t103 = s_1 - q_1;
-    const double t104 = params_46*t102 + t103;
-    const double t105 = s_0 - q_0;
-    const double t106 = params_46*t101 + t105;
-    const double t107 = t0*(t104*t31 - t106*t35);
-    const double t108 = t101*t107;
-    const double t109 = -t102;
-    const double t110 = t0*(t104*t35 + t106*t31);
-    const double t111 = 1.0 - t110;
-    const double t112 = -t29 - s_0;
-    const double t113 = -t33 - s_1;
-    const double t114 = (t112*t112) + (t113*t113);
-    const double t115 = (1.0/(t114));
-    const double t116 = params_50 + t46*(params_49 + t46*(params_48 + params_47*t46));
-    const double t117 = -params_46 + t116;
-    const double t118 = t115*t117;
-    const double t119 = (1.0/sqrt(t114));
-    const double t120 = t119*sqrt(-t115*(t117*t117) + 1.0);
-    const double t121 = t112*t118 + t113*t120;
-    const double t122 = t112*t120 - t113*t118;
-    const double t123 = params_46*t122 + t103;
-    const double t124 = -t121;
-    const double t125 = params_46*t124 + t105;
-    const double t126 = t0*(t123*t31 - t125*t35);
-    const double t127 = t121*t126;
-    const double t128 = t0*(t123*t35 + t125*t31);
-    const double t129 = 1.0 - t128;
-    const double t130 = (params_56*params_56) + (params_55*params_55);
-    const double t131 = (1.0/(t130));
-    const double t132 = params_57*t131;
-    const double t133 = sqrt(-(params_57*params_57)*t131 + 1.0)/sqrt(t130);
-    const double t134 = params_56*t133 - params_55*t132;
-    const double t135 = params_56*t132 + params_55*t133;
-    const double t136 = -s_1 + q_1;
-    const double t137 = params_57*t135 - t136;
-    const double t138 = -s_0 + q_0;
-    const double t139 = -params_57*t134 - t138;
-    const double t140 = t0*(t137*t31 - t139*t35);
-    const double t141 = t134*t140;
-    const double t142 = t0*(t137*t35 + t139*t31);
-    const double t143 = 1.0 - t142;
-    const double t144 = params_61 + t46*(params_60 + t46*(params_59 + params_58*t46));
-    const double t145 = params_57 - t144;
-    const double t146 = t115*t145;
-    const double t147 = t119*sqrt(-t115*(t145*t145) + 1.0);
-    const double t148 = t112*t146 + t113*t147;
-    const double t149 = t112*t147 - t113*t146;
-    const double t150 = -params_57*t149 - t136;
-    const double t151 = -t148;
-    const double t152 = -params_57*t151 - t138;
-    const double t153 = t0*(t150*t31 - t152*t35);
-    const double t154 = t148*t153;
-    const double t155 = t0*(t150*t35 + t152*t31);
-    const double t156 = 1.0 - t155;
-    const double t157 = params_66*t31;
-    const double t158 = params_67*t35;
-    const double t159 = -t157 + t158 - t30;
-    const double t160 = params_67*t31 + params_66*t35;
-    const double t161 = -t160 - t34;
-    const double t162 = (t159*t159) + (t161*t161);
-    const double t163 = (1.0/(t162));
-    const double t164 = params_71 + t46*(params_70 + t46*(params_69 + params_68*t46));
-    const double t165 = -t164;
-    const double t166 = t163*t165;
-    const double t167 = sqrt(-t163*(t165*t165) + 1.0);
-    const double t168 = (1.0/sqrt(t162));
-    const double t169 = t159*t166 + t161*t167*t168;
-    const double t170 = t157 - t158;
-    const double t171 = t0*(t160*t31 - t170*t35);
-    const double t172 = t169*t171;
-    const double t173 = t0*(t160*t35 + t170*t31);
-    const double t174 = 1.0 - t173;
-    const double t175 = -t159*t167*t168 + t161*t166;
-    const double t176 = -t175;
-    const double t177 = (params_77*params_77) + (params_76*params_76);
-    const double t178 = (1.0/(t177));
-    const double t179 = params_78*t178;
-    const double t180 = sqrt(-(params_78*params_78)*t178 + 1.0)/sqrt(t177);
-    const double t181 = params_77*t180 - params_76*t179;
-    const double t182 = params_77*t179 + params_76*t180;
-    const double t183 = params_78*t182 - t136;
-    const double t184 = -params_78*t181 - t138;
-    const double t185 = t0*(t183*t31 - t184*t35);
-    const double t186 = t181*t185;
-    const double t187 = t183*t35 + t184*t31;
-    const double t188 = t0*t187;
-    const double t189 = 1.0 - t188;
-    const double t190 = (params_84*params_84) + (params_83*params_83);
-    const double t191 = (1.0/(t190));
-    const double t192 = params_85*t191;
-    const double t193 = sqrt(-(params_85*params_85)*t191 + 1.0)/sqrt(t190);
-    const double t194 = params_84*t193 + params_83*t192;
-    const double t195 = params_84*t192 - params_83*t193;
-    const double t196 = params_85*t195 + t103;
-    const double t197 = params_85*t194 + t105;
-    const double t198 = t0*(t196*t31 - t197*t35);
-    const double t199 = t194*t198;
-    const double t200 = -t195;
-    const double t201 = t196*t35 + t197*t31;
-    const double t202 = t0*t201;
-    const double t203 = 1.0 - t202;
-    const double t204 = t53*t58;
-    const double t205 = t72*t77;
-    const double t206 = t91*t96;
-    const double t207 = t107*t109;
-    const double t208 = t122*t126;
-    const double t209 = t135*t140;
-    const double t210 = t149*t153;
-    const double t211 = t171*t176;
-    const double t212 = t182*t185;
-    const double t213 = t198*t200;
-    const double t214 = -t51;
-    const double t215 = -t47;
-    const double t216 = t14*t215;
-    const double t217 = t216*t58;
-    const double t218 = t14*(t14*t214*t215*t42 - t217*t44);
-    const double t219 = t214*t218;
-    const double t220 = t14*(-t214*t216*t44 - t217*t42);
-    const double t221 = 1.0 - t220;
-    const double t222 = -t70;
-    const double t223 = -t66;
-    const double t224 = t14*t223;
-    const double t225 = t224*t77;
-    const double t226 = t14*(t14*t222*t223*t42 - t225*t44);
-    const double t227 = t222*t226;
-    const double t228 = t14*(-t222*t224*t44 - t225*t42);
-    const double t229 = 1.0 - t228;
-    const double t230 = -t89;
-    const double t231 = -t85;
-    const double t232 = t14*t231;
-    const double t233 = t232*t96;
-    const double t234 = t14*(t14*t230*t231*t42 - t233*t44);
-    const double t235 = t230*t234;
-    const double t236 = t14*(-t230*t232*t44 - t233*t42);
-    const double t237 = 1.0 - t236;
-    const double t238 = -t116;
-    const double t239 = t14*t238;
-    const double t240 = t122*t239;
-    const double t241 = t14*(t124*t14*t238*t42 - t240*t44);
-    const double t242 = t124*t241;
-    const double t243 = -t122;
-    const double t244 = -t124*t239*t44 - t240*t42;
-    const double t245 = t14*t244;
-    const double t246 = 1.0 - t245;
-    const double t247 = t14*t144;
-    const double t248 = t149*t247;
-    const double t249 = t14*(t14*t144*t151*t42 - t248*t44);
-    const double t250 = t151*t249;
-    const double t251 = -t149;
-    const double t252 = -t151*t247*t44 - t248*t42;
-    const double t253 = t14*t252;
-    const double t254 = 1.0 - t253;
-    const double t255 = -t169;
-    const double t256 = t14*t164;
-    const double t257 = t176*t256;
-    const double t258 = t14*(t14*t164*t255*t42 - t257*t44);
-    const double t259 = t255*t258;
-    const double t260 = t14*(-t255*t256*t44 - t257*t42);
-    const double t261 = 1.0 - t260;
-    const double t262 = t218*t57;
-    const double t263 = t226*t76;
-    const double t264 = t234*t95;
-    const double t265 = t241*t243;
-    const double t266 = t249*t251;
-    const double t267 = t175*t258;
-    const double t268 = 2.0*q_2;
-    const double t269 = -t268 + 2.0*q_0;
-    const double t270 = 2.0*q_3;
-    const double t271 = -t270 + 2.0*q_1;
-    const double t272 = t268 - 2.0*q_4;
-    const double t273 = t270 - 2.0*q_5;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
-    B[0] = params_11*(-t54 + t56*t58);
-    B[1] = params_21*(-t73 + t75*t77);
-    B[2] = params_31*(-t92 + t94*t96);
-    B[3] = params_41*(-t108 + t109*t111 + t122*t129 - t127);
-    B[4] = params_52*(t135*t143 - t141 + t149*t156 - t154);
-    B[5] = params_63*(-t172 + t174*t176);
-    B[6] = params_73*(t182*t189 - t186);
-    B[7] = params_80*(-t199 + t200*t203);
-    B[8] = params_11*(t204 + t51*t56);
-    B[9] = params_21*(t205 + t70*t75);
-    B[10] = params_31*(t206 + t89*t94);
-    B[11] = params_41*(t101*t111 + t121*t129 + t207 + t208);
-    B[12] = params_52*(t134*t143 + t148*t156 + t209 + t210);
-    B[13] = params_63*(t169*t174 + t211);
-    B[14] = params_73*(t181*t189 + t212);
-    B[15] = params_80*(t194*t203 + t213);
-    B[16] = params_11*(-t219 + t221*t57 + t54 + t55*t58);
-    B[17] = params_21*(-t227 + t229*t76 + t73 + t74*t77);
-    B[18] = params_31*(-t235 + t237*t95 + t92 + t93*t96);
-    B[19] = params_41*(t108 + t109*t110 + t122*t128 + t127 - t242 + t243*t246);
-    B[20] = params_52*(t135*t142 + t141 + t149*t155 + t154 - t250 + t251*t254);
-    B[21] = params_63*(t172 + t173*t176 + t175*t261 - t259);
-    B[22] = params_73*(t182*t188 + t186);
-    B[23] = params_80*(t199 + t200*t202);
-    B[24] = params_11*(-t204 + t214*t221 + t262 + t51*t55);
-    B[25] = params_21*(-t205 + t222*t229 + t263 + t70*t74);
-    B[26] = params_31*(-t206 + t230*t237 + t264 + t89*t93);
-    B[27] = params_41*(t101*t110 + t121*t128 + t124*t246 - t207 - t208 + t265);
-    B[28] = params_52*(t134*t142 + t148*t155 + t151*t254 - t209 - t210 + t266);
-    B[29] = params_63*(t169*t173 - t211 + t255*t261 + t267);
-    B[30] = params_73*(t0*t181*t187 - t212);
-    B[31] = params_80*(t0*t194*t201 - t213);
-    B[32] = params_11*(t219 + t220*t57);
-    B[33] = params_21*(t227 + t228*t76);
-    B[34] = params_31*(t235 + t236*t95);
-    B[35] = params_41*(t242 + t243*t245);
-    B[36] = params_52*(t250 + t251*t253);
-    B[37] = params_63*(t175*t260 + t259);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t214*t220 - t262);
-    B[41] = params_21*(t222*t228 - t263);
-    B[42] = params_31*(t230*t236 - t264);
-    B[43] = params_41*(t124*t14*t244 - t265);
-    B[44] = params_52*(t14*t151*t252 - t266);
-    B[45] = params_63*(t255*t260 - t267);
-    B[46] = 0.0;
-    B[47] = 0.0;
-    C[0] = t269;
-    C[1] = t271;
-    C[2] = -t269;
-    C[3] = -t271;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t272;
-    C[9] = t273;
-    C[10] = -t272;
-    C[11] = -t273;
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double t218 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double t220 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double t219 = mf_g_S1_x_6 + mf_g_S1_x_7 - mf_w_m5_2_x;
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double t221 = mf_g_S1_y_6 + mf_g_S1_y_7 - mf_w_m5_2_y;
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    const double t253 = 2.0*q_2;
+    const double t254 = -t253 + 2.0*q_0;
+    const double t255 = 2.0*q_3;
+    const double t256 = -t255 + 2.0*q_1;
+    const double t257 = t253 - 2.0*q_4;
+    const double t258 = t255 - 2.0*q_5;
+    tau[0] = -t234 + t228*qdd_2 + t229*qdd_0 + t232*qdd_3;
+    tau[1] = t233 - t236 + t228*qdd_3 + t229*qdd_1 + t235*qdd_2;
+    tau[2] = t234 - t249 + t228*qdd_0 + t235*qdd_1 + t243*qdd_2 + t244*qdd_4 + t247*qdd_5;
+    tau[3] = t236 + t248 - t251 + t228*qdd_1 + t232*qdd_0 + t243*qdd_3 + t244*qdd_5 + t250*qdd_4;
+    tau[4] = t249 + t244*qdd_2 + t250*qdd_3 + t252*qdd_4;
+    tau[5] = t251 + t244*qdd_3 + t247*qdd_2 + t252*qdd_5;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t218 - mf_w_m4_0_x);
+    B[4] = params_52*(-t219 - mf_w_m5_0_x);
+    B[5] = params_63*(mf_w_m6_0_x - mf_g_S1_x_8);
+    B[6] = params_73*(-mf_g_S1_x_9 - mf_w_m7_0_x);
+    B[7] = params_80*(-mf_g_S1_x_10 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t220 - mf_w_m4_0_y);
+    B[12] = params_52*(-t221 - mf_w_m5_0_y);
+    B[13] = params_63*(mf_w_m6_0_y - mf_g_S1_y_8);
+    B[14] = params_73*(-mf_g_S1_y_9 - mf_w_m7_0_y);
+    B[15] = params_80*(-mf_g_S1_y_10 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t218 - mf_g_S2_x_4);
+    B[20] = params_52*(t219 - mf_g_S2_x_5);
+    B[21] = params_63*(mf_g_S1_x_8 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_73*mf_g_S1_x_9;
+    B[23] = params_80*mf_g_S1_x_10;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t220 - mf_g_S2_y_4);
+    B[28] = params_52*(t221 - mf_g_S2_y_5);
+    B[29] = params_63*(mf_g_S1_y_8 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_73*mf_g_S1_y_9;
+    B[31] = params_80*mf_g_S1_y_10;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_63*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_63*mf_g_S2_y_6;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t254;
+    C[1] = t256;
+    C[2] = -t254;
+    C[3] = -t256;
+    C[8] = t257;
+    C[9] = t258;
+    C[10] = -t257;
+    C[11] = -t258;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_natural_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C)
@@ -2750,9 +2908,11 @@ void upper_limb_natural_static_terms_batch(long n, const double *q, const double
         upper_limb_natural_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
- * operations: 740 before CSE, 142 after */
+ * operations: 940 before CSE, 142 after */
 void upper_limb_natural_muscle_lengths(const double *q, const double *s, const double *params, double *l)
 {
     const double q_0 = q[0];
@@ -2800,42 +2960,42 @@ void upper_limb_natural_muscle_lengths(const double *q, const double *s, const d
     const double params_79 = params[79];
     const double params_85 = params[85];
     const double params_86 = params[86];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = -q_3 + q_5;
-    const double t4 = (1.0/(params_7));
-    const double t5 = (1.0/(params_2));
-    const double t6 = t5*(-q_0 + q_2);
-    const double t7 = t4*t6;
-    const double t8 = -q_2 + q_4;
-    const double t9 = t5*(-q_1 + q_3);
-    const double t10 = t4*t9;
-    const double t11 = M_PI - atan2(-t10*t8 + t3*t7, t10*t3 + t7*t8);
-    const double t12 = ((1.0/2.0))*params_28;
-    const double t13 = ((1.0/3.0))*params_27;
-    const double t14 = ((1.0/4.0))*params_26;
-    const double t15 = ((1.0/2.0))*params_38;
-    const double t16 = ((1.0/3.0))*params_37;
-    const double t17 = ((1.0/4.0))*params_36;
-    const double t18 = ((1.0/2.0))*params_49;
-    const double t19 = ((1.0/3.0))*params_48;
-    const double t20 = ((1.0/4.0))*params_47;
-    const double t21 = atan2(t6, -t9);
-    const double t22 = ((1.0/2.0))*params_60;
-    const double t23 = ((1.0/3.0))*params_59;
-    const double t24 = ((1.0/4.0))*params_58;
-    const double t25 = ((1.0/2.0))*params_70;
-    const double t26 = ((1.0/3.0))*params_69;
-    const double t27 = ((1.0/4.0))*params_68;
-    l[0] = params_20 + t11*(params_19 + t11*(t0 + t11*(t1 + t11*t2))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t11*(params_29 + t11*(t11*(t11*t14 + t13) + t12)) - M_PI*(params_29 + M_PI*(t12 + M_PI*(t13 + M_PI*t14)));
-    l[2] = params_40 + t11*(params_39 + t11*(t11*(t11*t17 + t16) + t15)) - M_PI*(params_39 + M_PI*(t15 + M_PI*(t16 + M_PI*t17)));
-    l[3] = -params_46*t21 + params_51 + t11*(params_50 + t11*(t11*(t11*t20 + t19) + t18)) - M_PI*(params_50 + M_PI*(t18 + M_PI*(t19 + M_PI*t20)));
-    l[4] = params_57*t21 + params_62 - t11*(params_61 + t11*(t11*(t11*t24 + t23) + t22)) + M_PI*(params_61 + M_PI*(t22 + M_PI*(t23 + M_PI*t24)));
-    l[5] = params_72 - t11*(params_71 + t11*(t11*(t11*t27 + t26) + t25)) + M_PI*(params_71 + M_PI*(t25 + M_PI*(t26 + M_PI*t27)));
-    l[6] = params_78*t21 + params_79;
-    l[7] = -params_85*t21 + params_86;
+    const double t259 = q_5 - q_3;
+    const double t260 = (1.0/(params_7));
+    const double t261 = (1.0/(params_2));
+    const double t262 = t261*(q_2 - q_0);
+    const double t263 = t260*t262;
+    const double t264 = q_4 - q_2;
+    const double t265 = t261*(q_3 - q_1);
+    const double t266 = t260*t265;
+    const double t267 = M_PI - atan2(t259*t263 - t264*t266, t259*t266 + t263*t264);
+    const double t268 = ((1.0/2.0))*params_18;
+    const double t269 = ((1.0/3.0))*params_17;
+    const double t270 = ((1.0/4.0))*params_16;
+    const double t271 = ((1.0/2.0))*params_28;
+    const double t272 = ((1.0/3.0))*params_27;
+    const double t273 = ((1.0/4.0))*params_26;
+    const double t274 = ((1.0/2.0))*params_38;
+    const double t275 = ((1.0/3.0))*params_37;
+    const double t276 = ((1.0/4.0))*params_36;
+    const double t277 = ((1.0/2.0))*params_49;
+    const double t278 = ((1.0/3.0))*params_48;
+    const double t279 = ((1.0/4.0))*params_47;
+    const double t280 = atan2(t262, -t265);
+    const double t281 = ((1.0/2.0))*params_60;
+    const double t282 = ((1.0/3.0))*params_59;
+    const double t283 = ((1.0/4.0))*params_58;
+    const double t284 = ((1.0/2.0))*params_70;
+    const double t285 = ((1.0/3.0))*params_69;
+    const double t286 = ((1.0/4.0))*params_68;
+    l[0] = params_20 + t267*(params_19 + t267*(t268 + t267*(t269 + t267*t270))) - M_PI*(params_19 + M_PI*(t268 + M_PI*(t269 + M_PI*t270)));
+    l[1] = params_30 + t267*(params_29 + t267*(t271 + t267*(t272 + t267*t273))) - M_PI*(params_29 + M_PI*(t271 + M_PI*(t272 + M_PI*t273)));
+    l[2] = params_40 + t267*(params_39 + t267*(t274 + t267*(t275 + t267*t276))) - M_PI*(params_39 + M_PI*(t274 + M_PI*(t275 + M_PI*t276)));
+    l[3] = params_51 + t267*(params_50 + t267*(t277 + t267*(t278 + t267*t279))) - M_PI*(params_50 + M_PI*(t277 + M_PI*(t278 + M_PI*t279))) - t280*params_46;
+    l[4] = params_62 + M_PI*(params_61 + M_PI*(t281 + M_PI*(t282 + M_PI*t283))) + t280*params_57 - t267*(params_61 + t267*(t281 + t267*(t282 + t267*t283)));
+    l[5] = params_72 + M_PI*(params_71 + M_PI*(t284 + M_PI*(t285 + M_PI*t286))) - t267*(params_71 + t267*(t284 + t267*(t285 + t267*t286)));
+    l[6] = params_79 + t280*params_78;
+    l[7] = params_86 - t280*params_85;
 }
 
 void upper_limb_natural_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -2844,9 +3004,11 @@ void upper_limb_natural_muscle_lengths_batch(long n, const double *q, const doub
         upper_limb_natural_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 21652 before CSE, 564 after */
+ * operations: 769 before CSE, 87 after */
 void upper_limb_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -2892,75 +3054,28 @@ void upper_limb_natural_muscle_velocities(const double *q, const double *qd, con
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = -q_3 + q_5;
-    const double t1 = -q_0 + q_2;
-    const double t2 = (1.0/(params_2));
-    const double t3 = (1.0/(params_7));
-    const double t4 = t2*t3;
-    const double t5 = t1*t4;
-    const double t6 = -q_1 + q_3;
-    const double t7 = t4*(-q_2 + q_4);
-    const double t8 = t0*t5 - t6*t7;
-    const double t9 = t4*t6;
-    const double t10 = t0*t9 + t1*t7;
-    const double t11 = M_PI - atan2(t8, t10);
-    const double t12 = ((1.0/4.0))*t11;
-    const double t13 = params_16*t12;
-    const double t14 = ((1.0/3.0))*params_17 + t13;
-    const double t15 = ((1.0/2.0))*params_18 + t11*t14;
-    const double t16 = params_19 + t11*t15;
-    const double t17 = t0*t4;
-    const double t18 = (1.0/(((t10*t10) + (t8*t8))));
-    const double t19 = t10*t18;
-    const double t20 = -t8;
-    const double t21 = t18*t20;
-    const double t22 = t17*t19 + t21*t7;
-    const double t23 = t10*t18*t2*t3*t6 - t21*t5;
-    const double t24 = t0*t18*t2*t20*t3 - t19*t7;
-    const double t25 = -t19*t5 - t21*t9;
-    const double t26 = -t19*(t17 + t9) - t21*(-t5 + t7);
-    const double t27 = -t19*(-t5 - t7) - t21*(t0*t2*t3 - t9);
-    const double t28 = params_26*t12;
-    const double t29 = ((1.0/3.0))*params_27 + t28;
-    const double t30 = ((1.0/2.0))*params_28 + t11*t29;
-    const double t31 = params_29 + t11*t30;
-    const double t32 = params_36*t12;
-    const double t33 = ((1.0/3.0))*params_37 + t32;
-    const double t34 = ((1.0/2.0))*params_38 + t11*t33;
-    const double t35 = params_39 + t11*t34;
-    const double t36 = params_47*t12;
-    const double t37 = ((1.0/3.0))*params_48 + t36;
-    const double t38 = ((1.0/2.0))*params_49 + t11*t37;
-    const double t39 = params_50 + t11*t38;
-    const double t40 = (1.0/(params_2*params_2));
-    const double t41 = (1.0/(((t1*t1)*t40 + t40*(t6*t6))));
-    const double t42 = t40*t41;
-    const double t43 = params_46*t42;
-    const double t44 = t43*t6;
-    const double t45 = t1*t43;
-    const double t46 = params_58*t12;
-    const double t47 = ((1.0/3.0))*params_59 + t46;
-    const double t48 = ((1.0/2.0))*params_60 + t11*t47;
-    const double t49 = params_61 + t11*t48;
-    const double t50 = params_57*t42;
-    const double t51 = t50*t6;
-    const double t52 = t1*t50;
-    const double t53 = params_68*t12;
-    const double t54 = ((1.0/3.0))*params_69 + t53;
-    const double t55 = ((1.0/2.0))*params_70 + t11*t54;
-    const double t56 = params_71 + t11*t55;
-    const double t57 = params_78*t42;
-    const double t58 = t57*t6;
-    const double t59 = t1*t57;
-    const double t60 = params_85*t42;
-    v[0] = -qd_2*(t11*(t11*(t13*t26 + t14*t26) + t15*t26) + t16*t26) - qd_4*(t11*(t11*(t13*t23 + t14*t23) + t15*t23) + t16*t23) - qd_0*(t11*(t11*(t13*t22 + t14*t22) + t15*t22) + t16*t22) - qd_3*(t11*(t11*(t13*t27 + t14*t27) + t15*t27) + t16*t27) - qd_5*(t11*(t11*(t13*t25 + t14*t25) + t15*t25) + t16*t25) - qd_1*(t11*(t11*(t13*t24 + t14*t24) + t15*t24) + t16*t24);
-    v[1] = -qd_2*(t11*(t11*(t26*t28 + t26*t29) + t26*t30) + t26*t31) - qd_4*(t11*(t11*(t23*t28 + t23*t29) + t23*t30) + t23*t31) - qd_0*(t11*(t11*(t22*t28 + t22*t29) + t22*t30) + t22*t31) - qd_3*(t11*(t11*(t27*t28 + t27*t29) + t27*t30) + t27*t31) - qd_5*(t11*(t11*(t25*t28 + t25*t29) + t25*t30) + t25*t31) - qd_1*(t11*(t11*(t24*t28 + t24*t29) + t24*t30) + t24*t31);
-    v[2] = -qd_2*(t11*(t11*(t26*t32 + t26*t33) + t26*t34) + t26*t35) - qd_4*(t11*(t11*(t23*t32 + t23*t33) + t23*t34) + t23*t35) - qd_0*(t11*(t11*(t22*t32 + t22*t33) + t22*t34) + t22*t35) - qd_3*(t11*(t11*(t27*t32 + t27*t33) + t27*t34) + t27*t35) - qd_5*(t11*(t11*(t25*t32 + t25*t33) + t25*t34) + t25*t35) - qd_1*(t11*(t11*(t24*t32 + t24*t33) + t24*t34) + t24*t35);
-    v[3] = -qd_2*(t11*(t11*(t26*t36 + t26*t37) + t26*t38) + t26*t39 + t44) - qd_4*(t11*(t11*(t23*t36 + t23*t37) + t23*t38) + t23*t39) - qd_0*(t11*(t11*(t22*t36 + t22*t37) + t22*t38) + t22*t39 - t44) - qd_3*(t11*(t11*(t27*t36 + t27*t37) + t27*t38) + t27*t39 - t45) - qd_5*(t11*(t11*(t25*t36 + t25*t37) + t25*t38) + t25*t39) - qd_1*(t11*(t11*(t24*t36 + t24*t37) + t24*t38) + t24*t39 + t45);
-    v[4] = -qd_2*(-t11*(t11*(t26*t46 + t26*t47) + t26*t48) - t26*t49 - t51) - qd_4*(-t11*(t11*(t23*t46 + t23*t47) + t23*t48) - t23*t49) - qd_0*(-t11*(t11*(t22*t46 + t22*t47) + t22*t48) - t22*t49 + t51) - qd_3*(-t11*(t11*(t27*t46 + t27*t47) + t27*t48) - t27*t49 + t52) - qd_5*(-t11*(t11*(t25*t46 + t25*t47) + t25*t48) - t25*t49) - qd_1*(-t11*(t11*(t24*t46 + t24*t47) + t24*t48) - t24*t49 - t52);
-    v[5] = -qd_2*(-t11*(t11*(t26*t53 + t26*t54) + t26*t55) - t26*t56) - qd_4*(-t11*(t11*(t23*t53 + t23*t54) + t23*t55) - t23*t56) - qd_0*(-t11*(t11*(t22*t53 + t22*t54) + t22*t55) - t22*t56) - qd_3*(-t11*(t11*(t27*t53 + t27*t54) + t27*t55) - t27*t56) - qd_5*(-t11*(t11*(t25*t53 + t25*t54) + t25*t55) - t25*t56) - qd_1*(-t11*(t11*(t24*t53 + t24*t54) + t24*t55) - t24*t56);
-    v[6] = t58*qd_2 - t58*qd_0 - t59*qd_3 + t59*qd_1;
-    v[7] = params_85*t1*t40*t41*qd_3 + params_85*t40*t41*t6*qd_0 - t1*t60*qd_1 - t6*t60*qd_2;
+    const double t287 = q_5 - q_3;
+    const double t288 = q_2 - q_0;
+    const double t289 = 1.0/(params_2*params_7);
+    const double t290 = t288*t289;
+    const double t291 = q_4 - q_2;
+    const double t292 = q_3 - q_1;
+    const double t293 = t289*t292;
+    const double t294 = M_PI - atan2(t287*t290 - t291*t293, t287*t293 + t290*t291);
+    const double t295 = (1.0/(params_2*params_2));
+    const double t296 = t292*t295*(qd_2 - qd_0);
+    const double t297 = (1.0/(params_7*params_7));
+    const double t298 = t288*t295*(qd_3 - qd_1);
+    const double t299 = t296 - t298 + t291*t297*(qd_5 - qd_3) - t287*t297*(qd_4 - qd_2);
+    const double t300 = t298 - t296;
+    v[0] = t299*(params_19 + t294*(params_18 + t294*(params_17 + t294*params_16)));
+    v[1] = t299*(params_29 + t294*(params_28 + t294*(params_27 + t294*params_26)));
+    v[2] = t299*(params_39 + t294*(params_38 + t294*(params_37 + t294*params_36)));
+    v[3] = t299*(params_50 + t294*(params_49 + t294*(params_48 + t294*params_47))) + t300*params_46;
+    v[4] = t299*(-params_61 - t294*(params_60 + t294*(params_59 + t294*params_58))) - t300*params_57;
+    v[5] = t299*(-params_71 - t294*(params_70 + t294*(params_69 + t294*params_68)));
+    v[6] = -t300*params_78;
+    v[7] = t300*params_85;
 }
 
 void upper_limb_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -2969,9 +3084,11 @@ void upper_limb_natural_muscle_velocities_batch(long n, const double *q, const d
         upper_limb_natural_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 472 before CSE, 56 after */
+ * operations: 544 before CSE, 56 after */
 void upper_limb_natural_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -3011,28 +3128,23 @@ void upper_limb_natural_moment_arms(const double *q, const double *s, const doub
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = -q_3 + q_5;
-    const double t1 = 1.0/(params_2*params_7);
-    const double t2 = t1*(-q_0 + q_2);
-    const double t3 = -q_2 + q_4;
-    const double t4 = t1*(-q_1 + q_3);
-    const double t5 = M_PI - atan2(t0*t2 - t3*t4, t0*t4 + t2*t3);
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t301 = q_5 - q_3;
+    const double t302 = 1.0/(params_2*params_7);
+    const double t303 = t302*(q_2 - q_0);
+    const double t304 = q_4 - q_2;
+    const double t305 = t302*(q_3 - q_1);
+    const double t306 = M_PI - atan2(t301*t303 - t304*t305, t301*t305 + t303*t304);
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
-    r[5] = 0.0;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t5*(params_18 + t5*(params_17 + params_16*t5));
-    r[9] = params_29 + t5*(params_28 + t5*(params_27 + params_26*t5));
-    r[10] = params_39 + t5*(params_38 + t5*(params_37 + params_36*t5));
-    r[11] = params_50 + t5*(params_49 + t5*(params_48 + params_47*t5));
-    r[12] = -params_61 - t5*(params_60 + t5*(params_59 + params_58*t5));
-    r[13] = -params_71 - t5*(params_70 + t5*(params_69 + params_68*t5));
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t306*(params_18 + t306*(params_17 + t306*params_16));
+    r[9] = params_29 + t306*(params_28 + t306*(params_27 + t306*params_26));
+    r[10] = params_39 + t306*(params_38 + t306*(params_37 + t306*params_36));
+    r[11] = params_50 + t306*(params_49 + t306*(params_48 + t306*params_47));
+    r[12] = -params_61 - t306*(params_60 + t306*(params_59 + t306*params_58));
+    r[13] = -params_71 - t306*(params_70 + t306*(params_69 + t306*params_68));
 }
 
 void upper_limb_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -3041,7 +3153,9 @@ void upper_limb_natural_moment_arms_batch(long n, const double *q, const double 
         upper_limb_natural_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint residuals Φ
  * operations: 16 before CSE, 16 after */
 void upper_limb_natural_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -3056,10 +3170,10 @@ void upper_limb_natural_constraints(const double *q, const double *s, const doub
     const double s_1 = s[1];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    Phi[0] = -(params_2*params_2) + ((-q_0 + q_2)*(-q_0 + q_2)) + ((-q_1 + q_3)*(-q_1 + q_3));
-    Phi[1] = -(params_7*params_7) + ((-q_2 + q_4)*(-q_2 + q_4)) + ((-q_3 + q_5)*(-q_3 + q_5));
-    Phi[2] = -s_0 + q_0;
-    Phi[3] = -s_1 + q_1;
+    Phi[0] = ((q_2 - q_0)*(q_2 - q_0)) + ((q_3 - q_1)*(q_3 - q_1)) - (params_2*params_2);
+    Phi[1] = ((q_4 - q_2)*(q_4 - q_2)) + ((q_5 - q_3)*(q_5 - q_3)) - (params_7*params_7);
+    Phi[2] = q_0 - s_0;
+    Phi[3] = q_1 - s_1;
 }
 
 void upper_limb_natural_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -3068,9 +3182,11 @@ void upper_limb_natural_constraints_batch(long n, const double *q, const double 
         upper_limb_natural_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 24 before CSE, 14 after */
+ * operations: 28 before CSE, 14 after */
 void upper_limb_natural_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_0 = q[0];
@@ -3081,36 +3197,23 @@ void upper_limb_natural_constraint_jacobian(const double *q, const double *s, co
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    C[0] = t1;
-    C[1] = t3;
-    C[2] = -t1;
-    C[3] = -t3;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t4;
-    C[9] = t5;
-    C[10] = -t4;
-    C[11] = -t5;
+    const double t307 = 2.0*q_2;
+    const double t308 = -t307 + 2.0*q_0;
+    const double t309 = 2.0*q_3;
+    const double t310 = -t309 + 2.0*q_1;
+    const double t311 = t307 - 2.0*q_4;
+    const double t312 = t309 - 2.0*q_5;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t308;
+    C[1] = t310;
+    C[2] = -t308;
+    C[3] = -t310;
+    C[8] = t311;
+    C[9] = t312;
+    C[10] = -t311;
+    C[11] = -t312;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_natural_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -3119,9 +3222,11 @@ void upper_limb_natural_constraint_jacobian_batch(long n, const double *q, const
         upper_limb_natural_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* right-hand side of C ẍ = rhs
- * operations: 40 before CSE, 24 after */
+ * operations: 38 before CSE, 24 after */
 void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     (void)q;
@@ -3134,14 +3239,14 @@ void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const 
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    rhs[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    rhs[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t313 = 2.0*qd_2;
+    const double t314 = t313 - 2.0*qd_0;
+    const double t315 = 2.0*qd_3;
+    const double t316 = t315 - 2.0*qd_1;
+    const double t317 = t313 - 2.0*qd_4;
+    const double t318 = t315 - 2.0*qd_5;
+    rhs[0] = t314*qd_0 + t316*qd_1 - t314*qd_2 - t316*qd_3;
+    rhs[1] = t317*qd_4 + t318*qd_5 - t317*qd_2 - t318*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -3152,9 +3257,11 @@ void upper_limb_natural_constraint_rhs_batch(long n, const double *q, const doub
         upper_limb_natural_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 31132 before CSE, 792 after */
+ * operations: 36188 before CSE, 852 after */
 void upper_limb_natural_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -3245,225 +3352,283 @@ void upper_limb_natural_reactions(const double *q, const double *qd, const doubl
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = 2.0*q_2;
-    const double t3 = (1.0/(params_2*params_2));
-    const double t4 = -params_3*t0 + 1.0;
-    const double t5 = params_4*params_3*t3 + t1*t4;
-    const double t6 = params_5*t3;
-    const double t7 = (params_4*params_4)*t3;
-    const double t8 = params_1*((t4*t4) + t7) + t6;
-    const double t9 = params_1*(params_3*t0*t4 - t7) - t6;
-    const double t10 = (params_45*params_45) + (params_44*params_44);
-    const double t11 = (1.0/(t10));
-    const double t12 = params_46*t11;
-    const double t13 = sqrt(-(params_46*params_46)*t11 + 1.0)/sqrt(t10);
-    const double t14 = params_45*t13 + params_44*t12;
-    const double t15 = params_45*t12 - params_44*t13;
-    const double t16 = s_1 - q_1;
-    const double t17 = params_46*t15 + t16;
-    const double t18 = -q_2;
-    const double t19 = t18 + q_0;
-    const double t20 = -t0*t19;
-    const double t21 = s_0 - q_0;
-    const double t22 = params_46*t14 + t21;
-    const double t23 = -q_3;
-    const double t24 = t23 + q_1;
-    const double t25 = -t0*t24;
-    const double t26 = t0*(t17*t20 - t22*t25);
-    const double t27 = -t15;
-    const double t28 = -t0*(t17*t25 + t20*t22) + 1.0;
-    const double t29 = params_41*sigma_3;
-    const double t30 = (params_84*params_84) + (params_83*params_83);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_85*t31;
-    const double t33 = sqrt(-(params_85*params_85)*t31 + 1.0)/sqrt(t30);
-    const double t34 = params_84*t33 + params_83*t32;
-    const double t35 = params_84*t32 - params_83*t33;
-    const double t36 = params_85*t35 + t16;
-    const double t37 = params_85*t34 + t21;
-    const double t38 = t0*(t20*t36 - t25*t37);
-    const double t39 = -t35;
-    const double t40 = -t0*(t20*t37 + t25*t36) + 1.0;
-    const double t41 = params_80*sigma_7;
-    const double t42 = (params_56*params_56) + (params_55*params_55);
-    const double t43 = (1.0/(t42));
-    const double t44 = params_57*t43;
-    const double t45 = sqrt(-(params_57*params_57)*t43 + 1.0)/sqrt(t42);
-    const double t46 = params_56*t45 - params_55*t44;
-    const double t47 = params_56*t44 + params_55*t45;
-    const double t48 = -s_1 + q_1;
-    const double t49 = params_57*t47 - t48;
-    const double t50 = -s_0 + q_0;
-    const double t51 = -params_57*t46 - t50;
-    const double t52 = t0*(t20*t49 - t25*t51);
-    const double t53 = -t0*(t20*t51 + t25*t49) + 1.0;
-    const double t54 = params_52*sigma_4;
-    const double t55 = (params_77*params_77) + (params_76*params_76);
-    const double t56 = (1.0/(t55));
-    const double t57 = params_78*t56;
-    const double t58 = sqrt(-(params_78*params_78)*t56 + 1.0)/sqrt(t55);
-    const double t59 = params_77*t58 - params_76*t57;
-    const double t60 = params_77*t57 + params_76*t58;
-    const double t61 = params_78*t60 - t48;
-    const double t62 = -params_78*t59 - t50;
-    const double t63 = t0*(t20*t61 - t25*t62);
-    const double t64 = -t0*(t20*t62 + t25*t61) + 1.0;
-    const double t65 = params_73*sigma_6;
-    const double t66 = params_14*t20;
-    const double t67 = params_15*t25;
-    const double t68 = -t19 - t66 + t67;
-    const double t69 = params_15*t20 + params_14*t25;
-    const double t70 = -t24 - t69;
-    const double t71 = (t68*t68) + (t70*t70);
-    const double t72 = (1.0/(t71));
-    const double t73 = -q_3 + q_5;
-    const double t74 = (1.0/(params_7));
-    const double t75 = t20*t74;
-    const double t76 = -q_2 + q_4;
-    const double t77 = t25*t74;
-    const double t78 = M_PI - atan2(t73*t75 - t76*t77, t73*t77 + t75*t76);
-    const double t79 = params_19 + t78*(params_18 + t78*(params_17 + params_16*t78));
-    const double t80 = t72*t79;
-    const double t81 = sqrt(-t72*(t79*t79) + 1.0);
-    const double t82 = (1.0/sqrt(t71));
-    const double t83 = t68*t80 + t70*t81*t82;
-    const double t84 = t66 - t67;
-    const double t85 = t0*(t20*t69 - t25*t84);
-    const double t86 = -t0*(t20*t84 + t25*t69) + 1.0;
-    const double t87 = -t68*t81*t82 + t70*t80;
-    const double t88 = -t87;
-    const double t89 = params_11*sigma_0;
-    const double t90 = params_24*t20;
-    const double t91 = params_25*t25;
-    const double t92 = -t19 - t90 + t91;
-    const double t93 = params_25*t20 + params_24*t25;
-    const double t94 = -t24 - t93;
-    const double t95 = (t92*t92) + (t94*t94);
-    const double t96 = (1.0/(t95));
-    const double t97 = params_29 + t78*(params_28 + t78*(params_27 + params_26*t78));
-    const double t98 = t96*t97;
-    const double t99 = sqrt(-t96*(t97*t97) + 1.0);
-    const double t100 = (1.0/sqrt(t95));
-    const double t101 = t100*t94*t99 + t92*t98;
-    const double t102 = t90 - t91;
-    const double t103 = t0*(-t102*t25 + t20*t93);
-    const double t104 = -t0*(t102*t20 + t25*t93) + 1.0;
-    const double t105 = -t100*t92*t99 + t94*t98;
-    const double t106 = -t105;
-    const double t107 = params_21*sigma_1;
-    const double t108 = params_34*t20;
-    const double t109 = params_35*t25;
-    const double t110 = -t108 + t109 - t19;
-    const double t111 = params_35*t20 + params_34*t25;
-    const double t112 = -t111 - t24;
-    const double t113 = (t110*t110) + (t112*t112);
-    const double t114 = (1.0/(t113));
-    const double t115 = params_39 + t78*(params_38 + t78*(params_37 + params_36*t78));
-    const double t116 = t114*t115;
-    const double t117 = sqrt(-t114*(t115*t115) + 1.0);
-    const double t118 = (1.0/sqrt(t113));
-    const double t119 = t110*t116 + t112*t117*t118;
-    const double t120 = t108 - t109;
-    const double t121 = t0*(t111*t20 - t120*t25);
-    const double t122 = -t0*(t111*t25 + t120*t20) + 1.0;
-    const double t123 = -t110*t117*t118 + t112*t116;
-    const double t124 = -t123;
-    const double t125 = params_31*sigma_2;
-    const double t126 = params_66*t20;
-    const double t127 = params_67*t25;
-    const double t128 = -t126 + t127 - t19;
-    const double t129 = params_67*t20 + params_66*t25;
-    const double t130 = -t129 - t24;
-    const double t131 = (t128*t128) + (t130*t130);
-    const double t132 = (1.0/(t131));
-    const double t133 = params_71 + t78*(params_70 + t78*(params_69 + params_68*t78));
-    const double t134 = -t133;
-    const double t135 = t132*t134;
-    const double t136 = sqrt(-t132*(t134*t134) + 1.0);
-    const double t137 = (1.0/sqrt(t131));
-    const double t138 = t128*t135 + t130*t136*t137;
-    const double t139 = t126 - t127;
-    const double t140 = t0*(t129*t20 - t139*t25);
-    const double t141 = -t0*(t129*t25 + t139*t20) + 1.0;
-    const double t142 = -t128*t136*t137 + t130*t135;
-    const double t143 = -t142;
-    const double t144 = params_63*sigma_5;
-    const double t145 = -t18 - s_0;
-    const double t146 = -t23 - s_1;
-    const double t147 = (t145*t145) + (t146*t146);
-    const double t148 = (1.0/(t147));
-    const double t149 = params_50 + t78*(params_49 + t78*(params_48 + params_47*t78));
-    const double t150 = -params_46 + t149;
-    const double t151 = t148*t150;
-    const double t152 = (1.0/sqrt(t147));
-    const double t153 = t152*sqrt(-t148*(t150*t150) + 1.0);
-    const double t154 = t145*t151 + t146*t153;
-    const double t155 = t145*t153 - t146*t151;
-    const double t156 = params_46*t155 + t16;
-    const double t157 = -t154;
-    const double t158 = params_46*t157 + t21;
-    const double t159 = t0*(t156*t20 - t158*t25);
-    const double t160 = -t0*(t156*t25 + t158*t20) + 1.0;
-    const double t161 = params_61 + t78*(params_60 + t78*(params_59 + params_58*t78));
-    const double t162 = params_57 - t161;
-    const double t163 = t148*t162;
-    const double t164 = t152*sqrt(-t148*(t162*t162) + 1.0);
-    const double t165 = t145*t163 + t146*t164;
-    const double t166 = t145*t164 - t146*t163;
-    const double t167 = -params_57*t166 - t48;
-    const double t168 = -t165;
-    const double t169 = -params_57*t168 - t50;
-    const double t170 = t0*(t167*t20 - t169*t25);
-    const double t171 = -t0*(t167*t25 + t169*t20) + 1.0;
-    const double t172 = 2.0*q_3;
-    const double t173 = params_9*t74;
-    const double t174 = (1.0/(params_7*params_7));
-    const double t175 = -params_8*t74 + 1.0;
-    const double t176 = params_9*params_8*t174 + t173*t175;
-    const double t177 = params_10*t174;
-    const double t178 = (params_9*params_9)*t174;
-    const double t179 = params_6*((t175*t175) + t178) + t177;
-    const double t180 = params_6*(params_8*t175*t74 - t178) - t177;
-    const double t181 = -t149;
-    const double t182 = t181*t74;
-    const double t183 = t155*t182;
-    const double t184 = t74*(t157*t181*t73*t74 - t183*t76);
-    const double t185 = -t155;
-    const double t186 = -t74*(-t157*t182*t76 - t183*t73) + 1.0;
-    const double t187 = t161*t74;
-    const double t188 = t166*t187;
-    const double t189 = t74*(t161*t168*t73*t74 - t188*t76);
-    const double t190 = -t166;
-    const double t191 = -t74*(-t168*t187*t76 - t188*t73) + 1.0;
-    const double t192 = -t83;
-    const double t193 = -t79;
-    const double t194 = t193*t74;
-    const double t195 = t194*t88;
-    const double t196 = t74*(t192*t193*t73*t74 - t195*t76);
-    const double t197 = -t74*(-t192*t194*t76 - t195*t73) + 1.0;
-    const double t198 = -t101;
-    const double t199 = -t97;
-    const double t200 = t199*t74;
-    const double t201 = t106*t200;
-    const double t202 = t74*(t198*t199*t73*t74 - t201*t76);
-    const double t203 = -t74*(-t198*t200*t76 - t201*t73) + 1.0;
-    const double t204 = -t119;
-    const double t205 = -t115;
-    const double t206 = t205*t74;
-    const double t207 = t124*t206;
-    const double t208 = t74*(t204*t205*t73*t74 - t207*t76);
-    const double t209 = -t74*(-t204*t206*t76 - t207*t73) + 1.0;
-    const double t210 = -t138;
-    const double t211 = t133*t74;
-    const double t212 = t143*t211;
-    const double t213 = t74*(t133*t210*t73*t74 - t212*t76);
-    const double t214 = -t74*(-t210*t211*t76 - t212*t73) + 1.0;
-    R[0] = -params_1*params_0*t1 - params_1*t5*qdd_3 + lam_0*(-t2 + 2.0*q_0) - t107*(-t101*t103 + t104*t106) - t125*(-t119*t121 + t122*t124) - t144*(-t138*t140 + t141*t143) - t29*(-t14*t26 + t27*t28) - t29*(-t154*t159 + t155*t160) - t41*(-t34*t38 + t39*t40) - t54*(-t165*t170 + t166*t171) - t54*(-t46*t52 + t47*t53) - t65*(-t59*t63 + t60*t64) + t8*qdd_0 - t89*(-t83*t85 + t86*t88) + t9*qdd_2;
-    R[1] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t172 + 2.0*q_1) - t107*(t101*t104 + t103*t106) - t125*(t119*t122 + t121*t124) - t144*(t138*t141 + t140*t143) - t29*(t14*t28 + t26*t27) - t29*(t154*t160 + t155*t159) - t41*(t34*t40 + t38*t39) - t54*(t165*t171 + t166*t170) - t54*(t46*t53 + t47*t52) - t65*(t59*t64 + t60*t63) + t8*qdd_1 - t89*(t83*t86 + t85*t88) + t9*qdd_3;
-    R[2] = -params_6*params_0*t173 - params_6*t176*qdd_5 + lam_1*(t2 - 2.0*q_4) - t107*(t105*t203 - t198*t202) - t125*(t123*t209 - t204*t208) - t144*(t142*t214 - t210*t213) + t179*qdd_2 + t180*qdd_4 - t29*(-t157*t184 + t185*t186) - t54*(-t168*t189 + t190*t191) - t89*(-t192*t196 + t197*t87);
-    R[3] = params_6*params_0*t175 + params_6*t176*qdd_4 + lam_1*(t172 - 2.0*q_5) - t107*(t105*t202 + t198*t203) - t125*(t123*t208 + t204*t209) - t144*(t142*t213 + t210*t214) + t179*qdd_3 + t180*qdd_5 - t29*(t157*t186 + t184*t185) - t54*(t168*t191 + t189*t190) - t89*(t192*t197 + t196*t87);
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
+    const double t98 = (1.0/(t97));
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double t319 = 2.0*q_2;
+    const double t320 = (1.0/(params_2*params_2));
+    const double t321 = t320*params_5;
+    const double t322 = t320*(params_4*params_4);
+    const double t323 = (1.0/(params_2));
+    const double t324 = t323*params_3;
+    const double t325 = 1.0 - t324;
+    const double t326 = -t321 + params_1*(-t322 + t323*t325*params_3);
+    const double t327 = t321 + params_1*(t322 + (t325*t325));
+    const double t328 = params_11*sigma_0;
+    const double t329 = params_21*sigma_1;
+    const double t330 = params_31*sigma_2;
+    const double t331 = params_41*sigma_3;
+    const double t332 = params_52*sigma_4;
+    const double t333 = params_63*sigma_5;
+    const double t334 = params_73*sigma_6;
+    const double t335 = params_80*sigma_7;
+    const double t336 = t323*params_4;
+    const double t337 = t325*t336 + t320*params_4*params_3;
+    const double t338 = params_1*params_0;
+    const double t339 = 2.0*q_3;
+    const double t340 = (1.0/(params_7*params_7));
+    const double t341 = t340*params_10;
+    const double t342 = (1.0/(params_7));
+    const double t343 = t342*params_8;
+    const double t344 = 1.0 - t343;
+    const double t345 = t340*(params_9*params_9);
+    const double t346 = t341 + params_6*(t345 + (t344*t344));
+    const double t347 = -t341 + params_6*(-t345 + t342*t344*params_8);
+    const double t348 = t342*params_9;
+    const double t349 = t344*t348 + t340*params_9*params_8;
+    const double t350 = params_6*params_0;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    R[0] = t326*qdd_2 + t327*qdd_0 + lam_0*(-t319 + 2.0*q_0) - t328*(mf_w_m1_0_x - mf_g_S1_x) - t329*(mf_w_m2_0_x - mf_g_S1_x_2) - t330*(mf_w_m3_0_x - mf_g_S1_x_3) - t331*(mf_w_m4_2_x - mf_g_S1_x_5) - t331*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t332*(mf_w_m5_2_x - mf_g_S1_x_7) - t332*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t333*(mf_w_m6_0_x - mf_g_S1_x_8) - t334*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t335*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t336*t338 - t337*params_1*qdd_3;
+    R[1] = t326*qdd_3 + t327*qdd_1 + params_1*params_0 + lam_0*(-t339 + 2.0*q_1) - t324*t338 - t328*(mf_w_m1_0_y - mf_g_S1_y) - t329*(mf_w_m2_0_y - mf_g_S1_y_2) - t330*(mf_w_m3_0_y - mf_g_S1_y_3) - t331*(mf_w_m4_2_y - mf_g_S1_y_5) - t331*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t332*(mf_w_m5_2_y - mf_g_S1_y_7) - t332*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t333*(mf_w_m6_0_y - mf_g_S1_y_8) - t334*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t335*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t337*params_1*qdd_2;
+    R[2] = t346*qdd_2 + t347*qdd_4 + lam_1*(t319 - 2.0*q_4) - t328*(-mf_g_S2_x - mf_w_m1_0_x) - t329*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t330*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t331*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t332*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t333*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t348*t350 - t349*params_6*qdd_5;
+    R[3] = t346*qdd_3 + t347*qdd_5 + params_6*params_0 + lam_1*(t339 - 2.0*q_5) - t328*(-mf_g_S2_y - mf_w_m1_0_y) - t329*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t330*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t331*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t332*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t333*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t343*t350 + t349*params_6*qdd_4;
 }
 
 void upper_limb_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -3472,7 +3637,9 @@ void upper_limb_natural_reactions_batch(long n, const double *q, const double *q
         upper_limb_natural_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_mass_matrix(const double *q, const double *params, double *M)
@@ -3482,41 +3649,12 @@ void upper_limb_absolute_mass_matrix(const double *q, const double *params, doub
     const double params_5 = params[5];
     const double params_6 = params[6];
     const double params_10 = params[10];
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = params_1;
-    M[1] = 0.0;
-    M[2] = 0.0;
-    M[3] = 0.0;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = params_1;
-    M[8] = 0.0;
-    M[9] = 0.0;
-    M[10] = 0.0;
-    M[11] = 0.0;
-    M[12] = 0.0;
-    M[13] = 0.0;
     M[14] = params_5;
-    M[15] = 0.0;
-    M[16] = 0.0;
-    M[17] = 0.0;
-    M[18] = 0.0;
-    M[19] = 0.0;
-    M[20] = 0.0;
     M[21] = params_6;
-    M[22] = 0.0;
-    M[23] = 0.0;
-    M[24] = 0.0;
-    M[25] = 0.0;
-    M[26] = 0.0;
-    M[27] = 0.0;
     M[28] = params_6;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
-    M[32] = 0.0;
-    M[33] = 0.0;
-    M[34] = 0.0;
     M[35] = params_10;
 }
 
@@ -3526,7 +3664,9 @@ void upper_limb_absolute_mass_matrix_batch(long n, const double *q, const double
         upper_limb_absolute_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -3535,12 +3675,7 @@ void upper_limb_absolute_velocity_terms(const double *q, const double *qd, const
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_absolute_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -3549,7 +3684,9 @@ void upper_limb_absolute_velocity_terms_batch(long n, const double *q, const dou
         upper_limb_absolute_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* generalized gravity and external loads f_g
  * operations: 4 before CSE, 4 after */
 void upper_limb_absolute_gravity(const double *q, const double *params, double *f_g)
@@ -3558,12 +3695,9 @@ void upper_limb_absolute_gravity(const double *q, const double *params, double *
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_6 = params[6];
-    f_g[0] = 0.0;
+    for (int k = 0; k < 6; ++k) f_g[k] = 0.0;
     f_g[1] = -params_1*params_0;
-    f_g[2] = 0.0;
-    f_g[3] = 0.0;
     f_g[4] = -params_6*params_0;
-    f_g[5] = 0.0;
 }
 
 void upper_limb_absolute_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -3572,9 +3706,11 @@ void upper_limb_absolute_gravity_batch(long n, const double *q, const double *pa
         upper_limb_absolute_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 8470 before CSE, 495 after */
+ * operations: 9578 before CSE, 495 after */
 void upper_limb_absolute_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -3641,127 +3777,127 @@ void upper_limb_absolute_muscle_matrix(const double *q, const double *s, const d
     const double params_84 = params[84];
     const double params_85 = params[85];
     const double t0 = cos(q_2);
-    const double t1 = params_2*t0;
+    const double t1 = t0*params_2;
     const double t2 = sin(q_2);
-    const double t3 = params_15*t2;
-    const double t4 = params_14*t0;
-    const double t5 = -t1 - t3 + t4;
-    const double t6 = params_15*t0;
-    const double t7 = params_14*t2;
-    const double t8 = -params_2*t2;
+    const double t3 = t2*params_15;
+    const double t4 = t0*params_14;
+    const double t5 = t4 - t1 - t3;
+    const double t6 = t0*params_15;
+    const double t7 = t2*params_14;
+    const double t8 = -t2*params_2;
     const double t9 = -t6 - t7 - t8;
     const double t10 = (t5*t5) + (t9*t9);
     const double t11 = (1.0/(t10));
-    const double t12 = q_2 - q_5 + M_PI;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
+    const double t12 = M_PI + q_2 - q_5;
+    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + t12*params_16));
     const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
+    const double t15 = sqrt(1.0 - t11*(t13*t13));
+    const double t16 = (1.0/sqrt(t10));
     const double t17 = t14*t5 - t15*t16*t9;
     const double t18 = -t17;
-    const double t19 = params_25*t2;
-    const double t20 = params_24*t0;
-    const double t21 = -t1 - t19 + t20;
-    const double t22 = params_25*t0;
-    const double t23 = params_24*t2;
+    const double t19 = t2*params_25;
+    const double t20 = t0*params_24;
+    const double t21 = t20 - t1 - t19;
+    const double t22 = t0*params_25;
+    const double t23 = t2*params_24;
     const double t24 = -t22 - t23 - t8;
     const double t25 = (t21*t21) + (t24*t24);
     const double t26 = (1.0/(t25));
-    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
+    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + t12*params_26));
     const double t28 = t26*t27;
-    const double t29 = (1.0/sqrt(t25));
-    const double t30 = sqrt(-t26*(t27*t27) + 1.0);
+    const double t29 = sqrt(1.0 - t26*(t27*t27));
+    const double t30 = (1.0/sqrt(t25));
     const double t31 = t21*t28 - t24*t29*t30;
     const double t32 = -t31;
-    const double t33 = params_35*t2;
-    const double t34 = params_34*t0;
-    const double t35 = -t1 - t33 + t34;
-    const double t36 = params_35*t0;
-    const double t37 = params_34*t2;
+    const double t33 = t2*params_35;
+    const double t34 = t0*params_34;
+    const double t35 = t34 - t1 - t33;
+    const double t36 = t0*params_35;
+    const double t37 = t2*params_34;
     const double t38 = -t36 - t37 - t8;
     const double t39 = (t35*t35) + (t38*t38);
     const double t40 = (1.0/(t39));
-    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
+    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + t12*params_36));
     const double t42 = t40*t41;
-    const double t43 = (1.0/sqrt(t39));
-    const double t44 = sqrt(-t40*(t41*t41) + 1.0);
+    const double t43 = sqrt(1.0 - t40*(t41*t41));
+    const double t44 = (1.0/sqrt(t39));
     const double t45 = t35*t42 - t38*t43*t44;
     const double t46 = -t45;
-    const double t47 = params_50 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t48 = -params_46 + t47;
-    const double t49 = -q_1;
-    const double t50 = t49 + s_1;
-    const double t51 = params_4*t2 - params_3*t0;
-    const double t52 = t1 + t51;
+    const double t47 = params_50 + t12*(params_49 + t12*(params_48 + t12*params_47));
+    const double t48 = t47 - params_46;
+    const double t49 = -q_0;
+    const double t50 = t49 + s_0;
+    const double t51 = t0*params_4 + t2*params_3;
+    const double t52 = t51 + t8;
     const double t53 = -t50 - t52;
-    const double t54 = -q_0;
-    const double t55 = t54 + s_0;
-    const double t56 = params_4*t0 + params_3*t2;
-    const double t57 = t56 + t8;
+    const double t54 = -q_1;
+    const double t55 = t54 + s_1;
+    const double t56 = t2*params_4 - t0*params_3;
+    const double t57 = t1 + t56;
     const double t58 = -t55 - t57;
     const double t59 = (t53*t53) + (t58*t58);
     const double t60 = (1.0/(t59));
-    const double t61 = t53*t60;
+    const double t61 = t58*t60;
     const double t62 = t48*t61;
-    const double t63 = sqrt(-(t48*t48)*t60 + 1.0);
+    const double t63 = sqrt(1.0 - t60*(t48*t48));
     const double t64 = (1.0/sqrt(t59));
-    const double t65 = t58*t64;
+    const double t65 = t53*t64;
     const double t66 = t63*t65;
     const double t67 = (params_45*params_45) + (params_44*params_44);
     const double t68 = (1.0/(t67));
-    const double t69 = params_46*t68;
-    const double t70 = (1.0/sqrt(t67));
-    const double t71 = sqrt(-(params_46*params_46)*t68 + 1.0);
-    const double t72 = params_45*t69 - params_44*t70*t71;
+    const double t69 = t68*params_46;
+    const double t70 = sqrt(1.0 - t68*(params_46*params_46));
+    const double t71 = (1.0/sqrt(t67));
+    const double t72 = t69*params_45 - t70*t71*params_44;
     const double t73 = (params_56*params_56) + (params_55*params_55);
     const double t74 = (1.0/(t73));
-    const double t75 = params_57*t74;
-    const double t76 = sqrt(-(params_57*params_57)*t74 + 1.0)/sqrt(t73);
-    const double t77 = params_56*t75 + params_55*t76;
-    const double t78 = params_61 + t12*(params_60 + t12*(params_59 + params_58*t12));
+    const double t75 = t74*params_57;
+    const double t76 = sqrt(1.0 - t74*(params_57*params_57))/sqrt(t73);
+    const double t77 = t75*params_56 + t76*params_55;
+    const double t78 = params_61 + t12*(params_60 + t12*(params_59 + t12*params_58));
     const double t79 = params_57 - t78;
-    const double t80 = sqrt(-t60*(t79*t79) + 1.0);
-    const double t81 = -t61*t79 + t65*t80;
-    const double t82 = params_67*t2;
-    const double t83 = params_66*t0;
-    const double t84 = -t1 - t82 + t83;
-    const double t85 = params_67*t0;
-    const double t86 = params_66*t2;
+    const double t80 = sqrt(1.0 - t60*(t79*t79));
+    const double t81 = t65*t80 - t61*t79;
+    const double t82 = t2*params_67;
+    const double t83 = t0*params_66;
+    const double t84 = t83 - t1 - t82;
+    const double t85 = t0*params_67;
+    const double t86 = t2*params_66;
     const double t87 = -t8 - t85 - t86;
     const double t88 = (t84*t84) + (t87*t87);
     const double t89 = (1.0/(t88));
-    const double t90 = params_71 + t12*(params_70 + t12*(params_69 + params_68*t12));
+    const double t90 = params_71 + t12*(params_70 + t12*(params_69 + t12*params_68));
     const double t91 = -t90;
     const double t92 = t89*t91;
-    const double t93 = (1.0/sqrt(t88));
-    const double t94 = sqrt(-t89*(t91*t91) + 1.0);
+    const double t93 = sqrt(1.0 - t89*(t91*t91));
+    const double t94 = (1.0/sqrt(t88));
     const double t95 = t84*t92 - t87*t93*t94;
     const double t96 = -t95;
     const double t97 = (params_77*params_77) + (params_76*params_76);
     const double t98 = (1.0/(t97));
-    const double t99 = params_78*t98;
-    const double t100 = sqrt(-(params_78*params_78)*t98 + 1.0)/sqrt(t97);
-    const double t101 = params_77*t99 + params_76*t100;
+    const double t99 = t98*params_78;
+    const double t100 = sqrt(1.0 - t98*(params_78*params_78))/sqrt(t97);
+    const double t101 = t100*params_76 + t99*params_77;
     const double t102 = (params_84*params_84) + (params_83*params_83);
     const double t103 = (1.0/(t102));
-    const double t104 = params_85*t103;
-    const double t105 = (1.0/sqrt(t102));
-    const double t106 = sqrt(-(params_85*params_85)*t103 + 1.0);
-    const double t107 = params_84*t104 - params_83*t105*t106;
+    const double t104 = t103*params_85;
+    const double t105 = sqrt(1.0 - t103*(params_85*params_85));
+    const double t106 = (1.0/sqrt(t102));
+    const double t107 = t104*params_84 - t105*t106*params_83;
     const double t108 = -t107;
     const double t109 = t14*t9 + t15*t16*t5;
-    const double t110 = t21*t29*t30 + t24*t28;
-    const double t111 = t35*t43*t44 + t38*t42;
-    const double t112 = params_45*t70*t71 + params_44*t69;
-    const double t113 = t58*t60;
-    const double t114 = t53*t64;
-    const double t115 = t113*t48 + t114*t63;
-    const double t116 = params_56*t76 - params_55*t75;
-    const double t117 = t113*t79 + t114*t80;
-    const double t118 = t84*t93*t94 + t87*t92;
-    const double t119 = params_77*t100 - params_76*t99;
-    const double t120 = params_84*t105*t106 + params_83*t104;
-    const double t121 = -t62 + t66;
+    const double t110 = t24*t28 + t21*t29*t30;
+    const double t111 = t38*t42 + t35*t43*t44;
+    const double t112 = t69*params_44 + t70*t71*params_45;
+    const double t113 = t58*t64;
+    const double t114 = t53*t60;
+    const double t115 = t113*t63 + t114*t48;
+    const double t116 = t76*params_56 - t75*params_55;
+    const double t117 = t113*t80 + t114*t79;
+    const double t118 = t87*t92 + t84*t93*t94;
+    const double t119 = t100*params_77 - t99*params_76;
+    const double t120 = t104*params_83 + t105*t106*params_84;
+    const double t121 = t66 - t62;
     const double t122 = -t115;
     const double t123 = q_1 - s_1;
     const double t124 = q_0 - s_0;
@@ -3773,59 +3909,54 @@ void upper_limb_absolute_muscle_matrix(const double *q, const double *s, const d
     const double t130 = -t111;
     const double t131 = -t118;
     const double t132 = -t13;
-    const double t133 = t49 + t52 + q_4;
-    const double t134 = t54 + t57 + q_3;
+    const double t133 = t49 + t52 + q_3;
+    const double t134 = t54 + t57 + q_4;
     const double t135 = -t27;
     const double t136 = -t41;
     const double t137 = -t47;
-    B[0] = params_11*t18;
-    B[1] = params_21*t32;
-    B[2] = params_31*t46;
-    B[3] = params_41*(-t62 + t66 - t72);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = t18*params_11;
+    B[1] = t32*params_21;
+    B[2] = t46*params_31;
+    B[3] = params_41*(t66 - t62 - t72);
     B[4] = params_52*(t77 + t81);
-    B[5] = params_63*t96;
-    B[6] = params_73*t101;
-    B[7] = params_80*t108;
-    B[8] = params_11*t109;
-    B[9] = params_21*t110;
-    B[10] = params_31*t111;
+    B[5] = t96*params_63;
+    B[6] = t101*params_73;
+    B[7] = t108*params_80;
+    B[8] = t109*params_11;
+    B[9] = t110*params_21;
+    B[10] = t111*params_31;
     B[11] = params_41*(t112 + t115);
     B[12] = params_52*(t116 + t117);
-    B[13] = params_63*t118;
-    B[14] = params_73*t119;
-    B[15] = params_80*t120;
-    B[16] = params_11*(t109*(-t56 + t6 + t7) - t18*(t3 - t4 - t51));
-    B[17] = params_21*(t110*(t22 + t23 - t56) - t32*(t19 - t20 - t51));
-    B[18] = params_31*(t111*(t36 + t37 - t56) - t46*(t33 - t34 - t51));
-    B[19] = params_41*(t112*(params_46*t112 + t55) + t115*(params_46*t122 + t55) - t121*(params_46*t121 + t50) + t72*(params_46*t72 + t50));
-    B[20] = params_52*(t116*(-params_57*t116 - t124) + t117*(-params_57*t125 - t124) - t77*(params_57*t77 - t123) - t81*(-params_57*t81 - t123));
-    B[21] = params_63*(t118*(-t56 + t85 + t86) - t96*(-t51 + t82 - t83));
-    B[22] = params_73*(-t101*(params_78*t101 - t123) + t119*(-params_78*t119 - t124));
-    B[23] = params_80*(-t108*(params_85*t107 + t50) + t120*(params_85*t120 + t55));
-    B[24] = params_11*t17;
-    B[25] = params_21*t31;
-    B[26] = params_31*t45;
-    B[27] = params_41*t126;
-    B[28] = params_52*t127;
-    B[29] = params_63*t95;
-    B[30] = 0.0;
-    B[31] = 0.0;
-    B[32] = params_11*t128;
-    B[33] = params_21*t129;
-    B[34] = params_31*t130;
-    B[35] = params_41*t122;
-    B[36] = params_52*t125;
-    B[37] = params_63*t131;
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t128*(-t128*t132 - t134) - t17*(-t132*t18 - t133));
-    B[41] = params_21*(t129*(-t129*t135 - t134) - t31*(-t133 - t135*t32));
-    B[42] = params_31*(t130*(-t130*t136 - t134) - t45*(-t133 - t136*t46));
-    B[43] = params_41*(t122*(-t122*t137 - t134) - t126*(-t121*t137 - t133));
-    B[44] = params_52*(t125*(-t125*t78 - t134) - t127*(-t133 - t78*t81));
-    B[45] = params_63*(t131*(-t131*t90 - t134) - t95*(-t133 - t90*t96));
-    B[46] = 0.0;
-    B[47] = 0.0;
+    B[13] = t118*params_63;
+    B[14] = t119*params_73;
+    B[15] = t120*params_80;
+    B[16] = params_11*(t109*(t6 + t7 - t51) - t18*(t3 - t4 - t56));
+    B[17] = params_21*(t110*(t22 + t23 - t51) - t32*(t19 - t20 - t56));
+    B[18] = params_31*(t111*(t36 + t37 - t51) - t46*(t33 - t34 - t56));
+    B[19] = params_41*(t112*(t50 + t112*params_46) + t115*(t50 + t122*params_46) + t72*(t55 + t72*params_46) - t121*(t55 + t121*params_46));
+    B[20] = params_52*(t116*(-t124 - t116*params_57) + t117*(-t124 - t125*params_57) - t77*(-t123 + t77*params_57) - t81*(-t123 - t81*params_57));
+    B[21] = params_63*(t118*(t85 + t86 - t51) - t96*(t82 - t56 - t83));
+    B[22] = params_73*(t119*(-t124 - t119*params_78) - t101*(-t123 + t101*params_78));
+    B[23] = params_80*(t120*(t50 + t120*params_85) - t108*(t55 + t107*params_85));
+    B[24] = t17*params_11;
+    B[25] = t31*params_21;
+    B[26] = t45*params_31;
+    B[27] = t126*params_41;
+    B[28] = t127*params_52;
+    B[29] = t95*params_63;
+    B[32] = t128*params_11;
+    B[33] = t129*params_21;
+    B[34] = t130*params_31;
+    B[35] = t122*params_41;
+    B[36] = t125*params_52;
+    B[37] = t131*params_63;
+    B[40] = params_11*(t128*(-t133 - t128*t132) - t17*(-t134 - t132*t18));
+    B[41] = params_21*(t129*(-t133 - t129*t135) - t31*(-t134 - t135*t32));
+    B[42] = params_31*(t130*(-t133 - t130*t136) - t45*(-t134 - t136*t46));
+    B[43] = params_41*(t122*(-t133 - t122*t137) - t126*(-t134 - t121*t137));
+    B[44] = params_52*(t125*(-t133 - t125*t78) - t127*(-t134 - t78*t81));
+    B[45] = params_63*(t131*(-t133 - t131*t90) - t95*(-t134 - t90*t96));
 }
 
 void upper_limb_absolute_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -3834,7 +3965,9 @@ void upper_limb_absolute_muscle_matrix_batch(long n, const double *q, const doub
         upper_limb_absolute_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
  * operations: 10 before CSE, 10 after */
 void upper_limb_absolute_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
@@ -3867,9 +4000,11 @@ void upper_limb_absolute_inverse_dynamics_batch(long n, const double *q, const d
         upper_limb_absolute_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 8520 before CSE, 519 after */
+ * operations: 9629 before CSE, 530 after */
 void upper_limb_absolute_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C)
 {
     const double q_0 = q[0];
@@ -3950,127 +4085,127 @@ void upper_limb_absolute_static_terms(const double *q, const double *qd, const d
     const double params_84 = params[84];
     const double params_85 = params[85];
     const double t0 = cos(q_2);
-    const double t1 = params_2*t0;
+    const double t1 = t0*params_2;
     const double t2 = sin(q_2);
-    const double t3 = params_15*t2;
-    const double t4 = params_14*t0;
-    const double t5 = -t1 - t3 + t4;
-    const double t6 = params_15*t0;
-    const double t7 = params_14*t2;
-    const double t8 = -params_2*t2;
+    const double t3 = t2*params_15;
+    const double t4 = t0*params_14;
+    const double t5 = t4 - t1 - t3;
+    const double t6 = t0*params_15;
+    const double t7 = t2*params_14;
+    const double t8 = -t2*params_2;
     const double t9 = -t6 - t7 - t8;
     const double t10 = (t5*t5) + (t9*t9);
     const double t11 = (1.0/(t10));
-    const double t12 = q_2 - q_5 + M_PI;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
+    const double t12 = M_PI + q_2 - q_5;
+    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + t12*params_16));
     const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
+    const double t15 = sqrt(1.0 - t11*(t13*t13));
+    const double t16 = (1.0/sqrt(t10));
     const double t17 = t14*t5 - t15*t16*t9;
     const double t18 = -t17;
-    const double t19 = params_25*t2;
-    const double t20 = params_24*t0;
-    const double t21 = -t1 - t19 + t20;
-    const double t22 = params_25*t0;
-    const double t23 = params_24*t2;
+    const double t19 = t2*params_25;
+    const double t20 = t0*params_24;
+    const double t21 = t20 - t1 - t19;
+    const double t22 = t0*params_25;
+    const double t23 = t2*params_24;
     const double t24 = -t22 - t23 - t8;
     const double t25 = (t21*t21) + (t24*t24);
     const double t26 = (1.0/(t25));
-    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
+    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + t12*params_26));
     const double t28 = t26*t27;
-    const double t29 = (1.0/sqrt(t25));
-    const double t30 = sqrt(-t26*(t27*t27) + 1.0);
+    const double t29 = sqrt(1.0 - t26*(t27*t27));
+    const double t30 = (1.0/sqrt(t25));
     const double t31 = t21*t28 - t24*t29*t30;
     const double t32 = -t31;
-    const double t33 = params_35*t2;
-    const double t34 = params_34*t0;
-    const double t35 = -t1 - t33 + t34;
-    const double t36 = params_35*t0;
-    const double t37 = params_34*t2;
+    const double t33 = t2*params_35;
+    const double t34 = t0*params_34;
+    const double t35 = t34 - t1 - t33;
+    const double t36 = t0*params_35;
+    const double t37 = t2*params_34;
     const double t38 = -t36 - t37 - t8;
     const double t39 = (t35*t35) + (t38*t38);
     const double t40 = (1.0/(t39));
-    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
+    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + t12*params_36));
     const double t42 = t40*t41;
-    const double t43 = (1.0/sqrt(t39));
-    const double t44 = sqrt(-t40*(t41*t41) + 1.0);
+    const double t43 = sqrt(1.0 - t40*(t41*t41));
+    const double t44 = (1.0/sqrt(t39));
     const double t45 = t35*t42 - t38*t43*t44;
     const double t46 = -t45;
-    const double t47 = params_50 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t48 = -params_46 + t47;
-    const double t49 = -q_1;
-    const double t50 = t49 + s_1;
-    const double t51 = params_4*t2 - params_3*t0;
-    const double t52 = t1 + t51;
+    const double t47 = params_50 + t12*(params_49 + t12*(params_48 + t12*params_47));
+    const double t48 = t47 - params_46;
+    const double t49 = -q_0;
+    const double t50 = t49 + s_0;
+    const double t51 = t0*params_4 + t2*params_3;
+    const double t52 = t51 + t8;
     const double t53 = -t50 - t52;
-    const double t54 = -q_0;
-    const double t55 = t54 + s_0;
-    const double t56 = params_4*t0 + params_3*t2;
-    const double t57 = t56 + t8;
+    const double t54 = -q_1;
+    const double t55 = t54 + s_1;
+    const double t56 = t2*params_4 - t0*params_3;
+    const double t57 = t1 + t56;
     const double t58 = -t55 - t57;
     const double t59 = (t53*t53) + (t58*t58);
     const double t60 = (1.0/(t59));
-    const double t61 = t53*t60;
+    const double t61 = t58*t60;
     const double t62 = t48*t61;
-    const double t63 = sqrt(-(t48*t48)*t60 + 1.0);
+    const double t63 = sqrt(1.0 - t60*(t48*t48));
     const double t64 = (1.0/sqrt(t59));
-    const double t65 = t58*t64;
+    const double t65 = t53*t64;
     const double t66 = t63*t65;
     const double t67 = (params_45*params_45) + (params_44*params_44);
     const double t68 = (1.0/(t67));
-    const double t69 = params_46*t68;
-    const double t70 = (1.0/sqrt(t67));
-    const double t71 = sqrt(-(params_46*params_46)*t68 + 1.0);
-    const double t72 = params_45*t69 - params_44*t70*t71;
+    const double t69 = t68*params_46;
+    const double t70 = sqrt(1.0 - t68*(params_46*params_46));
+    const double t71 = (1.0/sqrt(t67));
+    const double t72 = t69*params_45 - t70*t71*params_44;
     const double t73 = (params_56*params_56) + (params_55*params_55);
     const double t74 = (1.0/(t73));
-    const double t75 = params_57*t74;
-    const double t76 = sqrt(-(params_57*params_57)*t74 + 1.0)/sqrt(t73);
-    const double t77 = params_56*t75 + params_55*t76;
-    const double t78 = params_61 + t12*(params_60 + t12*(params_59 + params_58*t12));
+    const double t75 = t74*params_57;
+    const double t76 = sqrt(1.0 - t74*(params_57*params_57))/sqrt(t73);
+    const double t77 = t75*params_56 + t76*params_55;
+    const double t78 = params_61 + t12*(params_60 + t12*(params_59 + t12*params_58));
     const double t79 = params_57 - t78;
-    const double t80 = sqrt(-t60*(t79*t79) + 1.0);
-    const double t81 = -t61*t79 + t65*t80;
-    const double t82 = params_67*t2;
-    const double t83 = params_66*t0;
-    const double t84 = -t1 - t82 + t83;
-    const double t85 = params_67*t0;
-    const double t86 = params_66*t2;
+    const double t80 = sqrt(1.0 - t60*(t79*t79));
+    const double t81 = t65*t80 - t61*t79;
+    const double t82 = t2*params_67;
+    const double t83 = t0*params_66;
+    const double t84 = t83 - t1 - t82;
+    const double t85 = t0*params_67;
+    const double t86 = t2*params_66;
     const double t87 = -t8 - t85 - t86;
     const double t88 = (t84*t84) + (t87*t87);
     const double t89 = (1.0/(t88));
-    const double t90 = params_71 + t12*(params_70 + t12*(params_69 + params_68*t12));
+    const double t90 = params_71 + t12*(params_70 + t12*(params_69 + t12*params_68));
     const double t91 = -t90;
     const double t92 = t89*t91;
-    const double t93 = (1.0/sqrt(t88));
-    const double t94 = sqrt(-t89*(t91*t91) + 1.0);
+    const double t93 = sqrt(1.0 - t89*(t91*t91));
+    const double t94 = (1.0/sqrt(t88));
     const double t95 = t84*t92 - t87*t93*t94;
     const double t96 = -t95;
     const double t97 = (params_77*params_77) + (params_76*params_76);
     const double t98 = (1.0/(t97));
-    const double t99 = params_78*t98;
-    const double t100 = sqrt(-(params_78*params_78)*t98 + 1.0)/sqrt(t97);
-    const double t101 = params_77*t99 + params_76*t100;
+    const double t99 = t98*params_78;
+    const double t100 = sqrt(1.0 - t98*(params_78*params_78))/sqrt(t97);
+    const double t101 = t100*params_76 + t99*params_77;
     const double t102 = (params_84*params_84) + (params_83*params_83);
     const double t103 = (1.0/(t102));
-    const double t104 = params_85*t103;
-    const double t105 = (1.0/sqrt(t102));
-    const double t106 = sqrt(-(params_85*params_85)*t103 + 1.0);
-    const double t107 = params_84*t104 - params_83*t105*t106;
+    const double t104 = t103*params_85;
+    const double t105 = sqrt(1.0 - t103*(params_85*params_85));
+    const double t106 = (1.0/sqrt(t102));
+    const double t107 = t104*params_84 - t105*t106*params_83;
     const double t108 = -t107;
     const double t109 = t14*t9 + t15*t16*t5;
-    const double t110 = t21*t29*t30 + t24*t28;
-    const double t111 = t35*t43*t44 + t38*t42;
-    const double t112 = params_45*t70*t71 + params_44*t69;
-    const double t113 = t58*t60;
-    const double t114 = t53*t64;
-    const double t115 = t113*t48 + t114*t63;
-    const double t116 = params_56*t76 - params_55*t75;
-    const double t117 = t113*t79 + t114*t80;
-    const double t118 = t84*t93*t94 + t87*t92;
-    const double t119 = params_77*t100 - params_76*t99;
-    const double t120 = params_84*t105*t106 + params_83*t104;
-    const double t121 = -t62 + t66;
+    const double t110 = t24*t28 + t21*t29*t30;
+    const double t111 = t38*t42 + t35*t43*t44;
+    const double t112 = t69*params_44 + t70*t71*params_45;
+    const double t113 = t58*t64;
+    const double t114 = t53*t60;
+    const double t115 = t113*t63 + t114*t48;
+    const double t116 = t76*params_56 - t75*params_55;
+    const double t117 = t113*t80 + t114*t79;
+    const double t118 = t87*t92 + t84*t93*t94;
+    const double t119 = t100*params_77 - t99*params_76;
+    const double t120 = t104*params_83 + t105*t106*params_84;
+    const double t121 = t66 - t62;
     const double t122 = -t115;
     const double t123 = q_1 - s_1;
     const double t124 = q_0 - s_0;
@@ -4082,91 +4217,79 @@ void upper_limb_absolute_static_terms(const double *q, const double *qd, const d
     const double t130 = -t111;
     const double t131 = -t118;
     const double t132 = -t13;
-    const double t133 = t49 + t52 + q_4;
-    const double t134 = t54 + t57 + q_3;
+    const double t133 = t49 + t52 + q_3;
+    const double t134 = t54 + t57 + q_4;
     const double t135 = -t27;
     const double t136 = -t41;
     const double t137 = -t47;
-    const double t138 = sin(q_5);
-    const double t139 = cos(q_5);
+    const double t138 = sin(q_2);
+    const double t139 = cos(q_2);
+    const double t140 = t138*params_4 - t139*params_3;
+    const double t141 = t138*params_3 + t139*params_4;
+    const double t142 = sin(q_5);
+    const double t143 = cos(q_5);
     tau[0] = params_1*qdd_0;
     tau[1] = params_1*params_0 + params_1*qdd_1;
     tau[2] = params_5*qdd_2;
     tau[3] = params_6*qdd_3;
     tau[4] = params_6*params_0 + params_6*qdd_4;
     tau[5] = params_10*qdd_5;
-    B[0] = params_11*t18;
-    B[1] = params_21*t32;
-    B[2] = params_31*t46;
-    B[3] = params_41*(-t62 + t66 - t72);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = t18*params_11;
+    B[1] = t32*params_21;
+    B[2] = t46*params_31;
+    B[3] = params_41*(t66 - t62 - t72);
     B[4] = params_52*(t77 + t81);
-    B[5] = params_63*t96;
-    B[6] = params_73*t101;
-    B[7] = params_80*t108;
-    B[8] = params_11*t109;
-    B[9] = params_21*t110;
-    B[10] = params_31*t111;
+    B[5] = t96*params_63;
+    B[6] = t101*params_73;
+    B[7] = t108*params_80;
+    B[8] = t109*params_11;
+    B[9] = t110*params_21;
+    B[10] = t111*params_31;
     B[11] = params_41*(t112 + t115);
     B[12] = params_52*(t116 + t117);
-    B[13] = params_63*t118;
-    B[14] = params_73*t119;
-    B[15] = params_80*t120;
-    B[16] = params_11*(t109*(-t56 + t6 + t7) - t18*(t3 - t4 - t51));
-    B[17] = params_21*(t110*(t22 + t23 - t56) - t32*(t19 - t20 - t51));
-    B[18] = params_31*(t111*(t36 + t37 - t56) - t46*(t33 - t34 - t51));
-    B[19] = params_41*(t112*(params_46*t112 + t55) + t115*(params_46*t122 + t55) - t121*(params_46*t121 + t50) + t72*(params_46*t72 + t50));
-    B[20] = params_52*(t116*(-params_57*t116 - t124) + t117*(-params_57*t125 - t124) - t77*(params_57*t77 - t123) - t81*(-params_57*t81 - t123));
-    B[21] = params_63*(t118*(-t56 + t85 + t86) - t96*(-t51 + t82 - t83));
-    B[22] = params_73*(-t101*(params_78*t101 - t123) + t119*(-params_78*t119 - t124));
-    B[23] = params_80*(-t108*(params_85*t107 + t50) + t120*(params_85*t120 + t55));
-    B[24] = params_11*t17;
-    B[25] = params_21*t31;
-    B[26] = params_31*t45;
-    B[27] = params_41*t126;
-    B[28] = params_52*t127;
-    B[29] = params_63*t95;
-    B[30] = 0.0;
-    B[31] = 0.0;
-    B[32] = params_11*t128;
-    B[33] = params_21*t129;
-    B[34] = params_31*t130;
-    B[35] = params_41*t122;
-    B[36] = params_52*t125;
-    B[37] = params_63*t131;
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t128*(-t128*t132 - t134) - t17*(-t132*t18 - t133));
-    B[41] = params_21*(t129*(-t129*t135 - t134) - t31*(-t133 - t135*t32));
-    B[42] = params_31*(t130*(-t130*t136 - t134) - t45*(-t133 - t136*t46));
-    B[43] = params_41*(t122*(-t122*t137 - t134) - t126*(-t121*t137 - t133));
-    B[44] = params_52*(t125*(-t125*t78 - t134) - t127*(-t133 - t78*t81));
-    B[45] = params_63*(t131*(-t131*t90 - t134) - t95*(-t133 - t90*t96));
-    B[46] = 0.0;
-    B[47] = 0.0;
+    B[13] = t118*params_63;
+    B[14] = t119*params_73;
+    B[15] = t120*params_80;
+    B[16] = params_11*(t109*(t6 + t7 - t51) - t18*(t3 - t4 - t56));
+    B[17] = params_21*(t110*(t22 + t23 - t51) - t32*(t19 - t20 - t56));
+    B[18] = params_31*(t111*(t36 + t37 - t51) - t46*(t33 - t34 - t56));
+    B[19] = params_41*(t112*(t50 + t112*params_46) + t115*(t50 + t122*params_46) + t72*(t55 + t72*params_46) - t121*(t55 + t121*params_46));
+    B[20] = params_52*(t116*(-t124 - t116*params_57) + t117*(-t124 - t125*params_57) - t77*(-t123 + t77*params_57) - t81*(-t123 - t81*params_57));
+    B[21] = params_63*(t118*(t85 + t86 - t51) - t96*(t82 - t56 - t83));
+    B[22] = params_73*(t119*(-t124 - t119*params_78) - t101*(-t123 + t101*params_78));
+    B[23] = params_80*(t120*(t50 + t120*params_85) - t108*(t55 + t107*params_85));
+    B[24] = t17*params_11;
+    B[25] = t31*params_21;
+    B[26] = t45*params_31;
+    B[27] = t126*params_41;
+    B[28] = t127*params_52;
+    B[29] = t95*params_63;
+    B[32] = t128*params_11;
+    B[33] = t129*params_21;
+    B[34] = t130*params_31;
+    B[35] = t122*params_41;
+    B[36] = t125*params_52;
+    B[37] = t131*params_63;
+    B[40] = params_11*(t128*(-t133 - t128*t132) - t17*(-t134 - t132*t18));
+    B[41] = params_21*(t129*(-t133 - t129*t135) - t31*(-t134 - t135*t32));
+    B[42] = params_31*(t130*(-t133 - t130*t136) - t45*(-t134 - t136*t46));
+    B[43] = params_41*(t122*(-t133 - t122*t137) - t126*(-t134 - t121*t137));
+    B[44] = params_52*(t125*(-t133 - t125*t78) - t127*(-t134 - t78*t81));
+    B[45] = params_63*(t131*(-t133 - t131*t90) - t95*(-t134 - t90*t96));
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
     C[0] = -1.0;
-    C[1] = 0.0;
-    C[2] = -t51;
-    C[3] = 0.0;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
+    C[2] = -t140;
     C[7] = -1.0;
-    C[8] = t56;
-    C[9] = 0.0;
-    C[10] = 0.0;
-    C[11] = 0.0;
+    C[8] = t141;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = t52;
+    C[14] = t140 + t139*params_2;
     C[15] = -1.0;
-    C[16] = 0.0;
-    C[17] = -params_9*t138 + params_8*t139;
-    C[18] = 0.0;
+    C[17] = t143*params_8 - t142*params_9;
     C[19] = 1.0;
-    C[20] = -t57;
-    C[21] = 0.0;
+    C[20] = -t141 + t138*params_2;
     C[22] = -1.0;
-    C[23] = params_9*t139 + params_8*t138;
+    C[23] = t142*params_8 + t143*params_9;
 }
 
 void upper_limb_absolute_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C)
@@ -4175,7 +4298,9 @@ void upper_limb_absolute_static_terms_batch(long n, const double *q, const doubl
         upper_limb_absolute_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
  * operations: 188 before CSE, 124 after */
 void upper_limb_absolute_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -4219,33 +4344,33 @@ void upper_limb_absolute_muscle_lengths(const double *q, const double *s, const 
     const double params_79 = params[79];
     const double params_85 = params[85];
     const double params_86 = params[86];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = q_2 - q_5 + M_PI;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = ((1.0/2.0))*params_60;
-    const double t14 = ((1.0/3.0))*params_59;
-    const double t15 = ((1.0/4.0))*params_58;
-    const double t16 = ((1.0/2.0))*params_70;
-    const double t17 = ((1.0/3.0))*params_69;
-    const double t18 = ((1.0/4.0))*params_68;
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_2 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = params_57*q_2 + params_62 - t3*(params_61 + t3*(t13 + t3*(t14 + t15*t3))) + M_PI*(params_61 + M_PI*(t13 + M_PI*(t14 + M_PI*t15)));
-    l[5] = params_72 - t3*(params_71 + t3*(t16 + t3*(t17 + t18*t3))) + M_PI*(params_71 + M_PI*(t16 + M_PI*(t17 + M_PI*t18)));
-    l[6] = params_78*q_2 + params_79;
-    l[7] = -params_85*q_2 + params_86;
+    const double t144 = ((1.0/2.0))*params_18;
+    const double t145 = ((1.0/3.0))*params_17;
+    const double t146 = M_PI + q_2 - q_5;
+    const double t147 = ((1.0/4.0))*params_16;
+    const double t148 = ((1.0/2.0))*params_28;
+    const double t149 = ((1.0/3.0))*params_27;
+    const double t150 = ((1.0/4.0))*params_26;
+    const double t151 = ((1.0/2.0))*params_38;
+    const double t152 = ((1.0/3.0))*params_37;
+    const double t153 = ((1.0/4.0))*params_36;
+    const double t154 = ((1.0/2.0))*params_49;
+    const double t155 = ((1.0/3.0))*params_48;
+    const double t156 = ((1.0/4.0))*params_47;
+    const double t157 = ((1.0/2.0))*params_60;
+    const double t158 = ((1.0/3.0))*params_59;
+    const double t159 = ((1.0/4.0))*params_58;
+    const double t160 = ((1.0/2.0))*params_70;
+    const double t161 = ((1.0/3.0))*params_69;
+    const double t162 = ((1.0/4.0))*params_68;
+    l[0] = params_20 + t146*(params_19 + t146*(t144 + t146*(t145 + t146*t147))) - M_PI*(params_19 + M_PI*(t144 + M_PI*(t145 + M_PI*t147)));
+    l[1] = params_30 + t146*(params_29 + t146*(t148 + t146*(t149 + t146*t150))) - M_PI*(params_29 + M_PI*(t148 + M_PI*(t149 + M_PI*t150)));
+    l[2] = params_40 + t146*(params_39 + t146*(t151 + t146*(t152 + t146*t153))) - M_PI*(params_39 + M_PI*(t151 + M_PI*(t152 + M_PI*t153)));
+    l[3] = params_51 + t146*(params_50 + t146*(t154 + t146*(t155 + t146*t156))) - M_PI*(params_50 + M_PI*(t154 + M_PI*(t155 + M_PI*t156))) - params_46*q_2;
+    l[4] = params_62 + M_PI*(params_61 + M_PI*(t157 + M_PI*(t158 + M_PI*t159))) + params_57*q_2 - t146*(params_61 + t146*(t157 + t146*(t158 + t146*t159)));
+    l[5] = params_72 + M_PI*(params_71 + M_PI*(t160 + M_PI*(t161 + M_PI*t162))) - t146*(params_71 + t146*(t160 + t146*(t161 + t146*t162)));
+    l[6] = params_79 + params_78*q_2;
+    l[7] = params_86 - params_85*q_2;
 }
 
 void upper_limb_absolute_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -4254,9 +4379,11 @@ void upper_limb_absolute_muscle_lengths_batch(long n, const double *q, const dou
         upper_limb_absolute_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 516 before CSE, 152 after */
+ * operations: 93 before CSE, 54 after */
 void upper_limb_absolute_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_2 = q[2];
@@ -4292,43 +4419,14 @@ void upper_limb_absolute_muscle_velocities(const double *q, const double *qd, co
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = q_2 - q_5 + M_PI;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = t1 + ((1.0/2.0))*t2;
-    const double t4 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t5 = params_19 + t0*t4;
-    const double t6 = ((1.0/3.0))*params_27;
-    const double t7 = params_26*t0;
-    const double t8 = t6 + ((1.0/2.0))*t7;
-    const double t9 = ((1.0/2.0))*params_28 + t0*(t6 + ((1.0/4.0))*t7);
-    const double t10 = params_29 + t0*t9;
-    const double t11 = ((1.0/3.0))*params_37;
-    const double t12 = params_36*t0;
-    const double t13 = t11 + ((1.0/2.0))*t12;
-    const double t14 = ((1.0/2.0))*params_38 + t0*(t11 + ((1.0/4.0))*t12);
-    const double t15 = params_39 + t0*t14;
-    const double t16 = ((1.0/3.0))*params_48;
-    const double t17 = params_47*t0;
-    const double t18 = t16 + ((1.0/2.0))*t17;
-    const double t19 = ((1.0/2.0))*params_49 + t0*(t16 + ((1.0/4.0))*t17);
-    const double t20 = params_50 + t0*t19;
-    const double t21 = ((1.0/3.0))*params_59;
-    const double t22 = params_58*t0;
-    const double t23 = t21 + ((1.0/2.0))*t22;
-    const double t24 = ((1.0/2.0))*params_60 + t0*(t21 + ((1.0/4.0))*t22);
-    const double t25 = params_61 + t0*t24;
-    const double t26 = ((1.0/3.0))*params_69;
-    const double t27 = params_68*t0;
-    const double t28 = t26 + ((1.0/2.0))*t27;
-    const double t29 = ((1.0/2.0))*params_70 + t0*(t26 + ((1.0/4.0))*t27);
-    const double t30 = params_71 + t0*t29;
-    v[0] = -qd_2*(t0*(t0*t3 + t4) + t5) - qd_5*(t0*(-t0*t3 - t4) - t5);
-    v[1] = -qd_2*(t0*(t0*t8 + t9) + t10) - qd_5*(t0*(-t0*t8 - t9) - t10);
-    v[2] = -qd_2*(t0*(t0*t13 + t14) + t15) - qd_5*(t0*(-t0*t13 - t14) - t15);
-    v[3] = -qd_2*(-params_46 + t0*(t0*t18 + t19) + t20) - qd_5*(t0*(-t0*t18 - t19) - t20);
-    v[4] = -qd_2*(params_57 - t0*(t0*t23 + t24) - t25) - qd_5*(-t0*(-t0*t23 - t24) + t25);
-    v[5] = -qd_2*(-t0*(t0*t28 + t29) - t30) - qd_5*(-t0*(-t0*t28 - t29) + t30);
+    const double t163 = M_PI + q_2 - q_5;
+    const double t164 = qd_5 - qd_2;
+    v[0] = t164*(params_19 + t163*(params_18 + t163*(params_17 + t163*params_16)));
+    v[1] = t164*(params_29 + t163*(params_28 + t163*(params_27 + t163*params_26)));
+    v[2] = t164*(params_39 + t163*(params_38 + t163*(params_37 + t163*params_36)));
+    v[3] = t164*(params_50 + t163*(params_49 + t163*(params_48 + t163*params_47))) + params_46*qd_2;
+    v[4] = t164*(-params_61 - t163*(params_60 + t163*(params_59 + t163*params_58))) - params_57*qd_2;
+    v[5] = t164*(-params_71 - t163*(params_70 + t163*(params_69 + t163*params_68)));
     v[6] = -params_78*qd_2;
     v[7] = params_85*qd_2;
 }
@@ -4339,7 +4437,9 @@ void upper_limb_absolute_muscle_velocities_batch(long n, const double *q, const 
         upper_limb_absolute_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* signed moment arms −∂l/∂θ, rows joints S, E
  * operations: 76 before CSE, 42 after */
 void upper_limb_absolute_moment_arms(const double *q, const double *s, const double *params, double *r)
@@ -4375,23 +4475,18 @@ void upper_limb_absolute_moment_arms(const double *q, const double *s, const dou
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = q_2 - q_5 + M_PI;
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t165 = M_PI + q_2 - q_5;
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
-    r[5] = 0.0;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t0*(params_18 + t0*(params_17 + params_16*t0));
-    r[9] = params_29 + t0*(params_28 + t0*(params_27 + params_26*t0));
-    r[10] = params_39 + t0*(params_38 + t0*(params_37 + params_36*t0));
-    r[11] = params_50 + t0*(params_49 + t0*(params_48 + params_47*t0));
-    r[12] = -params_61 - t0*(params_60 + t0*(params_59 + params_58*t0));
-    r[13] = -params_71 - t0*(params_70 + t0*(params_69 + params_68*t0));
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t165*(params_18 + t165*(params_17 + t165*params_16));
+    r[9] = params_29 + t165*(params_28 + t165*(params_27 + t165*params_26));
+    r[10] = params_39 + t165*(params_38 + t165*(params_37 + t165*params_36));
+    r[11] = params_50 + t165*(params_49 + t165*(params_48 + t165*params_47));
+    r[12] = -params_61 - t165*(params_60 + t165*(params_59 + t165*params_58));
+    r[13] = -params_71 - t165*(params_70 + t165*(params_69 + t165*params_68));
 }
 
 void upper_limb_absolute_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -4400,7 +4495,9 @@ void upper_limb_absolute_moment_arms_batch(long n, const double *q, const double
         upper_limb_absolute_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint residuals Φ
  * operations: 46 before CSE, 30 after */
 void upper_limb_absolute_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -4418,17 +4515,17 @@ void upper_limb_absolute_constraints(const double *q, const double *s, const dou
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_2);
-    const double t1 = params_4*t0;
-    const double t2 = sin(q_2);
-    const double t3 = params_3*t2;
-    const double t4 = params_4*t2 - params_3*t0 - q_1;
-    const double t5 = cos(q_5);
-    const double t6 = sin(q_5);
-    Phi[0] = t1 + t3 - q_0 + s_0;
-    Phi[1] = t4 + s_1;
-    Phi[2] = params_2*t2 + params_9*t5 + params_8*t6 - t1 - t3 + q_0 - q_3;
-    Phi[3] = -params_2*t0 + params_9*t6 - params_8*t5 - t4 - q_4;
+    const double t166 = cos(q_2);
+    const double t167 = t166*params_4;
+    const double t168 = sin(q_2);
+    const double t169 = t168*params_3;
+    const double t170 = -q_1 + t168*params_4 - t166*params_3;
+    const double t171 = cos(q_5);
+    const double t172 = sin(q_5);
+    Phi[0] = t167 + t169 + s_0 - q_0;
+    Phi[1] = t170 + s_1;
+    Phi[2] = q_0 - t167 - t169 - q_3 + t168*params_2 + t171*params_9 + t172*params_8;
+    Phi[3] = -t170 - q_4 + t172*params_9 - t166*params_2 - t171*params_8;
 }
 
 void upper_limb_absolute_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -4437,9 +4534,11 @@ void upper_limb_absolute_constraints_batch(long n, const double *q, const double
         upper_limb_absolute_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 40 before CSE, 25 after */
+ * operations: 41 before CSE, 25 after */
 void upper_limb_absolute_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_2 = q[2];
@@ -4450,36 +4549,25 @@ void upper_limb_absolute_constraint_jacobian(const double *q, const double *s, c
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_2);
-    const double t1 = cos(q_2);
-    const double t2 = params_4*t0 - params_3*t1;
-    const double t3 = params_4*t1 + params_3*t0;
-    const double t4 = sin(q_5);
-    const double t5 = cos(q_5);
+    const double t173 = sin(q_2);
+    const double t174 = cos(q_2);
+    const double t175 = t173*params_4 - t174*params_3;
+    const double t176 = t173*params_3 + t174*params_4;
+    const double t177 = sin(q_5);
+    const double t178 = cos(q_5);
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
     C[0] = -1.0;
-    C[1] = 0.0;
-    C[2] = -t2;
-    C[3] = 0.0;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
+    C[2] = -t175;
     C[7] = -1.0;
-    C[8] = t3;
-    C[9] = 0.0;
-    C[10] = 0.0;
-    C[11] = 0.0;
+    C[8] = t176;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = params_2*t1 + t2;
+    C[14] = t175 + t174*params_2;
     C[15] = -1.0;
-    C[16] = 0.0;
-    C[17] = -params_9*t4 + params_8*t5;
-    C[18] = 0.0;
+    C[17] = t178*params_8 - t177*params_9;
     C[19] = 1.0;
-    C[20] = params_2*t0 - t3;
-    C[21] = 0.0;
+    C[20] = -t176 + t173*params_2;
     C[22] = -1.0;
-    C[23] = params_9*t5 + params_8*t4;
+    C[23] = t177*params_8 + t178*params_9;
 }
 
 void upper_limb_absolute_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -4488,9 +4576,11 @@ void upper_limb_absolute_constraint_jacobian_batch(long n, const double *q, cons
         upper_limb_absolute_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* right-hand side of C ẍ = rhs
- * operations: 58 before CSE, 35 after */
+ * operations: 55 before CSE, 35 after */
 void upper_limb_absolute_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     const double q_2 = q[2];
@@ -4504,18 +4594,18 @@ void upper_limb_absolute_constraint_rhs(const double *q, const double *qd, const
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (qd_2*qd_2);
-    const double t1 = cos(q_2);
-    const double t2 = sin(q_2);
-    const double t3 = params_4*t1 + params_3*t2;
-    const double t4 = params_4*t2 - params_3*t1;
-    const double t5 = (qd_5*qd_5);
-    const double t6 = cos(q_5);
-    const double t7 = sin(q_5);
-    rhs[0] = t0*t3 - s_4;
-    rhs[1] = t0*t4 - s_5;
-    rhs[2] = -t0*(-params_2*t2 + t3) - t5*(-params_9*t6 - params_8*t7);
-    rhs[3] = -t0*(params_2*t1 + t4) - t5*(-params_9*t7 + params_8*t6);
+    const double t179 = (qd_2*qd_2);
+    const double t180 = cos(q_2);
+    const double t181 = sin(q_2);
+    const double t182 = t180*params_4 + t181*params_3;
+    const double t183 = t181*params_4 - t180*params_3;
+    const double t184 = (qd_5*qd_5);
+    const double t185 = cos(q_5);
+    const double t186 = sin(q_5);
+    rhs[0] = -s_4 + t179*t182;
+    rhs[1] = -s_5 + t179*t183;
+    rhs[2] = -t179*(t182 - t181*params_2) - t184*(-t185*params_9 - t186*params_8);
+    rhs[3] = -t179*(t183 + t180*params_2) - t184*(t185*params_8 - t186*params_9);
 }
 
 void upper_limb_absolute_constraint_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *rhs)
@@ -4524,7 +4614,9 @@ void upper_limb_absolute_constraint_rhs_batch(long n, const double *q, const dou
         upper_limb_absolute_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
  * operations: 0 before CSE, 0 after */
 void upper_limb_absolute_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
@@ -4551,9 +4643,11 @@ void upper_limb_absolute_reactions_batch(long n, const double *q, const double *
         upper_limb_absolute_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 262 before CSE, 61 after */
+ * operations: 342 before CSE, 61 after */
 void upper_limb_matrix_r_mass_matrix(const double *q, const double *params, double *M)
 {
     (void)q;
@@ -4568,61 +4662,48 @@ void upper_limb_matrix_r_mass_matrix(const double *q, const double *params, doub
     const double params_9 = params[9];
     const double params_10 = params[10];
     const double t0 = (1.0/(params_2*params_2));
-    const double t1 = params_5*t0;
-    const double t2 = (params_4*params_4)*t0;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -params_3*t3 + 1.0;
-    const double t5 = params_1*(t2 + (t4*t4)) + t1;
-    const double t6 = params_1*(params_3*t3*t4 - t2) - t1;
-    const double t7 = params_4*params_3*t0 + params_4*t3*t4;
-    const double t8 = -params_1*t7;
-    const double t9 = params_1*t7;
+    const double t1 = t0*params_5;
+    const double t2 = (1.0/(params_2));
+    const double t3 = 1.0 - t2*params_3;
+    const double t4 = t0*(params_4*params_4);
+    const double t5 = t1 + params_1*(t4 + (t3*t3));
+    const double t6 = -t1 + params_1*(-t4 + t2*t3*params_3);
+    const double t7 = t0*params_4*params_3 + t2*t3*params_4;
+    const double t8 = -t7*params_1;
+    const double t9 = t7*params_1;
     const double t10 = (1.0/(params_7*params_7));
-    const double t11 = params_10*t10;
-    const double t12 = (params_9*params_9)*t10;
-    const double t13 = (1.0/(params_7));
-    const double t14 = -params_8*t13 + 1.0;
-    const double t15 = params_1*((params_3*params_3)*t0 + t2) + params_6*(t12 + (t14*t14)) + t1 + t11;
-    const double t16 = params_6*(params_8*t13*t14 - t12) - t11;
-    const double t17 = params_9*params_8*t10 + params_9*t13*t14;
-    const double t18 = -params_6*t17;
-    const double t19 = params_6*t17;
-    const double t20 = params_6*((params_8*params_8)*t10 + t12) + t11;
+    const double t11 = t10*params_10;
+    const double t12 = (1.0/(params_7));
+    const double t13 = 1.0 - t12*params_8;
+    const double t14 = t10*(params_9*params_9);
+    const double t15 = t1 + t11 + params_1*(t4 + t0*(params_3*params_3)) + params_6*(t14 + (t13*t13));
+    const double t16 = -t11 + params_6*(-t14 + t12*t13*params_8);
+    const double t17 = t10*params_9*params_8 + t12*t13*params_9;
+    const double t18 = -t17*params_6;
+    const double t19 = t17*params_6;
+    const double t20 = t11 + params_6*(t14 + t10*(params_8*params_8));
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = t5;
-    M[1] = 0.0;
     M[2] = t6;
     M[3] = t8;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = t5;
     M[8] = t9;
     M[9] = t6;
-    M[10] = 0.0;
-    M[11] = 0.0;
     M[12] = t6;
     M[13] = t9;
     M[14] = t15;
-    M[15] = 0.0;
     M[16] = t16;
     M[17] = t18;
     M[18] = t8;
     M[19] = t6;
-    M[20] = 0.0;
     M[21] = t15;
     M[22] = t19;
     M[23] = t16;
-    M[24] = 0.0;
-    M[25] = 0.0;
     M[26] = t16;
     M[27] = t19;
     M[28] = t20;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
     M[32] = t18;
     M[33] = t16;
-    M[34] = 0.0;
     M[35] = t20;
 }
 
@@ -4632,7 +4713,9 @@ void upper_limb_matrix_r_mass_matrix_batch(long n, const double *q, const double
         upper_limb_matrix_r_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_matrix_r_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -4641,12 +4724,7 @@ void upper_limb_matrix_r_velocity_terms(const double *q, const double *qd, const
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_matrix_r_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -4655,9 +4733,11 @@ void upper_limb_matrix_r_velocity_terms_batch(long n, const double *q, const dou
         upper_limb_matrix_r_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
- * operations: 32 before CSE, 23 after */
+ * operations: 36 before CSE, 16 after */
 void upper_limb_matrix_r_gravity(const double *q, const double *params, double *f_g)
 {
     (void)q;
@@ -4670,20 +4750,20 @@ void upper_limb_matrix_r_gravity(const double *q, const double *params, double *
     const double params_7 = params[7];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_1*params_0;
-    const double t2 = params_4*t0*t1;
-    const double t3 = params_3*t0;
-    const double t4 = (1.0/(params_7));
-    const double t5 = params_6*params_0;
-    const double t6 = -params_9*t4*t5;
-    const double t7 = params_8*t4;
-    f_g[0] = t2;
-    f_g[1] = -t1*(1.0 - t3);
-    f_g[2] = -t2 - t6;
-    f_g[3] = -t1*t3 - t5*(1.0 - t7);
-    f_g[4] = t6;
-    f_g[5] = -t5*t7;
+    const double t21 = params_1*params_0;
+    const double t22 = t21/params_2;
+    const double t23 = t22*params_4;
+    const double t24 = t22*params_3;
+    const double t25 = params_6*params_0;
+    const double t26 = t25/params_7;
+    const double t27 = -t26*params_9;
+    const double t28 = -t26*params_8;
+    f_g[0] = t23;
+    f_g[1] = t24 - t21;
+    f_g[2] = -t23 - t27;
+    f_g[3] = -t24 - t25 - t28;
+    f_g[4] = t27;
+    f_g[5] = t28;
 }
 
 void upper_limb_matrix_r_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -4692,9 +4772,11 @@ void upper_limb_matrix_r_gravity_batch(long n, const double *q, const double *pa
         upper_limb_matrix_r_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 61728 before CSE, 756 after */
+ * operations: 35912 before CSE, 724 after */
 void upper_limb_matrix_r_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -4759,295 +4841,296 @@ void upper_limb_matrix_r_muscle_matrix(const double *q, const double *s, const d
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t0*t2;
-    const double t4 = params_14*t3;
-    const double t5 = -q_3;
-    const double t6 = t5 + q_1;
-    const double t7 = -t0*t6;
-    const double t8 = params_15*t7;
-    const double t9 = -t2 - t4 + t8;
-    const double t10 = params_15*t3 + params_14*t7;
-    const double t11 = -t10 - t6;
-    const double t12 = (t11*t11) + (t9*t9);
-    const double t13 = (1.0/(t12));
-    const double t14 = -q_3 + q_5;
-    const double t15 = (1.0/(params_7));
-    const double t16 = t15*t3;
-    const double t17 = -q_2 + q_4;
-    const double t18 = t15*t7;
-    const double t19 = M_PI - atan2(t14*t16 - t17*t18, t14*t18 + t16*t17);
-    const double t20 = params_19 + t19*(params_18 + t19*(params_17 + params_16*t19));
-    const double t21 = t13*t20;
-    const double t22 = sqrt(-t13*(t20*t20) + 1.0);
-    const double t23 = (1.0/sqrt(t12));
-    const double t24 = t11*t22*t23 + t21*t9;
-    const double t25 = t4 - t8;
-    const double t26 = t0*(t10*t3 - t25*t7);
-    const double t27 = t24*t26;
-    const double t28 = t0*(t10*t7 + t25*t3);
-    const double t29 = 1.0 - t28;
-    const double t30 = t11*t21 - t22*t23*t9;
-    const double t31 = -t30;
-    const double t32 = params_24*t3;
-    const double t33 = params_25*t7;
-    const double t34 = -t2 - t32 + t33;
-    const double t35 = params_25*t3 + params_24*t7;
-    const double t36 = -t35 - t6;
-    const double t37 = (t34*t34) + (t36*t36);
-    const double t38 = (1.0/(t37));
-    const double t39 = params_29 + t19*(params_28 + t19*(params_27 + params_26*t19));
-    const double t40 = t38*t39;
-    const double t41 = sqrt(-t38*(t39*t39) + 1.0);
-    const double t42 = (1.0/sqrt(t37));
-    const double t43 = t34*t40 + t36*t41*t42;
-    const double t44 = t32 - t33;
-    const double t45 = t0*(t3*t35 - t44*t7);
-    const double t46 = t43*t45;
-    const double t47 = t0*(t3*t44 + t35*t7);
-    const double t48 = 1.0 - t47;
-    const double t49 = -t34*t41*t42 + t36*t40;
-    const double t50 = -t49;
-    const double t51 = params_34*t3;
-    const double t52 = params_35*t7;
-    const double t53 = -t2 - t51 + t52;
-    const double t54 = params_35*t3 + params_34*t7;
-    const double t55 = -t54 - t6;
-    const double t56 = (t53*t53) + (t55*t55);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_39 + t19*(params_38 + t19*(params_37 + params_36*t19));
-    const double t59 = t57*t58;
-    const double t60 = sqrt(-t57*(t58*t58) + 1.0);
-    const double t61 = (1.0/sqrt(t56));
-    const double t62 = t53*t59 + t55*t60*t61;
-    const double t63 = t51 - t52;
-    const double t64 = t0*(t3*t54 - t63*t7);
-    const double t65 = t62*t64;
-    const double t66 = t0*(t3*t63 + t54*t7);
-    const double t67 = 1.0 - t66;
-    const double t68 = -t53*t60*t61 + t55*t59;
-    const double t69 = -t68;
-    const double t70 = (params_45*params_45) + (params_44*params_44);
-    const double t71 = (1.0/(t70));
-    const double t72 = params_46*t71;
-    const double t73 = sqrt(-(params_46*params_46)*t71 + 1.0)/sqrt(t70);
-    const double t74 = params_45*t73 + params_44*t72;
-    const double t75 = params_45*t72 - params_44*t73;
-    const double t76 = s_1 - q_1;
-    const double t77 = params_46*t75 + t76;
-    const double t78 = s_0 - q_0;
-    const double t79 = params_46*t74 + t78;
-    const double t80 = t0*(t3*t77 - t7*t79);
-    const double t81 = t74*t80;
-    const double t82 = -t75;
-    const double t83 = t0*(t3*t79 + t7*t77);
-    const double t84 = 1.0 - t83;
-    const double t85 = -t1 - s_0;
-    const double t86 = -t5 - s_1;
-    const double t87 = (t85*t85) + (t86*t86);
-    const double t88 = (1.0/(t87));
-    const double t89 = params_50 + t19*(params_49 + t19*(params_48 + params_47*t19));
-    const double t90 = -params_46 + t89;
-    const double t91 = t88*t90;
-    const double t92 = (1.0/sqrt(t87));
-    const double t93 = t92*sqrt(-t88*(t90*t90) + 1.0);
-    const double t94 = t85*t91 + t86*t93;
-    const double t95 = t85*t93 - t86*t91;
-    const double t96 = params_46*t95 + t76;
-    const double t97 = -t94;
-    const double t98 = params_46*t97 + t78;
-    const double t99 = t0*(t3*t96 - t7*t98);
-    const double t100 = t94*t99;
-    const double t101 = t0*(t3*t98 + t7*t96);
-    const double t102 = 1.0 - t101;
-    const double t103 = (params_56*params_56) + (params_55*params_55);
-    const double t104 = (1.0/(t103));
-    const double t105 = params_57*t104;
-    const double t106 = sqrt(-(params_57*params_57)*t104 + 1.0)/sqrt(t103);
-    const double t107 = params_56*t106 - params_55*t105;
-    const double t108 = params_56*t105 + params_55*t106;
-    const double t109 = -s_1 + q_1;
-    const double t110 = params_57*t108 - t109;
-    const double t111 = -s_0 + q_0;
-    const double t112 = -params_57*t107 - t111;
-    const double t113 = t0*(t110*t3 - t112*t7);
-    const double t114 = t107*t113;
-    const double t115 = t0*(t110*t7 + t112*t3);
-    const double t116 = 1.0 - t115;
-    const double t117 = params_61 + t19*(params_60 + t19*(params_59 + params_58*t19));
-    const double t118 = params_57 - t117;
-    const double t119 = t118*t88;
-    const double t120 = t92*sqrt(-(t118*t118)*t88 + 1.0);
-    const double t121 = t119*t85 + t120*t86;
-    const double t122 = -t119*t86 + t120*t85;
-    const double t123 = -params_57*t122 - t109;
-    const double t124 = -t121;
-    const double t125 = -params_57*t124 - t111;
-    const double t126 = t0*(t123*t3 - t125*t7);
-    const double t127 = t121*t126;
-    const double t128 = t0*(t123*t7 + t125*t3);
-    const double t129 = 1.0 - t128;
-    const double t130 = params_66*t3;
-    const double t131 = params_67*t7;
-    const double t132 = -t130 + t131 - t2;
-    const double t133 = params_67*t3 + params_66*t7;
-    const double t134 = -t133 - t6;
-    const double t135 = (t132*t132) + (t134*t134);
-    const double t136 = (1.0/(t135));
-    const double t137 = params_71 + t19*(params_70 + t19*(params_69 + params_68*t19));
-    const double t138 = -t137;
-    const double t139 = t136*t138;
-    const double t140 = sqrt(-t136*(t138*t138) + 1.0);
-    const double t141 = (1.0/sqrt(t135));
-    const double t142 = t132*t139 + t134*t140*t141;
-    const double t143 = t130 - t131;
-    const double t144 = t0*(t133*t3 - t143*t7);
-    const double t145 = t142*t144;
-    const double t146 = t0*(t133*t7 + t143*t3);
-    const double t147 = 1.0 - t146;
-    const double t148 = -t132*t140*t141 + t134*t139;
-    const double t149 = -t148;
-    const double t150 = (params_77*params_77) + (params_76*params_76);
-    const double t151 = (1.0/(t150));
-    const double t152 = params_78*t151;
-    const double t153 = sqrt(-(params_78*params_78)*t151 + 1.0)/sqrt(t150);
-    const double t154 = params_77*t153 - params_76*t152;
-    const double t155 = params_77*t152 + params_76*t153;
-    const double t156 = params_78*t155 - t109;
-    const double t157 = -params_78*t154 - t111;
-    const double t158 = t0*(t156*t3 - t157*t7);
-    const double t159 = t154*t158;
-    const double t160 = t156*t7 + t157*t3;
-    const double t161 = t0*t160;
-    const double t162 = 1.0 - t161;
-    const double t163 = (params_84*params_84) + (params_83*params_83);
-    const double t164 = (1.0/(t163));
-    const double t165 = params_85*t164;
-    const double t166 = sqrt(-(params_85*params_85)*t164 + 1.0)/sqrt(t163);
-    const double t167 = params_84*t166 + params_83*t165;
-    const double t168 = params_84*t165 - params_83*t166;
-    const double t169 = params_85*t168 + t76;
-    const double t170 = params_85*t167 + t78;
-    const double t171 = t0*(t169*t3 - t170*t7);
-    const double t172 = t167*t171;
-    const double t173 = -t168;
-    const double t174 = t169*t7 + t170*t3;
-    const double t175 = t0*t174;
-    const double t176 = 1.0 - t175;
-    const double t177 = t26*t31;
-    const double t178 = t45*t50;
-    const double t179 = t64*t69;
-    const double t180 = t80*t82;
-    const double t181 = t95*t99;
-    const double t182 = t108*t113;
-    const double t183 = t122*t126;
-    const double t184 = t144*t149;
-    const double t185 = t155*t158;
-    const double t186 = t171*t173;
-    const double t187 = -t24;
-    const double t188 = -t20;
-    const double t189 = t15*t188;
-    const double t190 = t189*t31;
-    const double t191 = t15*(t14*t15*t187*t188 - t17*t190);
-    const double t192 = t187*t191;
-    const double t193 = t15*(-t14*t190 - t17*t187*t189);
-    const double t194 = 1.0 - t193;
-    const double t195 = -t43;
-    const double t196 = -t39;
-    const double t197 = t15*t196;
-    const double t198 = t197*t50;
-    const double t199 = t15*(t14*t15*t195*t196 - t17*t198);
-    const double t200 = t195*t199;
-    const double t201 = t15*(-t14*t198 - t17*t195*t197);
-    const double t202 = 1.0 - t201;
-    const double t203 = -t62;
-    const double t204 = -t58;
-    const double t205 = t15*t204;
-    const double t206 = t205*t69;
-    const double t207 = t15*(t14*t15*t203*t204 - t17*t206);
-    const double t208 = t203*t207;
-    const double t209 = t15*(-t14*t206 - t17*t203*t205);
-    const double t210 = 1.0 - t209;
-    const double t211 = -t89;
-    const double t212 = t15*t211;
-    const double t213 = t212*t95;
-    const double t214 = t15*(t14*t15*t211*t97 - t17*t213);
-    const double t215 = t214*t97;
-    const double t216 = -t95;
-    const double t217 = -t14*t213 - t17*t212*t97;
-    const double t218 = t15*t217;
-    const double t219 = 1.0 - t218;
-    const double t220 = t117*t15;
-    const double t221 = t122*t220;
-    const double t222 = t15*(t117*t124*t14*t15 - t17*t221);
-    const double t223 = t124*t222;
-    const double t224 = -t122;
-    const double t225 = -t124*t17*t220 - t14*t221;
-    const double t226 = t15*t225;
-    const double t227 = 1.0 - t226;
-    const double t228 = -t142;
-    const double t229 = t137*t15;
-    const double t230 = t149*t229;
-    const double t231 = t15*(t137*t14*t15*t228 - t17*t230);
-    const double t232 = t228*t231;
-    const double t233 = t15*(-t14*t230 - t17*t228*t229);
-    const double t234 = 1.0 - t233;
-    const double t235 = t191*t30;
-    const double t236 = t199*t49;
-    const double t237 = t207*t68;
-    const double t238 = t214*t216;
-    const double t239 = t222*t224;
-    const double t240 = t148*t231;
-    B[0] = params_11*(-t27 + t29*t31);
-    B[1] = params_21*(-t46 + t48*t50);
-    B[2] = params_31*(-t65 + t67*t69);
-    B[3] = params_41*(-t100 + t102*t95 - t81 + t82*t84);
-    B[4] = params_52*(t108*t116 - t114 + t122*t129 - t127);
-    B[5] = params_63*(-t145 + t147*t149);
-    B[6] = params_73*(t155*t162 - t159);
-    B[7] = params_80*(-t172 + t173*t176);
-    B[8] = params_11*(t177 + t24*t29);
-    B[9] = params_21*(t178 + t43*t48);
-    B[10] = params_31*(t179 + t62*t67);
-    B[11] = params_41*(t102*t94 + t180 + t181 + t74*t84);
-    B[12] = params_52*(t107*t116 + t121*t129 + t182 + t183);
-    B[13] = params_63*(t142*t147 + t184);
-    B[14] = params_73*(t154*t162 + t185);
-    B[15] = params_80*(t167*t176 + t186);
-    B[16] = params_11*(-t192 + t194*t30 + t27 + t28*t31);
-    B[17] = params_21*(-t200 + t202*t49 + t46 + t47*t50);
-    B[18] = params_31*(-t208 + t210*t68 + t65 + t66*t69);
-    B[19] = params_41*(t100 + t101*t95 - t215 + t216*t219 + t81 + t82*t83);
-    B[20] = params_52*(t108*t115 + t114 + t122*t128 + t127 - t223 + t224*t227);
-    B[21] = params_63*(t145 + t146*t149 + t148*t234 - t232);
-    B[22] = params_73*(t155*t161 + t159);
-    B[23] = params_80*(t172 + t173*t175);
-    B[24] = params_11*(-t177 + t187*t194 + t235 + t24*t28);
-    B[25] = params_21*(-t178 + t195*t202 + t236 + t43*t47);
-    B[26] = params_31*(-t179 + t203*t210 + t237 + t62*t66);
-    B[27] = params_41*(t101*t94 - t180 - t181 + t219*t97 + t238 + t74*t83);
-    B[28] = params_52*(t107*t115 + t121*t128 + t124*t227 - t182 - t183 + t239);
-    B[29] = params_63*(t142*t146 - t184 + t228*t234 + t240);
-    B[30] = params_73*(t0*t154*t160 - t185);
-    B[31] = params_80*(t0*t167*t174 - t186);
-    B[32] = params_11*(t192 + t193*t30);
-    B[33] = params_21*(t200 + t201*t49);
-    B[34] = params_31*(t208 + t209*t68);
-    B[35] = params_41*(t215 + t216*t218);
-    B[36] = params_52*(t223 + t224*t226);
-    B[37] = params_63*(t148*t233 + t232);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t187*t193 - t235);
-    B[41] = params_21*(t195*t201 - t236);
-    B[42] = params_31*(t203*t209 - t237);
-    B[43] = params_41*(t15*t217*t97 - t238);
-    B[44] = params_52*(t124*t15*t225 - t239);
-    B[45] = params_63*(t228*t233 - t240);
-    B[46] = 0.0;
-    B[47] = 0.0;
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
+    const double t98 = (1.0/(t97));
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double t218 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double t220 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double t219 = mf_g_S1_x_6 + mf_g_S1_x_7 - mf_w_m5_2_x;
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double t221 = mf_g_S1_y_6 + mf_g_S1_y_7 - mf_w_m5_2_y;
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t218 - mf_w_m4_0_x);
+    B[4] = params_52*(-t219 - mf_w_m5_0_x);
+    B[5] = params_63*(mf_w_m6_0_x - mf_g_S1_x_8);
+    B[6] = params_73*(-mf_g_S1_x_9 - mf_w_m7_0_x);
+    B[7] = params_80*(-mf_g_S1_x_10 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t220 - mf_w_m4_0_y);
+    B[12] = params_52*(-t221 - mf_w_m5_0_y);
+    B[13] = params_63*(mf_w_m6_0_y - mf_g_S1_y_8);
+    B[14] = params_73*(-mf_g_S1_y_9 - mf_w_m7_0_y);
+    B[15] = params_80*(-mf_g_S1_y_10 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t218 - mf_g_S2_x_4);
+    B[20] = params_52*(t219 - mf_g_S2_x_5);
+    B[21] = params_63*(mf_g_S1_x_8 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_73*mf_g_S1_x_9;
+    B[23] = params_80*mf_g_S1_x_10;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t220 - mf_g_S2_y_4);
+    B[28] = params_52*(t221 - mf_g_S2_y_5);
+    B[29] = params_63*(mf_g_S1_y_8 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_73*mf_g_S1_y_9;
+    B[31] = params_80*mf_g_S1_y_10;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_63*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_63*mf_g_S2_y_6;
 }
 
 void upper_limb_matrix_r_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -5056,9 +5139,11 @@ void upper_limb_matrix_r_muscle_matrix_batch(long n, const double *q, const doub
         upper_limb_matrix_r_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 334 before CSE, 115 after */
+ * operations: 424 before CSE, 115 after */
 void upper_limb_matrix_r_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     (void)q;
@@ -5081,41 +5166,43 @@ void upper_limb_matrix_r_inverse_dynamics(const double *q, const double *qd, con
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
+    const double t222 = (1.0/(params_2*params_2));
+    const double t223 = t222*params_5;
+    const double t224 = t222*(params_4*params_4);
+    const double t225 = (1.0/(params_2));
+    const double t226 = t225*params_3;
+    const double t227 = 1.0 - t226;
+    const double t228 = -t223 + params_1*(-t224 + t225*t227*params_3);
+    const double t229 = t223 + params_1*(t224 + (t227*t227));
+    const double t230 = t225*params_4;
+    const double t231 = t227*t230 + t222*params_4*params_3;
+    const double t232 = -t231*params_1;
+    const double t233 = params_1*params_0;
+    const double t234 = t230*t233;
+    const double t235 = t231*params_1;
+    const double t236 = t226*t233;
+    const double t237 = (1.0/(params_7*params_7));
+    const double t238 = t237*params_10;
+    const double t239 = (1.0/(params_7));
+    const double t240 = t239*params_8;
+    const double t241 = 1.0 - t240;
+    const double t242 = t237*(params_9*params_9);
+    const double t243 = t223 + t238 + params_1*(t224 + t222*(params_3*params_3)) + params_6*(t242 + (t241*t241));
+    const double t244 = -t238 + params_6*(-t242 + t239*t241*params_8);
+    const double t245 = t239*params_9;
+    const double t246 = t241*t245 + t237*params_9*params_8;
+    const double t247 = -t246*params_6;
+    const double t248 = params_6*params_0;
+    const double t249 = t245*t248;
+    const double t250 = t246*params_6;
+    const double t251 = t240*t248;
+    const double t252 = t238 + params_6*(t242 + t237*(params_8*params_8));
+    tau[0] = -t234 + t228*qdd_2 + t229*qdd_0 + t232*qdd_3;
+    tau[1] = t233 - t236 + t228*qdd_3 + t229*qdd_1 + t235*qdd_2;
+    tau[2] = t234 - t249 + t228*qdd_0 + t235*qdd_1 + t243*qdd_2 + t244*qdd_4 + t247*qdd_5;
+    tau[3] = t236 + t248 - t251 + t228*qdd_1 + t232*qdd_0 + t243*qdd_3 + t244*qdd_5 + t250*qdd_4;
+    tau[4] = t249 + t244*qdd_2 + t250*qdd_3 + t252*qdd_4;
+    tau[5] = t251 + t244*qdd_3 + t247*qdd_2 + t252*qdd_5;
 }
 
 void upper_limb_matrix_r_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau)
@@ -5124,9 +5211,11 @@ void upper_limb_matrix_r_inverse_dynamics_batch(long n, const double *q, const d
         upper_limb_matrix_r_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 62680 before CSE, 929 after */
+ * operations: 37168 before CSE, 915 after */
 void upper_limb_matrix_r_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C, double *A)
 {
     const double q_0 = q[0];
@@ -5207,411 +5296,394 @@ void upper_limb_matrix_r_static_terms(const double *q, const double *qd, const d
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    const double t29 = -q_2;
-    const double t30 = t29 + q_0;
-    const double t31 = -t30;
-    const double t32 = t0*t31;
-    const double t33 = params_14*t32;
-    const double t34 = -q_3;
-    const double t35 = t34 + q_1;
-    const double t36 = -t35;
-    const double t37 = t0*t36;
-    const double t38 = params_15*t37;
-    const double t39 = -t30 - t33 + t38;
-    const double t40 = params_15*t32 + params_14*t37;
-    const double t41 = -t35 - t40;
-    const double t42 = (t39*t39) + (t41*t41);
-    const double t43 = (1.0/(t42));
-    const double t44 = -q_3 + q_5;
-    const double t45 = t14*t32;
-    const double t46 = -q_2 + q_4;
-    const double t47 = t14*t37;
-    const double t48 = t44*t45 - t46*t47;
-    const double t49 = t44*t47 + t45*t46;
-    const double t50 = M_PI - atan2(t48, t49);
-    const double t51 = params_19 + t50*(params_18 + t50*(params_17 + params_16*t50));
-    const double t52 = t43*t51;
-    const double t53 = sqrt(-t43*(t51*t51) + 1.0);
-    const double t54 = (1.0/sqrt(t42));
-    const double t55 = t39*t52 + t41*t53*t54;
-    const double t56 = t33 - t38;
-    const double t57 = t0*(t32*t40 - t37*t56);
-    const double t58 = t55*t57;
-    const double t59 = t0*(t32*t56 + t37*t40);
-    const double t60 = 1.0 - t59;
-    const double t61 = -t39*t53*t54 + t41*t52;
-    const double t62 = -t61;
-    const double t63 = params_24*t32;
-    const double t64 = params_25*t37;
-    const double t65 = -t30 - t63 + t64;
-    const double t66 = params_25*t32 + params_24*t37;
-    const double t67 = -t35 - t66;
-    const double t68 = (t65*t65) + (t67*t67);
-    const double t69 = (1.0/(t68));
-    const double t70 = params_29 + t50*(params_28 + t50*(params_27 + params_26*t50));
-    const double t71 = t69*t70;
-    const double t72 = sqrt(-t69*(t70*t70) + 1.0);
-    const double t73 = (1.0/sqrt(t68));
-    const double t74 = t65*t71 + t67*t72*t73;
-    const double t75 = t63 - t64;
-    const double t76 = t0*(t32*t66 - t37*t75);
-    const double t77 = t74*t76;
-    const double t78 = t0*(t32*t75 + t37*t66);
-    const double t79 = 1.0 - t78;
-    const double t80 = -t65*t72*t73 + t67*t71;
-    const double t81 = -t80;
-    const double t82 = params_34*t32;
-    const double t83 = params_35*t37;
-    const double t84 = -t30 - t82 + t83;
-    const double t85 = params_35*t32 + params_34*t37;
-    const double t86 = -t35 - t85;
-    const double t87 = (t84*t84) + (t86*t86);
-    const double t88 = (1.0/(t87));
-    const double t89 = params_39 + t50*(params_38 + t50*(params_37 + params_36*t50));
-    const double t90 = t88*t89;
-    const double t91 = sqrt(-t88*(t89*t89) + 1.0);
-    const double t92 = (1.0/sqrt(t87));
-    const double t93 = t84*t90 + t86*t91*t92;
-    const double t94 = t82 - t83;
-    const double t95 = t0*(t32*t85 - t37*t94);
-    const double t96 = t93*t95;
-    const double t97 = t0*(t32*t94 + t37*t85);
-    const double t98 = 1.0 - t97;
-    const double t99 = -t84*t91*t92 + t86*t90;
-    const double t100 = -t99;
-    const double t101 = (params_45*params_45) + (params_44*params_44);
-    const double t102 = (1.0/(t101));
-    const double t103 = params_46*t102;
-    const double t104 = sqrt(-(params_46*params_46)*t102 + 1.0)/sqrt(t101);
-    const double t105 = params_45*t104 + params_44*t103;
-    const double t106 = params_45*t103 - params_44*t104;
-    const double t107 = s_1 - q_1;
-    const double t108 = params_46*t106 + t107;
-    const double t109 = s_0 - q_0;
-    const double t110 = params_46*t105 + t109;
-    const double t111 = t0*(t108*t32 - t110*t37);
-    const double t112 = t105*t111;
-    const double t113 = -t106;
-    const double t114 = t0*(t108*t37 + t110*t32);
-    const double t115 = 1.0 - t114;
-    const double t116 = -t29 - s_0;
-    const double t117 = -t34 - s_1;
-    const double t118 = (t116*t116) + (t117*t117);
-    const double t119 = (1.0/(t118));
-    const double t120 = params_50 + t50*(params_49 + t50*(params_48 + params_47*t50));
-    const double t121 = -params_46 + t120;
-    const double t122 = t119*t121;
-    const double t123 = (1.0/sqrt(t118));
-    const double t124 = t123*sqrt(-t119*(t121*t121) + 1.0);
-    const double t125 = t116*t122 + t117*t124;
-    const double t126 = t116*t124 - t117*t122;
-    const double t127 = params_46*t126 + t107;
-    const double t128 = -t125;
-    const double t129 = params_46*t128 + t109;
-    const double t130 = t0*(t127*t32 - t129*t37);
-    const double t131 = t125*t130;
-    const double t132 = t0*(t127*t37 + t129*t32);
-    const double t133 = 1.0 - t132;
-    const double t134 = (params_56*params_56) + (params_55*params_55);
-    const double t135 = (1.0/(t134));
-    const double t136 = params_57*t135;
-    const double t137 = sqrt(-(params_57*params_57)*t135 + 1.0)/sqrt(t134);
-    const double t138 = params_56*t137 - params_55*t136;
-    const double t139 = params_56*t136 + params_55*t137;
-    const double t140 = -s_1 + q_1;
-    const double t141 = params_57*t139 - t140;
-    const double t142 = -s_0 + q_0;
-    const double t143 = -params_57*t138 - t142;
-    const double t144 = t0*(t141*t32 - t143*t37);
-    const double t145 = t138*t144;
-    const double t146 = t0*(t141*t37 + t143*t32);
-    const double t147 = 1.0 - t146;
-    const double t148 = params_61 + t50*(params_60 + t50*(params_59 + params_58*t50));
-    const double t149 = params_57 - t148;
-    const double t150 = t119*t149;
-    const double t151 = t123*sqrt(-t119*(t149*t149) + 1.0);
-    const double t152 = t116*t150 + t117*t151;
-    const double t153 = t116*t151 - t117*t150;
-    const double t154 = -params_57*t153 - t140;
-    const double t155 = -t152;
-    const double t156 = -params_57*t155 - t142;
-    const double t157 = t0*(t154*t32 - t156*t37);
-    const double t158 = t152*t157;
-    const double t159 = t0*(t154*t37 + t156*t32);
-    const double t160 = 1.0 - t159;
-    const double t161 = params_66*t32;
-    const double t162 = params_67*t37;
-    const double t163 = -t161 + t162 - t30;
-    const double t164 = params_67*t32 + params_66*t37;
-    const double t165 = -t164 - t35;
-    const double t166 = (t163*t163) + (t165*t165);
-    const double t167 = (1.0/(t166));
-    const double t168 = params_71 + t50*(params_70 + t50*(params_69 + params_68*t50));
-    const double t169 = -t168;
-    const double t170 = t167*t169;
-    const double t171 = sqrt(-t167*(t169*t169) + 1.0);
-    const double t172 = (1.0/sqrt(t166));
-    const double t173 = t163*t170 + t165*t171*t172;
-    const double t174 = t161 - t162;
-    const double t175 = t0*(t164*t32 - t174*t37);
-    const double t176 = t173*t175;
-    const double t177 = t0*(t164*t37 + t174*t32);
-    const double t178 = 1.0 - t177;
-    const double t179 = -t163*t171*t172 + t165*t170;
-    const double t180 = -t179;
-    const double t181 = (params_77*params_77) + (params_76*params_76);
-    const double t182 = (1.0/(t181));
-    const double t183 = params_78*t182;
-    const double t184 = sqrt(-(params_78*params_78)*t182 + 1.0)/sqrt(t181);
-    const double t185 = params_77*t184 - params_76*t183;
-    const double t186 = params_77*t183 + params_76*t184;
-    const double t187 = params_78*t186 - t140;
-    const double t188 = -params_78*t185 - t142;
-    const double t189 = t0*(t187*t32 - t188*t37);
-    const double t190 = t185*t189;
-    const double t191 = t187*t37 + t188*t32;
-    const double t192 = t0*t191;
-    const double t193 = 1.0 - t192;
-    const double t194 = (params_84*params_84) + (params_83*params_83);
-    const double t195 = (1.0/(t194));
-    const double t196 = params_85*t195;
-    const double t197 = sqrt(-(params_85*params_85)*t195 + 1.0)/sqrt(t194);
-    const double t198 = params_84*t197 + params_83*t196;
-    const double t199 = params_84*t196 - params_83*t197;
-    const double t200 = params_85*t199 + t107;
-    const double t201 = params_85*t198 + t109;
-    const double t202 = t0*(t200*t32 - t201*t37);
-    const double t203 = t198*t202;
-    const double t204 = -t199;
-    const double t205 = t200*t37 + t201*t32;
-    const double t206 = t0*t205;
-    const double t207 = 1.0 - t206;
-    const double t208 = t57*t62;
-    const double t209 = t76*t81;
-    const double t210 = t100*t95;
-    const double t211 = t111*t113;
-    const double t212 = t126*t130;
-    const double t213 = t139*t144;
-    const double t214 = t153*t157;
-    const double t215 = t175*t180;
-    const double t216 = t186*t189;
-    const double t217 = t202*t204;
-    const double t218 = -t55;
-    const double t219 = -t51;
-    const double t220 = t14*t219;
-    const double t221 = t220*t62;
-    const double t222 = t14*(t14*t218*t219*t44 - t221*t46);
-    const double t223 = t218*t222;
-    const double t224 = t14*(-t218*t220*t46 - t221*t44);
-    const double t225 = 1.0 - t224;
-    const double t226 = -t74;
-    const double t227 = -t70;
-    const double t228 = t14*t227;
-    const double t229 = t228*t81;
-    const double t230 = t14*(t14*t226*t227*t44 - t229*t46);
-    const double t231 = t226*t230;
-    const double t232 = t14*(-t226*t228*t46 - t229*t44);
-    const double t233 = 1.0 - t232;
-    const double t234 = -t93;
-    const double t235 = -t89;
-    const double t236 = t14*t235;
-    const double t237 = t100*t236;
-    const double t238 = t14*(t14*t234*t235*t44 - t237*t46);
-    const double t239 = t234*t238;
-    const double t240 = t14*(-t234*t236*t46 - t237*t44);
+    const double t222 = (1.0/(params_2*params_2));
+    const double t223 = t222*params_5;
+    const double t224 = t222*(params_4*params_4);
+    const double t225 = (1.0/(params_2));
+    const double t226 = t225*params_3;
+    const double t227 = 1.0 - t226;
+    const double t228 = -t223 + params_1*(-t224 + t225*t227*params_3);
+    const double t229 = t223 + params_1*(t224 + (t227*t227));
+    const double t230 = t225*params_4;
+    const double t231 = t227*t230 + t222*params_4*params_3;
+    const double t232 = -t231*params_1;
+    const double t233 = params_1*params_0;
+    const double t234 = t230*t233;
+    const double t235 = t231*params_1;
+    const double t236 = t226*t233;
+    const double t237 = (1.0/(params_7*params_7));
+    const double t238 = t237*params_10;
+    const double t239 = (1.0/(params_7));
+    const double t240 = t239*params_8;
     const double t241 = 1.0 - t240;
-    const double t242 = -t120;
-    const double t243 = t14*t242;
-    const double t244 = t126*t243;
-    const double t245 = t14*(t128*t14*t242*t44 - t244*t46);
-    const double t246 = t128*t245;
-    const double t247 = -t126;
-    const double t248 = -t128*t243*t46 - t244*t44;
-    const double t249 = t14*t248;
-    const double t250 = 1.0 - t249;
-    const double t251 = t14*t148;
-    const double t252 = t153*t251;
-    const double t253 = t14*(t14*t148*t155*t44 - t252*t46);
-    const double t254 = t155*t253;
-    const double t255 = -t153;
-    const double t256 = -t155*t251*t46 - t252*t44;
-    const double t257 = t14*t256;
-    const double t258 = 1.0 - t257;
-    const double t259 = -t173;
-    const double t260 = t14*t168;
-    const double t261 = t180*t260;
-    const double t262 = t14*(t14*t168*t259*t44 - t261*t46);
-    const double t263 = t259*t262;
-    const double t264 = t14*(-t259*t260*t46 - t261*t44);
-    const double t265 = 1.0 - t264;
-    const double t266 = t222*t61;
-    const double t267 = t230*t80;
-    const double t268 = t238*t99;
-    const double t269 = t245*t247;
-    const double t270 = t253*t255;
-    const double t271 = t179*t262;
-    const double t272 = 2.0*q_2;
-    const double t273 = -t272 + 2.0*q_0;
-    const double t274 = 2.0*q_3;
-    const double t275 = -t274 + 2.0*q_1;
-    const double t276 = -t273;
-    const double t277 = -t275;
-    const double t278 = t272 - 2.0*q_4;
-    const double t279 = t274 - 2.0*q_5;
-    const double t280 = -t278;
-    const double t281 = -t279;
-    const double t282 = t4/((t31*t31)*t4 + (t36*t36)*t4);
-    const double t283 = t282*t36;
-    const double t284 = t282*t31;
-    const double t285 = t0*t14;
-    const double t286 = t285*t44;
-    const double t287 = (1.0/(((t48*t48) + (t49*t49))));
-    const double t288 = t287*t49;
-    const double t289 = t285*t46;
-    const double t290 = -t287*t48;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
-    B[0] = params_11*(-t58 + t60*t62);
-    B[1] = params_21*(-t77 + t79*t81);
-    B[2] = params_31*(t100*t98 - t96);
-    B[3] = params_41*(-t112 + t113*t115 + t126*t133 - t131);
-    B[4] = params_52*(t139*t147 - t145 + t153*t160 - t158);
-    B[5] = params_63*(-t176 + t178*t180);
-    B[6] = params_73*(t186*t193 - t190);
-    B[7] = params_80*(-t203 + t204*t207);
-    B[8] = params_11*(t208 + t55*t60);
-    B[9] = params_21*(t209 + t74*t79);
-    B[10] = params_31*(t210 + t93*t98);
-    B[11] = params_41*(t105*t115 + t125*t133 + t211 + t212);
-    B[12] = params_52*(t138*t147 + t152*t160 + t213 + t214);
-    B[13] = params_63*(t173*t178 + t215);
-    B[14] = params_73*(t185*t193 + t216);
-    B[15] = params_80*(t198*t207 + t217);
-    B[16] = params_11*(-t223 + t225*t61 + t58 + t59*t62);
-    B[17] = params_21*(-t231 + t233*t80 + t77 + t78*t81);
-    B[18] = params_31*(t100*t97 - t239 + t241*t99 + t96);
-    B[19] = params_41*(t112 + t113*t114 + t126*t132 + t131 - t246 + t247*t250);
-    B[20] = params_52*(t139*t146 + t145 + t153*t159 + t158 - t254 + t255*t258);
-    B[21] = params_63*(t176 + t177*t180 + t179*t265 - t263);
-    B[22] = params_73*(t186*t192 + t190);
-    B[23] = params_80*(t203 + t204*t206);
-    B[24] = params_11*(-t208 + t218*t225 + t266 + t55*t59);
-    B[25] = params_21*(-t209 + t226*t233 + t267 + t74*t78);
-    B[26] = params_31*(-t210 + t234*t241 + t268 + t93*t97);
-    B[27] = params_41*(t105*t114 + t125*t132 + t128*t250 - t211 - t212 + t269);
-    B[28] = params_52*(t138*t146 + t152*t159 + t155*t258 - t213 - t214 + t270);
-    B[29] = params_63*(t173*t177 - t215 + t259*t265 + t271);
-    B[30] = params_73*(t0*t185*t191 - t216);
-    B[31] = params_80*(t0*t198*t205 - t217);
-    B[32] = params_11*(t223 + t224*t61);
-    B[33] = params_21*(t231 + t232*t80);
-    B[34] = params_31*(t239 + t240*t99);
-    B[35] = params_41*(t246 + t247*t249);
-    B[36] = params_52*(t254 + t255*t257);
-    B[37] = params_63*(t179*t264 + t263);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t218*t224 - t266);
-    B[41] = params_21*(t226*t232 - t267);
-    B[42] = params_31*(t234*t240 - t268);
-    B[43] = params_41*(t128*t14*t248 - t269);
-    B[44] = params_52*(t14*t155*t256 - t270);
-    B[45] = params_63*(t259*t264 - t271);
-    B[46] = 0.0;
-    B[47] = 0.0;
-    C[0] = t273;
-    C[1] = t275;
-    C[2] = t276;
-    C[3] = t277;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t278;
-    C[9] = t279;
-    C[10] = t280;
-    C[11] = t281;
+    const double t242 = t237*(params_9*params_9);
+    const double t243 = t223 + t238 + params_1*(t224 + t222*(params_3*params_3)) + params_6*(t242 + (t241*t241));
+    const double t244 = -t238 + params_6*(-t242 + t239*t241*params_8);
+    const double t245 = t239*params_9;
+    const double t246 = t241*t245 + t237*params_9*params_8;
+    const double t247 = -t246*params_6;
+    const double t248 = params_6*params_0;
+    const double t249 = t245*t248;
+    const double t250 = t246*params_6;
+    const double t251 = t240*t248;
+    const double t252 = t238 + params_6*(t242 + t237*(params_8*params_8));
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
+    const double t98 = (1.0/(t97));
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double t218 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double t220 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double t219 = mf_g_S1_x_6 + mf_g_S1_x_7 - mf_w_m5_2_x;
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double t221 = mf_g_S1_y_6 + mf_g_S1_y_7 - mf_w_m5_2_y;
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    const double t253 = 2.0*q_2;
+    const double t254 = -t253 + 2.0*q_0;
+    const double t255 = 2.0*q_3;
+    const double t256 = -t255 + 2.0*q_1;
+    const double t257 = -t254;
+    const double t258 = -t256;
+    const double t259 = t253 - 2.0*q_4;
+    const double t260 = t255 - 2.0*q_5;
+    const double t261 = -t259;
+    const double t262 = -t260;
+    const double t263 = q_3 - q_1;
+    const double t264 = (1.0/(params_2*params_2));
+    const double t265 = q_2 - q_0;
+    const double t266 = t264/(t264*(t263*t263) + t264*(t265*t265));
+    const double t267 = t263*t266;
+    const double t268 = t265*t266;
+    const double t269 = (1.0/(params_2));
+    const double t270 = (1.0/(params_7));
+    const double t271 = t269*t270;
+    const double t272 = t271*(q_4 - q_2);
+    const double t273 = q_5 - q_3;
+    const double t274 = t263*t271;
+    const double t275 = t265*t272 + t273*t274;
+    const double t276 = t265*t271;
+    const double t277 = t273*t276 - t263*t272;
+    const double t278 = (1.0/(((t275*t275) + (t277*t277))));
+    const double t279 = -t277*t278;
+    const double t280 = t271*t273;
+    const double t281 = t275*t278;
+    tau[0] = -t234 + t228*qdd_2 + t229*qdd_0 + t232*qdd_3;
+    tau[1] = t233 - t236 + t228*qdd_3 + t229*qdd_1 + t235*qdd_2;
+    tau[2] = t234 - t249 + t228*qdd_0 + t235*qdd_1 + t243*qdd_2 + t244*qdd_4 + t247*qdd_5;
+    tau[3] = t236 + t248 - t251 + t228*qdd_1 + t232*qdd_0 + t243*qdd_3 + t244*qdd_5 + t250*qdd_4;
+    tau[4] = t249 + t244*qdd_2 + t250*qdd_3 + t252*qdd_4;
+    tau[5] = t251 + t244*qdd_3 + t247*qdd_2 + t252*qdd_5;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t218 - mf_w_m4_0_x);
+    B[4] = params_52*(-t219 - mf_w_m5_0_x);
+    B[5] = params_63*(mf_w_m6_0_x - mf_g_S1_x_8);
+    B[6] = params_73*(-mf_g_S1_x_9 - mf_w_m7_0_x);
+    B[7] = params_80*(-mf_g_S1_x_10 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t220 - mf_w_m4_0_y);
+    B[12] = params_52*(-t221 - mf_w_m5_0_y);
+    B[13] = params_63*(mf_w_m6_0_y - mf_g_S1_y_8);
+    B[14] = params_73*(-mf_g_S1_y_9 - mf_w_m7_0_y);
+    B[15] = params_80*(-mf_g_S1_y_10 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t218 - mf_g_S2_x_4);
+    B[20] = params_52*(t219 - mf_g_S2_x_5);
+    B[21] = params_63*(mf_g_S1_x_8 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_73*mf_g_S1_x_9;
+    B[23] = params_80*mf_g_S1_x_10;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t220 - mf_g_S2_y_4);
+    B[28] = params_52*(t221 - mf_g_S2_y_5);
+    B[29] = params_63*(mf_g_S1_y_8 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_73*mf_g_S1_y_9;
+    B[31] = params_80*mf_g_S1_y_10;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_63*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_63*mf_g_S2_y_6;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t254;
+    C[1] = t256;
+    C[2] = t257;
+    C[3] = t258;
+    C[8] = t259;
+    C[9] = t260;
+    C[10] = t261;
+    C[11] = t262;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
-    A[0] = t273;
-    A[1] = t275;
-    A[2] = t276;
-    A[3] = t277;
-    A[4] = 0.0;
-    A[5] = 0.0;
-    A[6] = 0.0;
-    A[7] = 0.0;
-    A[8] = t278;
-    A[9] = t279;
-    A[10] = t280;
-    A[11] = t281;
+    for (int k = 0; k < 36; ++k) A[k] = 0.0;
+    A[0] = t254;
+    A[1] = t256;
+    A[2] = t257;
+    A[3] = t258;
+    A[8] = t259;
+    A[9] = t260;
+    A[10] = t261;
+    A[11] = t262;
     A[12] = 1.0;
-    A[13] = 0.0;
-    A[14] = 0.0;
-    A[15] = 0.0;
-    A[16] = 0.0;
-    A[17] = 0.0;
-    A[18] = 0.0;
     A[19] = 1.0;
-    A[20] = 0.0;
-    A[21] = 0.0;
-    A[22] = 0.0;
-    A[23] = 0.0;
-    A[24] = t283;
-    A[25] = -t284;
-    A[26] = -t283;
-    A[27] = t284;
-    A[28] = 0.0;
-    A[29] = 0.0;
-    A[30] = -t286*t288 - t289*t290;
-    A[31] = -t286*t290 + t288*t289;
-    A[32] = t288*(t286 + t47) + t290*(t289 - t45);
-    A[33] = t288*(-t289 - t45) + t290*(t0*t14*t44 - t47);
-    A[34] = -t288*t47 + t290*t45;
-    A[35] = t288*t45 + t290*t47;
+    A[24] = t267;
+    A[25] = -t268;
+    A[26] = -t267;
+    A[27] = t268;
+    A[30] = -t272*t279 - t280*t281;
+    A[31] = t272*t281 - t279*t280;
+    A[32] = t279*(t272 - t276) + t281*(t274 + t280);
+    A[33] = t279*(-t274 + t269*t270*t273) + t281*(-t272 - t276);
+    A[34] = t276*t279 - t274*t281;
+    A[35] = t274*t279 + t276*t281;
 }
 
 void upper_limb_matrix_r_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C, double *A)
@@ -5620,9 +5692,11 @@ void upper_limb_matrix_r_static_terms_batch(long n, const double *q, const doubl
         upper_limb_matrix_r_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24, A + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
- * operations: 740 before CSE, 142 after */
+ * operations: 940 before CSE, 142 after */
 void upper_limb_matrix_r_muscle_lengths(const double *q, const double *s, const double *params, double *l)
 {
     const double q_0 = q[0];
@@ -5670,42 +5744,42 @@ void upper_limb_matrix_r_muscle_lengths(const double *q, const double *s, const 
     const double params_79 = params[79];
     const double params_85 = params[85];
     const double params_86 = params[86];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = -q_3 + q_5;
-    const double t4 = (1.0/(params_7));
-    const double t5 = (1.0/(params_2));
-    const double t6 = t5*(-q_0 + q_2);
-    const double t7 = t4*t6;
-    const double t8 = -q_2 + q_4;
-    const double t9 = t5*(-q_1 + q_3);
-    const double t10 = t4*t9;
-    const double t11 = M_PI - atan2(-t10*t8 + t3*t7, t10*t3 + t7*t8);
-    const double t12 = ((1.0/2.0))*params_28;
-    const double t13 = ((1.0/3.0))*params_27;
-    const double t14 = ((1.0/4.0))*params_26;
-    const double t15 = ((1.0/2.0))*params_38;
-    const double t16 = ((1.0/3.0))*params_37;
-    const double t17 = ((1.0/4.0))*params_36;
-    const double t18 = ((1.0/2.0))*params_49;
-    const double t19 = ((1.0/3.0))*params_48;
-    const double t20 = ((1.0/4.0))*params_47;
-    const double t21 = atan2(t6, -t9);
-    const double t22 = ((1.0/2.0))*params_60;
-    const double t23 = ((1.0/3.0))*params_59;
-    const double t24 = ((1.0/4.0))*params_58;
-    const double t25 = ((1.0/2.0))*params_70;
-    const double t26 = ((1.0/3.0))*params_69;
-    const double t27 = ((1.0/4.0))*params_68;
-    l[0] = params_20 + t11*(params_19 + t11*(t0 + t11*(t1 + t11*t2))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t11*(params_29 + t11*(t11*(t11*t14 + t13) + t12)) - M_PI*(params_29 + M_PI*(t12 + M_PI*(t13 + M_PI*t14)));
-    l[2] = params_40 + t11*(params_39 + t11*(t11*(t11*t17 + t16) + t15)) - M_PI*(params_39 + M_PI*(t15 + M_PI*(t16 + M_PI*t17)));
-    l[3] = -params_46*t21 + params_51 + t11*(params_50 + t11*(t11*(t11*t20 + t19) + t18)) - M_PI*(params_50 + M_PI*(t18 + M_PI*(t19 + M_PI*t20)));
-    l[4] = params_57*t21 + params_62 - t11*(params_61 + t11*(t11*(t11*t24 + t23) + t22)) + M_PI*(params_61 + M_PI*(t22 + M_PI*(t23 + M_PI*t24)));
-    l[5] = params_72 - t11*(params_71 + t11*(t11*(t11*t27 + t26) + t25)) + M_PI*(params_71 + M_PI*(t25 + M_PI*(t26 + M_PI*t27)));
-    l[6] = params_78*t21 + params_79;
-    l[7] = -params_85*t21 + params_86;
+    const double t282 = q_5 - q_3;
+    const double t283 = (1.0/(params_7));
+    const double t284 = (1.0/(params_2));
+    const double t285 = t284*(q_2 - q_0);
+    const double t286 = t283*t285;
+    const double t287 = q_4 - q_2;
+    const double t288 = t284*(q_3 - q_1);
+    const double t289 = t283*t288;
+    const double t290 = M_PI - atan2(t282*t286 - t287*t289, t282*t289 + t286*t287);
+    const double t291 = ((1.0/2.0))*params_18;
+    const double t292 = ((1.0/3.0))*params_17;
+    const double t293 = ((1.0/4.0))*params_16;
+    const double t294 = ((1.0/2.0))*params_28;
+    const double t295 = ((1.0/3.0))*params_27;
+    const double t296 = ((1.0/4.0))*params_26;
+    const double t297 = ((1.0/2.0))*params_38;
+    const double t298 = ((1.0/3.0))*params_37;
+    const double t299 = ((1.0/4.0))*params_36;
+    const double t300 = ((1.0/2.0))*params_49;
+    const double t301 = ((1.0/3.0))*params_48;
+    const double t302 = ((1.0/4.0))*params_47;
+    const double t303 = atan2(t285, -t288);
+    const double t304 = ((1.0/2.0))*params_60;
+    const double t305 = ((1.0/3.0))*params_59;
+    const double t306 = ((1.0/4.0))*params_58;
+    const double t307 = ((1.0/2.0))*params_70;
+    const double t308 = ((1.0/3.0))*params_69;
+    const double t309 = ((1.0/4.0))*params_68;
+    l[0] = params_20 + t290*(params_19 + t290*(t291 + t290*(t292 + t290*t293))) - M_PI*(params_19 + M_PI*(t291 + M_PI*(t292 + M_PI*t293)));
+    l[1] = params_30 + t290*(params_29 + t290*(t294 + t290*(t295 + t290*t296))) - M_PI*(params_29 + M_PI*(t294 + M_PI*(t295 + M_PI*t296)));
+    l[2] = params_40 + t290*(params_39 + t290*(t297 + t290*(t298 + t290*t299))) - M_PI*(params_39 + M_PI*(t297 + M_PI*(t298 + M_PI*t299)));
+    l[3] = params_51 + t290*(params_50 + t290*(t300 + t290*(t301 + t290*t302))) - M_PI*(params_50 + M_PI*(t300 + M_PI*(t301 + M_PI*t302))) - t303*params_46;
+    l[4] = params_62 + M_PI*(params_61 + M_PI*(t304 + M_PI*(t305 + M_PI*t306))) + t303*params_57 - t290*(params_61 + t290*(t304 + t290*(t305 + t290*t306)));
+    l[5] = params_72 + M_PI*(params_71 + M_PI*(t307 + M_PI*(t308 + M_PI*t309))) - t290*(params_71 + t290*(t307 + t290*(t308 + t290*t309)));
+    l[6] = params_79 + t303*params_78;
+    l[7] = params_86 - t303*params_85;
 }
 
 void upper_limb_matrix_r_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -5714,9 +5788,11 @@ void upper_limb_matrix_r_muscle_lengths_batch(long n, const double *q, const dou
         upper_limb_matrix_r_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 21652 before CSE, 564 after */
+ * operations: 769 before CSE, 87 after */
 void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -5762,75 +5838,28 @@ void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, co
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = -q_3 + q_5;
-    const double t1 = -q_0 + q_2;
-    const double t2 = (1.0/(params_2));
-    const double t3 = (1.0/(params_7));
-    const double t4 = t2*t3;
-    const double t5 = t1*t4;
-    const double t6 = -q_1 + q_3;
-    const double t7 = t4*(-q_2 + q_4);
-    const double t8 = t0*t5 - t6*t7;
-    const double t9 = t4*t6;
-    const double t10 = t0*t9 + t1*t7;
-    const double t11 = M_PI - atan2(t8, t10);
-    const double t12 = ((1.0/4.0))*t11;
-    const double t13 = params_16*t12;
-    const double t14 = ((1.0/3.0))*params_17 + t13;
-    const double t15 = ((1.0/2.0))*params_18 + t11*t14;
-    const double t16 = params_19 + t11*t15;
-    const double t17 = t0*t4;
-    const double t18 = (1.0/(((t10*t10) + (t8*t8))));
-    const double t19 = t10*t18;
-    const double t20 = -t8;
-    const double t21 = t18*t20;
-    const double t22 = t17*t19 + t21*t7;
-    const double t23 = t10*t18*t2*t3*t6 - t21*t5;
-    const double t24 = t0*t18*t2*t20*t3 - t19*t7;
-    const double t25 = -t19*t5 - t21*t9;
-    const double t26 = -t19*(t17 + t9) - t21*(-t5 + t7);
-    const double t27 = -t19*(-t5 - t7) - t21*(t0*t2*t3 - t9);
-    const double t28 = params_26*t12;
-    const double t29 = ((1.0/3.0))*params_27 + t28;
-    const double t30 = ((1.0/2.0))*params_28 + t11*t29;
-    const double t31 = params_29 + t11*t30;
-    const double t32 = params_36*t12;
-    const double t33 = ((1.0/3.0))*params_37 + t32;
-    const double t34 = ((1.0/2.0))*params_38 + t11*t33;
-    const double t35 = params_39 + t11*t34;
-    const double t36 = params_47*t12;
-    const double t37 = ((1.0/3.0))*params_48 + t36;
-    const double t38 = ((1.0/2.0))*params_49 + t11*t37;
-    const double t39 = params_50 + t11*t38;
-    const double t40 = (1.0/(params_2*params_2));
-    const double t41 = (1.0/(((t1*t1)*t40 + t40*(t6*t6))));
-    const double t42 = t40*t41;
-    const double t43 = params_46*t42;
-    const double t44 = t43*t6;
-    const double t45 = t1*t43;
-    const double t46 = params_58*t12;
-    const double t47 = ((1.0/3.0))*params_59 + t46;
-    const double t48 = ((1.0/2.0))*params_60 + t11*t47;
-    const double t49 = params_61 + t11*t48;
-    const double t50 = params_57*t42;
-    const double t51 = t50*t6;
-    const double t52 = t1*t50;
-    const double t53 = params_68*t12;
-    const double t54 = ((1.0/3.0))*params_69 + t53;
-    const double t55 = ((1.0/2.0))*params_70 + t11*t54;
-    const double t56 = params_71 + t11*t55;
-    const double t57 = params_78*t42;
-    const double t58 = t57*t6;
-    const double t59 = t1*t57;
-    const double t60 = params_85*t42;
-    v[0] = -qd_2*(t11*(t11*(t13*t26 + t14*t26) + t15*t26) + t16*t26) - qd_4*(t11*(t11*(t13*t23 + t14*t23) + t15*t23) + t16*t23) - qd_0*(t11*(t11*(t13*t22 + t14*t22) + t15*t22) + t16*t22) - qd_3*(t11*(t11*(t13*t27 + t14*t27) + t15*t27) + t16*t27) - qd_5*(t11*(t11*(t13*t25 + t14*t25) + t15*t25) + t16*t25) - qd_1*(t11*(t11*(t13*t24 + t14*t24) + t15*t24) + t16*t24);
-    v[1] = -qd_2*(t11*(t11*(t26*t28 + t26*t29) + t26*t30) + t26*t31) - qd_4*(t11*(t11*(t23*t28 + t23*t29) + t23*t30) + t23*t31) - qd_0*(t11*(t11*(t22*t28 + t22*t29) + t22*t30) + t22*t31) - qd_3*(t11*(t11*(t27*t28 + t27*t29) + t27*t30) + t27*t31) - qd_5*(t11*(t11*(t25*t28 + t25*t29) + t25*t30) + t25*t31) - qd_1*(t11*(t11*(t24*t28 + t24*t29) + t24*t30) + t24*t31);
-    v[2] = -qd_2*(t11*(t11*(t26*t32 + t26*t33) + t26*t34) + t26*t35) - qd_4*(t11*(t11*(t23*t32 + t23*t33) + t23*t34) + t23*t35) - qd_0*(t11*(t11*(t22*t32 + t22*t33) + t22*t34) + t22*t35) - qd_3*(t11*(t11*(t27*t32 + t27*t33) + t27*t34) + t27*t35) - qd_5*(t11*(t11*(t25*t32 + t25*t33) + t25*t34) + t25*t35) - qd_1*(t11*(t11*(t24*t32 + t24*t33) + t24*t34) + t24*t35);
-    v[3] = -qd_2*(t11*(t11*(t26*t36 + t26*t37) + t26*t38) + t26*t39 + t44) - qd_4*(t11*(t11*(t23*t36 + t23*t37) + t23*t38) + t23*t39) - qd_0*(t11*(t11*(t22*t36 + t22*t37) + t22*t38) + t22*t39 - t44) - qd_3*(t11*(t11*(t27*t36 + t27*t37) + t27*t38) + t27*t39 - t45) - qd_5*(t11*(t11*(t25*t36 + t25*t37) + t25*t38) + t25*t39) - qd_1*(t11*(t11*(t24*t36 + t24*t37) + t24*t38) + t24*t39 + t45);
-    v[4] = -qd_2*(-t11*(t11*(t26*t46 + t26*t47) + t26*t48) - t26*t49 - t51) - qd_4*(-t11*(t11*(t23*t46 + t23*t47) + t23*t48) - t23*t49) - qd_0*(-t11*(t11*(t22*t46 + t22*t47) + t22*t48) - t22*t49 + t51) - qd_3*(-t11*(t11*(t27*t46 + t27*t47) + t27*t48) - t27*t49 + t52) - qd_5*(-t11*(t11*(t25*t46 + t25*t47) + t25*t48) - t25*t49) - qd_1*(-t11*(t11*(t24*t46 + t24*t47) + t24*t48) - t24*t49 - t52);
-    v[5] = -qd_2*(-t11*(t11*(t26*t53 + t26*t54) + t26*t55) - t26*t56) - qd_4*(-t11*(t11*(t23*t53 + t23*t54) + t23*t55) - t23*t56) - qd_0*(-t11*(t11*(t22*t53 + t22*t54) + t22*t55) - t22*t56) - qd_3*(-t11*(t11*(t27*t53 + t27*t54) + t27*t55) - t27*t56) - qd_5*(-t11*(t11*(t25*t53 + t25*t54) + t25*t55) - t25*t56) - qd_1*(-t11*(t11*(t24*t53 + t24*t54) + t24*t55) - t24*t56);
-    v[6] = t58*qd_2 - t58*qd_0 - t59*qd_3 + t59*qd_1;
-    v[7] = params_85*t1*t40*t41*qd_3 + params_85*t40*t41*t6*qd_0 - t1*t60*qd_1 - t6*t60*qd_2;
+    const double t310 = q_5 - q_3;
+    const double t311 = q_2 - q_0;
+    const double t312 = 1.0/(params_2*params_7);
+    const double t313 = t311*t312;
+    const double t314 = q_4 - q_2;
+    const double t315 = q_3 - q_1;
+    const double t316 = t312*t315;
+    const double t317 = M_PI - atan2(t310*t313 - t314*t316, t310*t316 + t313*t314);
+    const double t318 = (1.0/(params_2*params_2));
+    const double t319 = t315*t318*(qd_2 - qd_0);
+    const double t320 = (1.0/(params_7*params_7));
+    const double t321 = t311*t318*(qd_3 - qd_1);
+    const double t322 = t319 - t321 + t314*t320*(qd_5 - qd_3) - t310*t320*(qd_4 - qd_2);
+    const double t323 = t321 - t319;
+    v[0] = t322*(params_19 + t317*(params_18 + t317*(params_17 + t317*params_16)));
+    v[1] = t322*(params_29 + t317*(params_28 + t317*(params_27 + t317*params_26)));
+    v[2] = t322*(params_39 + t317*(params_38 + t317*(params_37 + t317*params_36)));
+    v[3] = t322*(params_50 + t317*(params_49 + t317*(params_48 + t317*params_47))) + t323*params_46;
+    v[4] = t322*(-params_61 - t317*(params_60 + t317*(params_59 + t317*params_58))) - t323*params_57;
+    v[5] = t322*(-params_71 - t317*(params_70 + t317*(params_69 + t317*params_68)));
+    v[6] = -t323*params_78;
+    v[7] = t323*params_85;
 }
 
 void upper_limb_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -5839,9 +5868,11 @@ void upper_limb_matrix_r_muscle_velocities_batch(long n, const double *q, const 
         upper_limb_matrix_r_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 472 before CSE, 56 after */
+ * operations: 544 before CSE, 56 after */
 void upper_limb_matrix_r_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -5881,28 +5912,23 @@ void upper_limb_matrix_r_moment_arms(const double *q, const double *s, const dou
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t0 = -q_3 + q_5;
-    const double t1 = 1.0/(params_2*params_7);
-    const double t2 = t1*(-q_0 + q_2);
-    const double t3 = -q_2 + q_4;
-    const double t4 = t1*(-q_1 + q_3);
-    const double t5 = M_PI - atan2(t0*t2 - t3*t4, t0*t4 + t2*t3);
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t324 = q_5 - q_3;
+    const double t325 = 1.0/(params_2*params_7);
+    const double t326 = t325*(q_2 - q_0);
+    const double t327 = q_4 - q_2;
+    const double t328 = t325*(q_3 - q_1);
+    const double t329 = M_PI - atan2(t324*t326 - t327*t328, t324*t328 + t326*t327);
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
-    r[5] = 0.0;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t5*(params_18 + t5*(params_17 + params_16*t5));
-    r[9] = params_29 + t5*(params_28 + t5*(params_27 + params_26*t5));
-    r[10] = params_39 + t5*(params_38 + t5*(params_37 + params_36*t5));
-    r[11] = params_50 + t5*(params_49 + t5*(params_48 + params_47*t5));
-    r[12] = -params_61 - t5*(params_60 + t5*(params_59 + params_58*t5));
-    r[13] = -params_71 - t5*(params_70 + t5*(params_69 + params_68*t5));
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t329*(params_18 + t329*(params_17 + t329*params_16));
+    r[9] = params_29 + t329*(params_28 + t329*(params_27 + t329*params_26));
+    r[10] = params_39 + t329*(params_38 + t329*(params_37 + t329*params_36));
+    r[11] = params_50 + t329*(params_49 + t329*(params_48 + t329*params_47));
+    r[12] = -params_61 - t329*(params_60 + t329*(params_59 + t329*params_58));
+    r[13] = -params_71 - t329*(params_70 + t329*(params_69 + t329*params_68));
 }
 
 void upper_limb_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -5911,7 +5937,9 @@ void upper_limb_matrix_r_moment_arms_batch(long n, const double *q, const double
         upper_limb_matrix_r_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint residuals Φ
  * operations: 16 before CSE, 16 after */
 void upper_limb_matrix_r_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -5926,10 +5954,10 @@ void upper_limb_matrix_r_constraints(const double *q, const double *s, const dou
     const double s_1 = s[1];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    Phi[0] = -(params_2*params_2) + ((-q_0 + q_2)*(-q_0 + q_2)) + ((-q_1 + q_3)*(-q_1 + q_3));
-    Phi[1] = -(params_7*params_7) + ((-q_2 + q_4)*(-q_2 + q_4)) + ((-q_3 + q_5)*(-q_3 + q_5));
-    Phi[2] = -s_0 + q_0;
-    Phi[3] = -s_1 + q_1;
+    Phi[0] = ((q_2 - q_0)*(q_2 - q_0)) + ((q_3 - q_1)*(q_3 - q_1)) - (params_2*params_2);
+    Phi[1] = ((q_4 - q_2)*(q_4 - q_2)) + ((q_5 - q_3)*(q_5 - q_3)) - (params_7*params_7);
+    Phi[2] = q_0 - s_0;
+    Phi[3] = q_1 - s_1;
 }
 
 void upper_limb_matrix_r_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -5938,9 +5966,11 @@ void upper_limb_matrix_r_constraints_batch(long n, const double *q, const double
         upper_limb_matrix_r_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 24 before CSE, 14 after */
+ * operations: 28 before CSE, 14 after */
 void upper_limb_matrix_r_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_0 = q[0];
@@ -5951,36 +5981,23 @@ void upper_limb_matrix_r_constraint_jacobian(const double *q, const double *s, c
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    C[0] = t1;
-    C[1] = t3;
-    C[2] = -t1;
-    C[3] = -t3;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t4;
-    C[9] = t5;
-    C[10] = -t4;
-    C[11] = -t5;
+    const double t330 = 2.0*q_2;
+    const double t331 = -t330 + 2.0*q_0;
+    const double t332 = 2.0*q_3;
+    const double t333 = -t332 + 2.0*q_1;
+    const double t334 = t330 - 2.0*q_4;
+    const double t335 = t332 - 2.0*q_5;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t331;
+    C[1] = t333;
+    C[2] = -t331;
+    C[3] = -t333;
+    C[8] = t334;
+    C[9] = t335;
+    C[10] = -t334;
+    C[11] = -t335;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_matrix_r_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -5989,9 +6006,11 @@ void upper_limb_matrix_r_constraint_jacobian_batch(long n, const double *q, cons
         upper_limb_matrix_r_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* right-hand side of C ẍ = rhs
- * operations: 40 before CSE, 24 after */
+ * operations: 38 before CSE, 24 after */
 void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     (void)q;
@@ -6004,14 +6023,14 @@ void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    rhs[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    rhs[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t336 = 2.0*qd_2;
+    const double t337 = t336 - 2.0*qd_0;
+    const double t338 = 2.0*qd_3;
+    const double t339 = t338 - 2.0*qd_1;
+    const double t340 = t336 - 2.0*qd_4;
+    const double t341 = t338 - 2.0*qd_5;
+    rhs[0] = t337*qd_0 + t339*qd_1 - t337*qd_2 - t339*qd_3;
+    rhs[1] = t340*qd_4 + t341*qd_5 - t340*qd_2 - t341*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -6022,9 +6041,11 @@ void upper_limb_matrix_r_constraint_rhs_batch(long n, const double *q, const dou
         upper_limb_matrix_r_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* A = [C; dTheta/dx] of the velocity problem A xd = [-Phi_t; zd] (R = A^-1 [0; I])
- * operations: 594 before CSE, 76 after */
+ * operations: 804 before CSE, 76 after */
 void upper_limb_matrix_r_velocity_matrix(const double *q, const double *s, const double *params, double *A)
 {
     const double q_0 = q[0];
@@ -6036,67 +6057,52 @@ void upper_limb_matrix_r_velocity_matrix(const double *q, const double *s, const
     (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    const double t6 = -q_1 + q_3;
-    const double t7 = (1.0/(params_2*params_2));
-    const double t8 = -q_0 + q_2;
-    const double t9 = t7/((t6*t6)*t7 + t7*(t8*t8));
-    const double t10 = t6*t9;
-    const double t11 = t8*t9;
-    const double t12 = -q_3 + q_5;
-    const double t13 = (1.0/(params_2));
-    const double t14 = (1.0/(params_7));
-    const double t15 = t13*t14;
-    const double t16 = t12*t15;
-    const double t17 = t15*(-q_2 + q_4);
-    const double t18 = t15*t6;
-    const double t19 = t12*t18 + t17*t8;
-    const double t20 = t15*t8;
-    const double t21 = t12*t20 - t17*t6;
-    const double t22 = (1.0/(((t19*t19) + (t21*t21))));
-    const double t23 = t19*t22;
-    const double t24 = -t21*t22;
-    A[0] = t1;
-    A[1] = t3;
-    A[2] = -t1;
-    A[3] = -t3;
-    A[4] = 0.0;
-    A[5] = 0.0;
-    A[6] = 0.0;
-    A[7] = 0.0;
-    A[8] = t4;
-    A[9] = t5;
-    A[10] = -t4;
-    A[11] = -t5;
+    const double t342 = 2.0*q_2;
+    const double t343 = -t342 + 2.0*q_0;
+    const double t344 = 2.0*q_3;
+    const double t345 = -t344 + 2.0*q_1;
+    const double t346 = t342 - 2.0*q_4;
+    const double t347 = t344 - 2.0*q_5;
+    const double t348 = q_3 - q_1;
+    const double t349 = (1.0/(params_2*params_2));
+    const double t350 = q_2 - q_0;
+    const double t351 = t349/(t349*(t348*t348) + t349*(t350*t350));
+    const double t352 = t348*t351;
+    const double t353 = t350*t351;
+    const double t354 = (1.0/(params_2));
+    const double t355 = (1.0/(params_7));
+    const double t356 = t354*t355;
+    const double t357 = t356*(q_4 - q_2);
+    const double t358 = q_5 - q_3;
+    const double t359 = t348*t356;
+    const double t360 = t350*t357 + t358*t359;
+    const double t361 = t350*t356;
+    const double t362 = t358*t361 - t348*t357;
+    const double t363 = (1.0/(((t360*t360) + (t362*t362))));
+    const double t364 = -t362*t363;
+    const double t365 = t356*t358;
+    const double t366 = t360*t363;
+    for (int k = 0; k < 36; ++k) A[k] = 0.0;
+    A[0] = t343;
+    A[1] = t345;
+    A[2] = -t343;
+    A[3] = -t345;
+    A[8] = t346;
+    A[9] = t347;
+    A[10] = -t346;
+    A[11] = -t347;
     A[12] = 1.0;
-    A[13] = 0.0;
-    A[14] = 0.0;
-    A[15] = 0.0;
-    A[16] = 0.0;
-    A[17] = 0.0;
-    A[18] = 0.0;
     A[19] = 1.0;
-    A[20] = 0.0;
-    A[21] = 0.0;
-    A[22] = 0.0;
-    A[23] = 0.0;
-    A[24] = t10;
-    A[25] = -t11;
-    A[26] = -t10;
-    A[27] = t11;
-    A[28] = 0.0;
-    A[29] = 0.0;
-    A[30] = -t16*t23 - t17*t24;
-    A[31] = -t16*t24 + t17*t23;
-    A[32] = t23*(t16 + t18) + t24*(t17 - t20);
-    A[33] = t23*(-t17 - t20) + t24*(t12*t13*t14 - t18);
-    A[34] = -t18*t23 + t20*t24;
-    A[35] = t18*t24 + t20*t23;
+    A[24] = t352;
+    A[25] = -t353;
+    A[26] = -t352;
+    A[27] = t353;
+    A[30] = -t357*t364 - t365*t366;
+    A[31] = t357*t366 - t364*t365;
+    A[32] = t364*(t357 - t361) + t366*(t359 + t365);
+    A[33] = t364*(-t359 + t354*t355*t358) + t366*(-t357 - t361);
+    A[34] = t361*t364 - t359*t366;
+    A[35] = t359*t364 + t361*t366;
 }
 
 void upper_limb_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A)
@@ -6105,9 +6111,11 @@ void upper_limb_matrix_r_velocity_matrix_batch(long n, const double *q, const do
         upper_limb_matrix_r_velocity_matrix(q + i*6, s + i*6, params + i*params_stride, A + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* [c; -(dTheta/dx)' xd] of the acceleration problem (A^-1 of it: Rd zd)
- * operations: 9958 before CSE, 567 after */
+ * operations: 13349 before CSE, 567 after */
 void upper_limb_matrix_r_acceleration_rhs(const double *q, const double *qd, const double *s, const double *params, double *a)
 {
     const double q_0 = q[0];
@@ -6126,125 +6134,125 @@ void upper_limb_matrix_r_acceleration_rhs(const double *q, const double *qd, con
     const double s_5 = s[5];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    const double t6 = -q_1 + q_3;
-    const double t7 = 2.0*q_0 - 2.0*q_2;
-    const double t8 = (1.0/(params_2*params_2*params_2*params_2));
-    const double t9 = (1.0/(params_2*params_2));
-    const double t10 = -q_0 + q_2;
-    const double t11 = (t10*t10)*t9;
-    const double t12 = (t6*t6)*t9;
-    const double t13 = t11 + t12;
-    const double t14 = (1.0/(t13*t13));
-    const double t15 = t14*t8;
-    const double t16 = -t15*t7;
-    const double t17 = t16*t6;
-    const double t18 = t10*t16;
-    const double t19 = t9/t13;
-    const double t20 = t19*qd_3 - t19*qd_1;
-    const double t21 = t15*t7;
-    const double t22 = 2.0*q_1 - 2.0*q_3;
-    const double t23 = -t22;
-    const double t24 = t15*t23;
-    const double t25 = t19*qd_2 - t19*qd_0;
-    const double t26 = t15*t22;
-    const double t27 = t26*t6;
-    const double t28 = t10*t26;
-    const double t29 = (1.0/(params_2));
-    const double t30 = (1.0/(params_7));
-    const double t31 = t29*t30;
-    const double t32 = t10*t31;
-    const double t33 = -q_3 + q_5;
-    const double t34 = -q_2 + q_4;
-    const double t35 = t31*t34;
-    const double t36 = t32*t33 - t35*t6;
-    const double t37 = -t36;
-    const double t38 = t31*t6;
-    const double t39 = t10*t35 + t33*t38;
-    const double t40 = (t36*t36) + (t39*t39);
-    const double t41 = (1.0/(t40*t40));
-    const double t42 = 2.0*t32;
-    const double t43 = t41*(2.0*t29*t30*t36*t6 - t39*t42);
-    const double t44 = t37*t43;
-    const double t45 = t39*t43;
-    const double t46 = (1.0/(t40));
-    const double t47 = t46/(params_7*params_7);
-    const double t48 = t11*t47 + t12*t47;
-    const double t49 = t47*t9;
-    const double t50 = t10*t49;
-    const double t51 = t34*t50;
-    const double t52 = t49*t6;
-    const double t53 = t33*t52;
-    const double t54 = t31*t46;
-    const double t55 = t39*t54;
-    const double t56 = t31*t33;
-    const double t57 = t37*t54;
-    const double t58 = t33*t50 + t34*t52;
-    const double t59 = t57 + t58;
-    const double t60 = t38 + t56;
-    const double t61 = t32*t46;
-    const double t62 = -t32 + t35;
-    const double t63 = t46*t62;
-    const double t64 = t38*t63;
-    const double t65 = -t38 + t56;
-    const double t66 = t46*t65;
-    const double t67 = t38*t66;
-    const double t68 = t32 + t35;
-    const double t69 = -t68;
-    const double t70 = -t55;
-    const double t71 = 2.0*t35;
-    const double t72 = 2.0*t56;
-    const double t73 = t36*t72 + t39*t71;
-    const double t74 = t41*t73;
-    const double t75 = t39*t74;
-    const double t76 = t37*t74;
-    const double t77 = (t34*t34)*t49;
-    const double t78 = (t33*t33)*t49;
-    const double t79 = -t51 + t53;
-    const double t80 = -t57;
-    const double t81 = t58 + t80;
-    const double t82 = t35*t46;
-    const double t83 = t56*t63;
-    const double t84 = t56*t66;
-    const double t85 = 2.0*t38;
-    const double t86 = -t36*t42 - t39*t85;
-    const double t87 = t41*t86;
-    const double t88 = t39*t87;
-    const double t89 = t37*t87;
-    const double t90 = t55 + t79;
-    const double t91 = t38*t46;
-    const double t92 = t32*t63;
-    const double t93 = t32*t66;
-    const double t94 = 2.0*t29*t30*t33*t39 - t36*t71;
-    const double t95 = t41*t94;
-    const double t96 = t39*t95;
-    const double t97 = t37*t95;
-    const double t98 = t46*t56;
-    const double t99 = t35*t63;
-    const double t100 = t35*t66;
-    const double t101 = -t36*(-t42 - t71) - t39*(2.0*t29*t30*t33 - t85);
-    const double t102 = t101*t41;
-    const double t103 = t102*t39;
-    const double t104 = t102*t37;
-    const double t105 = t46*t68;
-    const double t106 = -2.0*t57;
-    const double t107 = -t60;
-    const double t108 = -t36*(t72 + t85) - t39*(-t42 + t71);
-    const double t109 = t108*t41;
-    const double t110 = t109*t39;
-    const double t111 = t109*t37;
-    const double t112 = t107*t46;
-    a[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    a[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t367 = 2.0*qd_2;
+    const double t368 = t367 - 2.0*qd_0;
+    const double t369 = 2.0*qd_3;
+    const double t370 = t369 - 2.0*qd_1;
+    const double t371 = t367 - 2.0*qd_4;
+    const double t372 = t369 - 2.0*qd_5;
+    const double t373 = q_3 - q_1;
+    const double t374 = -2.0*q_2 + 2.0*q_0;
+    const double t375 = (1.0/(params_2*params_2*params_2*params_2));
+    const double t376 = (1.0/(params_2*params_2));
+    const double t377 = q_2 - q_0;
+    const double t378 = t376*(t377*t377);
+    const double t379 = t376*(t373*t373);
+    const double t380 = t378 + t379;
+    const double t381 = (1.0/(t380*t380));
+    const double t382 = t375*t381;
+    const double t383 = -t374*t382;
+    const double t384 = t373*t383;
+    const double t385 = t377*t383;
+    const double t386 = t376/t380;
+    const double t387 = t386*qd_3 - t386*qd_1;
+    const double t388 = t374*t382;
+    const double t389 = -2.0*q_3 + 2.0*q_1;
+    const double t390 = -t389;
+    const double t391 = t382*t390;
+    const double t392 = t386*qd_2 - t386*qd_0;
+    const double t393 = t382*t389;
+    const double t394 = t373*t393;
+    const double t395 = t377*t393;
+    const double t396 = (1.0/(params_2));
+    const double t397 = (1.0/(params_7));
+    const double t398 = t396*t397;
+    const double t399 = t373*t398;
+    const double t400 = q_5 - q_3;
+    const double t401 = t398*t400;
+    const double t402 = t399 + t401;
+    const double t403 = q_4 - q_2;
+    const double t404 = t398*t403;
+    const double t405 = t377*t404 + t399*t400;
+    const double t406 = t377*t398;
+    const double t407 = t400*t406 - t373*t404;
+    const double t408 = (t405*t405) + (t407*t407);
+    const double t409 = (1.0/(t408));
+    const double t410 = t404 - t406;
+    const double t411 = t409*t410;
+    const double t412 = -t402;
+    const double t413 = -t407;
+    const double t414 = (1.0/(t408*t408));
+    const double t415 = 2.0*t404;
+    const double t416 = 2.0*t406;
+    const double t417 = 2.0*t399;
+    const double t418 = 2.0*t401;
+    const double t419 = -t405*(t415 - t416) - t407*(t417 + t418);
+    const double t420 = t414*t419;
+    const double t421 = t413*t420;
+    const double t422 = t405*t420;
+    const double t423 = t398*t409;
+    const double t424 = t413*t423;
+    const double t425 = -2.0*t424;
+    const double t426 = t409*t412;
+    const double t427 = t399*t411;
+    const double t428 = -t424;
+    const double t429 = t401*t411;
+    const double t430 = t404 + t406;
+    const double t431 = -t430;
+    const double t432 = t401 - t399;
+    const double t433 = t409*t432;
+    const double t434 = t405*t423;
+    const double t435 = t406*t411;
+    const double t436 = t404*t411;
+    const double t437 = t414*(-t405*t416 + 2.0*t373*t396*t397*t407);
+    const double t438 = t413*t437;
+    const double t439 = t405*t437;
+    const double t440 = t406*t409;
+    const double t441 = t409/(params_7*params_7);
+    const double t442 = t376*t441;
+    const double t443 = t377*t442;
+    const double t444 = t373*t442;
+    const double t445 = t400*t443 + t403*t444;
+    const double t446 = t424 + t445;
+    const double t447 = -t434;
+    const double t448 = t399*t433;
+    const double t449 = t378*t441 + t379*t441;
+    const double t450 = t403*t443;
+    const double t451 = t400*t444;
+    const double t452 = t405*t415 + t407*t418;
+    const double t453 = t414*t452;
+    const double t454 = t413*t453;
+    const double t455 = t405*t453;
+    const double t456 = t404*t409;
+    const double t457 = t428 + t445;
+    const double t458 = t401*t433;
+    const double t459 = t451 - t450;
+    const double t460 = t442*(t403*t403);
+    const double t461 = t442*(t400*t400);
+    const double t462 = -t405*(-t417 + 2.0*t396*t397*t400) - t407*(-t415 - t416);
+    const double t463 = t414*t462;
+    const double t464 = t413*t463;
+    const double t465 = t405*t463;
+    const double t466 = t406*t433;
+    const double t467 = t409*t430;
+    const double t468 = t404*t433;
+    const double t469 = -t405*t417 - t407*t416;
+    const double t470 = t414*t469;
+    const double t471 = t413*t470;
+    const double t472 = t405*t470;
+    const double t473 = t399*t409;
+    const double t474 = t434 + t459;
+    const double t475 = -t407*t415 + 2.0*t396*t397*t400*t405;
+    const double t476 = t401*t409;
+    const double t477 = t414*t475;
+    const double t478 = t413*t477;
+    const double t479 = t405*t477;
+    a[0] = t368*qd_0 + t370*qd_1 - t368*qd_2 - t370*qd_3;
+    a[1] = t371*qd_4 + t372*qd_5 - t371*qd_2 - t372*qd_3;
     a[2] = s_4;
     a[3] = s_5;
-    a[4] = -qd_2*(t17*qd_2 - t17*qd_0 - t18*qd_3 + t18*qd_1 + t20) - qd_0*(t10*t14*t7*t8*qd_1 - t10*t21*qd_3 + t14*t6*t7*t8*qd_2 - t20 - t21*t6*qd_0) - qd_3*(t10*t14*t23*t8*qd_1 - t10*t24*qd_3 + t14*t23*t6*t8*qd_2 - t24*t6*qd_0 - t25) - qd_1*(t25 + t27*qd_2 - t27*qd_0 - t28*qd_3 + t28*qd_1);
-    a[5] = -qd_2*(qd_2*(t106 + t107*t63 + t110*t60 + t111*t62 + t60*t63) + qd_4*(-t110*t38 + t111*t32 + t112*t32 + t57 - t64) + qd_0*(-t110*t56 - t111*t35 - t112*t35 - t80 - t83) + qd_3*(t107*t66 + t110*t69 + t111*t65 + t63*t69) + qd_5*(t110*t32 + t111*t38 + t112*t38 + t55 + t92) + qd_1*(t108*t29*t30*t34*t39*t41 - t111*t56 - t112*t56 - t55 + t99)) - qd_4*(qd_2*(t44*t62 + t45*t60 + t57 + t60*t61 + t64) + qd_4*(t32*t44 - t38*t45) + qd_0*(-t35*t44 - t45*t56 - t59) + qd_3*(t44*t65 + t45*t69 + t61*t69 + t67 + t70) + qd_5*(t32*t45 + t38*t44 + t48) + qd_1*(t35*t45 - t44*t56 + t51 - t53 + t55)) - qd_0*(qd_2*(t57 + t60*t75 - t60*t82 + t62*t76 + t83) + qd_4*(t32*t76 - t38*t75 + t81) + qd_0*(-t35*t76 - t56*t75) + qd_3*(t55 + t65*t76 + t69*t75 - t69*t82 + t84) + qd_5*(t32*t75 + t38*t76 + t70 + t79) + qd_1*(t29*t30*t34*t39*t41*t73 - t56*t76 - t77 - t78)) - qd_3*(qd_2*(t103*t60 + t104*t62 + t60*t66 + t63*t68) + qd_4*(t10*t101*t29*t30*t37*t41 + t10*t29*t30*t46*t68 - t103*t38 - t55 - t67) + qd_0*(-t103*t56 - t104*t35 - t68*t82 - t70 - t84) + qd_3*(t103*t69 + t104*t65 + t106 + t66*t68 + t66*t69) + qd_5*(t103*t32 + t104*t38 + t105*t38 + t57 + t93) + qd_1*(t100 + t103*t35 - t104*t56 - t105*t56 + t57)) - qd_5*(qd_2*(t55 + t60*t88 + t60*t91 + t62*t89 - t92) + qd_4*(t10*t29*t30*t37*t41*t86 - t38*t88 - t48) + qd_0*(-t35*t89 - t56*t88 - t90) + qd_3*(t57 + t65*t89 + t69*t88 + t69*t91 - t93) + qd_5*(t32*t88 + t38*t89) + qd_1*(t35*t88 - t56*t89 + t81)) - qd_1*(qd_2*(t37*t41*t62*t94 + t39*t41*t60*t94 - t55 - t60*t98 - t99) + qd_4*(t32*t97 - t38*t96 + t90) + qd_0*(-t35*t97 - t56*t96 + t77 + t78) + qd_3*(-t100 + t57 + t65*t97 + t69*t96 - t69*t98) + qd_5*(t10*t29*t30*t39*t41*t94 + t29*t30*t37*t41*t6*t94 - t59) + qd_1*(t35*t96 - t56*t97));
+    a[4] = -qd_2*(t387 + t384*qd_2 + t385*qd_1 - t384*qd_0 - t385*qd_3) - qd_0*(-t387 - t373*t388*qd_0 - t377*t388*qd_3 + t373*t374*t375*t381*qd_2 + t374*t375*t377*t381*qd_1) - qd_3*(-t392 - t373*t391*qd_0 - t377*t391*qd_3 + t373*t375*t381*t390*qd_2 + t375*t377*t381*t390*qd_1) - qd_1*(t392 + t394*qd_2 + t395*qd_1 - t394*qd_0 - t395*qd_3);
+    a[5] = -qd_2*(qd_2*(t425 + t402*t411 + t402*t422 + t410*t421 + t411*t412) + qd_4*(t424 - t427 + t406*t421 + t406*t426 - t399*t422) + qd_0*(-t428 - t429 - t401*t422 - t404*t421 - t404*t426) + qd_3*(t411*t431 + t412*t433 + t421*t432 + t422*t431) + qd_5*(t434 + t435 + t399*t421 + t399*t426 + t406*t422) + qd_1*(t436 - t434 - t401*t421 - t401*t426 + t396*t397*t403*t405*t414*t419)) - qd_4*(qd_2*(t424 + t427 + t402*t439 + t402*t440 + t410*t438) + qd_4*(t406*t438 - t399*t439) + qd_0*(-t446 - t401*t439 - t404*t438) + qd_3*(t447 + t448 + t431*t439 + t431*t440 + t432*t438) + qd_5*(t449 + t399*t438 + t406*t439) + qd_1*(t434 + t450 - t451 + t404*t439 - t401*t438)) - qd_0*(qd_2*(t424 + t429 + t402*t455 + t410*t454 - t402*t456) + qd_4*(t457 + t406*t454 - t399*t455) + qd_0*(-t401*t455 - t404*t454) + qd_3*(t434 + t458 + t431*t455 + t432*t454 - t431*t456) + qd_5*(t447 + t459 + t399*t454 + t406*t455) + qd_1*(-t460 - t461 - t401*t454 + t396*t397*t403*t405*t414*t452)) - qd_3*(qd_2*(t402*t433 + t402*t465 + t410*t464 + t411*t430) + qd_4*(-t434 - t448 - t399*t465 + t377*t396*t397*t409*t430 + t377*t396*t397*t413*t414*t462) + qd_0*(-t447 - t458 - t401*t465 - t404*t464 - t430*t456) + qd_3*(t425 + t430*t433 + t431*t433 + t431*t465 + t432*t464) + qd_5*(t424 + t466 + t399*t464 + t399*t467 + t406*t465) + qd_1*(t424 + t468 + t404*t465 - t401*t464 - t401*t467)) - qd_5*(qd_2*(t434 - t435 + t402*t472 + t402*t473 + t410*t471) + qd_4*(-t449 - t399*t472 + t377*t396*t397*t413*t414*t469) + qd_0*(-t474 - t401*t472 - t404*t471) + qd_3*(t424 - t466 + t431*t472 + t431*t473 + t432*t471) + qd_5*(t399*t471 + t406*t472) + qd_1*(t457 + t404*t472 - t401*t471)) - qd_1*(qd_2*(-t434 - t436 - t402*t476 + t402*t405*t414*t475 + t410*t413*t414*t475) + qd_4*(t474 + t406*t478 - t399*t479) + qd_0*(t460 + t461 - t401*t479 - t404*t478) + qd_3*(t424 - t468 + t431*t479 + t432*t478 - t431*t476) + qd_5*(-t446 + t373*t396*t397*t413*t414*t475 + t377*t396*t397*t405*t414*t475) + qd_1*(t404*t479 - t401*t478));
 }
 
 void upper_limb_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a)
@@ -6253,9 +6261,11 @@ void upper_limb_matrix_r_acceleration_rhs_batch(long n, const double *q, const d
         upper_limb_matrix_r_acceleration_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, a + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 31132 before CSE, 792 after */
+ * operations: 36188 before CSE, 852 after */
 void upper_limb_matrix_r_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -6346,225 +6356,283 @@ void upper_limb_matrix_r_reactions(const double *q, const double *qd, const doub
     const double params_83 = params[83];
     const double params_84 = params[84];
     const double params_85 = params[85];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = 2.0*q_2;
-    const double t3 = (1.0/(params_2*params_2));
-    const double t4 = -params_3*t0 + 1.0;
-    const double t5 = params_4*params_3*t3 + t1*t4;
-    const double t6 = params_5*t3;
-    const double t7 = (params_4*params_4)*t3;
-    const double t8 = params_1*((t4*t4) + t7) + t6;
-    const double t9 = params_1*(params_3*t0*t4 - t7) - t6;
-    const double t10 = (params_45*params_45) + (params_44*params_44);
-    const double t11 = (1.0/(t10));
-    const double t12 = params_46*t11;
-    const double t13 = sqrt(-(params_46*params_46)*t11 + 1.0)/sqrt(t10);
-    const double t14 = params_45*t13 + params_44*t12;
-    const double t15 = params_45*t12 - params_44*t13;
-    const double t16 = s_1 - q_1;
-    const double t17 = params_46*t15 + t16;
-    const double t18 = -q_2;
-    const double t19 = t18 + q_0;
-    const double t20 = -t0*t19;
-    const double t21 = s_0 - q_0;
-    const double t22 = params_46*t14 + t21;
-    const double t23 = -q_3;
-    const double t24 = t23 + q_1;
-    const double t25 = -t0*t24;
-    const double t26 = t0*(t17*t20 - t22*t25);
-    const double t27 = -t15;
-    const double t28 = -t0*(t17*t25 + t20*t22) + 1.0;
-    const double t29 = params_41*sigma_3;
-    const double t30 = (params_84*params_84) + (params_83*params_83);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_85*t31;
-    const double t33 = sqrt(-(params_85*params_85)*t31 + 1.0)/sqrt(t30);
-    const double t34 = params_84*t33 + params_83*t32;
-    const double t35 = params_84*t32 - params_83*t33;
-    const double t36 = params_85*t35 + t16;
-    const double t37 = params_85*t34 + t21;
-    const double t38 = t0*(t20*t36 - t25*t37);
-    const double t39 = -t35;
-    const double t40 = -t0*(t20*t37 + t25*t36) + 1.0;
-    const double t41 = params_80*sigma_7;
-    const double t42 = (params_56*params_56) + (params_55*params_55);
-    const double t43 = (1.0/(t42));
-    const double t44 = params_57*t43;
-    const double t45 = sqrt(-(params_57*params_57)*t43 + 1.0)/sqrt(t42);
-    const double t46 = params_56*t45 - params_55*t44;
-    const double t47 = params_56*t44 + params_55*t45;
-    const double t48 = -s_1 + q_1;
-    const double t49 = params_57*t47 - t48;
-    const double t50 = -s_0 + q_0;
-    const double t51 = -params_57*t46 - t50;
-    const double t52 = t0*(t20*t49 - t25*t51);
-    const double t53 = -t0*(t20*t51 + t25*t49) + 1.0;
-    const double t54 = params_52*sigma_4;
-    const double t55 = (params_77*params_77) + (params_76*params_76);
-    const double t56 = (1.0/(t55));
-    const double t57 = params_78*t56;
-    const double t58 = sqrt(-(params_78*params_78)*t56 + 1.0)/sqrt(t55);
-    const double t59 = params_77*t58 - params_76*t57;
-    const double t60 = params_77*t57 + params_76*t58;
-    const double t61 = params_78*t60 - t48;
-    const double t62 = -params_78*t59 - t50;
-    const double t63 = t0*(t20*t61 - t25*t62);
-    const double t64 = -t0*(t20*t62 + t25*t61) + 1.0;
-    const double t65 = params_73*sigma_6;
-    const double t66 = params_14*t20;
-    const double t67 = params_15*t25;
-    const double t68 = -t19 - t66 + t67;
-    const double t69 = params_15*t20 + params_14*t25;
-    const double t70 = -t24 - t69;
-    const double t71 = (t68*t68) + (t70*t70);
-    const double t72 = (1.0/(t71));
-    const double t73 = -q_3 + q_5;
-    const double t74 = (1.0/(params_7));
-    const double t75 = t20*t74;
-    const double t76 = -q_2 + q_4;
-    const double t77 = t25*t74;
-    const double t78 = M_PI - atan2(t73*t75 - t76*t77, t73*t77 + t75*t76);
-    const double t79 = params_19 + t78*(params_18 + t78*(params_17 + params_16*t78));
-    const double t80 = t72*t79;
-    const double t81 = sqrt(-t72*(t79*t79) + 1.0);
-    const double t82 = (1.0/sqrt(t71));
-    const double t83 = t68*t80 + t70*t81*t82;
-    const double t84 = t66 - t67;
-    const double t85 = t0*(t20*t69 - t25*t84);
-    const double t86 = -t0*(t20*t84 + t25*t69) + 1.0;
-    const double t87 = -t68*t81*t82 + t70*t80;
-    const double t88 = -t87;
-    const double t89 = params_11*sigma_0;
-    const double t90 = params_24*t20;
-    const double t91 = params_25*t25;
-    const double t92 = -t19 - t90 + t91;
-    const double t93 = params_25*t20 + params_24*t25;
-    const double t94 = -t24 - t93;
-    const double t95 = (t92*t92) + (t94*t94);
-    const double t96 = (1.0/(t95));
-    const double t97 = params_29 + t78*(params_28 + t78*(params_27 + params_26*t78));
-    const double t98 = t96*t97;
-    const double t99 = sqrt(-t96*(t97*t97) + 1.0);
-    const double t100 = (1.0/sqrt(t95));
-    const double t101 = t100*t94*t99 + t92*t98;
-    const double t102 = t90 - t91;
-    const double t103 = t0*(-t102*t25 + t20*t93);
-    const double t104 = -t0*(t102*t20 + t25*t93) + 1.0;
-    const double t105 = -t100*t92*t99 + t94*t98;
-    const double t106 = -t105;
-    const double t107 = params_21*sigma_1;
-    const double t108 = params_34*t20;
-    const double t109 = params_35*t25;
-    const double t110 = -t108 + t109 - t19;
-    const double t111 = params_35*t20 + params_34*t25;
-    const double t112 = -t111 - t24;
-    const double t113 = (t110*t110) + (t112*t112);
-    const double t114 = (1.0/(t113));
-    const double t115 = params_39 + t78*(params_38 + t78*(params_37 + params_36*t78));
-    const double t116 = t114*t115;
-    const double t117 = sqrt(-t114*(t115*t115) + 1.0);
-    const double t118 = (1.0/sqrt(t113));
-    const double t119 = t110*t116 + t112*t117*t118;
-    const double t120 = t108 - t109;
-    const double t121 = t0*(t111*t20 - t120*t25);
-    const double t122 = -t0*(t111*t25 + t120*t20) + 1.0;
-    const double t123 = -t110*t117*t118 + t112*t116;
-    const double t124 = -t123;
-    const double t125 = params_31*sigma_2;
-    const double t126 = params_66*t20;
-    const double t127 = params_67*t25;
-    const double t128 = -t126 + t127 - t19;
-    const double t129 = params_67*t20 + params_66*t25;
-    const double t130 = -t129 - t24;
-    const double t131 = (t128*t128) + (t130*t130);
-    const double t132 = (1.0/(t131));
-    const double t133 = params_71 + t78*(params_70 + t78*(params_69 + params_68*t78));
-    const double t134 = -t133;
-    const double t135 = t132*t134;
-    const double t136 = sqrt(-t132*(t134*t134) + 1.0);
-    const double t137 = (1.0/sqrt(t131));
-    const double t138 = t128*t135 + t130*t136*t137;
-    const double t139 = t126 - t127;
-    const double t140 = t0*(t129*t20 - t139*t25);
-    const double t141 = -t0*(t129*t25 + t139*t20) + 1.0;
-    const double t142 = -t128*t136*t137 + t130*t135;
-    const double t143 = -t142;
-    const double t144 = params_63*sigma_5;
-    const double t145 = -t18 - s_0;
-    const double t146 = -t23 - s_1;
-    const double t147 = (t145*t145) + (t146*t146);
-    const double t148 = (1.0/(t147));
-    const double t149 = params_50 + t78*(params_49 + t78*(params_48 + params_47*t78));
-    const double t150 = -params_46 + t149;
-    const double t151 = t148*t150;
-    const double t152 = (1.0/sqrt(t147));
-    const double t153 = t152*sqrt(-t148*(t150*t150) + 1.0);
-    const double t154 = t145*t151 + t146*t153;
-    const double t155 = t145*t153 - t146*t151;
-    const double t156 = params_46*t155 + t16;
-    const double t157 = -t154;
-    const double t158 = params_46*t157 + t21;
-    const double t159 = t0*(t156*t20 - t158*t25);
-    const double t160 = -t0*(t156*t25 + t158*t20) + 1.0;
-    const double t161 = params_61 + t78*(params_60 + t78*(params_59 + params_58*t78));
-    const double t162 = params_57 - t161;
-    const double t163 = t148*t162;
-    const double t164 = t152*sqrt(-t148*(t162*t162) + 1.0);
-    const double t165 = t145*t163 + t146*t164;
-    const double t166 = t145*t164 - t146*t163;
-    const double t167 = -params_57*t166 - t48;
-    const double t168 = -t165;
-    const double t169 = -params_57*t168 - t50;
-    const double t170 = t0*(t167*t20 - t169*t25);
-    const double t171 = -t0*(t167*t25 + t169*t20) + 1.0;
-    const double t172 = 2.0*q_3;
-    const double t173 = params_9*t74;
-    const double t174 = (1.0/(params_7*params_7));
-    const double t175 = -params_8*t74 + 1.0;
-    const double t176 = params_9*params_8*t174 + t173*t175;
-    const double t177 = params_10*t174;
-    const double t178 = (params_9*params_9)*t174;
-    const double t179 = params_6*((t175*t175) + t178) + t177;
-    const double t180 = params_6*(params_8*t175*t74 - t178) - t177;
-    const double t181 = -t149;
-    const double t182 = t181*t74;
-    const double t183 = t155*t182;
-    const double t184 = t74*(t157*t181*t73*t74 - t183*t76);
-    const double t185 = -t155;
-    const double t186 = -t74*(-t157*t182*t76 - t183*t73) + 1.0;
-    const double t187 = t161*t74;
-    const double t188 = t166*t187;
-    const double t189 = t74*(t161*t168*t73*t74 - t188*t76);
-    const double t190 = -t166;
-    const double t191 = -t74*(-t168*t187*t76 - t188*t73) + 1.0;
-    const double t192 = -t83;
-    const double t193 = -t79;
-    const double t194 = t193*t74;
-    const double t195 = t194*t88;
-    const double t196 = t74*(t192*t193*t73*t74 - t195*t76);
-    const double t197 = -t74*(-t192*t194*t76 - t195*t73) + 1.0;
-    const double t198 = -t101;
-    const double t199 = -t97;
-    const double t200 = t199*t74;
-    const double t201 = t106*t200;
-    const double t202 = t74*(t198*t199*t73*t74 - t201*t76);
-    const double t203 = -t74*(-t198*t200*t76 - t201*t73) + 1.0;
-    const double t204 = -t119;
-    const double t205 = -t115;
-    const double t206 = t205*t74;
-    const double t207 = t124*t206;
-    const double t208 = t74*(t204*t205*t73*t74 - t207*t76);
-    const double t209 = -t74*(-t204*t206*t76 - t207*t73) + 1.0;
-    const double t210 = -t138;
-    const double t211 = t133*t74;
-    const double t212 = t143*t211;
-    const double t213 = t74*(t133*t210*t73*t74 - t212*t76);
-    const double t214 = -t74*(-t210*t211*t76 - t212*t73) + 1.0;
-    R[0] = -params_1*params_0*t1 - params_1*t5*qdd_3 + lam_0*(-t2 + 2.0*q_0) - t107*(-t101*t103 + t104*t106) - t125*(-t119*t121 + t122*t124) - t144*(-t138*t140 + t141*t143) - t29*(-t14*t26 + t27*t28) - t29*(-t154*t159 + t155*t160) - t41*(-t34*t38 + t39*t40) - t54*(-t165*t170 + t166*t171) - t54*(-t46*t52 + t47*t53) - t65*(-t59*t63 + t60*t64) + t8*qdd_0 - t89*(-t83*t85 + t86*t88) + t9*qdd_2;
-    R[1] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t172 + 2.0*q_1) - t107*(t101*t104 + t103*t106) - t125*(t119*t122 + t121*t124) - t144*(t138*t141 + t140*t143) - t29*(t14*t28 + t26*t27) - t29*(t154*t160 + t155*t159) - t41*(t34*t40 + t38*t39) - t54*(t165*t171 + t166*t170) - t54*(t46*t53 + t47*t52) - t65*(t59*t64 + t60*t63) + t8*qdd_1 - t89*(t83*t86 + t85*t88) + t9*qdd_3;
-    R[2] = -params_6*params_0*t173 - params_6*t176*qdd_5 + lam_1*(t2 - 2.0*q_4) - t107*(t105*t203 - t198*t202) - t125*(t123*t209 - t204*t208) - t144*(t142*t214 - t210*t213) + t179*qdd_2 + t180*qdd_4 - t29*(-t157*t184 + t185*t186) - t54*(-t168*t189 + t190*t191) - t89*(-t192*t196 + t197*t87);
-    R[3] = params_6*params_0*t175 + params_6*t176*qdd_4 + lam_1*(t172 - 2.0*q_5) - t107*(t105*t202 + t198*t203) - t125*(t123*t208 + t204*t209) - t144*(t142*t213 + t210*t214) + t179*qdd_3 + t180*qdd_5 - t29*(t157*t186 + t184*t185) - t54*(t168*t191 + t189*t190) - t89*(t192*t197 + t196*t87);
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = q_5 - q_3;
+    const double t46 = (1.0/(params_7));
+    const double t47 = t33*t34;
+    const double t48 = t46*t47;
+    const double t49 = q_4 - q_2;
+    const double t50 = t34*t36;
+    const double t51 = t46*t50;
+    const double t52 = M_PI - atan2(t45*t48 - t49*t51, t45*t51 + t48*t49);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = -t31 - s_0;
+    const double t96 = -t29 - s_1;
+    const double t97 = (t95*t95) + (t96*t96);
+    const double t98 = (1.0/(t97));
+    const double t99 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t100 = t99 - params_46;
+    const double t101 = (1.0/sqrt(t97));
+    const double t102 = t101*sqrt(1.0 - t98*(t100*t100));
+    const double t103 = t100*t98;
+    const double t104 = t102*t95 - t103*t96;
+    const double t105 = t102*t96 + t103*t95;
+    const double t106 = (params_56*params_56) + (params_55*params_55);
+    const double t107 = (1.0/(t106));
+    const double t108 = sqrt(1.0 - t107*(params_57*params_57))/sqrt(t106);
+    const double t109 = -t108*params_55 - t107*params_56*params_57;
+    const double t110 = t108*params_56 - t107*params_55*params_57;
+    const double t111 = params_61 + t52*(params_60 + t52*(params_59 + t52*params_58));
+    const double t112 = params_57 - t111;
+    const double t113 = t101*sqrt(1.0 - t98*(t112*t112));
+    const double t114 = t112*t98;
+    const double t115 = t113*t95 - t114*t96;
+    const double t116 = t113*t96 + t114*t95;
+    const double t117 = t34*params_67;
+    const double t118 = t34*params_66;
+    const double t119 = t117*t33 + t118*t36;
+    const double t120 = -t119 - t30;
+    const double t121 = t118*t33;
+    const double t122 = t117*t36;
+    const double t123 = t122 - t121 - t32;
+    const double t124 = (t120*t120) + (t123*t123);
+    const double t125 = (1.0/(t124));
+    const double t126 = params_71 + t52*(params_70 + t52*(params_69 + t52*params_68));
+    const double t127 = -t126;
+    const double t128 = t125*t127;
+    const double t129 = sqrt(1.0 - t125*(t127*t127));
+    const double t130 = (1.0/sqrt(t124));
+    const double t131 = -t120*t128 + t123*t129*t130;
+    const double t132 = t123*t128 + t120*t129*t130;
+    const double t133 = (params_77*params_77) + (params_76*params_76);
+    const double t134 = (1.0/(t133));
+    const double t135 = sqrt(1.0 - t134*(params_78*params_78))/sqrt(t133);
+    const double t136 = -t135*params_76 - t134*params_77*params_78;
+    const double t137 = t135*params_77 - t134*params_76*params_78;
+    const double t138 = (params_84*params_84) + (params_83*params_83);
+    const double t139 = (1.0/(t138));
+    const double t140 = t139*params_85;
+    const double t141 = sqrt(1.0 - t139*(params_85*params_85))/sqrt(t138);
+    const double t142 = t140*params_84 - t141*params_83;
+    const double t143 = t140*params_83 + t141*params_84;
+    const double t144 = t40 - t41;
+    const double t145 = t144*t47 + t38*t50;
+    const double t146 = t38*t47 - t144*t50;
+    const double t147 = -t58;
+    const double t148 = -t53;
+    const double t149 = t148*t46;
+    const double t150 = t149*t57;
+    const double t151 = -t150*t45 - t147*t149*t49;
+    const double t152 = -t150*t49 + t147*t148*t45*t46;
+    const double t153 = t63 - t64;
+    const double t154 = t153*t47 + t50*t61;
+    const double t155 = t47*t61 - t153*t50;
+    const double t156 = -t73;
+    const double t157 = -t68;
+    const double t158 = t157*t46;
+    const double t159 = t158*t72;
+    const double t160 = -t159*t45 - t156*t158*t49;
+    const double t161 = -t159*t49 + t156*t157*t45*t46;
+    const double t162 = t78 - t79;
+    const double t163 = t162*t47 + t50*t76;
+    const double t164 = t47*t76 - t162*t50;
+    const double t165 = -t88;
+    const double t166 = -t83;
+    const double t167 = t166*t46;
+    const double t168 = t167*t87;
+    const double t169 = -t168*t45 - t165*t167*t49;
+    const double t170 = -t168*t49 + t165*t166*t45*t46;
+    const double t171 = s_0 - q_0;
+    const double t172 = t171 + t94*params_46;
+    const double t173 = s_1 - q_1;
+    const double t174 = t173 + t93*params_46;
+    const double t175 = t172*t47 + t174*t50;
+    const double t176 = t174*t47 - t172*t50;
+    const double t177 = -t105;
+    const double t178 = t171 + t177*params_46;
+    const double t179 = t173 + t104*params_46;
+    const double t180 = t178*t47 + t179*t50;
+    const double t181 = t179*t47 - t178*t50;
+    const double t182 = -t99;
+    const double t183 = t182*t46;
+    const double t184 = t104*t183;
+    const double t185 = -t184*t45 - t177*t183*t49;
+    const double t186 = -t184*t49 + t177*t182*t45*t46;
+    const double t187 = q_0 - s_0;
+    const double t188 = -t187 - t110*params_57;
+    const double t189 = q_1 - s_1;
+    const double t190 = -t189 - t109*params_57;
+    const double t191 = t188*t47 + t190*t50;
+    const double t192 = t190*t47 - t188*t50;
+    const double t193 = -t116;
+    const double t194 = -t187 - t193*params_57;
+    const double t195 = -t189 - t115*params_57;
+    const double t196 = t194*t47 + t195*t50;
+    const double t197 = t195*t47 - t194*t50;
+    const double t198 = t111*t46;
+    const double t199 = t115*t198;
+    const double t200 = -t199*t45 - t193*t198*t49;
+    const double t201 = -t199*t49 + t111*t193*t45*t46;
+    const double t202 = t121 - t122;
+    const double t203 = t119*t50 + t202*t47;
+    const double t204 = t119*t47 - t202*t50;
+    const double t205 = -t132;
+    const double t206 = t126*t46;
+    const double t207 = t131*t206;
+    const double t208 = -t207*t45 - t205*t206*t49;
+    const double t209 = -t207*t49 + t126*t205*t45*t46;
+    const double t210 = -t187 - t137*params_78;
+    const double t211 = -t189 - t136*params_78;
+    const double t212 = t210*t47 + t211*t50;
+    const double t213 = t211*t47 - t210*t50;
+    const double t214 = t171 + t143*params_85;
+    const double t215 = t173 + t142*params_85;
+    const double t216 = t214*t47 + t215*t50;
+    const double t217 = t215*t47 - t214*t50;
+    const double t480 = 2.0*q_2;
+    const double t481 = (1.0/(params_2*params_2));
+    const double t482 = t481*params_5;
+    const double t483 = t481*(params_4*params_4);
+    const double t484 = (1.0/(params_2));
+    const double t485 = t484*params_3;
+    const double t486 = 1.0 - t485;
+    const double t487 = -t482 + params_1*(-t483 + t484*t486*params_3);
+    const double t488 = t482 + params_1*(t483 + (t486*t486));
+    const double t489 = params_11*sigma_0;
+    const double t490 = params_21*sigma_1;
+    const double t491 = params_31*sigma_2;
+    const double t492 = params_41*sigma_3;
+    const double t493 = params_52*sigma_4;
+    const double t494 = params_63*sigma_5;
+    const double t495 = params_73*sigma_6;
+    const double t496 = params_80*sigma_7;
+    const double t497 = t484*params_4;
+    const double t498 = t486*t497 + t481*params_4*params_3;
+    const double t499 = params_1*params_0;
+    const double t500 = 2.0*q_3;
+    const double t501 = (1.0/(params_7*params_7));
+    const double t502 = t501*params_10;
+    const double t503 = (1.0/(params_7));
+    const double t504 = t503*params_8;
+    const double t505 = 1.0 - t504;
+    const double t506 = t501*(params_9*params_9);
+    const double t507 = t502 + params_6*(t506 + (t505*t505));
+    const double t508 = -t502 + params_6*(-t506 + t503*t505*params_8);
+    const double t509 = t503*params_9;
+    const double t510 = t505*t509 + t501*params_9*params_8;
+    const double t511 = params_6*params_0;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t109;
+    const double mf_w_m5_0_y = -t110;
+    const double mf_w_m5_2_x = t115;
+    const double mf_w_m5_2_y = t116;
+    const double mf_w_m6_0_x = t131;
+    const double mf_w_m6_0_y = t132;
+    const double mf_w_m7_0_x = t136;
+    const double mf_w_m7_0_y = -t137;
+    const double mf_w_m8_0_x = t142;
+    const double mf_w_m8_0_y = -t143;
+    const double mf_g_S1_x = t34*(t145*mf_w_m1_0_x + t146*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t145*mf_w_m1_0_y - t146*mf_w_m1_0_x);
+    const double mf_g_S2_x = t46*(-t151*mf_w_m1_0_x - t152*mf_w_m1_0_y);
+    const double mf_g_S2_y = t46*(t152*mf_w_m1_0_x - t151*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t154*mf_w_m2_0_x + t155*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t154*mf_w_m2_0_y - t155*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t46*(-t160*mf_w_m2_0_x - t161*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t46*(t161*mf_w_m2_0_x - t160*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t163*mf_w_m3_0_x + t164*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t163*mf_w_m3_0_y - t164*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t46*(-t169*mf_w_m3_0_x - t170*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t46*(t170*mf_w_m3_0_x - t169*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t175*mf_w_m4_0_x - t176*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t176*mf_w_m4_0_x - t175*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t180*mf_w_m4_2_x + t181*mf_w_m4_2_y);
+    const double mf_g_S1_y_5 = t34*(t180*mf_w_m4_2_y - t181*mf_w_m4_2_x);
+    const double mf_g_S2_x_4 = t46*(-t185*mf_w_m4_2_x - t186*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t46*(t186*mf_w_m4_2_x - t185*mf_w_m4_2_y);
+    const double mf_g_S1_x_6 = t34*(-t191*mf_w_m5_0_x - t192*mf_w_m5_0_y);
+    const double mf_g_S1_y_6 = t34*(t192*mf_w_m5_0_x - t191*mf_w_m5_0_y);
+    const double mf_g_S1_x_7 = t34*(t196*mf_w_m5_2_x + t197*mf_w_m5_2_y);
+    const double mf_g_S1_y_7 = t34*(t196*mf_w_m5_2_y - t197*mf_w_m5_2_x);
+    const double mf_g_S2_x_5 = t46*(-t200*mf_w_m5_2_x - t201*mf_w_m5_2_y);
+    const double mf_g_S2_y_5 = t46*(t201*mf_w_m5_2_x - t200*mf_w_m5_2_y);
+    const double mf_g_S1_x_8 = t34*(t203*mf_w_m6_0_x + t204*mf_w_m6_0_y);
+    const double mf_g_S1_y_8 = t34*(t203*mf_w_m6_0_y - t204*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t46*(-t208*mf_w_m6_0_x - t209*mf_w_m6_0_y);
+    const double mf_g_S2_y_6 = t46*(t209*mf_w_m6_0_x - t208*mf_w_m6_0_y);
+    const double mf_g_S1_x_9 = t34*(-t212*mf_w_m7_0_x - t213*mf_w_m7_0_y);
+    const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
+    const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
+    const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
+    R[0] = t487*qdd_2 + t488*qdd_0 + lam_0*(-t480 + 2.0*q_0) - t489*(mf_w_m1_0_x - mf_g_S1_x) - t490*(mf_w_m2_0_x - mf_g_S1_x_2) - t491*(mf_w_m3_0_x - mf_g_S1_x_3) - t492*(mf_w_m4_2_x - mf_g_S1_x_5) - t492*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t493*(mf_w_m5_2_x - mf_g_S1_x_7) - t493*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t494*(mf_w_m6_0_x - mf_g_S1_x_8) - t495*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t496*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t497*t499 - t498*params_1*qdd_3;
+    R[1] = t487*qdd_3 + t488*qdd_1 + params_1*params_0 + lam_0*(-t500 + 2.0*q_1) - t485*t499 - t489*(mf_w_m1_0_y - mf_g_S1_y) - t490*(mf_w_m2_0_y - mf_g_S1_y_2) - t491*(mf_w_m3_0_y - mf_g_S1_y_3) - t492*(mf_w_m4_2_y - mf_g_S1_y_5) - t492*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t493*(mf_w_m5_2_y - mf_g_S1_y_7) - t493*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t494*(mf_w_m6_0_y - mf_g_S1_y_8) - t495*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t496*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t498*params_1*qdd_2;
+    R[2] = t507*qdd_2 + t508*qdd_4 + lam_1*(t480 - 2.0*q_4) - t489*(-mf_g_S2_x - mf_w_m1_0_x) - t490*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t491*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t492*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t493*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t494*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t509*t511 - t510*params_6*qdd_5;
+    R[3] = t507*qdd_3 + t508*qdd_5 + params_6*params_0 + lam_1*(t500 - 2.0*q_5) - t489*(-mf_g_S2_y - mf_w_m1_0_y) - t490*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t491*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t492*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t493*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t494*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t504*t511 + t510*params_6*qdd_4;
 }
 
 void upper_limb_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -6573,4 +6641,5 @@ void upper_limb_matrix_r_reactions_batch(long n, const double *q, const double *
         upper_limb_matrix_r_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 

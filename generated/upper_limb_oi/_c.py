@@ -9,6 +9,7 @@ import os
 import shutil
 import subprocess
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy
@@ -63,11 +64,18 @@ def _trusted(lib):
         return False
 
 
+def _run(cmd):
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise CompilerError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+
+
 def build(here, prefix, flags=("-O2",)):
     """The shared library of kernels.c: reused when this user built it from these sources
     (its name carries the hash of the sources and flags, its recorded sha256 matches),
     else compiled (-O2) next to the sources (``_build/``) or, when the package folder is
-    read-only, in this user's cache. Returns its path."""
+    read-only, in this user's cache; a large kernels.c in the parts its manifest records
+    (``c_parts``), compiled side by side on the machine's cores. Returns its path."""
     here = Path(here)
     manifest = json.loads((here / "manifest.json").read_text(encoding="utf-8"))
     for name in ("kernels.h", "kernels.c"):  # compile only the sources the manifest records
@@ -86,16 +94,25 @@ def build(here, prefix, flags=("-O2",)):
             # temporary names unique per process and per thread: builds never share one
             tag = f"{os.getpid()}-{uuid.uuid4().hex[:12]}"
             tmp, record = folder / f".{name}.{tag}.tmp", folder / f".{name}.sha256.{tag}.tmp"
+            parts = max(1, min(int(manifest.get("c_parts", 1)), 16))
+            objects = [folder / f".{name}.{tag}.part{k}.o" for k in range(parts)]
             try:
-                cmd = [_compiler(), *flags, "-shared", "-fPIC", "-o", str(tmp), str(src), "-lm"]
-                done = subprocess.run(cmd, capture_output=True, text=True)
-                if done.returncode != 0:
-                    raise CompilerError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+                if parts == 1:
+                    _run([_compiler(), *flags, "-shared", "-fPIC", "-o", str(tmp), str(src),
+                          "-lm"])
+                else:  # the parts side by side (-DSYMBIO_PART=k), then one link
+                    cmds = [[_compiler(), *flags, "-fPIC", "-c", f"-DSYMBIO_PART={k}", "-o",
+                             str(obj), str(src)] for k, obj in enumerate(objects)]
+                    jobs = max(1, min(parts, os.cpu_count() or 1))
+                    with ThreadPoolExecutor(jobs) as pool:
+                        list(pool.map(_run, cmds))
+                    _run([_compiler(), *flags, "-shared", "-o", str(tmp),
+                          *map(str, objects), "-lm"])
                 record.write_text(_sha256(tmp) + "\n", encoding="ascii")
                 os.replace(tmp, lib)
                 os.replace(record, lib.with_name(name + ".sha256"))
             finally:
-                for leftover in (tmp, record):
+                for leftover in (tmp, record, *objects):
                     try:
                         leftover.unlink(missing_ok=True)
                     except OSError:

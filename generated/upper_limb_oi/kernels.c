@@ -9,6 +9,15 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* In 2 parts: compiled with -DSYMBIO_PART=k, only part k (the package's loader
+ * compiles the parts side by side and links them); without it, everything. */
+#if defined(SYMBIO_PART)
+#define SYMBIO_IN_PART(k) ((k) == SYMBIO_PART)
+#else
+#define SYMBIO_IN_PART(k) 1
+#endif
+#if SYMBIO_IN_PART(0)
+
 const char *const upper_limb_oi_param_names[UPPER_LIMB_OI_NP] = {
     "g",
     "S1_m",
@@ -174,9 +183,11 @@ const double upper_limb_oi_default_params[UPPER_LIMB_OI_NP] = {
     0.025, /* m8_S_r */
     0.06324555320336758, /* m8_l0 */
 };
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 82 before CSE, 42 after */
+ * operations: 62 before CSE, 51 after */
 void upper_limb_oi_absolute_angles_mass_matrix(const double *q, const double *params, double *M)
 {
     const double q_0 = q[0];
@@ -190,19 +201,27 @@ void upper_limb_oi_absolute_angles_mass_matrix(const double *q, const double *pa
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = sin(q_0);
-    const double t1 = (params_2*params_2)*params_6;
-    const double t2 = cos(q_0);
-    const double t3 = cos(q_1);
-    const double t4 = sin(q_1);
-    const double t5 = params_9*t3 + params_8*t4;
-    const double t6 = params_2*params_6;
-    const double t7 = -params_9*t4 + params_8*t3;
-    const double t8 = t0*t5*t6 + t2*t6*t7;
-    M[0] = params_5 + params_1*((-params_4*t0 + params_3*t2)*(-params_4*t0 + params_3*t2)) + params_1*((params_4*t2 + params_3*t0)*(params_4*t2 + params_3*t0)) + (t0*t0)*t1 + t1*(t2*t2);
-    M[1] = t8;
-    M[2] = t8;
-    M[3] = params_10 + params_6*(t5*t5) + params_6*(t7*t7);
+    const double t0 = cos(q_0);
+    const double t1 = sin(q_0);
+    const double t2 = cos(q_1);
+    const double t3 = sin(q_1);
+    const double crb_dC_S1_x = t0*params_4 + t1*params_3;
+    const double crb_dC_S1_y = t1*params_4 - t0*params_3;
+    const double crb_dj_S2_x = t1*params_2;
+    const double crb_dj_S2_y = -t0*params_2;
+    const double crb_dC_S2_x = t2*params_9 + t3*params_8;
+    const double crb_dC_S2_y = t3*params_9 - t2*params_8;
+    const double crb_h_S2_x = params_6*crb_dC_S2_x;
+    const double t4 = crb_dj_S2_x*crb_h_S2_x;
+    const double crb_h_S2_y = params_6*crb_dC_S2_y;
+    const double t5 = crb_dj_S2_y*crb_h_S2_y;
+    const double t6 = t4 + t5;
+    const double crb_I_S2 = params_10 + params_6*((crb_dC_S2_x*crb_dC_S2_x) + (crb_dC_S2_y*crb_dC_S2_y));
+    const double crb_I_S1 = params_5 + crb_I_S2 + params_1*((crb_dC_S1_x*crb_dC_S1_x) + (crb_dC_S1_y*crb_dC_S1_y)) + params_6*((crb_dj_S2_x*crb_dj_S2_x) + (crb_dj_S2_y*crb_dj_S2_y)) + 2.0*crb_dj_S2_x*crb_h_S2_x + 2.0*crb_dj_S2_y*crb_h_S2_y;
+    M[0] = crb_I_S1 - crb_I_S2 - 2.0*t4 - 2.0*t5;
+    M[1] = t6;
+    M[2] = t6;
+    M[3] = crb_I_S2;
 }
 
 void upper_limb_oi_absolute_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M)
@@ -211,9 +230,11 @@ void upper_limb_oi_absolute_angles_mass_matrix_batch(long n, const double *q, co
         upper_limb_oi_absolute_angles_mass_matrix(q + i*2, params + i*params_stride, M + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
- * operations: 111 before CSE, 47 after */
+ * operations: 69 before CSE, 56 after */
 void upper_limb_oi_absolute_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
     const double q_0 = q[0];
@@ -229,21 +250,35 @@ void upper_limb_oi_absolute_angles_velocity_terms(const double *q, const double 
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = -params_4*t1 + params_3*t0;
-    const double t5 = params_2*t3;
-    const double t6 = (qd_1*qd_1);
-    const double t7 = sin(q_1);
-    const double t8 = cos(q_1);
-    const double t9 = -params_9*t7 + params_8*t8;
-    const double t10 = params_6*(t0*t5 + t6*t9 + s_5);
-    const double t11 = params_9*t8 + params_8*t7;
-    const double t12 = params_6*(-t1*t5 - t11*t6 + s_4);
-    d[0] = params_2*t0*t12 + params_2*t1*t10 + params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4);
-    d[1] = t10*t11 + t12*t9;
+    const double t7 = cos(q_0);
+    const double t8 = sin(q_0);
+    const double t9 = -s_4;
+    const double t10 = (qd_0*qd_0);
+    const double t11 = -s_5;
+    const double t12 = cos(q_1);
+    const double t13 = sin(q_1);
+    const double t14 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t7*params_4 + t8*params_3;
+    const double rne_dC_S1_y = t8*params_4 - t7*params_3;
+    const double rne_aC_S1_x = -t9 - t10*rne_dC_S1_x;
+    const double t16 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = -t11 - t10*rne_dC_S1_y;
+    const double t17 = params_1*rne_aC_S1_y;
+    const double rne_dj_S2_x = t8*params_2;
+    const double rne_dj_S2_y = -t7*params_2;
+    const double rne_aP_S2_x = -t9 - t10*rne_dj_S2_x;
+    const double rne_aP_S2_y = -t11 - t10*rne_dj_S2_y;
+    const double rne_dC_S2_x = t12*params_9 + t13*params_8;
+    const double rne_dC_S2_y = t13*params_9 - t12*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t14*rne_dC_S2_x;
+    const double t15 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y - t14*rne_dC_S2_y;
+    const double rne_F_S2_x = t15;
+    const double rne_F_S2_y = params_6*rne_aC_S2_y;
+    const double rne_tau_S2 = -t15*rne_dC_S2_y + params_6*rne_aC_S2_y*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t17*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x - t16*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    d[0] = rne_tau_S1 - rne_tau_S2;
+    d[1] = rne_tau_S2;
 }
 
 void upper_limb_oi_absolute_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -252,9 +287,11 @@ void upper_limb_oi_absolute_angles_velocity_terms_batch(long n, const double *q,
         upper_limb_oi_absolute_angles_velocity_terms(q + i*2, qd + i*2, s + i*6, params + i*params_stride, d + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* generalized gravity and external loads f_g
- * operations: 21 before CSE, 19 after */
+ * operations: 24 before CSE, 21 after */
 void upper_limb_oi_absolute_angles_gravity(const double *q, const double *params, double *f_g)
 {
     const double q_0 = q[0];
@@ -267,10 +304,21 @@ void upper_limb_oi_absolute_angles_gravity(const double *q, const double *params
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_0);
-    const double t1 = params_6*params_0;
-    f_g[0] = -params_2*t0*t1 - params_1*params_0*(params_4*cos(q_0) + params_3*t0);
-    f_g[1] = -t1*(params_9*cos(q_1) + params_8*sin(q_1));
+    const double t18 = cos(q_0);
+    const double t19 = sin(q_0);
+    const double t20 = cos(q_1);
+    const double t21 = sin(q_1);
+    const double t22 = params_6*params_0;
+    const double t23 = params_1*params_0;
+    const double rne_dC_S1_x = t18*params_4 + t19*params_3;
+    const double rne_dj_S2_x = t19*params_2;
+    const double rne_dC_S2_x = t20*params_9 + t21*params_8;
+    const double rne_F_S2_y = t22;
+    const double rne_tau_S2 = t22*rne_dC_S2_x;
+    const double t24 = -rne_tau_S2;
+    const double rne_tau_S1 = rne_tau_S2 + t23*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x;
+    f_g[0] = -t24 - rne_tau_S1;
+    f_g[1] = t24;
 }
 
 void upper_limb_oi_absolute_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -279,9 +327,11 @@ void upper_limb_oi_absolute_angles_gravity_batch(long n, const double *q, const 
         upper_limb_oi_absolute_angles_gravity(q + i*2, params + i*params_stride, f_g + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 585 before CSE, 106 after */
+ * operations: 604 before CSE, 106 after */
 void upper_limb_oi_absolute_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -323,51 +373,50 @@ void upper_limb_oi_absolute_angles_muscle_matrix(const double *q, const double *
     const double params_71 = params[71];
     const double params_73 = params[73];
     const double params_78 = params[78];
-    const double t0 = q_0 - q_1 + M_PI;
-    const double t1 = params_11*(params_19 + t0*(params_18 + t0*(params_17 + params_16*t0)));
-    const double t2 = params_21*(params_29 + t0*(params_28 + t0*(params_27 + params_26*t0)));
-    const double t3 = params_31*(params_39 + t0*(params_38 + t0*(params_37 + params_36*t0)));
-    const double t4 = params_41*(params_50 + t0*(params_49 + t0*(params_48 + params_47*t0)));
-    const double t5 = sin(q_1);
-    const double t6 = params_58*t5;
-    const double t7 = cos(q_1);
-    const double t8 = params_57*t7;
-    const double t9 = sin(q_0);
-    const double t10 = params_2*t9;
-    const double t11 = params_58*t7 + params_57*t5;
-    const double t12 = t10 + t11;
-    const double t13 = -params_55 + t12;
-    const double t14 = cos(q_0);
-    const double t15 = params_2*t14;
-    const double t16 = t15 - t6 + t8;
-    const double t17 = -params_56 - t16;
-    const double t18 = (1.0/sqrt((t13*t13) + (t17*t17)));
-    const double t19 = t13*t18;
-    const double t20 = t17*t18;
-    const double t21 = params_52*(-t11*t20 - t19*(-t6 + t8));
-    const double t22 = params_65*t5;
-    const double t23 = params_64*t7;
-    const double t24 = params_65*t7 + params_64*t5;
-    const double t25 = -params_63*t14 - params_62*t9 + t10 + t24;
-    const double t26 = -params_63*t9 + params_62*t14 - t15 + t22 - t23;
-    const double t27 = (1.0/sqrt((t25*t25) + (t26*t26)));
-    const double t28 = params_59*(-t24*t26*t27 - t25*t27*(-t22 + t23));
-    B[0] = -t1;
-    B[1] = -t2;
-    B[2] = -t3;
-    B[3] = params_41*params_46 - t4;
-    B[4] = params_52*(-t12*t20 - t16*t19) - t21;
-    B[5] = -t28;
+    const double t25 = M_PI + q_0 - q_1;
+    const double t26 = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    const double t27 = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    const double t28 = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    const double t29 = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    const double t30 = cos(q_1);
+    const double t31 = sin(q_1);
+    const double t32 = t30*params_58 + t31*params_57;
+    const double t33 = cos(q_0);
+    const double t34 = t33*params_2;
+    const double t35 = t30*params_57;
+    const double t36 = t31*params_58;
+    const double t37 = t34 + t35 - t36;
+    const double t38 = -t37 - params_56;
+    const double t39 = sin(q_0);
+    const double t40 = t39*params_2;
+    const double t41 = t32 + t40;
+    const double t42 = t41 - params_55;
+    const double t43 = (1.0/sqrt((t38*t38) + (t42*t42)));
+    const double t44 = t38*t43;
+    const double t45 = t42*t43;
+    const double t46 = params_52*(-t32*t44 - t45*(t35 - t36));
+    const double t47 = t30*params_65 + t31*params_64;
+    const double t48 = t40 + t47 - t33*params_63 - t39*params_62;
+    const double t49 = t30*params_64;
+    const double t50 = t31*params_65;
+    const double t51 = t50 - t34 - t49 + t33*params_62 - t39*params_63;
+    const double t52 = (1.0/sqrt((t48*t48) + (t51*t51)));
+    const double t53 = params_59*(-t47*t51*t52 - t48*t52*(t49 - t50));
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
+    B[0] = -t26;
+    B[1] = -t27;
+    B[2] = -t28;
+    B[3] = -t29 + params_41*params_46;
+    B[4] = -t46 + params_52*(-t37*t45 - t41*t44);
+    B[5] = -t53;
     B[6] = -params_66*params_71;
     B[7] = params_73*params_78;
-    B[8] = t1;
-    B[9] = t2;
-    B[10] = t3;
-    B[11] = t4;
-    B[12] = t21;
-    B[13] = t28;
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = t26;
+    B[9] = t27;
+    B[10] = t28;
+    B[11] = t29;
+    B[12] = t46;
+    B[13] = t53;
 }
 
 void upper_limb_oi_absolute_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -376,9 +425,11 @@ void upper_limb_oi_absolute_angles_muscle_matrix_batch(long n, const double *q, 
         upper_limb_oi_absolute_angles_muscle_matrix(q + i*2, s + i*6, params + i*params_stride, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 85 before CSE, 70 after */
+ * operations: 84 before CSE, 70 after */
 void upper_limb_oi_absolute_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -399,33 +450,33 @@ void upper_limb_oi_absolute_angles_inverse_dynamics(const double *q, const doubl
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = cos(q_1);
-    const double t5 = sin(q_1);
-    const double t6 = (qd_1*qd_1);
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
-    const double t9 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
-    const double t10 = params_1*(params_0 + rne_aC_S1_y);
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
-    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t4 + params_8*t5;
-    const double rne_dC_S2_y = params_9*t5 - params_8*t4;
-    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t6;
-    const double t7 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t6;
-    const double t8 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t7;
-    const double rne_F_S2_y = t8;
-    const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t8 - rne_dC_S2_y*t7;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t10 - rne_dC_S1_y*t9 + rne_tau_S2;
+    const double t54 = cos(q_0);
+    const double t55 = sin(q_0);
+    const double t56 = -s_4;
+    const double t57 = (qd_0*qd_0);
+    const double t58 = cos(q_1);
+    const double t59 = sin(q_1);
+    const double t60 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t54*params_4 + t55*params_3;
+    const double rne_dC_S1_y = t55*params_4 - t54*params_3;
+    const double rne_aC_S1_x = -t56 - t57*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double t63 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t57*rne_dC_S1_y;
+    const double t64 = params_1*(params_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = t55*params_2;
+    const double rne_dj_S2_y = -t54*params_2;
+    const double rne_aP_S2_x = -t56 - t57*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t57*rne_dj_S2_y;
+    const double rne_dC_S2_x = t58*params_9 + t59*params_8;
+    const double rne_dC_S2_y = t59*params_9 - t58*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t60*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double t61 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t60*rne_dC_S2_y;
+    const double t62 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t61;
+    const double rne_F_S2_y = t62;
+    const double rne_tau_S2 = t62*rne_dC_S2_x + params_10*qdd_1 - t61*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t64*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t63*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
 }
@@ -436,9 +487,11 @@ void upper_limb_oi_absolute_angles_inverse_dynamics_batch(long n, const double *
         upper_limb_oi_absolute_angles_inverse_dynamics(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 670 before CSE, 170 after */
+ * operations: 688 before CSE, 176 after */
 void upper_limb_oi_absolute_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -494,76 +547,79 @@ void upper_limb_oi_absolute_angles_static_terms(const double *q, const double *q
     const double params_71 = params[71];
     const double params_73 = params[73];
     const double params_78 = params[78];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_2*t1;
-    const double t5 = params_2*t0;
-    const double t6 = cos(q_1);
-    const double t7 = sin(q_1);
-    const double t8 = (qd_1*qd_1);
-    const double t13 = q_0 - q_1 + M_PI;
-    const double t14 = params_11*(params_19 + t13*(params_18 + t13*(params_17 + params_16*t13)));
-    const double t15 = params_21*(params_29 + t13*(params_28 + t13*(params_27 + params_26*t13)));
-    const double t16 = params_31*(params_39 + t13*(params_38 + t13*(params_37 + params_36*t13)));
-    const double t17 = params_41*(params_50 + t13*(params_49 + t13*(params_48 + params_47*t13)));
-    const double t18 = params_58*t7;
-    const double t19 = params_57*t6;
-    const double t20 = params_58*t6 + params_57*t7;
-    const double t21 = t20 + t4;
-    const double t22 = -params_55 + t21;
-    const double t23 = -t18 + t19 + t5;
-    const double t24 = -params_56 - t23;
-    const double t25 = (1.0/sqrt((t22*t22) + (t24*t24)));
-    const double t26 = t22*t25;
-    const double t27 = t24*t25;
-    const double t28 = params_52*(-t20*t27 - t26*(-t18 + t19));
-    const double t29 = params_65*t7;
-    const double t30 = params_64*t6;
-    const double t31 = params_65*t6 + params_64*t7;
-    const double t32 = -params_63*t0 - params_62*t1 + t31 + t4;
-    const double t33 = -params_63*t1 + params_62*t0 + t29 - t30 - t5;
-    const double t34 = (1.0/sqrt((t32*t32) + (t33*t33)));
-    const double t35 = params_59*(-t31*t33*t34 - t32*t34*(-t29 + t30));
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -qdd_0*rne_dC_S1_y - rne_dC_S1_x*t3 - t2;
-    const double t11 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = qdd_0*rne_dC_S1_x - rne_dC_S1_y*t3 + s_5;
-    const double t12 = params_1*(params_0 + rne_aC_S1_y);
-    const double rne_dj_S2_x = t4;
-    const double rne_dj_S2_y = -t5;
-    const double rne_aP_S2_x = -qdd_0*rne_dj_S2_y - rne_dj_S2_x*t3 - t2;
-    const double rne_aP_S2_y = qdd_0*rne_dj_S2_x - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t6 + params_8*t7;
-    const double rne_dC_S2_y = params_9*t7 - params_8*t6;
-    const double rne_aC_S2_x = -qdd_1*rne_dC_S2_y + rne_aP_S2_x - rne_dC_S2_x*t8;
-    const double t9 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = qdd_1*rne_dC_S2_x + rne_aP_S2_y - rne_dC_S2_y*t8;
-    const double t10 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t9;
-    const double rne_F_S2_y = t10;
-    const double rne_tau_S2 = params_10*qdd_1 + rne_dC_S2_x*t10 - rne_dC_S2_y*t9;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t12 - rne_dC_S1_y*t11 + rne_tau_S2;
+    const double t54 = cos(q_0);
+    const double t55 = sin(q_0);
+    const double t56 = -s_4;
+    const double t57 = (qd_0*qd_0);
+    const double t58 = cos(q_1);
+    const double t59 = sin(q_1);
+    const double t60 = (qd_1*qd_1);
+    const double rne_dC_S1_x = t54*params_4 + t55*params_3;
+    const double rne_dC_S1_y = t55*params_4 - t54*params_3;
+    const double rne_aC_S1_x = -t56 - t57*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double t63 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t57*rne_dC_S1_y;
+    const double t64 = params_1*(params_0 + rne_aC_S1_y);
+    const double rne_dj_S2_x = t55*params_2;
+    const double rne_dj_S2_y = -t54*params_2;
+    const double rne_aP_S2_x = -t56 - t57*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t57*rne_dj_S2_y;
+    const double rne_dC_S2_x = t58*params_9 + t59*params_8;
+    const double rne_dC_S2_y = t59*params_9 - t58*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t60*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double t61 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t60*rne_dC_S2_y;
+    const double t62 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t61;
+    const double rne_F_S2_y = t62;
+    const double rne_tau_S2 = t62*rne_dC_S2_x + params_10*qdd_1 - t61*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t64*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t63*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    const double t25 = M_PI + q_0 - q_1;
+    const double t26 = params_11*(params_19 + t25*(params_18 + t25*(params_17 + t25*params_16)));
+    const double t27 = params_21*(params_29 + t25*(params_28 + t25*(params_27 + t25*params_26)));
+    const double t28 = params_31*(params_39 + t25*(params_38 + t25*(params_37 + t25*params_36)));
+    const double t29 = params_41*(params_50 + t25*(params_49 + t25*(params_48 + t25*params_47)));
+    const double t30 = cos(q_1);
+    const double t31 = sin(q_1);
+    const double t32 = t30*params_58 + t31*params_57;
+    const double t33 = cos(q_0);
+    const double t34 = t33*params_2;
+    const double t35 = t30*params_57;
+    const double t36 = t31*params_58;
+    const double t37 = t34 + t35 - t36;
+    const double t38 = -t37 - params_56;
+    const double t39 = sin(q_0);
+    const double t40 = t39*params_2;
+    const double t41 = t32 + t40;
+    const double t42 = t41 - params_55;
+    const double t43 = (1.0/sqrt((t38*t38) + (t42*t42)));
+    const double t44 = t38*t43;
+    const double t45 = t42*t43;
+    const double t46 = params_52*(-t32*t44 - t45*(t35 - t36));
+    const double t47 = t30*params_65 + t31*params_64;
+    const double t48 = t40 + t47 - t33*params_63 - t39*params_62;
+    const double t49 = t30*params_64;
+    const double t50 = t31*params_65;
+    const double t51 = t50 - t34 - t49 + t33*params_62 - t39*params_63;
+    const double t52 = (1.0/sqrt((t48*t48) + (t51*t51)));
+    const double t53 = params_59*(-t47*t51*t52 - t48*t52*(t49 - t50));
     tau[0] = rne_tau_S1 - rne_tau_S2;
     tau[1] = rne_tau_S2;
-    B[0] = -t14;
-    B[1] = -t15;
-    B[2] = -t16;
-    B[3] = params_41*params_46 - t17;
-    B[4] = params_52*(-t21*t27 - t23*t26) - t28;
-    B[5] = -t35;
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
+    B[0] = -t26;
+    B[1] = -t27;
+    B[2] = -t28;
+    B[3] = -t29 + params_41*params_46;
+    B[4] = -t46 + params_52*(-t37*t45 - t41*t44);
+    B[5] = -t53;
     B[6] = -params_66*params_71;
     B[7] = params_73*params_78;
-    B[8] = t14;
-    B[9] = t15;
-    B[10] = t16;
-    B[11] = t17;
-    B[12] = t28;
-    B[13] = t35;
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = t26;
+    B[9] = t27;
+    B[10] = t28;
+    B[11] = t29;
+    B[12] = t46;
+    B[13] = t53;
 }
 
 void upper_limb_oi_absolute_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B)
@@ -572,7 +628,9 @@ void upper_limb_oi_absolute_angles_static_terms_batch(long n, const double *q, c
         upper_limb_oi_absolute_angles_static_terms(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
  * operations: 182 before CSE, 126 after */
 void upper_limb_oi_absolute_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -614,33 +672,33 @@ void upper_limb_oi_absolute_angles_muscle_lengths(const double *q, const double 
     const double params_72 = params[72];
     const double params_78 = params[78];
     const double params_79 = params[79];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = q_0 - q_1 + M_PI;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = sin(q_0);
-    const double t14 = params_2*t13;
-    const double t15 = cos(q_1);
-    const double t16 = sin(q_1);
-    const double t17 = cos(q_0);
-    const double t18 = params_2*t17;
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_0 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = sqrt(((params_58*t15 + params_57*t16 - params_55 + t14)*(params_58*t15 + params_57*t16 - params_55 + t14)) + ((params_58*t16 - params_57*t15 - params_56 - t18)*(params_58*t16 - params_57*t15 - params_56 - t18)));
-    l[5] = sqrt(((params_65*t15 + params_64*t16 - params_63*t17 - params_62*t13 + t14)*(params_65*t15 + params_64*t16 - params_63*t17 - params_62*t13 + t14)) + ((params_65*t16 - params_64*t15 - params_63*t13 + params_62*t17 - t18)*(params_65*t16 - params_64*t15 - params_63*t13 + params_62*t17 - t18)));
-    l[6] = params_71*q_0 + params_72;
-    l[7] = -params_78*q_0 + params_79;
+    const double t65 = ((1.0/2.0))*params_18;
+    const double t66 = ((1.0/3.0))*params_17;
+    const double t67 = M_PI + q_0 - q_1;
+    const double t68 = ((1.0/4.0))*params_16;
+    const double t69 = ((1.0/2.0))*params_28;
+    const double t70 = ((1.0/3.0))*params_27;
+    const double t71 = ((1.0/4.0))*params_26;
+    const double t72 = ((1.0/2.0))*params_38;
+    const double t73 = ((1.0/3.0))*params_37;
+    const double t74 = ((1.0/4.0))*params_36;
+    const double t75 = ((1.0/2.0))*params_49;
+    const double t76 = ((1.0/3.0))*params_48;
+    const double t77 = ((1.0/4.0))*params_47;
+    const double t78 = cos(q_0);
+    const double t79 = t78*params_2;
+    const double t80 = cos(q_1);
+    const double t81 = sin(q_1);
+    const double t82 = sin(q_0);
+    const double t83 = t82*params_2;
+    l[0] = params_20 + t67*(params_19 + t67*(t65 + t67*(t66 + t67*t68))) - M_PI*(params_19 + M_PI*(t65 + M_PI*(t66 + M_PI*t68)));
+    l[1] = params_30 + t67*(params_29 + t67*(t69 + t67*(t70 + t67*t71))) - M_PI*(params_29 + M_PI*(t69 + M_PI*(t70 + M_PI*t71)));
+    l[2] = params_40 + t67*(params_39 + t67*(t72 + t67*(t73 + t67*t74))) - M_PI*(params_39 + M_PI*(t72 + M_PI*(t73 + M_PI*t74)));
+    l[3] = params_51 + t67*(params_50 + t67*(t75 + t67*(t76 + t67*t77))) - M_PI*(params_50 + M_PI*(t75 + M_PI*(t76 + M_PI*t77))) - params_46*q_0;
+    l[4] = sqrt(((t83 - params_55 + t80*params_58 + t81*params_57)*(t83 - params_55 + t80*params_58 + t81*params_57)) + ((-t79 - params_56 + t81*params_58 - t80*params_57)*(-t79 - params_56 + t81*params_58 - t80*params_57)));
+    l[5] = sqrt(((t83 + t80*params_65 + t81*params_64 - t78*params_63 - t82*params_62)*(t83 + t80*params_65 + t81*params_64 - t78*params_63 - t82*params_62)) + ((-t79 + t78*params_62 + t81*params_65 - t80*params_64 - t82*params_63)*(-t79 + t78*params_62 + t81*params_65 - t80*params_64 - t82*params_63)));
+    l[6] = params_72 + params_71*q_0;
+    l[7] = params_79 - params_78*q_0;
 }
 
 void upper_limb_oi_absolute_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -649,9 +707,11 @@ void upper_limb_oi_absolute_angles_muscle_lengths_batch(long n, const double *q,
         upper_limb_oi_absolute_angles_muscle_lengths(q + i*2, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 632 before CSE, 202 after */
+ * operations: 355 before CSE, 103 after */
 void upper_limb_oi_absolute_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -687,54 +747,36 @@ void upper_limb_oi_absolute_angles_muscle_velocities(const double *q, const doub
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = q_0 - q_1 + M_PI;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = t1 + ((1.0/2.0))*t2;
-    const double t4 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t5 = params_19 + t0*t4;
-    const double t6 = ((1.0/3.0))*params_27;
-    const double t7 = params_26*t0;
-    const double t8 = t6 + ((1.0/2.0))*t7;
-    const double t9 = ((1.0/2.0))*params_28 + t0*(t6 + ((1.0/4.0))*t7);
-    const double t10 = params_29 + t0*t9;
-    const double t11 = ((1.0/3.0))*params_37;
-    const double t12 = params_36*t0;
-    const double t13 = t11 + ((1.0/2.0))*t12;
-    const double t14 = ((1.0/2.0))*params_38 + t0*(t11 + ((1.0/4.0))*t12);
-    const double t15 = params_39 + t0*t14;
-    const double t16 = ((1.0/3.0))*params_48;
-    const double t17 = params_47*t0;
-    const double t18 = t16 + ((1.0/2.0))*t17;
-    const double t19 = ((1.0/2.0))*params_49 + t0*(t16 + ((1.0/4.0))*t17);
-    const double t20 = params_50 + t0*t19;
-    const double t21 = sin(q_0);
-    const double t22 = params_2*t21;
-    const double t23 = cos(q_1);
-    const double t24 = params_58*t23;
-    const double t25 = sin(q_1);
-    const double t26 = params_57*t25;
-    const double t27 = -params_55 + t22 + t24 + t26;
-    const double t28 = cos(q_0);
-    const double t29 = params_2*t28;
-    const double t30 = params_58*t25 - params_57*t23 - params_56 - t29;
-    const double t31 = (1.0/sqrt((t27*t27) + (t30*t30)));
-    const double t32 = params_65*t23;
-    const double t33 = params_64*t25;
-    const double t34 = params_63*t28;
-    const double t35 = params_62*t21;
-    const double t36 = t22 + t32 + t33 - t34 - t35;
-    const double t37 = params_63*t21;
-    const double t38 = params_65*t25 - params_64*t23 + params_62*t28 - t29 - t37;
-    const double t39 = (1.0/sqrt((t36*t36) + (t38*t38)));
-    const double t40 = ((1.0/2.0))*t36;
-    const double t41 = ((1.0/2.0))*t38;
-    v[0] = -qd_0*(t0*(t0*t3 + t4) + t5) - qd_1*(t0*(-t0*t3 - t4) - t5);
-    v[1] = -qd_0*(t0*(t0*t8 + t9) + t10) - qd_1*(t0*(-t0*t8 - t9) - t10);
-    v[2] = -qd_0*(t0*(t0*t13 + t14) + t15) - qd_1*(t0*(-t0*t13 - t14) - t15);
-    v[3] = -qd_0*(-params_46 + t0*(t0*t18 + t19) + t20) - qd_1*(t0*(-t0*t18 - t19) - t20);
-    v[4] = -qd_0*t31*(t22*t30 + t27*t29) - qd_1*t31*(((1.0/2.0))*t27*(-2.0*params_58*t25 + 2.0*params_57*t23) + ((1.0/2.0))*t30*(2.0*t24 + 2.0*t26));
-    v[5] = -qd_0*t39*(t40*(-2.0*params_62*t28 + 2.0*t29 + 2.0*t37) + t41*(2.0*params_2*t21 - 2.0*t34 - 2.0*t35)) - qd_1*t39*(t40*(-2.0*params_65*t25 + 2.0*params_64*t23) + t41*(2.0*t32 + 2.0*t33));
+    const double t84 = M_PI + q_0 - q_1;
+    const double t85 = qd_1 - qd_0;
+    const double t86 = cos(q_0);
+    const double t87 = t86*params_2;
+    const double t88 = cos(q_1);
+    const double t89 = t88*params_57;
+    const double t90 = sin(q_1);
+    const double t91 = t90*params_58;
+    const double t92 = t87 + t89 - t91;
+    const double t93 = -t92 - params_56;
+    const double t94 = sin(q_0);
+    const double t95 = t94*params_2;
+    const double t96 = t88*params_58 + t90*params_57;
+    const double t97 = t95 + t96;
+    const double t98 = t97 - params_55;
+    const double t99 = (1.0/sqrt((t93*t93) + (t98*t98)));
+    const double t100 = t98*t99;
+    const double t101 = t93*t99;
+    const double t102 = t88*params_65 + t90*params_64;
+    const double t103 = t102 + t95 - t86*params_63 - t94*params_62;
+    const double t104 = t88*params_64;
+    const double t105 = t90*params_65;
+    const double t106 = t105 - t104 - t87 + t86*params_62 - t94*params_63;
+    const double t107 = (1.0/sqrt((t103*t103) + (t106*t106)));
+    v[0] = t85*(params_19 + t84*(params_18 + t84*(params_17 + t84*params_16)));
+    v[1] = t85*(params_29 + t84*(params_28 + t84*(params_27 + t84*params_26)));
+    v[2] = t85*(params_39 + t84*(params_38 + t84*(params_37 + t84*params_36)));
+    v[3] = t85*(params_50 + t84*(params_49 + t84*(params_48 + t84*params_47))) + params_46*qd_0;
+    v[4] = t85*(-t100*(t89 - t91) - t101*t96) + qd_0*(-t100*t92 - t101*t97);
+    v[5] = t85*(-t102*t106*t107 - t103*t107*(t104 - t105));
     v[6] = -params_71*qd_0;
     v[7] = params_78*qd_0;
 }
@@ -745,9 +787,11 @@ void upper_limb_oi_absolute_angles_muscle_velocities_batch(long n, const double 
         upper_limb_oi_absolute_angles_muscle_velocities(q + i*2, qd + i*2, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 325 before CSE, 90 after */
+ * operations: 337 before CSE, 90 after */
 void upper_limb_oi_absolute_angles_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -781,45 +825,40 @@ void upper_limb_oi_absolute_angles_moment_arms(const double *q, const double *s,
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = cos(q_0);
-    const double t1 = params_2*t0;
-    const double t2 = cos(q_1);
-    const double t3 = params_57*t2;
-    const double t4 = sin(q_1);
-    const double t5 = params_58*t4;
-    const double t6 = t1 + t3 - t5;
-    const double t7 = sin(q_0);
-    const double t8 = params_2*t7;
-    const double t9 = params_58*t2 + params_57*t4;
-    const double t10 = t8 + t9;
-    const double t11 = -params_55 + t10;
-    const double t12 = -params_56 - t6;
-    const double t13 = (1.0/sqrt((t11*t11) + (t12*t12)));
-    const double t14 = t11*t13;
-    const double t15 = t12*t13;
-    const double t16 = q_0 - q_1 + M_PI;
-    const double t17 = params_65*t4;
-    const double t18 = params_64*t2;
-    const double t19 = params_65*t2 + params_64*t4;
-    const double t20 = -params_63*t0 - params_62*t7 + t19 + t8;
-    const double t21 = -params_63*t7 + params_62*t0 - t1 + t17 - t18;
-    const double t22 = (1.0/sqrt((t20*t20) + (t21*t21)));
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t108 = cos(q_0);
+    const double t109 = t108*params_2;
+    const double t110 = cos(q_1);
+    const double t111 = t110*params_57;
+    const double t112 = sin(q_1);
+    const double t113 = t112*params_58;
+    const double t114 = t109 + t111 - t113;
+    const double t115 = -t114 - params_56;
+    const double t116 = sin(q_0);
+    const double t117 = t116*params_2;
+    const double t118 = t110*params_58 + t112*params_57;
+    const double t119 = t117 + t118;
+    const double t120 = t119 - params_55;
+    const double t121 = (1.0/sqrt((t115*t115) + (t120*t120)));
+    const double t122 = t120*t121;
+    const double t123 = t115*t121;
+    const double t124 = M_PI + q_0 - q_1;
+    const double t125 = t110*params_65 + t112*params_64;
+    const double t126 = t117 + t125 - t108*params_63 - t116*params_62;
+    const double t127 = t110*params_64;
+    const double t128 = t112*params_65;
+    const double t129 = t128 - t109 - t127 + t108*params_62 - t116*params_63;
+    const double t130 = (1.0/sqrt((t126*t126) + (t129*t129)));
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = -t10*t15 - t14*t6;
-    r[5] = 0.0;
+    r[4] = -t114*t122 - t119*t123;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t16*(params_18 + t16*(params_17 + params_16*t16));
-    r[9] = params_29 + t16*(params_28 + t16*(params_27 + params_26*t16));
-    r[10] = params_39 + t16*(params_38 + t16*(params_37 + params_36*t16));
-    r[11] = params_50 + t16*(params_49 + t16*(params_48 + params_47*t16));
-    r[12] = -t14*(t3 - t5) - t15*t9;
-    r[13] = -t19*t21*t22 - t20*t22*(-t17 + t18);
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t124*(params_18 + t124*(params_17 + t124*params_16));
+    r[9] = params_29 + t124*(params_28 + t124*(params_27 + t124*params_26));
+    r[10] = params_39 + t124*(params_38 + t124*(params_37 + t124*params_36));
+    r[11] = params_50 + t124*(params_49 + t124*(params_48 + t124*params_47));
+    r[12] = -t118*t123 - t122*(t111 - t113);
+    r[13] = -t125*t129*t130 - t126*t130*(t127 - t128);
 }
 
 void upper_limb_oi_absolute_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -828,9 +867,11 @@ void upper_limb_oi_absolute_angles_moment_arms_batch(long n, const double *q, co
         upper_limb_oi_absolute_angles_moment_arms(q + i*2, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 2985 before CSE, 371 after */
+ * operations: 2323 before CSE, 368 after */
 void upper_limb_oi_absolute_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -904,94 +945,150 @@ void upper_limb_oi_absolute_angles_reactions(const double *q, const double *qd, 
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = sin(q_0);
-    const double t1 = cos(q_0);
-    const double t2 = -params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_4*t1 + params_3*t0;
-    const double t5 = params_2*t1;
-    const double t6 = -params_15*t0 + params_14*t1 - t5;
-    const double t7 = -params_2*t0;
-    const double t8 = -params_15*t1 - params_14*t0 - t7;
-    const double t9 = (t6*t6) + (t8*t8);
-    const double t10 = (1.0/(t9));
-    const double t11 = q_0 - q_1 + M_PI;
-    const double t12 = params_19 + t11*(params_18 + t11*(params_17 + params_16*t11));
-    const double t13 = t10*t12;
-    const double t14 = (1.0/sqrt(t9));
-    const double t15 = sqrt(-t10*(t12*t12) + 1.0);
-    const double t16 = t13*t6 - t14*t15*t8;
-    const double t17 = params_11*sigma_0;
-    const double t18 = -params_25*t0 + params_24*t1 - t5;
-    const double t19 = -params_25*t1 - params_24*t0 - t7;
-    const double t20 = (t18*t18) + (t19*t19);
-    const double t21 = (1.0/(t20));
-    const double t22 = params_29 + t11*(params_28 + t11*(params_27 + params_26*t11));
-    const double t23 = t21*t22;
-    const double t24 = (1.0/sqrt(t20));
-    const double t25 = sqrt(-t21*(t22*t22) + 1.0);
-    const double t26 = t18*t23 - t19*t24*t25;
-    const double t27 = params_21*sigma_1;
-    const double t28 = -params_35*t0 + params_34*t1 - t5;
-    const double t29 = -params_35*t1 - params_34*t0 - t7;
-    const double t30 = (t28*t28) + (t29*t29);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_39 + t11*(params_38 + t11*(params_37 + params_36*t11));
-    const double t33 = t31*t32;
-    const double t34 = (1.0/sqrt(t30));
-    const double t35 = sqrt(-t31*(t32*t32) + 1.0);
-    const double t36 = t28*t33 - t29*t34*t35;
-    const double t37 = params_31*sigma_2;
-    const double t38 = (params_45*params_45) + (params_44*params_44);
-    const double t39 = (1.0/(t38));
-    const double t40 = sqrt(-(params_46*params_46)*t39 + 1.0)/sqrt(t38);
-    const double t41 = params_46*t39;
-    const double t42 = (params_2*params_2);
-    const double t43 = (t0*t0)*t42 + (t1*t1)*t42;
-    const double t44 = (1.0/(t43));
-    const double t45 = params_50 - params_46 + t11*(params_49 + t11*(params_48 + params_47*t11));
-    const double t46 = t44*t45;
-    const double t47 = params_2*t0;
-    const double t48 = sqrt(-t44*(t45*t45) + 1.0)/sqrt(t43);
-    const double t49 = t46*t5 + t47*t48;
-    const double t50 = params_41*sigma_3;
-    const double t51 = (params_70*params_70) + (params_69*params_69);
-    const double t52 = (1.0/(t51));
-    const double t53 = params_71*t52;
-    const double t54 = sqrt(-(params_71*params_71)*t52 + 1.0)/sqrt(t51);
-    const double t55 = params_66*sigma_6;
-    const double t56 = (params_77*params_77) + (params_76*params_76);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_78*t57;
-    const double t59 = (1.0/sqrt(t56));
-    const double t60 = sqrt(-(params_78*params_78)*t57 + 1.0);
-    const double t61 = params_73*sigma_7;
-    const double t62 = sin(q_1);
-    const double t63 = cos(q_1);
-    const double t64 = -params_9*t62 + params_8*t63;
-    const double t65 = (qd_1*qd_1);
-    const double t66 = params_9*t63 + params_8*t62;
-    const double t67 = params_58*t63 + params_57*t62 - params_55 + t47;
-    const double t68 = params_58*t62 - params_57*t63 - params_56 - t5;
-    const double t69 = (1.0/sqrt((t67*t67) + (t68*t68)));
-    const double t70 = -params_6*(qdd_0*t5 + qdd_1*t64 - t3*t47 - t65*t66 + s_4) - params_52*sigma_4*t67*t69 + t16*t17 + t26*t27 + t36*t37 - t49*t50;
-    const double t71 = qdd_0*t47 + qdd_1*t66 + t3*t5 + t64*t65 + s_5;
-    const double t72 = t46*t47;
-    const double t73 = t48*t5;
-    const double t74 = t50*(-t72 + t73);
-    const double t75 = t13*t8 + t14*t15*t6;
-    const double t76 = t18*t24*t25 + t19*t23;
-    const double t77 = t28*t34*t35 + t29*t33;
-    const double t78 = -t17*t75;
-    const double t79 = -t27*t76;
-    const double t80 = -t37*t77;
-    const double t81 = params_65*t63 + params_64*t62 - params_63*t1 - params_62*t0 + t47;
-    const double t82 = params_65*t62 - params_64*t63 - params_63*t0 + params_62*t1 - t5;
-    const double t83 = (1.0/sqrt((t81*t81) + (t82*t82)));
-    R[0] = params_1*(qdd_0*t2 - t3*t4 + s_4) + t16*t17 + t26*t27 + t36*t37 - t50*(-params_45*t41 + params_44*t40 + t49) - t55*(params_70*t53 + params_69*t54) - t61*(-params_77*t58 + params_76*t59*t60) - t70;
-    R[1] = params_1*params_0 + params_1*(qdd_0*t4 + t2*t3 + s_5) + params_6*params_0 + params_6*t71 + params_52*sigma_4*t68*t69 - t17*t75 - t27*t76 - t37*t77 - t50*(params_45*t40 + params_44*t41 + t72 - t73) - t55*(params_70*t54 - params_69*t53) - t61*(params_77*t59*t60 + params_76*t58) - t74 - t78 - t79 - t80;
-    R[2] = params_59*sigma_5*t81*t83 - t70;
-    R[3] = params_6*params_0 + params_6*t71 + params_52*sigma_4*t68*t69 + params_59*sigma_5*t82*t83 - t74 - t78 - t79 - t80;
+    const double t131 = cos(q_0);
+    const double t132 = sin(q_0);
+    const double t133 = -s_4;
+    const double t134 = (qd_0*qd_0);
+    const double t135 = t132*params_2;
+    const double t136 = t131*params_2;
+    const double t137 = cos(q_1);
+    const double t138 = sin(q_1);
+    const double t139 = (qd_1*qd_1);
+    const double t140 = t132*params_15 - t131*params_14;
+    const double t141 = -t136 - t140;
+    const double t142 = -t132*params_2;
+    const double t143 = t131*params_15 + t132*params_14;
+    const double t144 = -t142 - t143;
+    const double t145 = (t141*t141) + (t144*t144);
+    const double t146 = (1.0/(t145));
+    const double t147 = M_PI + q_0 - q_1;
+    const double t148 = params_19 + t147*(params_18 + t147*(params_17 + t147*params_16));
+    const double t149 = t146*t148;
+    const double t150 = sqrt(1.0 - t146*(t148*t148))/sqrt(t145);
+    const double t151 = t141*t149 - t144*t150;
+    const double t152 = params_11*sigma_0;
+    const double t153 = t151*t152;
+    const double t154 = t132*params_25 - t131*params_24;
+    const double t155 = -t136 - t154;
+    const double t156 = t131*params_25 + t132*params_24;
+    const double t157 = -t142 - t156;
+    const double t158 = (t155*t155) + (t157*t157);
+    const double t159 = (1.0/(t158));
+    const double t160 = params_29 + t147*(params_28 + t147*(params_27 + t147*params_26));
+    const double t161 = t159*t160;
+    const double t162 = sqrt(1.0 - t159*(t160*t160))/sqrt(t158);
+    const double t163 = t155*t161 - t157*t162;
+    const double t164 = params_21*sigma_1;
+    const double t165 = t163*t164;
+    const double t166 = t132*params_35 - t131*params_34;
+    const double t167 = -t136 - t166;
+    const double t168 = t131*params_35 + t132*params_34;
+    const double t169 = -t142 - t168;
+    const double t170 = (t167*t167) + (t169*t169);
+    const double t171 = (1.0/(t170));
+    const double t172 = params_39 + t147*(params_38 + t147*(params_37 + t147*params_36));
+    const double t173 = t171*t172;
+    const double t174 = sqrt(1.0 - t171*(t172*t172))/sqrt(t170);
+    const double t175 = t167*t173 - t169*t174;
+    const double t176 = params_31*sigma_2;
+    const double t177 = t175*t176;
+    const double t178 = (params_2*params_2);
+    const double t179 = t178*(t131*t131) + t178*(t132*t132);
+    const double t180 = (1.0/(t179));
+    const double t181 = params_50 + t147*(params_49 + t147*(params_48 + t147*params_47));
+    const double t182 = t181 - params_46;
+    const double t183 = sqrt(1.0 - t180*(t182*t182))/sqrt(t179);
+    const double t184 = t180*t182;
+    const double t185 = t135*t183 + t136*t184;
+    const double t186 = params_41*sigma_3;
+    const double t187 = -t185*t186;
+    const double t188 = t137*params_57;
+    const double t189 = -t136 - t188 - params_56 + t138*params_58;
+    const double t190 = t137*params_58 + t138*params_57;
+    const double t191 = t135 + t190 - params_55;
+    const double t192 = (1.0/sqrt((t189*t189) + (t191*t191)));
+    const double t193 = t131*params_63;
+    const double t194 = t132*params_62;
+    const double t195 = t137*params_65 + t138*params_64;
+    const double t196 = t135 + t195 - t193 - t194;
+    const double t197 = t137*params_64;
+    const double t198 = t132*params_63 - t131*params_62;
+    const double t199 = -t136 - t197 - t198 + t138*params_65;
+    const double t200 = params_59*sigma_5/sqrt((t196*t196) + (t199*t199));
+    const double t201 = t196*t200;
+    const double t203 = t141*t150 + t144*t149;
+    const double t204 = -t203;
+    const double t205 = t152*t204;
+    const double t206 = t155*t162 + t157*t161;
+    const double t207 = -t206;
+    const double t208 = t164*t207;
+    const double t209 = t167*t174 + t169*t173;
+    const double t210 = -t209;
+    const double t211 = t176*t210;
+    const double t212 = t136*t183 - t135*t184;
+    const double t213 = t186*t212;
+    const double t214 = t199*t200;
+    const double t217 = -t151;
+    const double t222 = -t163;
+    const double t227 = -t175;
+    const double t236 = t152*t217;
+    const double t237 = t164*t222;
+    const double t238 = t176*t227;
+    const double t239 = (params_45*params_45) + (params_44*params_44);
+    const double t240 = (1.0/(t239));
+    const double t241 = t240*params_46;
+    const double t242 = sqrt(1.0 - t240*(params_46*params_46));
+    const double t243 = (1.0/sqrt(t239));
+    const double t244 = t241*params_45 - t242*t243*params_44;
+    const double t245 = -t186*t244;
+    const double t246 = t185*t186;
+    const double t247 = (params_70*params_70) + (params_69*params_69);
+    const double t248 = (1.0/(t247));
+    const double t249 = t248*params_71;
+    const double t250 = sqrt(1.0 - t248*(params_71*params_71))/sqrt(t247);
+    const double t251 = t249*params_70 + t250*params_69;
+    const double t252 = params_66*sigma_6;
+    const double t253 = t251*t252;
+    const double t254 = (params_77*params_77) + (params_76*params_76);
+    const double t255 = (1.0/(t254));
+    const double t256 = t255*params_78;
+    const double t257 = sqrt(1.0 - t255*(params_78*params_78));
+    const double t258 = (1.0/sqrt(t254));
+    const double t259 = t256*params_77 - t257*t258*params_76;
+    const double t260 = params_73*sigma_7;
+    const double t261 = -t259*t260;
+    const double t263 = t152*t203;
+    const double t264 = t164*t206;
+    const double t265 = t176*t209;
+    const double t266 = t241*params_44 + t242*t243*params_45;
+    const double t267 = t186*t266;
+    const double t268 = -t186*t212;
+    const double t269 = t250*params_70 - t249*params_69;
+    const double t270 = t252*t269;
+    const double t271 = t256*params_76 + t257*t258*params_77;
+    const double t272 = t260*t271;
+    const double rne_dC_S1_x = t131*params_4 + t132*params_3;
+    const double rne_dC_S1_y = t132*params_4 - t131*params_3;
+    const double rne_aC_S1_x = -t133 - t134*rne_dC_S1_x - qdd_0*rne_dC_S1_y;
+    const double rne_aC_S1_y = s_5 + qdd_0*rne_dC_S1_x - t134*rne_dC_S1_y;
+    const double t262 = params_0 + rne_aC_S1_y;
+    const double rne_dj_S2_x = t135;
+    const double rne_dj_S2_y = -t136;
+    const double rne_aP_S2_x = -t133 - t134*rne_dj_S2_x - qdd_0*rne_dj_S2_y;
+    const double rne_aP_S2_y = s_5 + qdd_0*rne_dj_S2_x - t134*rne_dj_S2_y;
+    const double rne_dC_S2_x = t137*params_9 + t138*params_8;
+    const double rne_dC_S2_y = t138*params_9 - t137*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t139*rne_dC_S2_x - qdd_1*rne_dC_S2_y;
+    const double rne_aC_S2_y = rne_aP_S2_y + qdd_1*rne_dC_S2_x - t139*rne_dC_S2_y;
+    const double t202 = params_0 + rne_aC_S2_y;
+    const double rne_F_S2_x = t201 - t153 - t165 - t177 - t187 + params_6*rne_aC_S2_x + t191*t192*params_52*sigma_4;
+    const double rne_F_S2_y = t214 - t205 - t208 - t211 - t213 + t202*params_6 + t189*t192*params_52*sigma_4;
+    const double rne_F_S1_x = rne_F_S2_x - t201 - t236 - t237 - t238 - t245 - t246 - t253 - t261 + params_1*rne_aC_S1_x;
+    const double rne_F_S1_y = rne_F_S2_y - t214 - t263 - t264 - t265 - t267 - t268 - t270 - t272 + t262*params_1;
+    R[0] = rne_F_S1_x;
+    R[1] = rne_F_S1_y;
+    R[2] = rne_F_S2_x;
+    R[3] = rne_F_S2_y;
 }
 
 void upper_limb_oi_absolute_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R)
@@ -1000,9 +1097,11 @@ void upper_limb_oi_absolute_angles_reactions_batch(long n, const double *q, cons
         upper_limb_oi_absolute_angles_reactions(q + i*2, qd + i*2, qdd + i*2, s + i*6, sigma + i*8, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 143 before CSE, 48 after */
+ * operations: 61 before CSE, 48 after */
 void upper_limb_oi_joint_angles_mass_matrix(const double *q, const double *params, double *M)
 {
     const double q_0 = q[0];
@@ -1021,16 +1120,21 @@ void upper_limb_oi_joint_angles_mass_matrix(const double *q, const double *param
     const double t2 = q_1 + q_0;
     const double t3 = cos(t2);
     const double t4 = sin(t2);
-    const double t5 = params_9*t3 + params_8*t4;
-    const double t6 = params_2*t1 + t5;
-    const double t7 = params_9*t4;
-    const double t8 = params_2*t0 + params_8*t3 - t7;
-    const double t9 = params_8*t3 - t7;
-    const double t10 = params_10 + params_6*t5*t6 + params_6*t8*t9;
-    M[0] = params_5 + params_1*((params_4*t0 + params_3*t1)*(params_4*t0 + params_3*t1)) + params_1*((-params_4*t1 + params_3*t0)*(-params_4*t1 + params_3*t0)) + params_10 + params_6*(t6*t6) + params_6*(t8*t8);
-    M[1] = t10;
-    M[2] = t10;
-    M[3] = params_10 + params_6*(t5*t5) + params_6*(t9*t9);
+    const double crb_dC_S1_x = t0*params_4 + t1*params_3;
+    const double crb_dC_S1_y = t1*params_4 - t0*params_3;
+    const double crb_dj_S2_x = t1*params_2;
+    const double crb_dj_S2_y = -t0*params_2;
+    const double crb_dC_S2_x = t3*params_9 + t4*params_8;
+    const double crb_dC_S2_y = t4*params_9 - t3*params_8;
+    const double crb_h_S2_x = params_6*crb_dC_S2_x;
+    const double crb_h_S2_y = params_6*crb_dC_S2_y;
+    const double crb_I_S2 = params_10 + params_6*((crb_dC_S2_x*crb_dC_S2_x) + (crb_dC_S2_y*crb_dC_S2_y));
+    const double t5 = crb_I_S2 + crb_dj_S2_x*crb_h_S2_x + crb_dj_S2_y*crb_h_S2_y;
+    const double crb_I_S1 = params_5 + crb_I_S2 + params_1*((crb_dC_S1_x*crb_dC_S1_x) + (crb_dC_S1_y*crb_dC_S1_y)) + params_6*((crb_dj_S2_x*crb_dj_S2_x) + (crb_dj_S2_y*crb_dj_S2_y)) + 2.0*crb_dj_S2_x*crb_h_S2_x + 2.0*crb_dj_S2_y*crb_h_S2_y;
+    M[0] = crb_I_S1;
+    M[1] = t5;
+    M[2] = t5;
+    M[3] = crb_I_S2;
 }
 
 void upper_limb_oi_joint_angles_mass_matrix_batch(long n, const double *q, const double *params, long params_stride, double *M)
@@ -1039,9 +1143,11 @@ void upper_limb_oi_joint_angles_mass_matrix_batch(long n, const double *q, const
         upper_limb_oi_joint_angles_mass_matrix(q + i*2, params + i*params_stride, M + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
- * operations: 249 before CSE, 61 after */
+ * operations: 73 before CSE, 57 after */
 void upper_limb_oi_joint_angles_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
 {
     const double q_0 = q[0];
@@ -1057,26 +1163,37 @@ void upper_limb_oi_joint_angles_velocity_terms(const double *q, const double *qd
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = -params_4*t1 + params_3*t0;
-    const double t5 = q_1 + q_0;
-    const double t6 = cos(t5);
-    const double t7 = sin(t5);
-    const double t8 = params_9*t6 + params_8*t7;
-    const double t9 = params_2*t1 + t8;
-    const double t10 = params_9*t7;
-    const double t11 = params_8*t6 - t10;
-    const double t12 = t11*qd_1;
-    const double t13 = params_2*t0 + params_8*t6 - t10;
-    const double t14 = params_6*(qd_1*(t11*qd_0 + t12) + qd_0*(t12 + t13*qd_0) + s_5);
-    const double t15 = -t8;
-    const double t16 = t15*qd_1;
-    const double t17 = params_6*(qd_1*(t15*qd_0 + t16) + qd_0*(t16 - t9*qd_0) + s_4);
-    d[0] = params_1*t2*(t3*t4 + s_5) + params_1*t4*(-t2*t3 + s_4) + t13*t17 + t14*t9;
-    d[1] = t11*t17 + t14*t8;
+    const double t6 = cos(q_0);
+    const double t7 = sin(q_0);
+    const double t8 = -s_4;
+    const double t9 = (qd_0*qd_0);
+    const double t10 = -s_5;
+    const double t11 = q_1 + q_0;
+    const double t12 = cos(t11);
+    const double t13 = sin(t11);
+    const double rne_dC_S1_x = t6*params_4 + t7*params_3;
+    const double rne_dC_S1_y = t7*params_4 - t6*params_3;
+    const double rne_aC_S1_x = -t8 - t9*rne_dC_S1_x;
+    const double t16 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = -t10 - t9*rne_dC_S1_y;
+    const double t17 = params_1*rne_aC_S1_y;
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t14 = (rne_w_S2*rne_w_S2);
+    const double rne_dj_S2_x = t7*params_2;
+    const double rne_dj_S2_y = -t6*params_2;
+    const double rne_aP_S2_x = -t8 - t9*rne_dj_S2_x;
+    const double rne_aP_S2_y = -t10 - t9*rne_dj_S2_y;
+    const double rne_dC_S2_x = t12*params_9 + t13*params_8;
+    const double rne_dC_S2_y = t13*params_9 - t12*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t14*rne_dC_S2_x;
+    const double t15 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y - t14*rne_dC_S2_y;
+    const double rne_F_S2_x = t15;
+    const double rne_F_S2_y = params_6*rne_aC_S2_y;
+    const double rne_tau_S2 = -t15*rne_dC_S2_y + params_6*rne_aC_S2_y*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t17*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x - t16*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    d[0] = rne_tau_S1;
+    d[1] = rne_tau_S2;
 }
 
 void upper_limb_oi_joint_angles_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -1085,9 +1202,11 @@ void upper_limb_oi_joint_angles_velocity_terms_batch(long n, const double *q, co
         upper_limb_oi_joint_angles_velocity_terms(q + i*2, qd + i*2, s + i*6, params + i*params_stride, d + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
- * operations: 31 before CSE, 21 after */
+ * operations: 24 before CSE, 21 after */
 void upper_limb_oi_joint_angles_gravity(const double *q, const double *params, double *f_g)
 {
     const double q_0 = q[0];
@@ -1100,12 +1219,21 @@ void upper_limb_oi_joint_angles_gravity(const double *q, const double *params, d
     const double params_6 = params[6];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_0);
-    const double t1 = q_1 + q_0;
-    const double t2 = params_9*cos(t1) + params_8*sin(t1);
-    const double t3 = params_6*params_0;
-    f_g[0] = -params_1*params_0*(params_4*cos(q_0) + params_3*t0) - t3*(params_2*t0 + t2);
-    f_g[1] = -t2*t3;
+    const double t18 = cos(q_0);
+    const double t19 = sin(q_0);
+    const double t20 = q_1 + q_0;
+    const double t21 = cos(t20);
+    const double t22 = sin(t20);
+    const double t23 = params_6*params_0;
+    const double t24 = params_1*params_0;
+    const double rne_dC_S1_x = t18*params_4 + t19*params_3;
+    const double rne_dj_S2_x = t19*params_2;
+    const double rne_dC_S2_x = t21*params_9 + t22*params_8;
+    const double rne_F_S2_y = t23;
+    const double rne_tau_S2 = t23*rne_dC_S2_x;
+    const double rne_tau_S1 = rne_tau_S2 + t24*rne_dC_S1_x + rne_F_S2_y*rne_dj_S2_x;
+    f_g[0] = -rne_tau_S1;
+    f_g[1] = -rne_tau_S2;
 }
 
 void upper_limb_oi_joint_angles_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -1114,9 +1242,11 @@ void upper_limb_oi_joint_angles_gravity_batch(long n, const double *q, const dou
         upper_limb_oi_joint_angles_gravity(q + i*2, params + i*params_stride, f_g + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 371 before CSE, 100 after */
+ * operations: 383 before CSE, 100 after */
 void upper_limb_oi_joint_angles_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -1158,46 +1288,41 @@ void upper_limb_oi_joint_angles_muscle_matrix(const double *q, const double *s, 
     const double params_71 = params[71];
     const double params_73 = params[73];
     const double params_78 = params[78];
-    const double t0 = cos(q_0);
-    const double t1 = params_2*t0;
-    const double t2 = q_1 + q_0;
-    const double t3 = cos(t2);
-    const double t4 = params_57*t3;
-    const double t5 = sin(t2);
-    const double t6 = params_58*t5;
-    const double t7 = t1 + t4 - t6;
-    const double t8 = sin(q_0);
-    const double t9 = params_2*t8;
-    const double t10 = params_58*t3 + params_57*t5;
-    const double t11 = t10 + t9;
-    const double t12 = -params_55 + t11;
-    const double t13 = -params_56 - t7;
-    const double t14 = (1.0/sqrt((t12*t12) + (t13*t13)));
-    const double t15 = t12*t14;
-    const double t16 = t13*t14;
-    const double t17 = M_PI - q_1;
-    const double t18 = params_65*t5;
-    const double t19 = params_64*t3;
-    const double t20 = params_65*t3 + params_64*t5;
-    const double t21 = -params_63*t0 - params_62*t8 + t20 + t9;
-    const double t22 = -params_63*t8 + params_62*t0 - t1 + t18 - t19;
-    const double t23 = (1.0/sqrt((t21*t21) + (t22*t22)));
-    B[0] = 0.0;
-    B[1] = 0.0;
-    B[2] = 0.0;
+    const double t25 = cos(q_0);
+    const double t26 = t25*params_2;
+    const double t27 = q_1 + q_0;
+    const double t28 = cos(t27);
+    const double t29 = t28*params_57;
+    const double t30 = sin(t27);
+    const double t31 = t30*params_58;
+    const double t32 = t26 + t29 - t31;
+    const double t33 = -t32 - params_56;
+    const double t34 = sin(q_0);
+    const double t35 = t34*params_2;
+    const double t36 = t28*params_58 + t30*params_57;
+    const double t37 = t35 + t36;
+    const double t38 = t37 - params_55;
+    const double t39 = (1.0/sqrt((t33*t33) + (t38*t38)));
+    const double t40 = t38*t39;
+    const double t41 = t33*t39;
+    const double t42 = M_PI - q_1;
+    const double t43 = t28*params_65 + t30*params_64;
+    const double t44 = t35 + t43 - t25*params_63 - t34*params_62;
+    const double t45 = t28*params_64;
+    const double t46 = t30*params_65;
+    const double t47 = t46 - t26 - t45 + t25*params_62 - t34*params_63;
+    const double t48 = (1.0/sqrt((t44*t44) + (t47*t47)));
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
     B[3] = params_41*params_46;
-    B[4] = params_52*(-t11*t16 - t15*t7);
-    B[5] = 0.0;
+    B[4] = params_52*(-t32*t40 - t37*t41);
     B[6] = -params_66*params_71;
     B[7] = params_73*params_78;
-    B[8] = params_11*(params_19 + t17*(params_18 + t17*(params_17 + params_16*t17)));
-    B[9] = params_21*(params_29 + t17*(params_28 + t17*(params_27 + params_26*t17)));
-    B[10] = params_31*(params_39 + t17*(params_38 + t17*(params_37 + params_36*t17)));
-    B[11] = params_41*(params_50 + t17*(params_49 + t17*(params_48 + params_47*t17)));
-    B[12] = params_52*(-t10*t16 - t15*(t4 - t6));
-    B[13] = params_59*(-t20*t22*t23 - t21*t23*(-t18 + t19));
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = params_11*(params_19 + t42*(params_18 + t42*(params_17 + t42*params_16)));
+    B[9] = params_21*(params_29 + t42*(params_28 + t42*(params_27 + t42*params_26)));
+    B[10] = params_31*(params_39 + t42*(params_38 + t42*(params_37 + t42*params_36)));
+    B[11] = params_41*(params_50 + t42*(params_49 + t42*(params_48 + t42*params_47)));
+    B[12] = params_52*(-t36*t41 - t40*(t29 - t31));
+    B[13] = params_59*(-t43*t47*t48 - t44*t48*(t45 - t46));
 }
 
 void upper_limb_oi_joint_angles_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -1206,9 +1331,11 @@ void upper_limb_oi_joint_angles_muscle_matrix_batch(long n, const double *q, con
         upper_limb_oi_joint_angles_muscle_matrix(q + i*2, s + i*6, params + i*params_stride, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 90 before CSE, 72 after */
+ * operations: 89 before CSE, 72 after */
 void upper_limb_oi_joint_angles_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     const double q_0 = q[0];
@@ -1229,36 +1356,36 @@ void upper_limb_oi_joint_angles_inverse_dynamics(const double *q, const double *
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = q_1 + q_0;
-    const double t5 = cos(t4);
-    const double t6 = sin(t4);
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
-    const double t10 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
-    const double t11 = params_1*(params_0 + rne_aC_S1_y);
+    const double t49 = cos(q_0);
+    const double t50 = sin(q_0);
+    const double t51 = -s_4;
+    const double t52 = (qd_0*qd_0);
+    const double t53 = q_1 + q_0;
+    const double t54 = cos(t53);
+    const double t55 = sin(t53);
+    const double rne_dC_S1_x = t49*params_4 + t50*params_3;
+    const double rne_dC_S1_y = t50*params_4 - t49*params_3;
+    const double rne_aC_S1_x = -t51 - t52*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double t59 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t52*rne_dC_S1_y;
+    const double t60 = params_1*(params_0 + rne_aC_S1_y);
     const double rne_w_S2 = qd_1 + qd_0;
-    const double t7 = (rne_w_S2*rne_w_S2);
+    const double t56 = (rne_w_S2*rne_w_S2);
     const double rne_al_S2 = qdd_1 + qdd_0;
-    const double rne_dj_S2_x = params_2*t1;
-    const double rne_dj_S2_y = -params_2*t0;
-    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
-    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t5 + params_8*t6;
-    const double rne_dC_S2_y = params_9*t6 - params_8*t5;
-    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t7;
-    const double t8 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t7;
-    const double t9 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t8;
-    const double rne_F_S2_y = t9;
-    const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t9 - rne_dC_S2_y*t8;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t11 - rne_dC_S1_y*t10 + rne_tau_S2;
+    const double rne_dj_S2_x = t50*params_2;
+    const double rne_dj_S2_y = -t49*params_2;
+    const double rne_aP_S2_x = -t51 - t52*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t52*rne_dj_S2_y;
+    const double rne_dC_S2_x = t54*params_9 + t55*params_8;
+    const double rne_dC_S2_y = t55*params_9 - t54*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t56*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double t57 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t56*rne_dC_S2_y;
+    const double t58 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t57;
+    const double rne_F_S2_y = t58;
+    const double rne_tau_S2 = t58*rne_dC_S2_x + params_10*rne_al_S2 - t57*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t60*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t59*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
 }
@@ -1269,9 +1396,11 @@ void upper_limb_oi_joint_angles_inverse_dynamics_batch(long n, const double *q, 
         upper_limb_oi_joint_angles_inverse_dynamics(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 461 before CSE, 165 after */
+ * operations: 472 before CSE, 172 after */
 void upper_limb_oi_joint_angles_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B)
 {
     const double q_0 = q[0];
@@ -1327,73 +1456,73 @@ void upper_limb_oi_joint_angles_static_terms(const double *q, const double *qd, 
     const double params_71 = params[71];
     const double params_73 = params[73];
     const double params_78 = params[78];
-    const double t0 = cos(q_0);
-    const double t1 = sin(q_0);
-    const double t2 = -s_4;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_2*t1;
-    const double t5 = params_2*t0;
-    const double t6 = q_1 + q_0;
-    const double t7 = cos(t6);
-    const double t8 = sin(t6);
-    const double t14 = params_57*t7;
-    const double t15 = params_58*t8;
-    const double t16 = t14 - t15 + t5;
-    const double t17 = params_58*t7 + params_57*t8;
-    const double t18 = t17 + t4;
-    const double t19 = -params_55 + t18;
-    const double t20 = -params_56 - t16;
-    const double t21 = (1.0/sqrt((t19*t19) + (t20*t20)));
-    const double t22 = t19*t21;
-    const double t23 = t20*t21;
-    const double t24 = M_PI - q_1;
-    const double t25 = params_65*t8;
-    const double t26 = params_64*t7;
-    const double t27 = params_65*t7 + params_64*t8;
-    const double t28 = -params_63*t0 - params_62*t1 + t27 + t4;
-    const double t29 = -params_63*t1 + params_62*t0 + t25 - t26 - t5;
-    const double t30 = (1.0/sqrt((t28*t28) + (t29*t29)));
-    const double rne_dC_S1_x = params_4*t0 + params_3*t1;
-    const double rne_dC_S1_y = params_4*t1 - params_3*t0;
-    const double rne_aC_S1_x = -rne_dC_S1_x*t3 - rne_dC_S1_y*qdd_0 - t2;
-    const double t12 = params_1*rne_aC_S1_x;
-    const double rne_aC_S1_y = rne_dC_S1_x*qdd_0 - rne_dC_S1_y*t3 + s_5;
-    const double t13 = params_1*(params_0 + rne_aC_S1_y);
+    const double t49 = cos(q_0);
+    const double t50 = sin(q_0);
+    const double t51 = -s_4;
+    const double t52 = (qd_0*qd_0);
+    const double t53 = q_1 + q_0;
+    const double t54 = cos(t53);
+    const double t55 = sin(t53);
+    const double rne_dC_S1_x = t49*params_4 + t50*params_3;
+    const double rne_dC_S1_y = t50*params_4 - t49*params_3;
+    const double rne_aC_S1_x = -t51 - t52*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double t59 = params_1*rne_aC_S1_x;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t52*rne_dC_S1_y;
+    const double t60 = params_1*(params_0 + rne_aC_S1_y);
     const double rne_w_S2 = qd_1 + qd_0;
-    const double t9 = (rne_w_S2*rne_w_S2);
+    const double t56 = (rne_w_S2*rne_w_S2);
     const double rne_al_S2 = qdd_1 + qdd_0;
-    const double rne_dj_S2_x = t4;
-    const double rne_dj_S2_y = -t5;
-    const double rne_aP_S2_x = -rne_dj_S2_x*t3 - rne_dj_S2_y*qdd_0 - t2;
-    const double rne_aP_S2_y = rne_dj_S2_x*qdd_0 - rne_dj_S2_y*t3 + s_5;
-    const double rne_dC_S2_x = params_9*t7 + params_8*t8;
-    const double rne_dC_S2_y = params_9*t8 - params_8*t7;
-    const double rne_aC_S2_x = rne_aP_S2_x - rne_al_S2*rne_dC_S2_y - rne_dC_S2_x*t9;
-    const double t10 = params_6*rne_aC_S2_x;
-    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - rne_dC_S2_y*t9;
-    const double t11 = params_6*(params_0 + rne_aC_S2_y);
-    const double rne_F_S2_x = t10;
-    const double rne_F_S2_y = t11;
-    const double rne_tau_S2 = params_10*rne_al_S2 + rne_dC_S2_x*t11 - rne_dC_S2_y*t10;
-    const double rne_tau_S1 = params_5*qdd_0 - rne_F_S2_x*rne_dj_S2_y + rne_F_S2_y*rne_dj_S2_x + rne_dC_S1_x*t13 - rne_dC_S1_y*t12 + rne_tau_S2;
+    const double rne_dj_S2_x = t50*params_2;
+    const double rne_dj_S2_y = -t49*params_2;
+    const double rne_aP_S2_x = -t51 - t52*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t52*rne_dj_S2_y;
+    const double rne_dC_S2_x = t54*params_9 + t55*params_8;
+    const double rne_dC_S2_y = t55*params_9 - t54*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t56*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double t57 = params_6*rne_aC_S2_x;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t56*rne_dC_S2_y;
+    const double t58 = params_6*(params_0 + rne_aC_S2_y);
+    const double rne_F_S2_x = t57;
+    const double rne_F_S2_y = t58;
+    const double rne_tau_S2 = t58*rne_dC_S2_x + params_10*rne_al_S2 - t57*rne_dC_S2_y;
+    const double rne_tau_S1 = rne_tau_S2 + t60*rne_dC_S1_x + params_5*qdd_0 + rne_F_S2_y*rne_dj_S2_x - t59*rne_dC_S1_y - rne_F_S2_x*rne_dj_S2_y;
+    const double t25 = cos(q_0);
+    const double t26 = t25*params_2;
+    const double t27 = q_1 + q_0;
+    const double t28 = cos(t27);
+    const double t29 = t28*params_57;
+    const double t30 = sin(t27);
+    const double t31 = t30*params_58;
+    const double t32 = t26 + t29 - t31;
+    const double t33 = -t32 - params_56;
+    const double t34 = sin(q_0);
+    const double t35 = t34*params_2;
+    const double t36 = t28*params_58 + t30*params_57;
+    const double t37 = t35 + t36;
+    const double t38 = t37 - params_55;
+    const double t39 = (1.0/sqrt((t33*t33) + (t38*t38)));
+    const double t40 = t38*t39;
+    const double t41 = t33*t39;
+    const double t42 = M_PI - q_1;
+    const double t43 = t28*params_65 + t30*params_64;
+    const double t44 = t35 + t43 - t25*params_63 - t34*params_62;
+    const double t45 = t28*params_64;
+    const double t46 = t30*params_65;
+    const double t47 = t46 - t26 - t45 + t25*params_62 - t34*params_63;
+    const double t48 = (1.0/sqrt((t44*t44) + (t47*t47)));
     tau[0] = rne_tau_S1;
     tau[1] = rne_tau_S2;
-    B[0] = 0.0;
-    B[1] = 0.0;
-    B[2] = 0.0;
+    for (int k = 0; k < 16; ++k) B[k] = 0.0;
     B[3] = params_41*params_46;
-    B[4] = params_52*(-t16*t22 - t18*t23);
-    B[5] = 0.0;
+    B[4] = params_52*(-t32*t40 - t37*t41);
     B[6] = -params_66*params_71;
     B[7] = params_73*params_78;
-    B[8] = params_11*(params_19 + t24*(params_18 + t24*(params_17 + params_16*t24)));
-    B[9] = params_21*(params_29 + t24*(params_28 + t24*(params_27 + params_26*t24)));
-    B[10] = params_31*(params_39 + t24*(params_38 + t24*(params_37 + params_36*t24)));
-    B[11] = params_41*(params_50 + t24*(params_49 + t24*(params_48 + params_47*t24)));
-    B[12] = params_52*(-t17*t23 - t22*(t14 - t15));
-    B[13] = params_59*(-t27*t29*t30 - t28*t30*(-t25 + t26));
-    B[14] = 0.0;
-    B[15] = 0.0;
+    B[8] = params_11*(params_19 + t42*(params_18 + t42*(params_17 + t42*params_16)));
+    B[9] = params_21*(params_29 + t42*(params_28 + t42*(params_27 + t42*params_26)));
+    B[10] = params_31*(params_39 + t42*(params_38 + t42*(params_37 + t42*params_36)));
+    B[11] = params_41*(params_50 + t42*(params_49 + t42*(params_48 + t42*params_47)));
+    B[12] = params_52*(-t36*t41 - t40*(t29 - t31));
+    B[13] = params_59*(-t43*t47*t48 - t44*t48*(t45 - t46));
 }
 
 void upper_limb_oi_joint_angles_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B)
@@ -1402,7 +1531,9 @@ void upper_limb_oi_joint_angles_static_terms_batch(long n, const double *q, cons
         upper_limb_oi_joint_angles_static_terms(q + i*2, qd + i*2, qdd + i*2, s + i*6, params + i*params_stride, tau + i*2, B + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle lengths l
  * operations: 174 before CSE, 126 after */
 void upper_limb_oi_joint_angles_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -1444,34 +1575,34 @@ void upper_limb_oi_joint_angles_muscle_lengths(const double *q, const double *s,
     const double params_72 = params[72];
     const double params_78 = params[78];
     const double params_79 = params[79];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = M_PI - q_1;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = sin(q_0);
-    const double t14 = params_2*t13;
-    const double t15 = q_1 + q_0;
-    const double t16 = cos(t15);
-    const double t17 = sin(t15);
-    const double t18 = cos(q_0);
-    const double t19 = params_2*t18;
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_0 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = sqrt(((params_58*t16 + params_57*t17 - params_55 + t14)*(params_58*t16 + params_57*t17 - params_55 + t14)) + ((params_58*t17 - params_57*t16 - params_56 - t19)*(params_58*t17 - params_57*t16 - params_56 - t19)));
-    l[5] = sqrt(((params_65*t16 + params_64*t17 - params_63*t18 - params_62*t13 + t14)*(params_65*t16 + params_64*t17 - params_63*t18 - params_62*t13 + t14)) + ((params_65*t17 - params_64*t16 - params_63*t13 + params_62*t18 - t19)*(params_65*t17 - params_64*t16 - params_63*t13 + params_62*t18 - t19)));
-    l[6] = params_71*q_0 + params_72;
-    l[7] = -params_78*q_0 + params_79;
+    const double t61 = M_PI - q_1;
+    const double t62 = ((1.0/2.0))*params_18;
+    const double t63 = ((1.0/3.0))*params_17;
+    const double t64 = ((1.0/4.0))*params_16;
+    const double t65 = ((1.0/2.0))*params_28;
+    const double t66 = ((1.0/3.0))*params_27;
+    const double t67 = ((1.0/4.0))*params_26;
+    const double t68 = ((1.0/2.0))*params_38;
+    const double t69 = ((1.0/3.0))*params_37;
+    const double t70 = ((1.0/4.0))*params_36;
+    const double t71 = ((1.0/2.0))*params_49;
+    const double t72 = ((1.0/3.0))*params_48;
+    const double t73 = ((1.0/4.0))*params_47;
+    const double t74 = cos(q_0);
+    const double t75 = t74*params_2;
+    const double t76 = q_1 + q_0;
+    const double t77 = cos(t76);
+    const double t78 = sin(t76);
+    const double t79 = sin(q_0);
+    const double t80 = t79*params_2;
+    l[0] = params_20 + t61*(params_19 + t61*(t62 + t61*(t63 + t61*t64))) - M_PI*(params_19 + M_PI*(t62 + M_PI*(t63 + M_PI*t64)));
+    l[1] = params_30 + t61*(params_29 + t61*(t65 + t61*(t66 + t61*t67))) - M_PI*(params_29 + M_PI*(t65 + M_PI*(t66 + M_PI*t67)));
+    l[2] = params_40 + t61*(params_39 + t61*(t68 + t61*(t69 + t61*t70))) - M_PI*(params_39 + M_PI*(t68 + M_PI*(t69 + M_PI*t70)));
+    l[3] = params_51 + t61*(params_50 + t61*(t71 + t61*(t72 + t61*t73))) - M_PI*(params_50 + M_PI*(t71 + M_PI*(t72 + M_PI*t73))) - params_46*q_0;
+    l[4] = sqrt(((t80 - params_55 + t77*params_58 + t78*params_57)*(t80 - params_55 + t77*params_58 + t78*params_57)) + ((-t75 - params_56 + t78*params_58 - t77*params_57)*(-t75 - params_56 + t78*params_58 - t77*params_57)));
+    l[5] = sqrt(((t80 + t77*params_65 + t78*params_64 - t74*params_63 - t79*params_62)*(t80 + t77*params_65 + t78*params_64 - t74*params_63 - t79*params_62)) + ((-t75 + t74*params_62 + t78*params_65 - t77*params_64 - t79*params_63)*(-t75 + t74*params_62 + t78*params_65 - t77*params_64 - t79*params_63)));
+    l[6] = params_72 + params_71*q_0;
+    l[7] = params_79 - params_78*q_0;
 }
 
 void upper_limb_oi_joint_angles_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -1480,9 +1611,11 @@ void upper_limb_oi_joint_angles_muscle_lengths_batch(long n, const double *q, co
         upper_limb_oi_joint_angles_muscle_lengths(q + i*2, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 516 before CSE, 185 after */
+ * operations: 385 before CSE, 102 after */
 void upper_limb_oi_joint_angles_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -1518,57 +1651,36 @@ void upper_limb_oi_joint_angles_muscle_velocities(const double *q, const double 
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = M_PI - q_1;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t4 = ((1.0/3.0))*params_27;
-    const double t5 = params_26*t0;
-    const double t6 = ((1.0/2.0))*params_28 + t0*(t4 + ((1.0/4.0))*t5);
-    const double t7 = ((1.0/3.0))*params_37;
-    const double t8 = params_36*t0;
-    const double t9 = ((1.0/2.0))*params_38 + t0*(t7 + ((1.0/4.0))*t8);
-    const double t10 = ((1.0/3.0))*params_48;
-    const double t11 = params_47*t0;
-    const double t12 = ((1.0/2.0))*params_49 + t0*(t10 + ((1.0/4.0))*t11);
-    const double t13 = sin(q_0);
-    const double t14 = params_2*t13;
-    const double t15 = q_1 + q_0;
-    const double t16 = cos(t15);
-    const double t17 = params_58*t16;
-    const double t18 = sin(t15);
-    const double t19 = params_57*t18;
-    const double t20 = -params_55 + t14 + t17 + t19;
-    const double t21 = cos(q_0);
-    const double t22 = params_2*t21;
-    const double t23 = params_57*t16;
-    const double t24 = params_58*t18 - params_56 - t22 - t23;
-    const double t25 = (1.0/sqrt((t20*t20) + (t24*t24)));
-    const double t26 = 2.0*params_58*t18;
-    const double t27 = ((1.0/2.0))*t20;
-    const double t28 = 2.0*t17 + 2.0*t19;
-    const double t29 = ((1.0/2.0))*t24;
-    const double t30 = 2.0*t22;
-    const double t31 = 2.0*t14;
-    const double t32 = params_63*t21;
-    const double t33 = params_62*t13;
-    const double t34 = params_65*t16;
-    const double t35 = params_64*t18;
-    const double t36 = t14 - t32 - t33 + t34 + t35;
-    const double t37 = params_63*t13;
-    const double t38 = params_64*t16;
-    const double t39 = params_65*t18 + params_62*t21 - t22 - t37 - t38;
-    const double t40 = (1.0/sqrt((t36*t36) + (t39*t39)));
-    const double t41 = 2.0*params_65*t18;
-    const double t42 = ((1.0/2.0))*t36;
-    const double t43 = 2.0*t34 + 2.0*t35;
-    const double t44 = ((1.0/2.0))*t39;
-    v[0] = -qd_1*(-params_19 - t0*t3 + t0*(t0*(-t1 - (1.0/2.0)*t2) - t3));
-    v[1] = -qd_1*(-params_29 - t0*t6 + t0*(t0*(-t4 - (1.0/2.0)*t5) - t6));
-    v[2] = -qd_1*(-params_39 - t0*t9 + t0*(t0*(-t7 - (1.0/2.0)*t8) - t9));
-    v[3] = params_46*qd_0 - qd_1*(-params_50 - t0*t12 + t0*(t0*(-t10 - (1.0/2.0)*t11) - t12));
-    v[4] = -t25*qd_1*(t27*(2.0*params_57*t16 - t26) + t28*t29) - t25*qd_0*(t27*(2.0*t23 - t26 + t30) + t29*(t28 + t31));
-    v[5] = -t40*qd_1*(t42*(2.0*params_64*t16 - t41) + t43*t44) - t40*qd_0*(t42*(-2.0*params_62*t21 + t30 + 2.0*t37 + 2.0*t38 - t41) + t44*(t31 - 2.0*t32 - 2.0*t33 + t43));
+    const double t81 = M_PI - q_1;
+    const double t82 = q_1 + q_0;
+    const double t83 = cos(t82);
+    const double t84 = sin(t82);
+    const double t85 = t83*params_58 + t84*params_57;
+    const double t86 = cos(q_0);
+    const double t87 = t86*params_2;
+    const double t88 = t83*params_57;
+    const double t89 = t84*params_58;
+    const double t90 = t87 + t88 - t89;
+    const double t91 = -t90 - params_56;
+    const double t92 = sin(q_0);
+    const double t93 = t92*params_2;
+    const double t94 = t85 + t93;
+    const double t95 = t94 - params_55;
+    const double t96 = (1.0/sqrt((t91*t91) + (t95*t95)));
+    const double t97 = t91*t96;
+    const double t98 = t95*t96;
+    const double t99 = t83*params_65 + t84*params_64;
+    const double t100 = t93 + t99 - t86*params_63 - t92*params_62;
+    const double t101 = t83*params_64;
+    const double t102 = t84*params_65;
+    const double t103 = t102 - t101 - t87 + t86*params_62 - t92*params_63;
+    const double t104 = (1.0/sqrt((t100*t100) + (t103*t103)));
+    v[0] = qd_1*(params_19 + t81*(params_18 + t81*(params_17 + t81*params_16)));
+    v[1] = qd_1*(params_29 + t81*(params_28 + t81*(params_27 + t81*params_26)));
+    v[2] = qd_1*(params_39 + t81*(params_38 + t81*(params_37 + t81*params_36)));
+    v[3] = params_46*qd_0 + qd_1*(params_50 + t81*(params_49 + t81*(params_48 + t81*params_47)));
+    v[4] = qd_1*(-t85*t97 - t98*(t88 - t89)) + qd_0*(-t90*t98 - t94*t97);
+    v[5] = qd_1*(-t100*t104*(t101 - t102) - t103*t104*t99);
     v[6] = -params_71*qd_0;
     v[7] = params_78*qd_0;
 }
@@ -1579,9 +1691,11 @@ void upper_limb_oi_joint_angles_muscle_velocities_batch(long n, const double *q,
         upper_limb_oi_joint_angles_muscle_velocities(q + i*2, qd + i*2, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 361 before CSE, 90 after */
+ * operations: 373 before CSE, 90 after */
 void upper_limb_oi_joint_angles_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -1615,46 +1729,41 @@ void upper_limb_oi_joint_angles_moment_arms(const double *q, const double *s, co
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = cos(q_0);
-    const double t1 = params_2*t0;
-    const double t2 = q_1 + q_0;
-    const double t3 = cos(t2);
-    const double t4 = params_57*t3;
-    const double t5 = sin(t2);
-    const double t6 = params_58*t5;
-    const double t7 = t1 + t4 - t6;
-    const double t8 = sin(q_0);
-    const double t9 = params_2*t8;
-    const double t10 = params_58*t3 + params_57*t5;
-    const double t11 = t10 + t9;
-    const double t12 = -params_55 + t11;
-    const double t13 = -params_56 - t7;
-    const double t14 = (1.0/sqrt((t12*t12) + (t13*t13)));
-    const double t15 = t12*t14;
-    const double t16 = t13*t14;
-    const double t17 = M_PI - q_1;
-    const double t18 = params_65*t5;
-    const double t19 = params_64*t3;
-    const double t20 = params_65*t3 + params_64*t5;
-    const double t21 = -params_63*t0 - params_62*t8 + t20 + t9;
-    const double t22 = -params_63*t8 + params_62*t0 - t1 + t18 - t19;
-    const double t23 = (1.0/sqrt((t21*t21) + (t22*t22)));
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t105 = cos(q_0);
+    const double t106 = t105*params_2;
+    const double t107 = q_1 + q_0;
+    const double t108 = cos(t107);
+    const double t109 = t108*params_57;
+    const double t110 = sin(t107);
+    const double t111 = t110*params_58;
+    const double t112 = t106 + t109 - t111;
+    const double t113 = -t112 - params_56;
+    const double t114 = sin(q_0);
+    const double t115 = t114*params_2;
+    const double t116 = t108*params_58 + t110*params_57;
+    const double t117 = t115 + t116;
+    const double t118 = t117 - params_55;
+    const double t119 = (1.0/sqrt((t113*t113) + (t118*t118)));
+    const double t120 = t118*t119;
+    const double t121 = t113*t119;
+    const double t122 = M_PI - q_1;
+    const double t123 = t108*params_65 + t110*params_64;
+    const double t124 = t115 + t123 - t105*params_63 - t114*params_62;
+    const double t125 = t108*params_64;
+    const double t126 = t110*params_65;
+    const double t127 = t126 - t106 - t125 + t105*params_62 - t114*params_63;
+    const double t128 = (1.0/sqrt((t124*t124) + (t127*t127)));
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = -t11*t16 - t15*t7;
-    r[5] = 0.0;
+    r[4] = -t112*t120 - t117*t121;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t17*(params_18 + t17*(params_17 + params_16*t17));
-    r[9] = params_29 + t17*(params_28 + t17*(params_27 + params_26*t17));
-    r[10] = params_39 + t17*(params_38 + t17*(params_37 + params_36*t17));
-    r[11] = params_50 + t17*(params_49 + t17*(params_48 + params_47*t17));
-    r[12] = -t10*t16 - t15*(t4 - t6);
-    r[13] = -t20*t22*t23 - t21*t23*(-t18 + t19);
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t122*(params_18 + t122*(params_17 + t122*params_16));
+    r[9] = params_29 + t122*(params_28 + t122*(params_27 + t122*params_26));
+    r[10] = params_39 + t122*(params_38 + t122*(params_37 + t122*params_36));
+    r[11] = params_50 + t122*(params_49 + t122*(params_48 + t122*params_47));
+    r[12] = -t116*t121 - t120*(t109 - t111);
+    r[13] = -t123*t127*t128 - t124*t128*(t125 - t126);
 }
 
 void upper_limb_oi_joint_angles_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -1663,9 +1772,11 @@ void upper_limb_oi_joint_angles_moment_arms_batch(long n, const double *q, const
         upper_limb_oi_joint_angles_moment_arms(q + i*2, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 3035 before CSE, 384 after */
+ * operations: 2269 before CSE, 370 after */
 void upper_limb_oi_joint_angles_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -1739,100 +1850,153 @@ void upper_limb_oi_joint_angles_reactions(const double *q, const double *qd, con
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = sin(q_0);
-    const double t1 = cos(q_0);
-    const double t2 = -params_4*t0 + params_3*t1;
-    const double t3 = (qd_0*qd_0);
-    const double t4 = params_4*t1 + params_3*t0;
-    const double t5 = params_2*t1;
-    const double t6 = -params_15*t0 + params_14*t1 - t5;
-    const double t7 = params_2*t0;
-    const double t8 = -t7;
-    const double t9 = -params_15*t1 - params_14*t0 - t8;
-    const double t10 = (t6*t6) + (t9*t9);
-    const double t11 = (1.0/(t10));
-    const double t12 = M_PI - q_1;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
-    const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
-    const double t17 = t14*t6 - t15*t16*t9;
-    const double t18 = params_11*sigma_0;
-    const double t19 = -params_25*t0 + params_24*t1 - t5;
-    const double t20 = -params_25*t1 - params_24*t0 - t8;
-    const double t21 = (t19*t19) + (t20*t20);
-    const double t22 = (1.0/(t21));
-    const double t23 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
-    const double t24 = t22*t23;
-    const double t25 = (1.0/sqrt(t21));
-    const double t26 = sqrt(-t22*(t23*t23) + 1.0);
-    const double t27 = t19*t24 - t20*t25*t26;
-    const double t28 = params_21*sigma_1;
-    const double t29 = -params_35*t0 + params_34*t1 - t5;
-    const double t30 = -params_35*t1 - params_34*t0 - t8;
-    const double t31 = (t29*t29) + (t30*t30);
-    const double t32 = (1.0/(t31));
-    const double t33 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
-    const double t34 = t32*t33;
-    const double t35 = (1.0/sqrt(t31));
-    const double t36 = sqrt(-t32*(t33*t33) + 1.0);
-    const double t37 = t29*t34 - t30*t35*t36;
-    const double t38 = params_31*sigma_2;
-    const double t39 = (params_45*params_45) + (params_44*params_44);
-    const double t40 = (1.0/(t39));
-    const double t41 = sqrt(-(params_46*params_46)*t40 + 1.0)/sqrt(t39);
-    const double t42 = params_46*t40;
-    const double t43 = (params_2*params_2);
-    const double t44 = (t0*t0)*t43 + (t1*t1)*t43;
-    const double t45 = (1.0/(t44));
-    const double t46 = params_50 - params_46 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t47 = t45*t46;
-    const double t48 = sqrt(-t45*(t46*t46) + 1.0)/sqrt(t44);
-    const double t49 = t47*t5 + t48*t7;
-    const double t50 = params_41*sigma_3;
-    const double t51 = (params_70*params_70) + (params_69*params_69);
-    const double t52 = (1.0/(t51));
-    const double t53 = params_71*t52;
-    const double t54 = sqrt(-(params_71*params_71)*t52 + 1.0)/sqrt(t51);
-    const double t55 = params_66*sigma_6;
-    const double t56 = (params_77*params_77) + (params_76*params_76);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_78*t57;
-    const double t59 = (1.0/sqrt(t56));
-    const double t60 = sqrt(-(params_78*params_78)*t57 + 1.0);
-    const double t61 = params_73*sigma_7;
-    const double t62 = q_1 + q_0;
-    const double t63 = sin(t62);
-    const double t64 = params_9*t63;
-    const double t65 = cos(t62);
-    const double t66 = params_8*t65 - t64;
-    const double t67 = params_8*t65 + t5 - t64;
-    const double t68 = params_9*t65 + params_8*t63;
-    const double t69 = -t68;
-    const double t70 = t69*qd_1;
-    const double t71 = t68 + t7;
-    const double t72 = params_58*t65 + params_57*t63 - params_55 + t7;
-    const double t73 = params_58*t63 - params_57*t65 - params_56 - t5;
-    const double t74 = (1.0/sqrt((t72*t72) + (t73*t73)));
-    const double t75 = -params_6*(t66*qdd_1 + t67*qdd_0 + qd_1*(t69*qd_0 + t70) + qd_0*(t70 - t71*qd_0) + s_4) - params_52*sigma_4*t72*t74 + t17*t18 + t27*t28 + t37*t38 - t49*t50;
-    const double t76 = t66*qd_1;
-    const double t77 = t68*qdd_1 + t71*qdd_0 + qd_1*(t66*qd_0 + t76) + qd_0*(t67*qd_0 + t76) + s_5;
-    const double t78 = t47*t7;
-    const double t79 = t48*t5;
-    const double t80 = t50*(-t78 + t79);
-    const double t81 = t14*t9 + t15*t16*t6;
-    const double t82 = t19*t25*t26 + t20*t24;
-    const double t83 = t29*t35*t36 + t30*t34;
-    const double t84 = -t18*t81;
-    const double t85 = -t28*t82;
-    const double t86 = -t38*t83;
-    const double t87 = params_65*t65 + params_64*t63 - params_63*t1 - params_62*t0 + t7;
-    const double t88 = params_65*t63 - params_64*t65 - params_63*t0 + params_62*t1 - t5;
-    const double t89 = (1.0/sqrt((t87*t87) + (t88*t88)));
-    R[0] = params_1*(t2*qdd_0 - t3*t4 + s_4) + t17*t18 + t27*t28 + t37*t38 - t50*(-params_45*t42 + params_44*t41 + t49) - t55*(params_70*t53 + params_69*t54) - t61*(-params_77*t58 + params_76*t59*t60) - t75;
-    R[1] = params_1*params_0 + params_1*(t2*t3 + t4*qdd_0 + s_5) + params_6*params_0 + params_6*t77 + params_52*sigma_4*t73*t74 - t18*t81 - t28*t82 - t38*t83 - t50*(params_45*t41 + params_44*t42 + t78 - t79) - t55*(params_70*t54 - params_69*t53) - t61*(params_77*t59*t60 + params_76*t58) - t80 - t84 - t85 - t86;
-    R[2] = params_59*sigma_5*t87*t89 - t75;
-    R[3] = params_6*params_0 + params_6*t77 + params_52*sigma_4*t73*t74 + params_59*sigma_5*t88*t89 - t80 - t84 - t85 - t86;
+    const double t129 = cos(q_0);
+    const double t130 = sin(q_0);
+    const double t131 = -s_4;
+    const double t132 = (qd_0*qd_0);
+    const double t133 = t130*params_2;
+    const double t134 = t129*params_2;
+    const double t135 = q_1 + q_0;
+    const double t136 = cos(t135);
+    const double t137 = sin(t135);
+    const double t139 = t130*params_15 - t129*params_14;
+    const double t140 = -t134 - t139;
+    const double t141 = -t130*params_2;
+    const double t142 = t129*params_15 + t130*params_14;
+    const double t143 = -t141 - t142;
+    const double t144 = (t140*t140) + (t143*t143);
+    const double t145 = (1.0/(t144));
+    const double t146 = M_PI - q_1;
+    const double t147 = params_19 + t146*(params_18 + t146*(params_17 + t146*params_16));
+    const double t148 = t145*t147;
+    const double t149 = sqrt(1.0 - t145*(t147*t147))/sqrt(t144);
+    const double t150 = t140*t148 - t143*t149;
+    const double t151 = params_11*sigma_0;
+    const double t152 = t150*t151;
+    const double t153 = t130*params_25 - t129*params_24;
+    const double t154 = -t134 - t153;
+    const double t155 = t129*params_25 + t130*params_24;
+    const double t156 = -t141 - t155;
+    const double t157 = (t154*t154) + (t156*t156);
+    const double t158 = (1.0/(t157));
+    const double t159 = params_29 + t146*(params_28 + t146*(params_27 + t146*params_26));
+    const double t160 = t158*t159;
+    const double t161 = sqrt(1.0 - t158*(t159*t159))/sqrt(t157);
+    const double t162 = t154*t160 - t156*t161;
+    const double t163 = params_21*sigma_1;
+    const double t164 = t162*t163;
+    const double t165 = t130*params_35 - t129*params_34;
+    const double t166 = -t134 - t165;
+    const double t167 = t129*params_35 + t130*params_34;
+    const double t168 = -t141 - t167;
+    const double t169 = (t166*t166) + (t168*t168);
+    const double t170 = (1.0/(t169));
+    const double t171 = params_39 + t146*(params_38 + t146*(params_37 + t146*params_36));
+    const double t172 = t170*t171;
+    const double t173 = sqrt(1.0 - t170*(t171*t171))/sqrt(t169);
+    const double t174 = t166*t172 - t168*t173;
+    const double t175 = params_31*sigma_2;
+    const double t176 = t174*t175;
+    const double t177 = (params_2*params_2);
+    const double t178 = t177*(t129*t129) + t177*(t130*t130);
+    const double t179 = (1.0/(t178));
+    const double t180 = params_50 + t146*(params_49 + t146*(params_48 + t146*params_47));
+    const double t181 = t180 - params_46;
+    const double t182 = sqrt(1.0 - t179*(t181*t181))/sqrt(t178);
+    const double t183 = t179*t181;
+    const double t184 = t133*t182 + t134*t183;
+    const double t185 = params_41*sigma_3;
+    const double t186 = -t184*t185;
+    const double t187 = t136*params_57;
+    const double t188 = -t134 - t187 - params_56 + t137*params_58;
+    const double t189 = t136*params_58 + t137*params_57;
+    const double t190 = t133 + t189 - params_55;
+    const double t191 = (1.0/sqrt((t188*t188) + (t190*t190)));
+    const double t192 = t129*params_63;
+    const double t193 = t130*params_62;
+    const double t194 = t136*params_65 + t137*params_64;
+    const double t195 = t133 + t194 - t192 - t193;
+    const double t196 = t136*params_64;
+    const double t197 = t130*params_63 - t129*params_62;
+    const double t198 = -t134 - t196 - t197 + t137*params_65;
+    const double t199 = params_59*sigma_5/sqrt((t195*t195) + (t198*t198));
+    const double t200 = t195*t199;
+    const double t202 = t140*t149 + t143*t148;
+    const double t203 = -t202;
+    const double t204 = t151*t203;
+    const double t205 = t154*t161 + t156*t160;
+    const double t206 = -t205;
+    const double t207 = t163*t206;
+    const double t208 = t166*t173 + t168*t172;
+    const double t209 = -t208;
+    const double t210 = t175*t209;
+    const double t211 = t134*t182 - t133*t183;
+    const double t212 = t185*t211;
+    const double t213 = t198*t199;
+    const double t216 = -t150;
+    const double t221 = -t162;
+    const double t226 = -t174;
+    const double t235 = t151*t216;
+    const double t236 = t163*t221;
+    const double t237 = t175*t226;
+    const double t238 = (params_45*params_45) + (params_44*params_44);
+    const double t239 = (1.0/(t238));
+    const double t240 = t239*params_46;
+    const double t241 = sqrt(1.0 - t239*(params_46*params_46));
+    const double t242 = (1.0/sqrt(t238));
+    const double t243 = t240*params_45 - t241*t242*params_44;
+    const double t244 = -t185*t243;
+    const double t245 = t184*t185;
+    const double t246 = (params_70*params_70) + (params_69*params_69);
+    const double t247 = (1.0/(t246));
+    const double t248 = t247*params_71;
+    const double t249 = sqrt(1.0 - t247*(params_71*params_71))/sqrt(t246);
+    const double t250 = t248*params_70 + t249*params_69;
+    const double t251 = params_66*sigma_6;
+    const double t252 = t250*t251;
+    const double t253 = (params_77*params_77) + (params_76*params_76);
+    const double t254 = (1.0/(t253));
+    const double t255 = t254*params_78;
+    const double t256 = sqrt(1.0 - t254*(params_78*params_78));
+    const double t257 = (1.0/sqrt(t253));
+    const double t258 = t255*params_77 - t256*t257*params_76;
+    const double t259 = params_73*sigma_7;
+    const double t260 = -t258*t259;
+    const double t262 = t151*t202;
+    const double t263 = t163*t205;
+    const double t264 = t175*t208;
+    const double t265 = t240*params_44 + t241*t242*params_45;
+    const double t266 = t185*t265;
+    const double t267 = -t185*t211;
+    const double t268 = t249*params_70 - t248*params_69;
+    const double t269 = t251*t268;
+    const double t270 = t255*params_76 + t256*t257*params_77;
+    const double t271 = t259*t270;
+    const double rne_dC_S1_x = t129*params_4 + t130*params_3;
+    const double rne_dC_S1_y = t130*params_4 - t129*params_3;
+    const double rne_aC_S1_x = -t131 - t132*rne_dC_S1_x - rne_dC_S1_y*qdd_0;
+    const double rne_aC_S1_y = s_5 + rne_dC_S1_x*qdd_0 - t132*rne_dC_S1_y;
+    const double t261 = params_0 + rne_aC_S1_y;
+    const double rne_w_S2 = qd_1 + qd_0;
+    const double t138 = (rne_w_S2*rne_w_S2);
+    const double rne_al_S2 = qdd_1 + qdd_0;
+    const double rne_dj_S2_x = t133;
+    const double rne_dj_S2_y = -t134;
+    const double rne_aP_S2_x = -t131 - t132*rne_dj_S2_x - rne_dj_S2_y*qdd_0;
+    const double rne_aP_S2_y = s_5 + rne_dj_S2_x*qdd_0 - t132*rne_dj_S2_y;
+    const double rne_dC_S2_x = t136*params_9 + t137*params_8;
+    const double rne_dC_S2_y = t137*params_9 - t136*params_8;
+    const double rne_aC_S2_x = rne_aP_S2_x - t138*rne_dC_S2_x - rne_al_S2*rne_dC_S2_y;
+    const double rne_aC_S2_y = rne_aP_S2_y + rne_al_S2*rne_dC_S2_x - t138*rne_dC_S2_y;
+    const double t201 = params_0 + rne_aC_S2_y;
+    const double rne_F_S2_x = t200 - t152 - t164 - t176 - t186 + params_6*rne_aC_S2_x + t190*t191*params_52*sigma_4;
+    const double rne_F_S2_y = t213 - t204 - t207 - t210 - t212 + t201*params_6 + t188*t191*params_52*sigma_4;
+    const double rne_F_S1_x = rne_F_S2_x - t200 - t235 - t236 - t237 - t244 - t245 - t252 - t260 + params_1*rne_aC_S1_x;
+    const double rne_F_S1_y = rne_F_S2_y - t213 - t262 - t263 - t264 - t266 - t267 - t269 - t271 + t261*params_1;
+    R[0] = rne_F_S1_x;
+    R[1] = rne_F_S1_y;
+    R[2] = rne_F_S2_x;
+    R[3] = rne_F_S2_y;
 }
 
 void upper_limb_oi_joint_angles_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *params, long params_stride, double *R)
@@ -1841,9 +2005,11 @@ void upper_limb_oi_joint_angles_reactions_batch(long n, const double *q, const d
         upper_limb_oi_joint_angles_reactions(q + i*2, qd + i*2, qdd + i*2, s + i*6, sigma + i*8, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 262 before CSE, 61 after */
+ * operations: 342 before CSE, 61 after */
 void upper_limb_oi_natural_mass_matrix(const double *q, const double *params, double *M)
 {
     (void)q;
@@ -1858,61 +2024,48 @@ void upper_limb_oi_natural_mass_matrix(const double *q, const double *params, do
     const double params_9 = params[9];
     const double params_10 = params[10];
     const double t0 = (1.0/(params_2*params_2));
-    const double t1 = params_5*t0;
-    const double t2 = (params_4*params_4)*t0;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -params_3*t3 + 1.0;
-    const double t5 = params_1*(t2 + (t4*t4)) + t1;
-    const double t6 = params_1*(params_3*t3*t4 - t2) - t1;
-    const double t7 = params_4*params_3*t0 + params_4*t3*t4;
-    const double t8 = -params_1*t7;
-    const double t9 = params_1*t7;
+    const double t1 = t0*params_5;
+    const double t2 = (1.0/(params_2));
+    const double t3 = 1.0 - t2*params_3;
+    const double t4 = t0*(params_4*params_4);
+    const double t5 = t1 + params_1*(t4 + (t3*t3));
+    const double t6 = -t1 + params_1*(-t4 + t2*t3*params_3);
+    const double t7 = t0*params_4*params_3 + t2*t3*params_4;
+    const double t8 = -t7*params_1;
+    const double t9 = t7*params_1;
     const double t10 = (1.0/(params_7*params_7));
-    const double t11 = params_10*t10;
-    const double t12 = (params_9*params_9)*t10;
-    const double t13 = (1.0/(params_7));
-    const double t14 = -params_8*t13 + 1.0;
-    const double t15 = params_1*((params_3*params_3)*t0 + t2) + params_6*(t12 + (t14*t14)) + t1 + t11;
-    const double t16 = params_6*(params_8*t13*t14 - t12) - t11;
-    const double t17 = params_9*params_8*t10 + params_9*t13*t14;
-    const double t18 = -params_6*t17;
-    const double t19 = params_6*t17;
-    const double t20 = params_6*((params_8*params_8)*t10 + t12) + t11;
+    const double t11 = t10*params_10;
+    const double t12 = (1.0/(params_7));
+    const double t13 = 1.0 - t12*params_8;
+    const double t14 = t10*(params_9*params_9);
+    const double t15 = t1 + t11 + params_1*(t4 + t0*(params_3*params_3)) + params_6*(t14 + (t13*t13));
+    const double t16 = -t11 + params_6*(-t14 + t12*t13*params_8);
+    const double t17 = t10*params_9*params_8 + t12*t13*params_9;
+    const double t18 = -t17*params_6;
+    const double t19 = t17*params_6;
+    const double t20 = t11 + params_6*(t14 + t10*(params_8*params_8));
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = t5;
-    M[1] = 0.0;
     M[2] = t6;
     M[3] = t8;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = t5;
     M[8] = t9;
     M[9] = t6;
-    M[10] = 0.0;
-    M[11] = 0.0;
     M[12] = t6;
     M[13] = t9;
     M[14] = t15;
-    M[15] = 0.0;
     M[16] = t16;
     M[17] = t18;
     M[18] = t8;
     M[19] = t6;
-    M[20] = 0.0;
     M[21] = t15;
     M[22] = t19;
     M[23] = t16;
-    M[24] = 0.0;
-    M[25] = 0.0;
     M[26] = t16;
     M[27] = t19;
     M[28] = t20;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
     M[32] = t18;
     M[33] = t16;
-    M[34] = 0.0;
     M[35] = t20;
 }
 
@@ -1922,7 +2075,9 @@ void upper_limb_oi_natural_mass_matrix_batch(long n, const double *q, const doub
         upper_limb_oi_natural_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_oi_natural_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -1931,12 +2086,7 @@ void upper_limb_oi_natural_velocity_terms(const double *q, const double *qd, con
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_oi_natural_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -1945,9 +2095,11 @@ void upper_limb_oi_natural_velocity_terms_batch(long n, const double *q, const d
         upper_limb_oi_natural_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* generalized gravity and external loads f_g
- * operations: 32 before CSE, 23 after */
+ * operations: 36 before CSE, 16 after */
 void upper_limb_oi_natural_gravity(const double *q, const double *params, double *f_g)
 {
     (void)q;
@@ -1960,20 +2112,20 @@ void upper_limb_oi_natural_gravity(const double *q, const double *params, double
     const double params_7 = params[7];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_1*params_0;
-    const double t2 = params_4*t0*t1;
-    const double t3 = params_3*t0;
-    const double t4 = (1.0/(params_7));
-    const double t5 = params_6*params_0;
-    const double t6 = -params_9*t4*t5;
-    const double t7 = params_8*t4;
-    f_g[0] = t2;
-    f_g[1] = -t1*(1.0 - t3);
-    f_g[2] = -t2 - t6;
-    f_g[3] = -t1*t3 - t5*(1.0 - t7);
-    f_g[4] = t6;
-    f_g[5] = -t5*t7;
+    const double t21 = params_1*params_0;
+    const double t22 = t21/params_2;
+    const double t23 = t22*params_4;
+    const double t24 = t22*params_3;
+    const double t25 = params_6*params_0;
+    const double t26 = t25/params_7;
+    const double t27 = -t26*params_9;
+    const double t28 = -t26*params_8;
+    f_g[0] = t23;
+    f_g[1] = t24 - t21;
+    f_g[2] = -t23 - t27;
+    f_g[3] = -t24 - t25 - t28;
+    f_g[4] = t27;
+    f_g[5] = t28;
 }
 
 void upper_limb_oi_natural_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -1982,9 +2134,11 @@ void upper_limb_oi_natural_gravity_batch(long n, const double *q, const double *
         upper_limb_oi_natural_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 42807 before CSE, 662 after */
+ * operations: 23907 before CSE, 606 after */
 void upper_limb_oi_natural_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -2044,261 +2198,240 @@ void upper_limb_oi_natural_muscle_matrix(const double *q, const double *s, const
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t0*t2;
-    const double t4 = params_14*t3;
-    const double t5 = -q_3;
-    const double t6 = t5 + q_1;
-    const double t7 = -t0*t6;
-    const double t8 = params_15*t7;
-    const double t9 = -t2 - t4 + t8;
-    const double t10 = params_15*t3 + params_14*t7;
-    const double t11 = -t10 - t6;
-    const double t12 = (t11*t11) + (t9*t9);
-    const double t13 = (1.0/(t12));
-    const double t14 = (1.0/(params_7));
-    const double t15 = -q_3 + q_5;
-    const double t16 = t14*t15;
-    const double t17 = -q_2 + q_4;
-    const double t18 = t14*t17;
-    const double t19 = M_PI - atan2(t16*t3 - t18*t7, t16*t7 + t18*t3);
-    const double t20 = params_19 + t19*(params_18 + t19*(params_17 + params_16*t19));
-    const double t21 = t13*t20;
-    const double t22 = sqrt(-t13*(t20*t20) + 1.0);
-    const double t23 = (1.0/sqrt(t12));
-    const double t24 = t11*t22*t23 + t21*t9;
-    const double t25 = t4 - t8;
-    const double t26 = t0*(t10*t3 - t25*t7);
-    const double t27 = t24*t26;
-    const double t28 = t0*(t10*t7 + t25*t3);
-    const double t29 = 1.0 - t28;
-    const double t30 = t11*t21 - t22*t23*t9;
-    const double t31 = -t30;
-    const double t32 = params_24*t3;
-    const double t33 = params_25*t7;
-    const double t34 = -t2 - t32 + t33;
-    const double t35 = params_25*t3 + params_24*t7;
-    const double t36 = -t35 - t6;
-    const double t37 = (t34*t34) + (t36*t36);
-    const double t38 = (1.0/(t37));
-    const double t39 = params_29 + t19*(params_28 + t19*(params_27 + params_26*t19));
-    const double t40 = t38*t39;
-    const double t41 = sqrt(-t38*(t39*t39) + 1.0);
-    const double t42 = (1.0/sqrt(t37));
-    const double t43 = t34*t40 + t36*t41*t42;
-    const double t44 = t32 - t33;
-    const double t45 = t0*(t3*t35 - t44*t7);
-    const double t46 = t43*t45;
-    const double t47 = t0*(t3*t44 + t35*t7);
-    const double t48 = 1.0 - t47;
-    const double t49 = -t34*t41*t42 + t36*t40;
-    const double t50 = -t49;
-    const double t51 = params_34*t3;
-    const double t52 = params_35*t7;
-    const double t53 = -t2 - t51 + t52;
-    const double t54 = params_35*t3 + params_34*t7;
-    const double t55 = -t54 - t6;
-    const double t56 = (t53*t53) + (t55*t55);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_39 + t19*(params_38 + t19*(params_37 + params_36*t19));
-    const double t59 = t57*t58;
-    const double t60 = sqrt(-t57*(t58*t58) + 1.0);
-    const double t61 = (1.0/sqrt(t56));
-    const double t62 = t53*t59 + t55*t60*t61;
-    const double t63 = t51 - t52;
-    const double t64 = t0*(t3*t54 - t63*t7);
-    const double t65 = t62*t64;
-    const double t66 = t0*(t3*t63 + t54*t7);
-    const double t67 = 1.0 - t66;
-    const double t68 = -t53*t60*t61 + t55*t59;
-    const double t69 = -t68;
-    const double t70 = (params_45*params_45) + (params_44*params_44);
-    const double t71 = (1.0/(t70));
-    const double t72 = params_46*t71;
-    const double t73 = sqrt(-(params_46*params_46)*t71 + 1.0)/sqrt(t70);
-    const double t74 = params_45*t73 + params_44*t72;
-    const double t75 = params_45*t72 - params_44*t73;
-    const double t76 = s_1 - q_1;
-    const double t77 = params_46*t75 + t76;
-    const double t78 = s_0 - q_0;
-    const double t79 = params_46*t74 + t78;
-    const double t80 = t0*(t3*t77 - t7*t79);
-    const double t81 = t74*t80;
-    const double t82 = -t75;
-    const double t83 = t0*(t3*t79 + t7*t77);
-    const double t84 = 1.0 - t83;
-    const double t85 = t1 + s_0;
-    const double t86 = -t85;
-    const double t87 = -t5 - s_1;
-    const double t88 = (t86*t86) + (t87*t87);
-    const double t89 = (1.0/(t88));
-    const double t90 = params_50 + t19*(params_49 + t19*(params_48 + params_47*t19));
-    const double t91 = -params_46 + t90;
-    const double t92 = t89*t91;
-    const double t93 = sqrt(-t89*(t91*t91) + 1.0)/sqrt(t88);
-    const double t94 = t86*t92 + t87*t93;
-    const double t95 = t86*t93 - t87*t92;
-    const double t96 = params_46*t95 + t76;
-    const double t97 = -t94;
-    const double t98 = params_46*t97 + t78;
-    const double t99 = t0*(t3*t96 - t7*t98);
-    const double t100 = t94*t99;
-    const double t101 = t0*(t3*t98 + t7*t96);
-    const double t102 = 1.0 - t101;
-    const double t103 = params_62*t3;
-    const double t104 = params_63*t7;
-    const double t105 = params_65*t16 - params_64*t14*t17;
-    const double t106 = -t103 + t104 - t105 - t2;
-    const double t107 = params_63*t3 + params_62*t7;
-    const double t108 = params_65*t14*t17 + params_64*t14*t15 - t107 - t6;
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
+    const double t96 = -t95;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
     const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
-    const double t110 = t108*t109;
-    const double t111 = t103 - t104;
-    const double t112 = t0*(t107*t3 - t111*t7);
-    const double t113 = t110*t112;
-    const double t114 = t107*t7 + t111*t3;
-    const double t115 = t0*t114;
-    const double t116 = t109*(1.0 - t115);
-    const double t117 = (params_70*params_70) + (params_69*params_69);
-    const double t118 = (1.0/(t117));
-    const double t119 = params_71*t118;
-    const double t120 = sqrt(-(params_71*params_71)*t118 + 1.0)/sqrt(t117);
-    const double t121 = params_70*t120 - params_69*t119;
-    const double t122 = -s_1;
-    const double t123 = params_70*t119 + params_69*t120;
-    const double t124 = params_71*t123 - t122 - q_1;
-    const double t125 = -params_71*t121 + s_0 - q_0;
-    const double t126 = t0*(t124*t3 - t125*t7);
-    const double t127 = t121*t126;
-    const double t128 = t124*t7 + t125*t3;
-    const double t129 = t0*t128;
-    const double t130 = 1.0 - t129;
-    const double t131 = (params_77*params_77) + (params_76*params_76);
-    const double t132 = (1.0/(t131));
-    const double t133 = params_78*t132;
-    const double t134 = sqrt(-(params_78*params_78)*t132 + 1.0)/sqrt(t131);
-    const double t135 = params_77*t134 + params_76*t133;
-    const double t136 = params_77*t133 - params_76*t134;
-    const double t137 = params_78*t136 + t76;
-    const double t138 = params_78*t135 + t78;
-    const double t139 = t0*(t137*t3 - t138*t7);
-    const double t140 = t135*t139;
-    const double t141 = -t136;
-    const double t142 = t137*t7 + t138*t3;
-    const double t143 = t0*t142;
-    const double t144 = 1.0 - t143;
-    const double t145 = t26*t31;
-    const double t146 = t45*t50;
-    const double t147 = t64*t69;
-    const double t148 = t80*t82;
-    const double t149 = t95*t99;
-    const double t150 = t106*t109;
-    const double t151 = t112*t150;
-    const double t152 = t123*t126;
-    const double t153 = t139*t141;
-    const double t154 = -t24;
-    const double t155 = -t20;
-    const double t156 = t155*t31;
-    const double t157 = t14*(t14*t15*t154*t155 - t156*t18);
-    const double t158 = t154*t157;
-    const double t159 = t14*(-t154*t155*t18 - t156*t16);
-    const double t160 = 1.0 - t159;
-    const double t161 = -t43;
-    const double t162 = -t39;
-    const double t163 = t162*t50;
-    const double t164 = t14*(t14*t15*t161*t162 - t163*t18);
-    const double t165 = t161*t164;
-    const double t166 = t14*(-t16*t163 - t161*t162*t18);
-    const double t167 = 1.0 - t166;
-    const double t168 = -t62;
-    const double t169 = -t58;
-    const double t170 = t169*t69;
-    const double t171 = t14*(t14*t15*t168*t169 - t170*t18);
-    const double t172 = t168*t171;
-    const double t173 = t14*(-t16*t170 - t168*t169*t18);
-    const double t174 = 1.0 - t173;
-    const double t175 = -t90;
-    const double t176 = t175*t95;
-    const double t177 = t14*(t14*t15*t175*t97 - t176*t18);
-    const double t178 = t177*t97;
-    const double t179 = -t95;
-    const double t180 = -t16*t176 - t175*t18*t97;
-    const double t181 = t14*t180;
-    const double t182 = 1.0 - t181;
-    const double t183 = params_58*t18 + params_57*t16;
-    const double t184 = -params_56 + t122 + t183 + q_3;
-    const double t185 = params_58*t16 - params_57*t14*t17;
-    const double t186 = -params_55 - t185 - t85;
-    const double t187 = (1.0/sqrt((t184*t184) + (t186*t186)));
-    const double t188 = t184*t187;
-    const double t189 = -t185;
-    const double t190 = t14*(-t16*t189 + t18*t183);
-    const double t191 = t188*t190;
-    const double t192 = t14*(t16*t183 + t18*t189);
-    const double t193 = t187*(1.0 - t192);
-    const double t194 = params_65*t18 + params_64*t16;
-    const double t195 = -t105;
-    const double t196 = t14*(-t16*t195 + t18*t194);
-    const double t197 = t110*t196;
-    const double t198 = t14*(t16*t194 + t18*t195);
-    const double t199 = t109*(1.0 - t198);
-    const double t200 = t157*t30;
-    const double t201 = t164*t49;
-    const double t202 = t171*t68;
-    const double t203 = t177*t179;
-    const double t204 = t186*t187;
-    const double t205 = t190*t204;
-    const double t206 = t150*t196;
-    B[0] = params_11*(-t27 + t29*t31);
-    B[1] = params_21*(-t46 + t48*t50);
-    B[2] = params_31*(-t65 + t67*t69);
-    B[3] = params_41*(-t100 + t102*t95 - t81 + t82*t84);
-    B[4] = 0.0;
-    B[5] = params_59*(t106*t116 - t113);
-    B[6] = params_66*(t123*t130 - t127);
-    B[7] = params_73*(-t140 + t141*t144);
-    B[8] = params_11*(t145 + t24*t29);
-    B[9] = params_21*(t146 + t43*t48);
-    B[10] = params_31*(t147 + t62*t67);
-    B[11] = params_41*(t102*t94 + t148 + t149 + t74*t84);
-    B[12] = 0.0;
-    B[13] = params_59*(t108*t116 + t151);
-    B[14] = params_66*(t121*t130 + t152);
-    B[15] = params_73*(t135*t144 + t153);
-    B[16] = params_11*(-t158 + t160*t30 + t27 + t28*t31);
-    B[17] = params_21*(-t165 + t167*t49 + t46 + t47*t50);
-    B[18] = params_31*(-t172 + t174*t68 + t65 + t66*t69);
-    B[19] = params_41*(t100 + t101*t95 - t178 + t179*t182 + t81 + t82*t83);
-    B[20] = params_52*(-t186*t193 + t191);
-    B[21] = params_59*(-t106*t199 + t113 + t115*t150 + t197);
-    B[22] = params_66*(t123*t129 + t127);
-    B[23] = params_73*(t140 + t141*t143);
-    B[24] = params_11*(-t145 + t154*t160 + t200 + t24*t28);
-    B[25] = params_21*(-t146 + t161*t167 + t201 + t43*t47);
-    B[26] = params_31*(-t147 + t168*t174 + t202 + t62*t66);
-    B[27] = params_41*(t101*t94 - t148 - t149 + t182*t97 + t203 + t74*t83);
-    B[28] = params_52*(-t184*t193 - t205);
-    B[29] = params_59*(t0*t108*t109*t114 - t108*t199 - t151 - t206);
-    B[30] = params_66*(t0*t121*t128 - t152);
-    B[31] = params_73*(t0*t135*t142 - t153);
-    B[32] = params_11*(t158 + t159*t30);
-    B[33] = params_21*(t165 + t166*t49);
-    B[34] = params_31*(t172 + t173*t68);
-    B[35] = params_41*(t178 + t179*t181);
-    B[36] = params_52*(-t191 - t192*t204);
-    B[37] = params_59*(-t150*t198 - t197);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t154*t159 - t200);
-    B[41] = params_21*(t161*t166 - t201);
-    B[42] = params_31*(t168*t173 - t202);
-    B[43] = params_41*(t14*t180*t97 - t203);
-    B[44] = params_52*(-t188*t192 + t205);
-    B[45] = params_59*(-t110*t198 + t206);
-    B[46] = 0.0;
-    B[47] = 0.0;
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
+    const double t120 = (1.0/(t119));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double t172 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double t173 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t172 - mf_w_m4_0_x);
+    B[5] = params_59*(mf_w_m6_0_x - mf_g_S1_x_6);
+    B[6] = params_66*(-mf_g_S1_x_7 - mf_w_m7_0_x);
+    B[7] = params_73*(-mf_g_S1_x_8 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t173 - mf_w_m4_0_y);
+    B[13] = params_59*(mf_w_m6_0_y - mf_g_S1_y_6);
+    B[14] = params_66*(-mf_g_S1_y_7 - mf_w_m7_0_y);
+    B[15] = params_73*(-mf_g_S1_y_8 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t172 - mf_g_S2_x_4);
+    B[20] = params_52*(-mf_g_S2_x_5 - mf_w_m5_0_x);
+    B[21] = params_59*(mf_g_S1_x_6 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_66*mf_g_S1_x_7;
+    B[23] = params_73*mf_g_S1_x_8;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t173 - mf_g_S2_y_4);
+    B[28] = params_52*(-mf_g_S2_y_5 - mf_w_m5_0_y);
+    B[29] = params_59*(mf_g_S1_y_6 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_66*mf_g_S1_y_7;
+    B[31] = params_73*mf_g_S1_y_8;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_59*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_59*mf_g_S2_y_6;
 }
 
 void upper_limb_oi_natural_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -2307,9 +2440,11 @@ void upper_limb_oi_natural_muscle_matrix_batch(long n, const double *q, const do
         upper_limb_oi_natural_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 334 before CSE, 115 after */
+ * operations: 424 before CSE, 115 after */
 void upper_limb_oi_natural_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     (void)q;
@@ -2332,41 +2467,43 @@ void upper_limb_oi_natural_inverse_dynamics(const double *q, const double *qd, c
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
+    const double t174 = (1.0/(params_2*params_2));
+    const double t175 = t174*params_5;
+    const double t176 = t174*(params_4*params_4);
+    const double t177 = (1.0/(params_2));
+    const double t178 = t177*params_3;
+    const double t179 = 1.0 - t178;
+    const double t180 = -t175 + params_1*(-t176 + t177*t179*params_3);
+    const double t181 = t175 + params_1*(t176 + (t179*t179));
+    const double t182 = t177*params_4;
+    const double t183 = t179*t182 + t174*params_4*params_3;
+    const double t184 = -t183*params_1;
+    const double t185 = params_1*params_0;
+    const double t186 = t182*t185;
+    const double t187 = t183*params_1;
+    const double t188 = t178*t185;
+    const double t189 = (1.0/(params_7*params_7));
+    const double t190 = t189*params_10;
+    const double t191 = (1.0/(params_7));
+    const double t192 = t191*params_8;
+    const double t193 = 1.0 - t192;
+    const double t194 = t189*(params_9*params_9);
+    const double t195 = t175 + t190 + params_1*(t176 + t174*(params_3*params_3)) + params_6*(t194 + (t193*t193));
+    const double t196 = -t190 + params_6*(-t194 + t191*t193*params_8);
+    const double t197 = t191*params_9;
+    const double t198 = t193*t197 + t189*params_9*params_8;
+    const double t199 = -t198*params_6;
+    const double t200 = params_6*params_0;
+    const double t201 = t197*t200;
+    const double t202 = t198*params_6;
+    const double t203 = t192*t200;
+    const double t204 = t190 + params_6*(t194 + t189*(params_8*params_8));
+    tau[0] = -t186 + t180*qdd_2 + t181*qdd_0 + t184*qdd_3;
+    tau[1] = t185 - t188 + t180*qdd_3 + t181*qdd_1 + t187*qdd_2;
+    tau[2] = t186 - t201 + t180*qdd_0 + t187*qdd_1 + t195*qdd_2 + t196*qdd_4 + t199*qdd_5;
+    tau[3] = t188 + t200 - t203 + t180*qdd_1 + t184*qdd_0 + t195*qdd_3 + t196*qdd_5 + t202*qdd_4;
+    tau[4] = t201 + t196*qdd_2 + t202*qdd_3 + t204*qdd_4;
+    tau[5] = t203 + t196*qdd_3 + t199*qdd_2 + t204*qdd_5;
 }
 
 void upper_limb_oi_natural_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau)
@@ -2375,9 +2512,11 @@ void upper_limb_oi_natural_inverse_dynamics_batch(long n, const double *q, const
         upper_limb_oi_natural_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 43165 before CSE, 789 after */
+ * operations: 24359 before CSE, 735 after */
 void upper_limb_oi_natural_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C)
 {
     const double q_0 = q[0];
@@ -2453,324 +2592,294 @@ void upper_limb_oi_natural_static_terms(const double *q, const double *qd, const
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    const double t29 = -q_2;
-    const double t30 = t29 + q_0;
-    const double t31 = -t0*t30;
-    const double t32 = params_14*t31;
-    const double t33 = -q_3;
-    const double t34 = t33 + q_1;
-    const double t35 = -t0*t34;
-    const double t36 = params_15*t35;
-    const double t37 = -t30 - t32 + t36;
-    const double t38 = params_15*t31 + params_14*t35;
-    const double t39 = -t34 - t38;
-    const double t40 = (t37*t37) + (t39*t39);
-    const double t41 = (1.0/(t40));
-    const double t42 = -q_3 + q_5;
-    const double t43 = t14*t42;
-    const double t44 = -q_2 + q_4;
-    const double t45 = t14*t44;
-    const double t46 = M_PI - atan2(t31*t43 - t35*t45, t31*t45 + t35*t43);
-    const double t47 = params_19 + t46*(params_18 + t46*(params_17 + params_16*t46));
-    const double t48 = t41*t47;
-    const double t49 = sqrt(-t41*(t47*t47) + 1.0);
-    const double t50 = (1.0/sqrt(t40));
-    const double t51 = t37*t48 + t39*t49*t50;
-    const double t52 = t32 - t36;
-    const double t53 = t0*(t31*t38 - t35*t52);
-    const double t54 = t51*t53;
-    const double t55 = t0*(t31*t52 + t35*t38);
-    const double t56 = 1.0 - t55;
-    const double t57 = -t37*t49*t50 + t39*t48;
-    const double t58 = -t57;
-    const double t59 = params_24*t31;
-    const double t60 = params_25*t35;
-    const double t61 = -t30 - t59 + t60;
-    const double t62 = params_25*t31 + params_24*t35;
-    const double t63 = -t34 - t62;
-    const double t64 = (t61*t61) + (t63*t63);
-    const double t65 = (1.0/(t64));
-    const double t66 = params_29 + t46*(params_28 + t46*(params_27 + params_26*t46));
-    const double t67 = t65*t66;
-    const double t68 = sqrt(-t65*(t66*t66) + 1.0);
-    const double t69 = (1.0/sqrt(t64));
-    const double t70 = t61*t67 + t63*t68*t69;
-    const double t71 = t59 - t60;
-    const double t72 = t0*(t31*t62 - t35*t71);
-    const double t73 = t70*t72;
-    const double t74 = t0*(t31*t71 + t35*t62);
-    const double t75 = 1.0 - t74;
-    const double t76 = -t61*t68*t69 + t63*t67;
-    const double t77 = -t76;
-    const double t78 = params_34*t31;
-    const double t79 = params_35*t35;
-    const double t80 = -t30 - t78 + t79;
-    const double t81 = params_35*t31 + params_34*t35;
-    const double t82 = -t34 - t81;
-    const double t83 = (t80*t80) + (t82*t82);
-    const double t84 = (1.0/(t83));
-    const double t85 = params_39 + t46*(params_38 + t46*(params_37 + params_36*t46));
-    const double t86 = t84*t85;
-    const double t87 = sqrt(-t84*(t85*t85) + 1.0);
-    const double t88 = (1.0/sqrt(t83));
-    const double t89 = t80*t86 + t82*t87*t88;
-    const double t90 = t78 - t79;
-    const double t91 = t0*(t31*t81 - t35*t90);
-    const double t92 = t89*t91;
-    const double t93 = t0*(t31*t90 + t35*t81);
-    const double t94 = 1.0 - t93;
-    const double t95 = -t80*t87*t88 + t82*t86;
+    const double t174 = (1.0/(params_2*params_2));
+    const double t175 = t174*params_5;
+    const double t176 = t174*(params_4*params_4);
+    const double t177 = (1.0/(params_2));
+    const double t178 = t177*params_3;
+    const double t179 = 1.0 - t178;
+    const double t180 = -t175 + params_1*(-t176 + t177*t179*params_3);
+    const double t181 = t175 + params_1*(t176 + (t179*t179));
+    const double t182 = t177*params_4;
+    const double t183 = t179*t182 + t174*params_4*params_3;
+    const double t184 = -t183*params_1;
+    const double t185 = params_1*params_0;
+    const double t186 = t182*t185;
+    const double t187 = t183*params_1;
+    const double t188 = t178*t185;
+    const double t189 = (1.0/(params_7*params_7));
+    const double t190 = t189*params_10;
+    const double t191 = (1.0/(params_7));
+    const double t192 = t191*params_8;
+    const double t193 = 1.0 - t192;
+    const double t194 = t189*(params_9*params_9);
+    const double t195 = t175 + t190 + params_1*(t176 + t174*(params_3*params_3)) + params_6*(t194 + (t193*t193));
+    const double t196 = -t190 + params_6*(-t194 + t191*t193*params_8);
+    const double t197 = t191*params_9;
+    const double t198 = t193*t197 + t189*params_9*params_8;
+    const double t199 = -t198*params_6;
+    const double t200 = params_6*params_0;
+    const double t201 = t197*t200;
+    const double t202 = t198*params_6;
+    const double t203 = t192*t200;
+    const double t204 = t190 + params_6*(t194 + t189*(params_8*params_8));
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
     const double t96 = -t95;
-    const double t97 = (params_45*params_45) + (params_44*params_44);
-    const double t98 = (1.0/(t97));
-    const double t99 = params_46*t98;
-    const double t100 = sqrt(-(params_46*params_46)*t98 + 1.0)/sqrt(t97);
-    const double t101 = params_45*t100 + params_44*t99;
-    const double t102 = params_45*t99 - params_44*t100;
-    const double t103 = s_1 - q_1;
-    const double t104 = params_46*t102 + t103;
-    const double t105 = s_0 - q_0;
-    const double t106 = params_46*t101 + t105;
-    const double t107 = t0*(t104*t31 - t106*t35);
-    const double t108 = t101*t107;
-    const double t109 = -t102;
-    const double t110 = t0*(t104*t35 + t106*t31);
-    const double t111 = 1.0 - t110;
-    const double t112 = t29 + s_0;
-    const double t113 = -t112;
-    const double t114 = -t33 - s_1;
-    const double t115 = (t113*t113) + (t114*t114);
-    const double t116 = (1.0/(t115));
-    const double t117 = params_50 + t46*(params_49 + t46*(params_48 + params_47*t46));
-    const double t118 = -params_46 + t117;
-    const double t119 = t116*t118;
-    const double t120 = sqrt(-t116*(t118*t118) + 1.0)/sqrt(t115);
-    const double t121 = t113*t119 + t114*t120;
-    const double t122 = t113*t120 - t114*t119;
-    const double t123 = params_46*t122 + t103;
-    const double t124 = -t121;
-    const double t125 = params_46*t124 + t105;
-    const double t126 = t0*(t123*t31 - t125*t35);
-    const double t127 = t121*t126;
-    const double t128 = t0*(t123*t35 + t125*t31);
-    const double t129 = 1.0 - t128;
-    const double t130 = params_62*t31;
-    const double t131 = params_63*t35;
-    const double t132 = params_65*t43 - params_64*t14*t44;
-    const double t133 = -t130 + t131 - t132 - t30;
-    const double t134 = params_63*t31 + params_62*t35;
-    const double t135 = params_65*t14*t44 + params_64*t14*t42 - t134 - t34;
-    const double t136 = (1.0/sqrt((t133*t133) + (t135*t135)));
-    const double t137 = t135*t136;
-    const double t138 = t130 - t131;
-    const double t139 = t0*(t134*t31 - t138*t35);
-    const double t140 = t137*t139;
-    const double t141 = t134*t35 + t138*t31;
-    const double t142 = t0*t141;
-    const double t143 = t136*(1.0 - t142);
-    const double t144 = (params_70*params_70) + (params_69*params_69);
-    const double t145 = (1.0/(t144));
-    const double t146 = params_71*t145;
-    const double t147 = sqrt(-(params_71*params_71)*t145 + 1.0)/sqrt(t144);
-    const double t148 = params_70*t147 - params_69*t146;
-    const double t149 = -s_1;
-    const double t150 = params_70*t146 + params_69*t147;
-    const double t151 = params_71*t150 - t149 - q_1;
-    const double t152 = -params_71*t148 + s_0 - q_0;
-    const double t153 = t0*(t151*t31 - t152*t35);
-    const double t154 = t148*t153;
-    const double t155 = t151*t35 + t152*t31;
-    const double t156 = t0*t155;
-    const double t157 = 1.0 - t156;
-    const double t158 = (params_77*params_77) + (params_76*params_76);
-    const double t159 = (1.0/(t158));
-    const double t160 = params_78*t159;
-    const double t161 = sqrt(-(params_78*params_78)*t159 + 1.0)/sqrt(t158);
-    const double t162 = params_77*t161 + params_76*t160;
-    const double t163 = params_77*t160 - params_76*t161;
-    const double t164 = params_78*t163 + t103;
-    const double t165 = params_78*t162 + t105;
-    const double t166 = t0*(t164*t31 - t165*t35);
-    const double t167 = t162*t166;
-    const double t168 = -t163;
-    const double t169 = t164*t35 + t165*t31;
-    const double t170 = t0*t169;
-    const double t171 = 1.0 - t170;
-    const double t172 = t53*t58;
-    const double t173 = t72*t77;
-    const double t174 = t91*t96;
-    const double t175 = t107*t109;
-    const double t176 = t122*t126;
-    const double t177 = t133*t136;
-    const double t178 = t139*t177;
-    const double t179 = t150*t153;
-    const double t180 = t166*t168;
-    const double t181 = -t51;
-    const double t182 = -t47;
-    const double t183 = t182*t58;
-    const double t184 = t14*(t14*t181*t182*t42 - t183*t45);
-    const double t185 = t181*t184;
-    const double t186 = t14*(-t181*t182*t45 - t183*t43);
-    const double t187 = 1.0 - t186;
-    const double t188 = -t70;
-    const double t189 = -t66;
-    const double t190 = t189*t77;
-    const double t191 = t14*(t14*t188*t189*t42 - t190*t45);
-    const double t192 = t188*t191;
-    const double t193 = t14*(-t188*t189*t45 - t190*t43);
-    const double t194 = 1.0 - t193;
-    const double t195 = -t89;
-    const double t196 = -t85;
-    const double t197 = t196*t96;
-    const double t198 = t14*(t14*t195*t196*t42 - t197*t45);
-    const double t199 = t195*t198;
-    const double t200 = t14*(-t195*t196*t45 - t197*t43);
-    const double t201 = 1.0 - t200;
-    const double t202 = -t117;
-    const double t203 = t122*t202;
-    const double t204 = t14*(t124*t14*t202*t42 - t203*t45);
-    const double t205 = t124*t204;
-    const double t206 = -t122;
-    const double t207 = -t124*t202*t45 - t203*t43;
-    const double t208 = t14*t207;
-    const double t209 = 1.0 - t208;
-    const double t210 = params_58*t45 + params_57*t43;
-    const double t211 = -params_56 + t149 + t210 + q_3;
-    const double t212 = params_58*t43 - params_57*t14*t44;
-    const double t213 = -params_55 - t112 - t212;
-    const double t214 = (1.0/sqrt((t211*t211) + (t213*t213)));
-    const double t215 = t211*t214;
-    const double t216 = -t212;
-    const double t217 = t14*(t210*t45 - t216*t43);
-    const double t218 = t215*t217;
-    const double t219 = t14*(t210*t43 + t216*t45);
-    const double t220 = t214*(1.0 - t219);
-    const double t221 = params_65*t45 + params_64*t43;
-    const double t222 = -t132;
-    const double t223 = t14*(t221*t45 - t222*t43);
-    const double t224 = t137*t223;
-    const double t225 = t14*(t221*t43 + t222*t45);
-    const double t226 = t136*(1.0 - t225);
-    const double t227 = t184*t57;
-    const double t228 = t191*t76;
-    const double t229 = t198*t95;
-    const double t230 = t204*t206;
-    const double t231 = t213*t214;
-    const double t232 = t217*t231;
-    const double t233 = t177*t223;
-    const double t234 = 2.0*q_2;
-    const double t235 = -t234 + 2.0*q_0;
-    const double t236 = 2.0*q_3;
-    const double t237 = -t236 + 2.0*q_1;
-    const double t238 = t234 - 2.0*q_4;
-    const double t239 = t236 - 2.0*q_5;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
-    B[0] = params_11*(-t54 + t56*t58);
-    B[1] = params_21*(-t73 + t75*t77);
-    B[2] = params_31*(-t92 + t94*t96);
-    B[3] = params_41*(-t108 + t109*t111 + t122*t129 - t127);
-    B[4] = 0.0;
-    B[5] = params_59*(t133*t143 - t140);
-    B[6] = params_66*(t150*t157 - t154);
-    B[7] = params_73*(-t167 + t168*t171);
-    B[8] = params_11*(t172 + t51*t56);
-    B[9] = params_21*(t173 + t70*t75);
-    B[10] = params_31*(t174 + t89*t94);
-    B[11] = params_41*(t101*t111 + t121*t129 + t175 + t176);
-    B[12] = 0.0;
-    B[13] = params_59*(t135*t143 + t178);
-    B[14] = params_66*(t148*t157 + t179);
-    B[15] = params_73*(t162*t171 + t180);
-    B[16] = params_11*(-t185 + t187*t57 + t54 + t55*t58);
-    B[17] = params_21*(-t192 + t194*t76 + t73 + t74*t77);
-    B[18] = params_31*(-t199 + t201*t95 + t92 + t93*t96);
-    B[19] = params_41*(t108 + t109*t110 + t122*t128 + t127 - t205 + t206*t209);
-    B[20] = params_52*(-t213*t220 + t218);
-    B[21] = params_59*(-t133*t226 + t140 + t142*t177 + t224);
-    B[22] = params_66*(t150*t156 + t154);
-    B[23] = params_73*(t167 + t168*t170);
-    B[24] = params_11*(-t172 + t181*t187 + t227 + t51*t55);
-    B[25] = params_21*(-t173 + t188*t194 + t228 + t70*t74);
-    B[26] = params_31*(-t174 + t195*t201 + t229 + t89*t93);
-    B[27] = params_41*(t101*t110 + t121*t128 + t124*t209 - t175 - t176 + t230);
-    B[28] = params_52*(-t211*t220 - t232);
-    B[29] = params_59*(t0*t135*t136*t141 - t135*t226 - t178 - t233);
-    B[30] = params_66*(t0*t148*t155 - t179);
-    B[31] = params_73*(t0*t162*t169 - t180);
-    B[32] = params_11*(t185 + t186*t57);
-    B[33] = params_21*(t192 + t193*t76);
-    B[34] = params_31*(t199 + t200*t95);
-    B[35] = params_41*(t205 + t206*t208);
-    B[36] = params_52*(-t218 - t219*t231);
-    B[37] = params_59*(-t177*t225 - t224);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t181*t186 - t227);
-    B[41] = params_21*(t188*t193 - t228);
-    B[42] = params_31*(t195*t200 - t229);
-    B[43] = params_41*(t124*t14*t207 - t230);
-    B[44] = params_52*(-t215*t219 + t232);
-    B[45] = params_59*(-t137*t225 + t233);
-    B[46] = 0.0;
-    B[47] = 0.0;
-    C[0] = t235;
-    C[1] = t237;
-    C[2] = -t235;
-    C[3] = -t237;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t238;
-    C[9] = t239;
-    C[10] = -t238;
-    C[11] = -t239;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
+    const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
+    const double t120 = (1.0/(t119));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double t172 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double t173 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    const double t205 = 2.0*q_2;
+    const double t206 = -t205 + 2.0*q_0;
+    const double t207 = 2.0*q_3;
+    const double t208 = -t207 + 2.0*q_1;
+    const double t209 = t205 - 2.0*q_4;
+    const double t210 = t207 - 2.0*q_5;
+    tau[0] = -t186 + t180*qdd_2 + t181*qdd_0 + t184*qdd_3;
+    tau[1] = t185 - t188 + t180*qdd_3 + t181*qdd_1 + t187*qdd_2;
+    tau[2] = t186 - t201 + t180*qdd_0 + t187*qdd_1 + t195*qdd_2 + t196*qdd_4 + t199*qdd_5;
+    tau[3] = t188 + t200 - t203 + t180*qdd_1 + t184*qdd_0 + t195*qdd_3 + t196*qdd_5 + t202*qdd_4;
+    tau[4] = t201 + t196*qdd_2 + t202*qdd_3 + t204*qdd_4;
+    tau[5] = t203 + t196*qdd_3 + t199*qdd_2 + t204*qdd_5;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t172 - mf_w_m4_0_x);
+    B[5] = params_59*(mf_w_m6_0_x - mf_g_S1_x_6);
+    B[6] = params_66*(-mf_g_S1_x_7 - mf_w_m7_0_x);
+    B[7] = params_73*(-mf_g_S1_x_8 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t173 - mf_w_m4_0_y);
+    B[13] = params_59*(mf_w_m6_0_y - mf_g_S1_y_6);
+    B[14] = params_66*(-mf_g_S1_y_7 - mf_w_m7_0_y);
+    B[15] = params_73*(-mf_g_S1_y_8 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t172 - mf_g_S2_x_4);
+    B[20] = params_52*(-mf_g_S2_x_5 - mf_w_m5_0_x);
+    B[21] = params_59*(mf_g_S1_x_6 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_66*mf_g_S1_x_7;
+    B[23] = params_73*mf_g_S1_x_8;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t173 - mf_g_S2_y_4);
+    B[28] = params_52*(-mf_g_S2_y_5 - mf_w_m5_0_y);
+    B[29] = params_59*(mf_g_S1_y_6 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_66*mf_g_S1_y_7;
+    B[31] = params_73*mf_g_S1_y_8;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_59*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_59*mf_g_S2_y_6;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t206;
+    C[1] = t208;
+    C[2] = -t206;
+    C[3] = -t208;
+    C[8] = t209;
+    C[9] = t210;
+    C[10] = -t209;
+    C[11] = -t210;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_oi_natural_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C)
@@ -2779,9 +2888,11 @@ void upper_limb_oi_natural_static_terms_batch(long n, const double *q, const dou
         upper_limb_oi_natural_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle lengths l
- * operations: 560 before CSE, 148 after */
+ * operations: 819 before CSE, 148 after */
 void upper_limb_oi_natural_muscle_lengths(const double *q, const double *s, const double *params, double *l)
 {
     const double q_0 = q[0];
@@ -2827,40 +2938,40 @@ void upper_limb_oi_natural_muscle_lengths(const double *q, const double *s, cons
     const double params_72 = params[72];
     const double params_78 = params[78];
     const double params_79 = params[79];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -q_2;
-    const double t5 = t4 + q_0;
-    const double t6 = -t3*t5;
-    const double t7 = (1.0/(params_7));
-    const double t8 = -q_3 + q_5;
-    const double t9 = t7*t8;
-    const double t10 = q_1 - q_3;
-    const double t11 = -t10;
-    const double t12 = t11*t3;
-    const double t13 = -q_2 + q_4;
-    const double t14 = t13*t7;
-    const double t15 = M_PI - atan2(-t12*t14 + t6*t9, t12*t9 + t14*t6);
-    const double t16 = ((1.0/2.0))*params_28;
-    const double t17 = ((1.0/3.0))*params_27;
-    const double t18 = ((1.0/4.0))*params_26;
-    const double t19 = ((1.0/2.0))*params_38;
-    const double t20 = ((1.0/3.0))*params_37;
-    const double t21 = ((1.0/4.0))*params_36;
-    const double t22 = ((1.0/2.0))*params_49;
-    const double t23 = ((1.0/3.0))*params_48;
-    const double t24 = ((1.0/4.0))*params_47;
-    const double t25 = atan2(t6, -t12);
-    l[0] = params_20 + t15*(params_19 + t15*(t0 + t15*(t1 + t15*t2))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t15*(params_29 + t15*(t15*(t15*t18 + t17) + t16)) - M_PI*(params_29 + M_PI*(t16 + M_PI*(t17 + M_PI*t18)));
-    l[2] = params_40 + t15*(params_39 + t15*(t15*(t15*t21 + t20) + t19)) - M_PI*(params_39 + M_PI*(t19 + M_PI*(t20 + M_PI*t21)));
-    l[3] = -params_46*t25 + params_51 + t15*(params_50 + t15*(t15*(t15*t24 + t23) + t22)) - M_PI*(params_50 + M_PI*(t22 + M_PI*(t23 + M_PI*t24)));
-    l[4] = sqrt(((params_58*t14 + params_57*t9 - params_56 - s_1 + q_3)*(params_58*t14 + params_57*t9 - params_56 - s_1 + q_3)) + ((-params_58*t9 + params_57*t13*t7 - params_55 - t4 - s_0)*(-params_58*t9 + params_57*t13*t7 - params_55 - t4 - s_0)));
-    l[5] = sqrt(((-params_65*t9 + params_64*t13*t7 + params_63*t11*t3 - params_62*t6 - t5)*(-params_65*t9 + params_64*t13*t7 + params_63*t11*t3 - params_62*t6 - t5)) + ((params_65*t13*t7 + params_64*t7*t8 - params_63*t6 - params_62*t12 - t10)*(params_65*t13*t7 + params_64*t7*t8 - params_63*t6 - params_62*t12 - t10)));
-    l[6] = params_71*t25 + params_72;
-    l[7] = -params_78*t25 + params_79;
+    const double t211 = (1.0/(params_2));
+    const double t212 = -q_2;
+    const double t213 = t212 + q_0;
+    const double t214 = -t211*t213;
+    const double t215 = (1.0/(params_7));
+    const double t216 = q_5 - q_3;
+    const double t217 = t215*t216;
+    const double t218 = q_1 - q_3;
+    const double t219 = -t218;
+    const double t220 = t211*t219;
+    const double t221 = q_4 - q_2;
+    const double t222 = t215*t221;
+    const double t223 = M_PI - atan2(t214*t217 - t220*t222, t214*t222 + t217*t220);
+    const double t224 = ((1.0/2.0))*params_18;
+    const double t225 = ((1.0/3.0))*params_17;
+    const double t226 = ((1.0/4.0))*params_16;
+    const double t227 = ((1.0/2.0))*params_28;
+    const double t228 = ((1.0/3.0))*params_27;
+    const double t229 = ((1.0/4.0))*params_26;
+    const double t230 = ((1.0/2.0))*params_38;
+    const double t231 = ((1.0/3.0))*params_37;
+    const double t232 = ((1.0/4.0))*params_36;
+    const double t233 = ((1.0/2.0))*params_49;
+    const double t234 = ((1.0/3.0))*params_48;
+    const double t235 = ((1.0/4.0))*params_47;
+    const double t236 = atan2(t214, -t220);
+    l[0] = params_20 + t223*(params_19 + t223*(t224 + t223*(t225 + t223*t226))) - M_PI*(params_19 + M_PI*(t224 + M_PI*(t225 + M_PI*t226)));
+    l[1] = params_30 + t223*(params_29 + t223*(t227 + t223*(t228 + t223*t229))) - M_PI*(params_29 + M_PI*(t227 + M_PI*(t228 + M_PI*t229)));
+    l[2] = params_40 + t223*(params_39 + t223*(t230 + t223*(t231 + t223*t232))) - M_PI*(params_39 + M_PI*(t230 + M_PI*(t231 + M_PI*t232)));
+    l[3] = params_51 + t223*(params_50 + t223*(t233 + t223*(t234 + t223*t235))) - M_PI*(params_50 + M_PI*(t233 + M_PI*(t234 + M_PI*t235))) - t236*params_46;
+    l[4] = sqrt(((q_3 - params_56 - s_1 + t217*params_57 + t222*params_58)*(q_3 - params_56 - s_1 + t217*params_57 + t222*params_58)) + ((-t212 - params_55 - s_0 - t217*params_58 + t215*t221*params_57)*(-t212 - params_55 - s_0 - t217*params_58 + t215*t221*params_57)));
+    l[5] = sqrt(((-t213 - t214*params_62 - t217*params_65 + t211*t219*params_63 + t215*t221*params_64)*(-t213 - t214*params_62 - t217*params_65 + t211*t219*params_63 + t215*t221*params_64)) + ((-t218 - t214*params_63 - t220*params_62 + t215*t216*params_64 + t215*t221*params_65)*(-t218 - t214*params_63 - t220*params_62 + t215*t216*params_64 + t215*t221*params_65)));
+    l[6] = params_72 + t236*params_71;
+    l[7] = params_79 - t236*params_78;
 }
 
 void upper_limb_oi_natural_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -2869,9 +2980,11 @@ void upper_limb_oi_natural_muscle_lengths_batch(long n, const double *q, const d
         upper_limb_oi_natural_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 15183 before CSE, 527 after */
+ * operations: 1151 before CSE, 139 after */
 void upper_limb_oi_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -2917,90 +3030,50 @@ void upper_limb_oi_natural_muscle_velocities(const double *q, const double *qd, 
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = -q_3 + q_5;
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t2;
-    const double t4 = (1.0/(params_2));
-    const double t5 = (1.0/(params_7));
-    const double t6 = t4*t5;
-    const double t7 = t3*t6;
-    const double t8 = q_1 - q_3;
-    const double t9 = -t8;
-    const double t10 = -q_2 + q_4;
-    const double t11 = t10*t6;
-    const double t12 = t0*t7 - t11*t9;
-    const double t13 = t6*t9;
-    const double t14 = t0*t13 + t11*t3;
-    const double t15 = M_PI - atan2(t12, t14);
-    const double t16 = ((1.0/4.0))*t15;
-    const double t17 = params_16*t16;
-    const double t18 = ((1.0/3.0))*params_17 + t17;
-    const double t19 = ((1.0/2.0))*params_18 + t15*t18;
-    const double t20 = params_19 + t15*t19;
-    const double t21 = t0*t6;
-    const double t22 = (1.0/(((t12*t12) + (t14*t14))));
-    const double t23 = t14*t22;
-    const double t24 = -t12;
-    const double t25 = t22*t24;
-    const double t26 = t11*t25 + t21*t23;
-    const double t27 = t14*t22*t4*t5*t9 - t25*t7;
-    const double t28 = t0*t22*t24*t4*t5 - t11*t23;
-    const double t29 = -t13*t25 - t23*t7;
-    const double t30 = -t23*(t13 + t21) - t25*(t11 - t7);
-    const double t31 = -t23*(-t11 - t7) - t25*(t0*t4*t5 - t13);
-    const double t32 = params_26*t16;
-    const double t33 = ((1.0/3.0))*params_27 + t32;
-    const double t34 = ((1.0/2.0))*params_28 + t15*t33;
-    const double t35 = params_29 + t15*t34;
-    const double t36 = params_36*t16;
-    const double t37 = ((1.0/3.0))*params_37 + t36;
-    const double t38 = ((1.0/2.0))*params_38 + t15*t37;
-    const double t39 = params_39 + t15*t38;
-    const double t40 = params_47*t16;
-    const double t41 = ((1.0/3.0))*params_48 + t40;
-    const double t42 = ((1.0/2.0))*params_49 + t15*t41;
-    const double t43 = params_50 + t15*t42;
-    const double t44 = (1.0/(params_2*params_2));
-    const double t45 = (1.0/(((t3*t3)*t44 + t44*(t9*t9))));
-    const double t46 = t44*t45;
-    const double t47 = params_46*t46;
-    const double t48 = t47*t9;
-    const double t49 = t3*t47;
-    const double t50 = t0*t5;
-    const double t51 = params_58*t10*t5 + params_57*t50 - params_56 - s_1 + q_3;
-    const double t52 = -params_58*t50 + params_57*t10*t5 - params_55 - t1 - s_0;
-    const double t53 = (1.0/sqrt((t51*t51) + (t52*t52)));
-    const double t54 = params_58*t5;
-    const double t55 = t51*t54;
-    const double t56 = params_57*t5;
-    const double t57 = t52*t54;
-    const double t58 = 1.0 - t56;
-    const double t59 = params_62*t4;
-    const double t60 = -params_65*t50 + params_64*t10*t5 + params_63*t4*t9 - t2 - t3*t59;
-    const double t61 = params_63*t4;
-    const double t62 = params_65*t10*t5 + params_64*t0*t5 - t3*t61 - t59*t9 - t8;
-    const double t63 = (1.0/sqrt((t60*t60) + (t62*t62)));
-    const double t64 = t5*t60;
-    const double t65 = 2.0*t59;
-    const double t66 = t65 - 2.0;
-    const double t67 = ((1.0/2.0))*t60;
-    const double t68 = ((1.0/2.0))*t62;
-    const double t69 = 2.0*t5;
-    const double t70 = params_65*t69 + 2.0*t61;
-    const double t71 = -params_64*t69 - t65 + 2.0;
-    const double t72 = params_71*t46;
-    const double t73 = t72*t9;
-    const double t74 = t3*t72;
-    const double t75 = params_78*t46;
-    v[0] = -qd_2*(t15*(t15*(t17*t30 + t18*t30) + t19*t30) + t20*t30) - qd_4*(t15*(t15*(t17*t27 + t18*t27) + t19*t27) + t20*t27) - qd_0*(t15*(t15*(t17*t26 + t18*t26) + t19*t26) + t20*t26) - qd_3*(t15*(t15*(t17*t31 + t18*t31) + t19*t31) + t20*t31) - qd_5*(t15*(t15*(t17*t29 + t18*t29) + t19*t29) + t20*t29) - qd_1*(t15*(t15*(t17*t28 + t18*t28) + t19*t28) + t20*t28);
-    v[1] = -qd_2*(t15*(t15*(t30*t32 + t30*t33) + t30*t34) + t30*t35) - qd_4*(t15*(t15*(t27*t32 + t27*t33) + t27*t34) + t27*t35) - qd_0*(t15*(t15*(t26*t32 + t26*t33) + t26*t34) + t26*t35) - qd_3*(t15*(t15*(t31*t32 + t31*t33) + t31*t34) + t31*t35) - qd_5*(t15*(t15*(t29*t32 + t29*t33) + t29*t34) + t29*t35) - qd_1*(t15*(t15*(t28*t32 + t28*t33) + t28*t34) + t28*t35);
-    v[2] = -qd_2*(t15*(t15*(t30*t36 + t30*t37) + t30*t38) + t30*t39) - qd_4*(t15*(t15*(t27*t36 + t27*t37) + t27*t38) + t27*t39) - qd_0*(t15*(t15*(t26*t36 + t26*t37) + t26*t38) + t26*t39) - qd_3*(t15*(t15*(t31*t36 + t31*t37) + t31*t38) + t31*t39) - qd_5*(t15*(t15*(t29*t36 + t29*t37) + t29*t38) + t29*t39) - qd_1*(t15*(t15*(t28*t36 + t28*t37) + t28*t38) + t28*t39);
-    v[3] = -qd_2*(t15*(t15*(t30*t40 + t30*t41) + t30*t42) + t30*t43 + t48) - qd_4*(t15*(t15*(t27*t40 + t27*t41) + t27*t42) + t27*t43) - qd_0*(t15*(t15*(t26*t40 + t26*t41) + t26*t42) + t26*t43 - t48) - qd_3*(t15*(t15*(t31*t40 + t31*t41) + t31*t42) + t31*t43 - t49) - qd_5*(t15*(t15*(t29*t40 + t29*t41) + t29*t42) + t29*t43) - qd_1*(t15*(t15*(t28*t40 + t28*t41) + t28*t42) + t28*t43 + t49);
-    v[4] = -t53*qd_2*(t52*t58 - t55) - t53*qd_4*(t52*t56 + t55) - t53*qd_3*(t51*t58 + t57) - t53*qd_5*(params_57*t5*t51 - t57);
-    v[5] = -t63*qd_2*(t67*t71 - t68*t70) - t63*qd_4*(params_65*t5*t62 + params_64*t64) - t63*qd_0*(t61*t62 + t66*t67) - t63*qd_3*(t67*t70 + t68*t71) - t63*qd_5*(-params_65*t64 + params_64*t5*t62) - t63*qd_1*(-t60*t61 + t66*t68);
-    v[6] = t73*qd_2 - t73*qd_0 - t74*qd_3 + t74*qd_1;
-    v[7] = params_78*t3*t44*t45*qd_3 + params_78*t44*t45*t9*qd_0 - t3*t75*qd_1 - t75*t9*qd_2;
+    const double t237 = q_5 - q_3;
+    const double t238 = (1.0/(params_7));
+    const double t239 = t237*t238;
+    const double t240 = -q_2;
+    const double t241 = t240 + q_0;
+    const double t242 = -t241;
+    const double t243 = (1.0/(params_2));
+    const double t244 = t242*t243;
+    const double t245 = q_4 - q_2;
+    const double t246 = t238*t245;
+    const double t247 = q_1 - q_3;
+    const double t248 = -t247;
+    const double t249 = t243*t248;
+    const double t250 = M_PI - atan2(t239*t244 - t246*t249, t239*t249 + t244*t246);
+    const double t251 = (1.0/(params_2*params_2));
+    const double t252 = t248*t251*(qd_2 - qd_0);
+    const double t253 = (1.0/(params_7*params_7));
+    const double t254 = t242*t251*(qd_3 - qd_1);
+    const double t255 = t252 - t254 + t245*t253*(qd_5 - qd_3) - t237*t253*(qd_4 - qd_2);
+    const double t256 = t254 - t252;
+    const double t257 = t239*params_58 - t238*t245*params_57;
+    const double t258 = t240 + t257 + s_0;
+    const double t259 = -t258 - params_55;
+    const double t260 = t239*params_57 + t246*params_58;
+    const double t261 = t260 + q_3 - s_1;
+    const double t262 = t261 - params_56;
+    const double t263 = (1.0/sqrt((t259*t259) + (t262*t262)));
+    const double t264 = t262*t263;
+    const double t265 = t259*t263;
+    const double t266 = t243*params_62;
+    const double t267 = t239*params_65 - t238*t245*params_64;
+    const double t268 = -t241 - t267 - t242*t266 + t243*t248*params_63;
+    const double t269 = t246*params_65;
+    const double t270 = t239*params_64;
+    const double t271 = t269 + t270 - t247 - t248*t266 - t242*t243*params_63;
+    const double t272 = (1.0/sqrt((t268*t268) + (t271*t271)));
+    v[0] = t255*(params_19 + t250*(params_18 + t250*(params_17 + t250*params_16)));
+    v[1] = t255*(params_29 + t250*(params_28 + t250*(params_27 + t250*params_26)));
+    v[2] = t255*(params_39 + t250*(params_38 + t250*(params_37 + t250*params_36)));
+    v[3] = t255*(params_50 + t250*(params_49 + t250*(params_48 + t250*params_47))) + t256*params_46;
+    v[4] = t255*(t257*t264 + t260*t265) + t256*(t258*t264 + t261*t265);
+    v[5] = t255*(t267*t271*t272 - t268*t272*(-t269 - t270));
+    v[6] = -t256*params_71;
+    v[7] = t256*params_78;
 }
 
 void upper_limb_oi_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -3009,9 +3082,11 @@ void upper_limb_oi_natural_muscle_velocities_batch(long n, const double *q, cons
         upper_limb_oi_natural_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 631 before CSE, 107 after */
+ * operations: 895 before CSE, 107 after */
 void upper_limb_oi_natural_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -3051,51 +3126,46 @@ void upper_limb_oi_natural_moment_arms(const double *q, const double *s, const d
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = -q_2;
-    const double t1 = (1.0/(params_7));
-    const double t2 = t1*(-q_3 + q_5);
-    const double t3 = -q_2 + q_4;
-    const double t4 = params_58*t2 - params_57*t1*t3;
-    const double t5 = t0 + t4 + s_0;
-    const double t6 = t1*t3;
-    const double t7 = params_58*t6 + params_57*t2;
-    const double t8 = t7 - s_1 + q_3;
-    const double t9 = -params_56 + t8;
-    const double t10 = -params_55 - t5;
-    const double t11 = (1.0/sqrt((t10*t10) + (t9*t9)));
-    const double t12 = t11*t9;
-    const double t13 = t10*t11;
-    const double t14 = (1.0/(params_2));
-    const double t15 = t0 + q_0;
-    const double t16 = -t15;
-    const double t17 = t14*t16;
-    const double t18 = q_1 - q_3;
-    const double t19 = -t18;
-    const double t20 = t14*t19;
-    const double t21 = M_PI - atan2(t17*t2 - t20*t6, t17*t6 + t2*t20);
-    const double t22 = params_65*t2 - params_64*t1*t3;
-    const double t23 = params_62*t14;
-    const double t24 = params_65*t6;
-    const double t25 = params_64*t2;
-    const double t26 = -params_63*t14*t16 - t18 - t19*t23 + t24 + t25;
-    const double t27 = params_63*t14*t19 - t15 - t16*t23 - t22;
-    const double t28 = (1.0/sqrt((t26*t26) + (t27*t27)));
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t273 = -q_2;
+    const double t274 = (1.0/(params_7));
+    const double t275 = t274*(q_5 - q_3);
+    const double t276 = q_4 - q_2;
+    const double t277 = t275*params_58 - t274*t276*params_57;
+    const double t278 = t273 + t277 + s_0;
+    const double t279 = -t278 - params_55;
+    const double t280 = t274*t276;
+    const double t281 = t275*params_57 + t280*params_58;
+    const double t282 = t281 + q_3 - s_1;
+    const double t283 = t282 - params_56;
+    const double t284 = (1.0/sqrt((t279*t279) + (t283*t283)));
+    const double t285 = t283*t284;
+    const double t286 = t279*t284;
+    const double t287 = (1.0/(params_2));
+    const double t288 = t273 + q_0;
+    const double t289 = -t288;
+    const double t290 = t287*t289;
+    const double t291 = q_1 - q_3;
+    const double t292 = -t291;
+    const double t293 = t287*t292;
+    const double t294 = M_PI - atan2(t275*t290 - t280*t293, t275*t293 + t280*t290);
+    const double t295 = t287*params_62;
+    const double t296 = t275*params_65 - t274*t276*params_64;
+    const double t297 = -t288 - t296 - t289*t295 + t287*t292*params_63;
+    const double t298 = t280*params_65;
+    const double t299 = t275*params_64;
+    const double t300 = t298 + t299 - t291 - t292*t295 - t287*t289*params_63;
+    const double t301 = (1.0/sqrt((t297*t297) + (t300*t300)));
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = t12*t5 + t13*t8;
-    r[5] = 0.0;
+    r[4] = t278*t285 + t282*t286;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t21*(params_18 + t21*(params_17 + params_16*t21));
-    r[9] = params_29 + t21*(params_28 + t21*(params_27 + params_26*t21));
-    r[10] = params_39 + t21*(params_38 + t21*(params_37 + params_36*t21));
-    r[11] = params_50 + t21*(params_49 + t21*(params_48 + params_47*t21));
-    r[12] = t12*t4 + t13*t7;
-    r[13] = t22*t26*t28 - t27*t28*(-t24 - t25);
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t294*(params_18 + t294*(params_17 + t294*params_16));
+    r[9] = params_29 + t294*(params_28 + t294*(params_27 + t294*params_26));
+    r[10] = params_39 + t294*(params_38 + t294*(params_37 + t294*params_36));
+    r[11] = params_50 + t294*(params_49 + t294*(params_48 + t294*params_47));
+    r[12] = t277*t285 + t281*t286;
+    r[13] = t296*t300*t301 - t297*t301*(-t298 - t299);
 }
 
 void upper_limb_oi_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -3104,7 +3174,9 @@ void upper_limb_oi_natural_moment_arms_batch(long n, const double *q, const doub
         upper_limb_oi_natural_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint residuals Φ
  * operations: 16 before CSE, 16 after */
 void upper_limb_oi_natural_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -3119,10 +3191,10 @@ void upper_limb_oi_natural_constraints(const double *q, const double *s, const d
     const double s_1 = s[1];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    Phi[0] = -(params_2*params_2) + ((-q_0 + q_2)*(-q_0 + q_2)) + ((-q_1 + q_3)*(-q_1 + q_3));
-    Phi[1] = -(params_7*params_7) + ((-q_2 + q_4)*(-q_2 + q_4)) + ((-q_3 + q_5)*(-q_3 + q_5));
-    Phi[2] = -s_0 + q_0;
-    Phi[3] = -s_1 + q_1;
+    Phi[0] = ((q_2 - q_0)*(q_2 - q_0)) + ((q_3 - q_1)*(q_3 - q_1)) - (params_2*params_2);
+    Phi[1] = ((q_4 - q_2)*(q_4 - q_2)) + ((q_5 - q_3)*(q_5 - q_3)) - (params_7*params_7);
+    Phi[2] = q_0 - s_0;
+    Phi[3] = q_1 - s_1;
 }
 
 void upper_limb_oi_natural_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -3131,9 +3203,11 @@ void upper_limb_oi_natural_constraints_batch(long n, const double *q, const doub
         upper_limb_oi_natural_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 24 before CSE, 14 after */
+ * operations: 28 before CSE, 14 after */
 void upper_limb_oi_natural_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_0 = q[0];
@@ -3144,36 +3218,23 @@ void upper_limb_oi_natural_constraint_jacobian(const double *q, const double *s,
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    C[0] = t1;
-    C[1] = t3;
-    C[2] = -t1;
-    C[3] = -t3;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t4;
-    C[9] = t5;
-    C[10] = -t4;
-    C[11] = -t5;
+    const double t302 = 2.0*q_2;
+    const double t303 = -t302 + 2.0*q_0;
+    const double t304 = 2.0*q_3;
+    const double t305 = -t304 + 2.0*q_1;
+    const double t306 = t302 - 2.0*q_4;
+    const double t307 = t304 - 2.0*q_5;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t303;
+    C[1] = t305;
+    C[2] = -t303;
+    C[3] = -t305;
+    C[8] = t306;
+    C[9] = t307;
+    C[10] = -t306;
+    C[11] = -t307;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_oi_natural_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -3182,9 +3243,11 @@ void upper_limb_oi_natural_constraint_jacobian_batch(long n, const double *q, co
         upper_limb_oi_natural_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* right-hand side of C ẍ = rhs
- * operations: 40 before CSE, 24 after */
+ * operations: 38 before CSE, 24 after */
 void upper_limb_oi_natural_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     (void)q;
@@ -3197,14 +3260,14 @@ void upper_limb_oi_natural_constraint_rhs(const double *q, const double *qd, con
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    rhs[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    rhs[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t308 = 2.0*qd_2;
+    const double t309 = t308 - 2.0*qd_0;
+    const double t310 = 2.0*qd_3;
+    const double t311 = t310 - 2.0*qd_1;
+    const double t312 = t308 - 2.0*qd_4;
+    const double t313 = t310 - 2.0*qd_5;
+    rhs[0] = t309*qd_0 + t311*qd_1 - t309*qd_2 - t311*qd_3;
+    rhs[1] = t312*qd_4 + t313*qd_5 - t312*qd_2 - t313*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -3215,9 +3278,11 @@ void upper_limb_oi_natural_constraint_rhs_batch(long n, const double *q, const d
         upper_limb_oi_natural_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 21662 before CSE, 707 after */
+ * operations: 24177 before CSE, 728 after */
 void upper_limb_oi_natural_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -3303,194 +3368,231 @@ void upper_limb_oi_natural_reactions(const double *q, const double *qd, const do
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = 2.0*q_2;
-    const double t3 = (1.0/(params_2*params_2));
-    const double t4 = -params_3*t0 + 1.0;
-    const double t5 = params_4*params_3*t3 + t1*t4;
-    const double t6 = params_5*t3;
-    const double t7 = (params_4*params_4)*t3;
-    const double t8 = params_1*((t4*t4) + t7) + t6;
-    const double t9 = params_1*(params_3*t0*t4 - t7) - t6;
-    const double t10 = (params_45*params_45) + (params_44*params_44);
-    const double t11 = (1.0/(t10));
-    const double t12 = params_46*t11;
-    const double t13 = sqrt(-(params_46*params_46)*t11 + 1.0)/sqrt(t10);
-    const double t14 = params_45*t13 + params_44*t12;
-    const double t15 = params_45*t12 - params_44*t13;
-    const double t16 = s_1 - q_1;
-    const double t17 = params_46*t15 + t16;
-    const double t18 = -q_2;
-    const double t19 = t18 + q_0;
-    const double t20 = -t0*t19;
-    const double t21 = s_0 - q_0;
-    const double t22 = params_46*t14 + t21;
-    const double t23 = -q_3;
-    const double t24 = t23 + q_1;
-    const double t25 = -t0*t24;
-    const double t26 = t0*(t17*t20 - t22*t25);
-    const double t27 = -t15;
-    const double t28 = -t0*(t17*t25 + t20*t22) + 1.0;
-    const double t29 = params_41*sigma_3;
-    const double t30 = (params_77*params_77) + (params_76*params_76);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_78*t31;
-    const double t33 = sqrt(-(params_78*params_78)*t31 + 1.0)/sqrt(t30);
-    const double t34 = params_77*t33 + params_76*t32;
-    const double t35 = params_77*t32 - params_76*t33;
-    const double t36 = params_78*t35 + t16;
-    const double t37 = params_78*t34 + t21;
-    const double t38 = t0*(t20*t36 - t25*t37);
-    const double t39 = -t35;
-    const double t40 = -t0*(t20*t37 + t25*t36) + 1.0;
-    const double t41 = params_73*sigma_7;
-    const double t42 = (params_70*params_70) + (params_69*params_69);
-    const double t43 = (1.0/(t42));
-    const double t44 = params_71*t43;
-    const double t45 = sqrt(-(params_71*params_71)*t43 + 1.0)/sqrt(t42);
-    const double t46 = params_70*t45 - params_69*t44;
-    const double t47 = -s_1;
-    const double t48 = params_70*t44 + params_69*t45;
-    const double t49 = params_71*t48 - t47 - q_1;
-    const double t50 = -params_71*t46 + s_0 - q_0;
-    const double t51 = t0*(t20*t49 - t25*t50);
-    const double t52 = -t0*(t20*t50 + t25*t49) + 1.0;
-    const double t53 = params_66*sigma_6;
-    const double t54 = params_62*t20;
-    const double t55 = params_63*t25;
-    const double t56 = (1.0/(params_7));
-    const double t57 = -q_3 + q_5;
-    const double t58 = t56*t57;
-    const double t59 = -q_2 + q_4;
-    const double t60 = params_65*t58 - params_64*t56*t59;
-    const double t61 = -t19 - t54 + t55 - t60;
-    const double t62 = params_63*t20 + params_62*t25;
-    const double t63 = params_65*t56*t59 + params_64*t56*t57 - t24 - t62;
-    const double t64 = (1.0/sqrt((t61*t61) + (t63*t63)));
-    const double t65 = t54 - t55;
-    const double t66 = t0*(t20*t62 - t25*t65);
-    const double t67 = t64*(-t0*(t20*t65 + t25*t62) + 1.0);
-    const double t68 = params_59*sigma_5;
-    const double t69 = params_14*t20;
-    const double t70 = params_15*t25;
-    const double t71 = -t19 - t69 + t70;
-    const double t72 = params_15*t20 + params_14*t25;
-    const double t73 = -t24 - t72;
-    const double t74 = (t71*t71) + (t73*t73);
-    const double t75 = (1.0/(t74));
-    const double t76 = t56*t59;
-    const double t77 = M_PI - atan2(t20*t58 - t25*t76, t20*t76 + t25*t58);
-    const double t78 = params_19 + t77*(params_18 + t77*(params_17 + params_16*t77));
-    const double t79 = t75*t78;
-    const double t80 = sqrt(-t75*(t78*t78) + 1.0);
-    const double t81 = (1.0/sqrt(t74));
-    const double t82 = t71*t79 + t73*t80*t81;
-    const double t83 = t69 - t70;
-    const double t84 = t0*(t20*t72 - t25*t83);
-    const double t85 = -t0*(t20*t83 + t25*t72) + 1.0;
-    const double t86 = -t71*t80*t81 + t73*t79;
-    const double t87 = -t86;
-    const double t88 = params_11*sigma_0;
-    const double t89 = params_24*t20;
-    const double t90 = params_25*t25;
-    const double t91 = -t19 - t89 + t90;
-    const double t92 = params_25*t20 + params_24*t25;
-    const double t93 = -t24 - t92;
-    const double t94 = (t91*t91) + (t93*t93);
-    const double t95 = (1.0/(t94));
-    const double t96 = params_29 + t77*(params_28 + t77*(params_27 + params_26*t77));
-    const double t97 = t95*t96;
-    const double t98 = sqrt(-t95*(t96*t96) + 1.0);
-    const double t99 = (1.0/sqrt(t94));
-    const double t100 = t91*t97 + t93*t98*t99;
-    const double t101 = t89 - t90;
-    const double t102 = t0*(-t101*t25 + t20*t92);
-    const double t103 = -t0*(t101*t20 + t25*t92) + 1.0;
-    const double t104 = -t91*t98*t99 + t93*t97;
-    const double t105 = -t104;
-    const double t106 = params_21*sigma_1;
-    const double t107 = params_34*t20;
-    const double t108 = params_35*t25;
-    const double t109 = -t107 + t108 - t19;
-    const double t110 = params_35*t20 + params_34*t25;
-    const double t111 = -t110 - t24;
-    const double t112 = (t109*t109) + (t111*t111);
-    const double t113 = (1.0/(t112));
-    const double t114 = params_39 + t77*(params_38 + t77*(params_37 + params_36*t77));
-    const double t115 = t113*t114;
-    const double t116 = sqrt(-t113*(t114*t114) + 1.0);
-    const double t117 = (1.0/sqrt(t112));
-    const double t118 = t109*t115 + t111*t116*t117;
-    const double t119 = t107 - t108;
-    const double t120 = t0*(t110*t20 - t119*t25);
-    const double t121 = -t0*(t110*t25 + t119*t20) + 1.0;
-    const double t122 = -t109*t116*t117 + t111*t115;
-    const double t123 = -t122;
-    const double t124 = params_31*sigma_2;
-    const double t125 = t18 + s_0;
-    const double t126 = -t125;
-    const double t127 = -t23 - s_1;
-    const double t128 = (t126*t126) + (t127*t127);
-    const double t129 = (1.0/(t128));
-    const double t130 = params_50 + t77*(params_49 + t77*(params_48 + params_47*t77));
-    const double t131 = -params_46 + t130;
-    const double t132 = t129*t131;
-    const double t133 = sqrt(-t129*(t131*t131) + 1.0)/sqrt(t128);
-    const double t134 = t126*t132 + t127*t133;
-    const double t135 = t126*t133 - t127*t132;
-    const double t136 = params_46*t135 + t16;
-    const double t137 = -t134;
-    const double t138 = params_46*t137 + t21;
-    const double t139 = t0*(t136*t20 - t138*t25);
-    const double t140 = -t0*(t136*t25 + t138*t20) + 1.0;
-    const double t141 = 2.0*q_3;
-    const double t142 = t61*t64;
-    const double t143 = params_9*t56;
-    const double t144 = (1.0/(params_7*params_7));
-    const double t145 = -params_8*t56 + 1.0;
-    const double t146 = params_9*params_8*t144 + t143*t145;
-    const double t147 = params_10*t144;
-    const double t148 = (params_9*params_9)*t144;
-    const double t149 = params_6*((t145*t145) + t148) + t147;
-    const double t150 = params_6*(params_8*t145*t56 - t148) - t147;
-    const double t151 = params_58*t76 + params_57*t58;
-    const double t152 = -params_56 + t151 + t47 + q_3;
-    const double t153 = params_58*t58 - params_57*t56*t59;
-    const double t154 = -t153;
-    const double t155 = t151*t76 - t154*t58;
-    const double t156 = -params_55 - t125 - t153;
-    const double t157 = (1.0/sqrt((t152*t152) + (t156*t156)));
-    const double t158 = t157*(-t56*(t151*t58 + t154*t76) + 1.0);
-    const double t159 = params_52*sigma_4;
-    const double t160 = params_65*t76 + params_64*t58;
-    const double t161 = -t60;
-    const double t162 = t160*t76 - t161*t58;
-    const double t163 = t64*(-t56*(t160*t58 + t161*t76) + 1.0);
-    const double t164 = -t130;
-    const double t165 = t135*t164;
-    const double t166 = t56*(t137*t164*t56*t57 - t165*t76);
-    const double t167 = -t135;
-    const double t168 = -t56*(-t137*t164*t76 - t165*t58) + 1.0;
-    const double t169 = -t82;
-    const double t170 = -t78;
-    const double t171 = t170*t87;
-    const double t172 = t56*(t169*t170*t56*t57 - t171*t76);
-    const double t173 = -t56*(-t169*t170*t76 - t171*t58) + 1.0;
-    const double t174 = -t100;
-    const double t175 = -t96;
-    const double t176 = t105*t175;
-    const double t177 = t56*(t174*t175*t56*t57 - t176*t76);
-    const double t178 = -t56*(-t174*t175*t76 - t176*t58) + 1.0;
-    const double t179 = -t118;
-    const double t180 = -t114;
-    const double t181 = t123*t180;
-    const double t182 = t56*(t179*t180*t56*t57 - t181*t76);
-    const double t183 = -t56*(-t179*t180*t76 - t181*t58) + 1.0;
-    R[0] = -params_1*params_0*t1 - params_1*t5*qdd_3 + lam_0*(-t2 + 2.0*q_0) - t106*(-t100*t102 + t103*t105) - t124*(-t118*t120 + t121*t123) - t29*(-t134*t139 + t135*t140) - t29*(-t14*t26 + t27*t28) - t41*(-t34*t38 + t39*t40) - t53*(-t46*t51 + t48*t52) - t68*(t61*t67 - t63*t64*t66) + t8*qdd_0 - t88*(-t82*t84 + t85*t87) + t9*qdd_2;
-    R[1] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t141 + 2.0*q_1) - t106*(t100*t103 + t102*t105) - t124*(t118*t121 + t120*t123) - t29*(t134*t140 + t135*t139) - t29*(t14*t28 + t26*t27) - t41*(t34*t40 + t38*t39) - t53*(t46*t52 + t48*t51) - t68*(t142*t66 + t63*t67) + t8*qdd_1 - t88*(t82*t85 + t84*t87) + t9*qdd_3;
-    R[2] = -params_6*params_0*t143 - params_6*t146*qdd_5 + lam_1*(t2 - 2.0*q_4) - t106*(t104*t178 - t174*t177) - t124*(t122*t183 - t179*t182) + t149*qdd_2 + t150*qdd_4 - t159*(t152*t155*t157*t56 - t156*t158) - t29*(-t137*t166 + t167*t168) - t68*(t162*t56*t63*t64 - t163*t61) - t88*(-t169*t172 + t173*t86);
-    R[3] = params_6*params_0*t145 + params_6*t146*qdd_4 + lam_1*(t141 - 2.0*q_5) - t106*(t104*t177 + t174*t178) - t124*(t122*t182 + t179*t183) + t149*qdd_3 + t150*qdd_5 - t159*(-t152*t158 - t155*t156*t157*t56) - t29*(t137*t168 + t166*t167) - t68*(-t142*t162*t56 - t163*t63) - t88*(t169*t173 + t172*t86);
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
+    const double t96 = -t95;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
+    const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
+    const double t120 = (1.0/(t119));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double t314 = 2.0*q_2;
+    const double t315 = (1.0/(params_2*params_2));
+    const double t316 = t315*params_5;
+    const double t317 = t315*(params_4*params_4);
+    const double t318 = (1.0/(params_2));
+    const double t319 = t318*params_3;
+    const double t320 = 1.0 - t319;
+    const double t321 = -t316 + params_1*(-t317 + t318*t320*params_3);
+    const double t322 = t316 + params_1*(t317 + (t320*t320));
+    const double t323 = params_11*sigma_0;
+    const double t324 = params_21*sigma_1;
+    const double t325 = params_31*sigma_2;
+    const double t326 = params_41*sigma_3;
+    const double t327 = params_59*sigma_5;
+    const double t328 = params_66*sigma_6;
+    const double t329 = params_73*sigma_7;
+    const double t330 = t318*params_4;
+    const double t331 = t320*t330 + t315*params_4*params_3;
+    const double t332 = params_1*params_0;
+    const double t333 = 2.0*q_3;
+    const double t334 = (1.0/(params_7*params_7));
+    const double t335 = t334*params_10;
+    const double t336 = (1.0/(params_7));
+    const double t337 = t336*params_8;
+    const double t338 = 1.0 - t337;
+    const double t339 = t334*(params_9*params_9);
+    const double t340 = t335 + params_6*(t339 + (t338*t338));
+    const double t341 = -t335 + params_6*(-t339 + t336*t338*params_8);
+    const double t342 = params_52*sigma_4;
+    const double t343 = t336*params_9;
+    const double t344 = t338*t343 + t334*params_9*params_8;
+    const double t345 = params_6*params_0;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    R[0] = t321*qdd_2 + t322*qdd_0 + lam_0*(-t314 + 2.0*q_0) - t323*(mf_w_m1_0_x - mf_g_S1_x) - t324*(mf_w_m2_0_x - mf_g_S1_x_2) - t325*(mf_w_m3_0_x - mf_g_S1_x_3) - t326*(mf_w_m4_2_x - mf_g_S1_x_5) - t326*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t327*(mf_w_m6_0_x - mf_g_S1_x_6) - t328*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t329*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t330*t332 - t331*params_1*qdd_3;
+    R[1] = t321*qdd_3 + t322*qdd_1 + params_1*params_0 + lam_0*(-t333 + 2.0*q_1) - t319*t332 - t323*(mf_w_m1_0_y - mf_g_S1_y) - t324*(mf_w_m2_0_y - mf_g_S1_y_2) - t325*(mf_w_m3_0_y - mf_g_S1_y_3) - t326*(mf_w_m4_2_y - mf_g_S1_y_5) - t326*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t327*(mf_w_m6_0_y - mf_g_S1_y_6) - t328*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t329*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t331*params_1*qdd_2;
+    R[2] = t340*qdd_2 + t341*qdd_4 + lam_1*(t314 - 2.0*q_4) - t323*(-mf_g_S2_x - mf_w_m1_0_x) - t324*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t325*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t326*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t327*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t342*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t343*t345 - t344*params_6*qdd_5;
+    R[3] = t340*qdd_3 + t341*qdd_5 + params_6*params_0 + lam_1*(t333 - 2.0*q_5) - t323*(-mf_g_S2_y - mf_w_m1_0_y) - t324*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t325*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t326*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t327*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t337*t345 - t342*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t344*params_6*qdd_4;
 }
 
 void upper_limb_oi_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -3499,7 +3601,9 @@ void upper_limb_oi_natural_reactions_batch(long n, const double *q, const double
         upper_limb_oi_natural_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
  * operations: 0 before CSE, 0 after */
 void upper_limb_oi_absolute_mass_matrix(const double *q, const double *params, double *M)
@@ -3509,41 +3613,12 @@ void upper_limb_oi_absolute_mass_matrix(const double *q, const double *params, d
     const double params_5 = params[5];
     const double params_6 = params[6];
     const double params_10 = params[10];
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = params_1;
-    M[1] = 0.0;
-    M[2] = 0.0;
-    M[3] = 0.0;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = params_1;
-    M[8] = 0.0;
-    M[9] = 0.0;
-    M[10] = 0.0;
-    M[11] = 0.0;
-    M[12] = 0.0;
-    M[13] = 0.0;
     M[14] = params_5;
-    M[15] = 0.0;
-    M[16] = 0.0;
-    M[17] = 0.0;
-    M[18] = 0.0;
-    M[19] = 0.0;
-    M[20] = 0.0;
     M[21] = params_6;
-    M[22] = 0.0;
-    M[23] = 0.0;
-    M[24] = 0.0;
-    M[25] = 0.0;
-    M[26] = 0.0;
-    M[27] = 0.0;
     M[28] = params_6;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
-    M[32] = 0.0;
-    M[33] = 0.0;
-    M[34] = 0.0;
     M[35] = params_10;
 }
 
@@ -3553,7 +3628,9 @@ void upper_limb_oi_absolute_mass_matrix_batch(long n, const double *q, const dou
         upper_limb_oi_absolute_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_oi_absolute_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -3562,12 +3639,7 @@ void upper_limb_oi_absolute_velocity_terms(const double *q, const double *qd, co
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_oi_absolute_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -3576,7 +3648,9 @@ void upper_limb_oi_absolute_velocity_terms_batch(long n, const double *q, const 
         upper_limb_oi_absolute_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
  * operations: 4 before CSE, 4 after */
 void upper_limb_oi_absolute_gravity(const double *q, const double *params, double *f_g)
@@ -3585,12 +3659,9 @@ void upper_limb_oi_absolute_gravity(const double *q, const double *params, doubl
     const double params_0 = params[0];
     const double params_1 = params[1];
     const double params_6 = params[6];
-    f_g[0] = 0.0;
+    for (int k = 0; k < 6; ++k) f_g[k] = 0.0;
     f_g[1] = -params_1*params_0;
-    f_g[2] = 0.0;
-    f_g[3] = 0.0;
     f_g[4] = -params_6*params_0;
-    f_g[5] = 0.0;
 }
 
 void upper_limb_oi_absolute_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -3599,9 +3670,11 @@ void upper_limb_oi_absolute_gravity_batch(long n, const double *q, const double 
         upper_limb_oi_absolute_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 6470 before CSE, 447 after */
+ * operations: 7186 before CSE, 447 after */
 void upper_limb_oi_absolute_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -3665,180 +3738,172 @@ void upper_limb_oi_absolute_muscle_matrix(const double *q, const double *s, cons
     const double params_77 = params[77];
     const double params_78 = params[78];
     const double t0 = cos(q_2);
-    const double t1 = params_2*t0;
+    const double t1 = t0*params_2;
     const double t2 = sin(q_2);
-    const double t3 = params_15*t2;
-    const double t4 = params_14*t0;
-    const double t5 = -t1 - t3 + t4;
-    const double t6 = params_15*t0;
-    const double t7 = params_14*t2;
-    const double t8 = -params_2*t2;
+    const double t3 = t2*params_15;
+    const double t4 = t0*params_14;
+    const double t5 = t4 - t1 - t3;
+    const double t6 = t0*params_15;
+    const double t7 = t2*params_14;
+    const double t8 = -t2*params_2;
     const double t9 = -t6 - t7 - t8;
     const double t10 = (t5*t5) + (t9*t9);
     const double t11 = (1.0/(t10));
-    const double t12 = q_2 - q_5 + M_PI;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
+    const double t12 = M_PI + q_2 - q_5;
+    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + t12*params_16));
     const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
+    const double t15 = sqrt(1.0 - t11*(t13*t13));
+    const double t16 = (1.0/sqrt(t10));
     const double t17 = t14*t5 - t15*t16*t9;
     const double t18 = -t17;
-    const double t19 = params_25*t2;
-    const double t20 = params_24*t0;
-    const double t21 = -t1 - t19 + t20;
-    const double t22 = params_25*t0;
-    const double t23 = params_24*t2;
+    const double t19 = t2*params_25;
+    const double t20 = t0*params_24;
+    const double t21 = t20 - t1 - t19;
+    const double t22 = t0*params_25;
+    const double t23 = t2*params_24;
     const double t24 = -t22 - t23 - t8;
     const double t25 = (t21*t21) + (t24*t24);
     const double t26 = (1.0/(t25));
-    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
+    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + t12*params_26));
     const double t28 = t26*t27;
-    const double t29 = (1.0/sqrt(t25));
-    const double t30 = sqrt(-t26*(t27*t27) + 1.0);
+    const double t29 = sqrt(1.0 - t26*(t27*t27));
+    const double t30 = (1.0/sqrt(t25));
     const double t31 = t21*t28 - t24*t29*t30;
     const double t32 = -t31;
-    const double t33 = params_35*t2;
-    const double t34 = params_34*t0;
-    const double t35 = -t1 - t33 + t34;
-    const double t36 = params_35*t0;
-    const double t37 = params_34*t2;
+    const double t33 = t2*params_35;
+    const double t34 = t0*params_34;
+    const double t35 = t34 - t1 - t33;
+    const double t36 = t0*params_35;
+    const double t37 = t2*params_34;
     const double t38 = -t36 - t37 - t8;
     const double t39 = (t35*t35) + (t38*t38);
     const double t40 = (1.0/(t39));
-    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
+    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + t12*params_36));
     const double t42 = t40*t41;
-    const double t43 = (1.0/sqrt(t39));
-    const double t44 = sqrt(-t40*(t41*t41) + 1.0);
+    const double t43 = sqrt(1.0 - t40*(t41*t41));
+    const double t44 = (1.0/sqrt(t39));
     const double t45 = t35*t42 - t38*t43*t44;
     const double t46 = -t45;
     const double t47 = -q_1;
     const double t48 = t47 + s_1;
-    const double t49 = params_4*t2 - params_3*t0;
+    const double t49 = t2*params_4 - t0*params_3;
     const double t50 = t1 + t49;
     const double t51 = -t48 - t50;
     const double t52 = -q_0;
     const double t53 = t52 + s_0;
-    const double t54 = params_4*t0 + params_3*t2;
+    const double t54 = t0*params_4 + t2*params_3;
     const double t55 = t54 + t8;
     const double t56 = -t53 - t55;
     const double t57 = (t51*t51) + (t56*t56);
     const double t58 = (1.0/(t57));
-    const double t59 = params_50 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t60 = -params_46 + t59;
+    const double t59 = params_50 + t12*(params_49 + t12*(params_48 + t12*params_47));
+    const double t60 = t59 - params_46;
     const double t61 = t58*t60;
     const double t62 = t51*t61;
-    const double t63 = sqrt(-t58*(t60*t60) + 1.0)/sqrt(t57);
+    const double t63 = sqrt(1.0 - t58*(t60*t60))/sqrt(t57);
     const double t64 = t56*t63;
     const double t65 = (params_45*params_45) + (params_44*params_44);
     const double t66 = (1.0/(t65));
-    const double t67 = params_46*t66;
-    const double t68 = (1.0/sqrt(t65));
-    const double t69 = sqrt(-(params_46*params_46)*t66 + 1.0);
-    const double t70 = params_45*t67 - params_44*t68*t69;
+    const double t67 = t66*params_46;
+    const double t68 = sqrt(1.0 - t66*(params_46*params_46));
+    const double t69 = (1.0/sqrt(t65));
+    const double t70 = t67*params_45 - t68*t69*params_44;
     const double t71 = cos(q_5);
     const double t72 = sin(q_5);
-    const double t73 = params_9*t71;
-    const double t74 = params_8*t72;
-    const double t75 = -params_63*t0 - params_62*t2 + t54;
+    const double t73 = t71*params_9;
+    const double t74 = t72*params_8;
+    const double t75 = t54 - t0*params_63 - t2*params_62;
     const double t76 = t52 + q_3;
-    const double t77 = params_65*t71 + params_64*t72 - t73 - t74 + t75 + t76;
-    const double t78 = params_9*t72;
-    const double t79 = params_64*t71;
-    const double t80 = -params_63*t2 + params_62*t0 + t49;
+    const double t77 = t75 + t76 - t73 - t74 + t71*params_65 + t72*params_64;
+    const double t78 = t72*params_9;
+    const double t79 = t71*params_64;
+    const double t80 = t49 + t0*params_62 - t2*params_63;
     const double t81 = t47 + q_4;
-    const double t82 = params_8*t71 + params_65*t72 - t78 - t79 + t80 + t81;
+    const double t82 = t80 + t81 - t78 - t79 + t71*params_8 + t72*params_65;
     const double t83 = (1.0/sqrt((t77*t77) + (t82*t82)));
-    const double t84 = params_59*t83;
+    const double t84 = t83*params_59;
     const double t85 = t77*t84;
     const double t86 = (params_70*params_70) + (params_69*params_69);
     const double t87 = (1.0/(t86));
-    const double t88 = params_71*t87;
-    const double t89 = sqrt(-(params_71*params_71)*t87 + 1.0)/sqrt(t86);
-    const double t90 = params_70*t88 + params_69*t89;
+    const double t88 = t87*params_71;
+    const double t89 = sqrt(1.0 - t87*(params_71*params_71))/sqrt(t86);
+    const double t90 = t88*params_70 + t89*params_69;
     const double t91 = (params_77*params_77) + (params_76*params_76);
     const double t92 = (1.0/(t91));
-    const double t93 = params_78*t92;
-    const double t94 = (1.0/sqrt(t91));
-    const double t95 = sqrt(-(params_78*params_78)*t92 + 1.0);
-    const double t96 = params_77*t93 - params_76*t94*t95;
+    const double t93 = t92*params_78;
+    const double t94 = sqrt(1.0 - t92*(params_78*params_78));
+    const double t95 = (1.0/sqrt(t91));
+    const double t96 = t93*params_77 - t94*t95*params_76;
     const double t97 = -t96;
     const double t98 = t14*t9 + t15*t16*t5;
-    const double t99 = t21*t29*t30 + t24*t28;
-    const double t100 = t35*t43*t44 + t38*t42;
-    const double t101 = params_45*t68*t69 + params_44*t67;
+    const double t99 = t24*t28 + t21*t29*t30;
+    const double t100 = t38*t42 + t35*t43*t44;
+    const double t101 = t67*params_44 + t68*t69*params_45;
     const double t102 = t51*t63 + t56*t61;
     const double t103 = t82*t84;
-    const double t104 = params_70*t89 - params_69*t88;
-    const double t105 = params_77*t94*t95 + params_76*t93;
-    const double t106 = -t62 + t64;
+    const double t104 = t89*params_70 - t88*params_69;
+    const double t105 = t93*params_76 + t94*t95*params_77;
+    const double t106 = t64 - t62;
     const double t107 = -t102;
     const double t108 = t77*t83;
     const double t109 = -t106;
     const double t110 = t73 + t74;
-    const double t111 = -params_58*t71 - params_57*t72 + t110;
-    const double t112 = -params_55 - t111 + q_3 - s_0;
-    const double t113 = -params_8*t71 + t78;
-    const double t114 = -params_58*t72 + params_57*t71 + t113;
-    const double t115 = -params_56 - t114 + q_4 - s_1;
+    const double t111 = t110 - t71*params_58 - t72*params_57;
+    const double t112 = q_3 - t111 - params_55 - s_0;
+    const double t113 = t78 - t71*params_8;
+    const double t114 = t113 + t71*params_57 - t72*params_58;
+    const double t115 = q_4 - t114 - params_56 - s_1;
     const double t116 = (1.0/sqrt((t112*t112) + (t115*t115)));
-    const double t117 = params_52*t116;
+    const double t117 = t116*params_52;
     const double t118 = -t98;
     const double t119 = -t99;
     const double t120 = -t100;
     const double t121 = -t13;
-    const double t122 = t50 + t81;
-    const double t123 = t55 + t76;
+    const double t122 = t55 + t76;
+    const double t123 = t50 + t81;
     const double t124 = -t27;
     const double t125 = -t41;
     const double t126 = -t59;
-    B[0] = params_11*t18;
-    B[1] = params_21*t32;
-    B[2] = params_31*t46;
-    B[3] = params_41*(-t62 + t64 - t70);
-    B[4] = 0.0;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = t18*params_11;
+    B[1] = t32*params_21;
+    B[2] = t46*params_31;
+    B[3] = params_41*(t64 - t62 - t70);
     B[5] = t85;
-    B[6] = params_66*t90;
-    B[7] = params_73*t97;
-    B[8] = params_11*t98;
-    B[9] = params_21*t99;
-    B[10] = params_31*t100;
+    B[6] = t90*params_66;
+    B[7] = t97*params_73;
+    B[8] = t98*params_11;
+    B[9] = t99*params_21;
+    B[10] = t100*params_31;
     B[11] = params_41*(t101 + t102);
-    B[12] = 0.0;
     B[13] = t103;
-    B[14] = params_66*t104;
-    B[15] = params_73*t105;
-    B[16] = params_11*(-t18*(t3 - t4 - t49) + t98*(-t54 + t6 + t7));
-    B[17] = params_21*(-t32*(t19 - t20 - t49) + t99*(t22 + t23 - t54));
+    B[14] = t104*params_66;
+    B[15] = t105*params_73;
+    B[16] = params_11*(t98*(t6 + t7 - t54) - t18*(t3 - t4 - t49));
+    B[17] = params_21*(t99*(t22 + t23 - t54) - t32*(t19 - t20 - t49));
     B[18] = params_31*(t100*(t36 + t37 - t54) - t46*(t33 - t34 - t49));
-    B[19] = params_41*(t101*(params_46*t101 + t53) + t102*(params_46*t107 + t53) - t106*(params_46*t106 + t48) + t70*(params_46*t70 + t48));
-    B[20] = 0.0;
+    B[19] = params_41*(t101*(t53 + t101*params_46) + t102*(t53 + t107*params_46) + t70*(t48 + t70*params_46) - t106*(t48 + t106*params_46));
     B[21] = params_59*(t108*t80 - t75*t82*t83);
-    B[22] = params_66*(t104*(-params_71*t104 - q_0 + s_0) - t90*(params_71*t90 - q_1 + s_1));
-    B[23] = params_73*(t105*(params_78*t105 + t53) - t97*(params_78*t96 + t48));
-    B[24] = params_11*t17;
-    B[25] = params_21*t31;
-    B[26] = params_31*t45;
-    B[27] = params_41*t109;
+    B[22] = params_66*(t104*(s_0 - q_0 - t104*params_71) - t90*(s_1 - q_1 + t90*params_71));
+    B[23] = params_73*(t105*(t53 + t105*params_78) - t97*(t48 + t96*params_78));
+    B[24] = t17*params_11;
+    B[25] = t31*params_21;
+    B[26] = t45*params_31;
+    B[27] = t109*params_41;
     B[28] = -t112*t117;
     B[29] = -t85;
-    B[30] = 0.0;
-    B[31] = 0.0;
-    B[32] = params_11*t118;
-    B[33] = params_21*t119;
-    B[34] = params_31*t120;
-    B[35] = params_41*t107;
+    B[32] = t118*params_11;
+    B[33] = t119*params_21;
+    B[34] = t120*params_31;
+    B[35] = t107*params_41;
     B[36] = -t115*t117;
     B[37] = -t103;
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t118*(-t118*t121 - t123) - t17*(-t121*t18 - t122));
-    B[41] = params_21*(t119*(-t119*t124 - t123) - t31*(-t122 - t124*t32));
-    B[42] = params_31*(t120*(-t120*t125 - t123) - t45*(-t122 - t125*t46));
-    B[43] = params_41*(t107*(-t107*t126 - t123) - t109*(-t106*t126 - t122));
+    B[40] = params_11*(t118*(-t122 - t118*t121) - t17*(-t123 - t121*t18));
+    B[41] = params_21*(t119*(-t122 - t119*t124) - t31*(-t123 - t124*t32));
+    B[42] = params_31*(t120*(-t122 - t120*t125) - t45*(-t123 - t125*t46));
+    B[43] = params_41*(t107*(-t122 - t107*t126) - t109*(-t123 - t106*t126));
     B[44] = params_52*(t111*t115*t116 - t112*t114*t116);
-    B[45] = params_59*(t108*(params_65*t72 - t113 - t79) - t82*t83*(params_65*t71 + params_64*t72 - t110));
-    B[46] = 0.0;
-    B[47] = 0.0;
+    B[45] = params_59*(t108*(-t113 - t79 + t72*params_65) - t82*t83*(-t110 + t71*params_65 + t72*params_64));
 }
 
 void upper_limb_oi_absolute_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -3847,7 +3912,9 @@ void upper_limb_oi_absolute_muscle_matrix_batch(long n, const double *q, const d
         upper_limb_oi_absolute_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
  * operations: 10 before CSE, 10 after */
 void upper_limb_oi_absolute_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
@@ -3880,9 +3947,11 @@ void upper_limb_oi_absolute_inverse_dynamics_batch(long n, const double *q, cons
         upper_limb_oi_absolute_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 6520 before CSE, 464 after */
+ * operations: 7237 before CSE, 482 after */
 void upper_limb_oi_absolute_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C)
 {
     const double q_0 = q[0];
@@ -3958,210 +4027,197 @@ void upper_limb_oi_absolute_static_terms(const double *q, const double *qd, cons
     const double params_77 = params[77];
     const double params_78 = params[78];
     const double t0 = cos(q_2);
-    const double t1 = params_2*t0;
+    const double t1 = t0*params_2;
     const double t2 = sin(q_2);
-    const double t3 = params_15*t2;
-    const double t4 = params_14*t0;
-    const double t5 = -t1 - t3 + t4;
-    const double t6 = params_15*t0;
-    const double t7 = params_14*t2;
-    const double t8 = -params_2*t2;
+    const double t3 = t2*params_15;
+    const double t4 = t0*params_14;
+    const double t5 = t4 - t1 - t3;
+    const double t6 = t0*params_15;
+    const double t7 = t2*params_14;
+    const double t8 = -t2*params_2;
     const double t9 = -t6 - t7 - t8;
     const double t10 = (t5*t5) + (t9*t9);
     const double t11 = (1.0/(t10));
-    const double t12 = q_2 - q_5 + M_PI;
-    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + params_16*t12));
+    const double t12 = M_PI + q_2 - q_5;
+    const double t13 = params_19 + t12*(params_18 + t12*(params_17 + t12*params_16));
     const double t14 = t11*t13;
-    const double t15 = (1.0/sqrt(t10));
-    const double t16 = sqrt(-t11*(t13*t13) + 1.0);
+    const double t15 = sqrt(1.0 - t11*(t13*t13));
+    const double t16 = (1.0/sqrt(t10));
     const double t17 = t14*t5 - t15*t16*t9;
     const double t18 = -t17;
-    const double t19 = params_25*t2;
-    const double t20 = params_24*t0;
-    const double t21 = -t1 - t19 + t20;
-    const double t22 = params_25*t0;
-    const double t23 = params_24*t2;
+    const double t19 = t2*params_25;
+    const double t20 = t0*params_24;
+    const double t21 = t20 - t1 - t19;
+    const double t22 = t0*params_25;
+    const double t23 = t2*params_24;
     const double t24 = -t22 - t23 - t8;
     const double t25 = (t21*t21) + (t24*t24);
     const double t26 = (1.0/(t25));
-    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + params_26*t12));
+    const double t27 = params_29 + t12*(params_28 + t12*(params_27 + t12*params_26));
     const double t28 = t26*t27;
-    const double t29 = (1.0/sqrt(t25));
-    const double t30 = sqrt(-t26*(t27*t27) + 1.0);
+    const double t29 = sqrt(1.0 - t26*(t27*t27));
+    const double t30 = (1.0/sqrt(t25));
     const double t31 = t21*t28 - t24*t29*t30;
     const double t32 = -t31;
-    const double t33 = params_35*t2;
-    const double t34 = params_34*t0;
-    const double t35 = -t1 - t33 + t34;
-    const double t36 = params_35*t0;
-    const double t37 = params_34*t2;
+    const double t33 = t2*params_35;
+    const double t34 = t0*params_34;
+    const double t35 = t34 - t1 - t33;
+    const double t36 = t0*params_35;
+    const double t37 = t2*params_34;
     const double t38 = -t36 - t37 - t8;
     const double t39 = (t35*t35) + (t38*t38);
     const double t40 = (1.0/(t39));
-    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + params_36*t12));
+    const double t41 = params_39 + t12*(params_38 + t12*(params_37 + t12*params_36));
     const double t42 = t40*t41;
-    const double t43 = (1.0/sqrt(t39));
-    const double t44 = sqrt(-t40*(t41*t41) + 1.0);
+    const double t43 = sqrt(1.0 - t40*(t41*t41));
+    const double t44 = (1.0/sqrt(t39));
     const double t45 = t35*t42 - t38*t43*t44;
     const double t46 = -t45;
     const double t47 = -q_1;
     const double t48 = t47 + s_1;
-    const double t49 = params_4*t2 - params_3*t0;
+    const double t49 = t2*params_4 - t0*params_3;
     const double t50 = t1 + t49;
     const double t51 = -t48 - t50;
     const double t52 = -q_0;
     const double t53 = t52 + s_0;
-    const double t54 = params_4*t0 + params_3*t2;
+    const double t54 = t0*params_4 + t2*params_3;
     const double t55 = t54 + t8;
     const double t56 = -t53 - t55;
     const double t57 = (t51*t51) + (t56*t56);
     const double t58 = (1.0/(t57));
-    const double t59 = params_50 + t12*(params_49 + t12*(params_48 + params_47*t12));
-    const double t60 = -params_46 + t59;
+    const double t59 = params_50 + t12*(params_49 + t12*(params_48 + t12*params_47));
+    const double t60 = t59 - params_46;
     const double t61 = t58*t60;
     const double t62 = t51*t61;
-    const double t63 = sqrt(-t58*(t60*t60) + 1.0)/sqrt(t57);
+    const double t63 = sqrt(1.0 - t58*(t60*t60))/sqrt(t57);
     const double t64 = t56*t63;
     const double t65 = (params_45*params_45) + (params_44*params_44);
     const double t66 = (1.0/(t65));
-    const double t67 = params_46*t66;
-    const double t68 = (1.0/sqrt(t65));
-    const double t69 = sqrt(-(params_46*params_46)*t66 + 1.0);
-    const double t70 = params_45*t67 - params_44*t68*t69;
+    const double t67 = t66*params_46;
+    const double t68 = sqrt(1.0 - t66*(params_46*params_46));
+    const double t69 = (1.0/sqrt(t65));
+    const double t70 = t67*params_45 - t68*t69*params_44;
     const double t71 = cos(q_5);
     const double t72 = sin(q_5);
-    const double t73 = params_9*t71;
-    const double t74 = params_8*t72;
-    const double t75 = -params_63*t0 - params_62*t2 + t54;
+    const double t73 = t71*params_9;
+    const double t74 = t72*params_8;
+    const double t75 = t54 - t0*params_63 - t2*params_62;
     const double t76 = t52 + q_3;
-    const double t77 = params_65*t71 + params_64*t72 - t73 - t74 + t75 + t76;
-    const double t78 = params_9*t72;
-    const double t79 = params_64*t71;
-    const double t80 = -params_63*t2 + params_62*t0 + t49;
+    const double t77 = t75 + t76 - t73 - t74 + t71*params_65 + t72*params_64;
+    const double t78 = t72*params_9;
+    const double t79 = t71*params_64;
+    const double t80 = t49 + t0*params_62 - t2*params_63;
     const double t81 = t47 + q_4;
-    const double t82 = params_8*t71 + params_65*t72 - t78 - t79 + t80 + t81;
+    const double t82 = t80 + t81 - t78 - t79 + t71*params_8 + t72*params_65;
     const double t83 = (1.0/sqrt((t77*t77) + (t82*t82)));
-    const double t84 = params_59*t83;
+    const double t84 = t83*params_59;
     const double t85 = t77*t84;
     const double t86 = (params_70*params_70) + (params_69*params_69);
     const double t87 = (1.0/(t86));
-    const double t88 = params_71*t87;
-    const double t89 = sqrt(-(params_71*params_71)*t87 + 1.0)/sqrt(t86);
-    const double t90 = params_70*t88 + params_69*t89;
+    const double t88 = t87*params_71;
+    const double t89 = sqrt(1.0 - t87*(params_71*params_71))/sqrt(t86);
+    const double t90 = t88*params_70 + t89*params_69;
     const double t91 = (params_77*params_77) + (params_76*params_76);
     const double t92 = (1.0/(t91));
-    const double t93 = params_78*t92;
-    const double t94 = (1.0/sqrt(t91));
-    const double t95 = sqrt(-(params_78*params_78)*t92 + 1.0);
-    const double t96 = params_77*t93 - params_76*t94*t95;
+    const double t93 = t92*params_78;
+    const double t94 = sqrt(1.0 - t92*(params_78*params_78));
+    const double t95 = (1.0/sqrt(t91));
+    const double t96 = t93*params_77 - t94*t95*params_76;
     const double t97 = -t96;
     const double t98 = t14*t9 + t15*t16*t5;
-    const double t99 = t21*t29*t30 + t24*t28;
-    const double t100 = t35*t43*t44 + t38*t42;
-    const double t101 = params_45*t68*t69 + params_44*t67;
+    const double t99 = t24*t28 + t21*t29*t30;
+    const double t100 = t38*t42 + t35*t43*t44;
+    const double t101 = t67*params_44 + t68*t69*params_45;
     const double t102 = t51*t63 + t56*t61;
     const double t103 = t82*t84;
-    const double t104 = params_70*t89 - params_69*t88;
-    const double t105 = params_77*t94*t95 + params_76*t93;
-    const double t106 = -t62 + t64;
+    const double t104 = t89*params_70 - t88*params_69;
+    const double t105 = t93*params_76 + t94*t95*params_77;
+    const double t106 = t64 - t62;
     const double t107 = -t102;
     const double t108 = t77*t83;
     const double t109 = -t106;
     const double t110 = t73 + t74;
-    const double t111 = -params_58*t71 - params_57*t72 + t110;
-    const double t112 = -params_55 - t111 + q_3 - s_0;
-    const double t113 = -params_8*t71 + t78;
-    const double t114 = -params_58*t72 + params_57*t71 + t113;
-    const double t115 = -params_56 - t114 + q_4 - s_1;
+    const double t111 = t110 - t71*params_58 - t72*params_57;
+    const double t112 = q_3 - t111 - params_55 - s_0;
+    const double t113 = t78 - t71*params_8;
+    const double t114 = t113 + t71*params_57 - t72*params_58;
+    const double t115 = q_4 - t114 - params_56 - s_1;
     const double t116 = (1.0/sqrt((t112*t112) + (t115*t115)));
-    const double t117 = params_52*t116;
+    const double t117 = t116*params_52;
     const double t118 = -t98;
     const double t119 = -t99;
     const double t120 = -t100;
     const double t121 = -t13;
-    const double t122 = t50 + t81;
-    const double t123 = t55 + t76;
+    const double t122 = t55 + t76;
+    const double t123 = t50 + t81;
     const double t124 = -t27;
     const double t125 = -t41;
     const double t126 = -t59;
+    const double t127 = sin(q_2);
+    const double t128 = cos(q_2);
+    const double t129 = t127*params_4 - t128*params_3;
+    const double t130 = t127*params_3 + t128*params_4;
+    const double t131 = sin(q_5);
+    const double t132 = cos(q_5);
     tau[0] = params_1*qdd_0;
     tau[1] = params_1*params_0 + params_1*qdd_1;
     tau[2] = params_5*qdd_2;
     tau[3] = params_6*qdd_3;
     tau[4] = params_6*params_0 + params_6*qdd_4;
     tau[5] = params_10*qdd_5;
-    B[0] = params_11*t18;
-    B[1] = params_21*t32;
-    B[2] = params_31*t46;
-    B[3] = params_41*(-t62 + t64 - t70);
-    B[4] = 0.0;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = t18*params_11;
+    B[1] = t32*params_21;
+    B[2] = t46*params_31;
+    B[3] = params_41*(t64 - t62 - t70);
     B[5] = t85;
-    B[6] = params_66*t90;
-    B[7] = params_73*t97;
-    B[8] = params_11*t98;
-    B[9] = params_21*t99;
-    B[10] = params_31*t100;
+    B[6] = t90*params_66;
+    B[7] = t97*params_73;
+    B[8] = t98*params_11;
+    B[9] = t99*params_21;
+    B[10] = t100*params_31;
     B[11] = params_41*(t101 + t102);
-    B[12] = 0.0;
     B[13] = t103;
-    B[14] = params_66*t104;
-    B[15] = params_73*t105;
-    B[16] = params_11*(-t18*(t3 - t4 - t49) + t98*(-t54 + t6 + t7));
-    B[17] = params_21*(-t32*(t19 - t20 - t49) + t99*(t22 + t23 - t54));
+    B[14] = t104*params_66;
+    B[15] = t105*params_73;
+    B[16] = params_11*(t98*(t6 + t7 - t54) - t18*(t3 - t4 - t49));
+    B[17] = params_21*(t99*(t22 + t23 - t54) - t32*(t19 - t20 - t49));
     B[18] = params_31*(t100*(t36 + t37 - t54) - t46*(t33 - t34 - t49));
-    B[19] = params_41*(t101*(params_46*t101 + t53) + t102*(params_46*t107 + t53) - t106*(params_46*t106 + t48) + t70*(params_46*t70 + t48));
-    B[20] = 0.0;
+    B[19] = params_41*(t101*(t53 + t101*params_46) + t102*(t53 + t107*params_46) + t70*(t48 + t70*params_46) - t106*(t48 + t106*params_46));
     B[21] = params_59*(t108*t80 - t75*t82*t83);
-    B[22] = params_66*(t104*(-params_71*t104 - q_0 + s_0) - t90*(params_71*t90 - q_1 + s_1));
-    B[23] = params_73*(t105*(params_78*t105 + t53) - t97*(params_78*t96 + t48));
-    B[24] = params_11*t17;
-    B[25] = params_21*t31;
-    B[26] = params_31*t45;
-    B[27] = params_41*t109;
+    B[22] = params_66*(t104*(s_0 - q_0 - t104*params_71) - t90*(s_1 - q_1 + t90*params_71));
+    B[23] = params_73*(t105*(t53 + t105*params_78) - t97*(t48 + t96*params_78));
+    B[24] = t17*params_11;
+    B[25] = t31*params_21;
+    B[26] = t45*params_31;
+    B[27] = t109*params_41;
     B[28] = -t112*t117;
     B[29] = -t85;
-    B[30] = 0.0;
-    B[31] = 0.0;
-    B[32] = params_11*t118;
-    B[33] = params_21*t119;
-    B[34] = params_31*t120;
-    B[35] = params_41*t107;
+    B[32] = t118*params_11;
+    B[33] = t119*params_21;
+    B[34] = t120*params_31;
+    B[35] = t107*params_41;
     B[36] = -t115*t117;
     B[37] = -t103;
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t118*(-t118*t121 - t123) - t17*(-t121*t18 - t122));
-    B[41] = params_21*(t119*(-t119*t124 - t123) - t31*(-t122 - t124*t32));
-    B[42] = params_31*(t120*(-t120*t125 - t123) - t45*(-t122 - t125*t46));
-    B[43] = params_41*(t107*(-t107*t126 - t123) - t109*(-t106*t126 - t122));
+    B[40] = params_11*(t118*(-t122 - t118*t121) - t17*(-t123 - t121*t18));
+    B[41] = params_21*(t119*(-t122 - t119*t124) - t31*(-t123 - t124*t32));
+    B[42] = params_31*(t120*(-t122 - t120*t125) - t45*(-t123 - t125*t46));
+    B[43] = params_41*(t107*(-t122 - t107*t126) - t109*(-t123 - t106*t126));
     B[44] = params_52*(t111*t115*t116 - t112*t114*t116);
-    B[45] = params_59*(t108*(params_65*t72 - t113 - t79) - t82*t83*(params_65*t71 + params_64*t72 - t110));
-    B[46] = 0.0;
-    B[47] = 0.0;
+    B[45] = params_59*(t108*(-t113 - t79 + t72*params_65) - t82*t83*(-t110 + t71*params_65 + t72*params_64));
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
     C[0] = -1.0;
-    C[1] = 0.0;
-    C[2] = -t49;
-    C[3] = 0.0;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
+    C[2] = -t129;
     C[7] = -1.0;
-    C[8] = t54;
-    C[9] = 0.0;
-    C[10] = 0.0;
-    C[11] = 0.0;
+    C[8] = t130;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = t50;
+    C[14] = t129 + t128*params_2;
     C[15] = -1.0;
-    C[16] = 0.0;
-    C[17] = -t113;
-    C[18] = 0.0;
+    C[17] = t132*params_8 - t131*params_9;
     C[19] = 1.0;
-    C[20] = -t55;
-    C[21] = 0.0;
+    C[20] = -t130 + t127*params_2;
     C[22] = -1.0;
-    C[23] = t110;
+    C[23] = t131*params_8 + t132*params_9;
 }
 
 void upper_limb_oi_absolute_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C)
@@ -4170,7 +4226,9 @@ void upper_limb_oi_absolute_static_terms_batch(long n, const double *q, const do
         upper_limb_oi_absolute_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
  * operations: 214 before CSE, 149 after */
 void upper_limb_oi_absolute_muscle_lengths(const double *q, const double *s, const double *params, double *l)
@@ -4220,34 +4278,34 @@ void upper_limb_oi_absolute_muscle_lengths(const double *q, const double *s, con
     const double params_72 = params[72];
     const double params_78 = params[78];
     const double params_79 = params[79];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = q_2 - q_5 + M_PI;
-    const double t4 = ((1.0/2.0))*params_28;
-    const double t5 = ((1.0/3.0))*params_27;
-    const double t6 = ((1.0/4.0))*params_26;
-    const double t7 = ((1.0/2.0))*params_38;
-    const double t8 = ((1.0/3.0))*params_37;
-    const double t9 = ((1.0/4.0))*params_36;
-    const double t10 = ((1.0/2.0))*params_49;
-    const double t11 = ((1.0/3.0))*params_48;
-    const double t12 = ((1.0/4.0))*params_47;
-    const double t13 = sin(q_5);
-    const double t14 = params_9*t13;
-    const double t15 = cos(q_5);
-    const double t16 = params_9*t15;
-    const double t17 = params_8*t13;
-    const double t18 = sin(q_2);
-    const double t19 = cos(q_2);
-    l[0] = params_20 + t3*(params_19 + t3*(t0 + t3*(t1 + t2*t3))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t3*(params_29 + t3*(t3*(t3*t6 + t5) + t4)) - M_PI*(params_29 + M_PI*(t4 + M_PI*(t5 + M_PI*t6)));
-    l[2] = params_40 + t3*(params_39 + t3*(t3*(t3*t9 + t8) + t7)) - M_PI*(params_39 + M_PI*(t7 + M_PI*(t8 + M_PI*t9)));
-    l[3] = -params_46*q_2 + params_51 + t3*(params_50 + t3*(t10 + t3*(t11 + t12*t3))) - M_PI*(params_50 + M_PI*(t10 + M_PI*(t11 + M_PI*t12)));
-    l[4] = sqrt(((params_8*t15 + params_58*t13 - params_57*t15 - params_56 - t14 + q_4 - s_1)*(params_8*t15 + params_58*t13 - params_57*t15 - params_56 - t14 + q_4 - s_1)) + ((params_58*t15 + params_57*t13 - params_55 - t16 - t17 + q_3 - s_0)*(params_58*t15 + params_57*t13 - params_55 - t16 - t17 + q_3 - s_0)));
-    l[5] = sqrt(((params_4*t18 - params_3*t19 + params_8*t15 + params_65*t13 - params_64*t15 - params_63*t18 + params_62*t19 - t14 - q_1 + q_4)*(params_4*t18 - params_3*t19 + params_8*t15 + params_65*t13 - params_64*t15 - params_63*t18 + params_62*t19 - t14 - q_1 + q_4)) + ((params_4*t19 + params_3*t18 + params_65*t15 + params_64*t13 - params_63*t19 - params_62*t18 - t16 - t17 - q_0 + q_3)*(params_4*t19 + params_3*t18 + params_65*t15 + params_64*t13 - params_63*t19 - params_62*t18 - t16 - t17 - q_0 + q_3)));
-    l[6] = params_71*q_2 + params_72;
-    l[7] = -params_78*q_2 + params_79;
+    const double t133 = ((1.0/2.0))*params_18;
+    const double t134 = ((1.0/3.0))*params_17;
+    const double t135 = M_PI + q_2 - q_5;
+    const double t136 = ((1.0/4.0))*params_16;
+    const double t137 = ((1.0/2.0))*params_28;
+    const double t138 = ((1.0/3.0))*params_27;
+    const double t139 = ((1.0/4.0))*params_26;
+    const double t140 = ((1.0/2.0))*params_38;
+    const double t141 = ((1.0/3.0))*params_37;
+    const double t142 = ((1.0/4.0))*params_36;
+    const double t143 = ((1.0/2.0))*params_49;
+    const double t144 = ((1.0/3.0))*params_48;
+    const double t145 = ((1.0/4.0))*params_47;
+    const double t146 = cos(q_5);
+    const double t147 = t146*params_9;
+    const double t148 = sin(q_5);
+    const double t149 = t148*params_8;
+    const double t150 = t148*params_9;
+    const double t151 = cos(q_2);
+    const double t152 = sin(q_2);
+    l[0] = params_20 + t135*(params_19 + t135*(t133 + t135*(t134 + t135*t136))) - M_PI*(params_19 + M_PI*(t133 + M_PI*(t134 + M_PI*t136)));
+    l[1] = params_30 + t135*(params_29 + t135*(t137 + t135*(t138 + t135*t139))) - M_PI*(params_29 + M_PI*(t137 + M_PI*(t138 + M_PI*t139)));
+    l[2] = params_40 + t135*(params_39 + t135*(t140 + t135*(t141 + t135*t142))) - M_PI*(params_39 + M_PI*(t140 + M_PI*(t141 + M_PI*t142)));
+    l[3] = params_51 + t135*(params_50 + t135*(t143 + t135*(t144 + t135*t145))) - M_PI*(params_50 + M_PI*(t143 + M_PI*(t144 + M_PI*t145))) - params_46*q_2;
+    l[4] = sqrt(((q_3 - t147 - t149 - params_55 - s_0 + t146*params_58 + t148*params_57)*(q_3 - t147 - t149 - params_55 - s_0 + t146*params_58 + t148*params_57)) + ((q_4 - t150 - params_56 - s_1 + t146*params_8 + t148*params_58 - t146*params_57)*(q_4 - t150 - params_56 - s_1 + t146*params_8 + t148*params_58 - t146*params_57)));
+    l[5] = sqrt(((q_3 - t147 - t149 - q_0 + t146*params_65 + t148*params_64 + t151*params_4 + t152*params_3 - t151*params_63 - t152*params_62)*(q_3 - t147 - t149 - q_0 + t146*params_65 + t148*params_64 + t151*params_4 + t152*params_3 - t151*params_63 - t152*params_62)) + ((q_4 - t150 - q_1 + t146*params_8 + t148*params_65 + t151*params_62 + t152*params_4 - t146*params_64 - t151*params_3 - t152*params_63)*(q_4 - t150 - q_1 + t146*params_8 + t148*params_65 + t151*params_62 + t152*params_4 - t146*params_64 - t151*params_3 - t152*params_63)));
+    l[6] = params_72 + params_71*q_2;
+    l[7] = params_79 - params_78*q_2;
 }
 
 void upper_limb_oi_absolute_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -4256,9 +4314,11 @@ void upper_limb_oi_absolute_muscle_lengths_batch(long n, const double *q, const 
         upper_limb_oi_absolute_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 1161 before CSE, 250 after */
+ * operations: 565 before CSE, 136 after */
 void upper_limb_oi_absolute_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -4267,14 +4327,11 @@ void upper_limb_oi_absolute_muscle_velocities(const double *q, const double *qd,
     const double q_3 = q[3];
     const double q_4 = q[4];
     const double q_5 = q[5];
-    const double qd_0 = qd[0];
-    const double qd_1 = qd[1];
     const double qd_2 = qd[2];
-    const double qd_3 = qd[3];
-    const double qd_4 = qd[4];
     const double qd_5 = qd[5];
     const double s_0 = s[0];
     const double s_1 = s[1];
+    const double params_2 = params[2];
     const double params_3 = params[3];
     const double params_4 = params[4];
     const double params_8 = params[8];
@@ -4306,60 +4363,40 @@ void upper_limb_oi_absolute_muscle_velocities(const double *q, const double *qd,
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = q_2 - q_5 + M_PI;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = params_16*t0;
-    const double t3 = t1 + ((1.0/2.0))*t2;
-    const double t4 = ((1.0/2.0))*params_18 + t0*(t1 + ((1.0/4.0))*t2);
-    const double t5 = params_19 + t0*t4;
-    const double t6 = ((1.0/3.0))*params_27;
-    const double t7 = params_26*t0;
-    const double t8 = t6 + ((1.0/2.0))*t7;
-    const double t9 = ((1.0/2.0))*params_28 + t0*(t6 + ((1.0/4.0))*t7);
-    const double t10 = params_29 + t0*t9;
-    const double t11 = ((1.0/3.0))*params_37;
-    const double t12 = params_36*t0;
-    const double t13 = t11 + ((1.0/2.0))*t12;
-    const double t14 = ((1.0/2.0))*params_38 + t0*(t11 + ((1.0/4.0))*t12);
-    const double t15 = params_39 + t0*t14;
-    const double t16 = ((1.0/3.0))*params_48;
-    const double t17 = params_47*t0;
-    const double t18 = t16 + ((1.0/2.0))*t17;
-    const double t19 = ((1.0/2.0))*params_49 + t0*(t16 + ((1.0/4.0))*t17);
-    const double t20 = params_50 + t0*t19;
-    const double t21 = cos(q_5);
-    const double t22 = params_9*t21;
-    const double t23 = sin(q_5);
-    const double t24 = params_8*t23;
-    const double t25 = params_58*t21 + params_57*t23 - params_55 - t22 - t24 + q_3 - s_0;
-    const double t26 = params_9*t23;
-    const double t27 = params_57*t21;
-    const double t28 = params_8*t21;
-    const double t29 = params_58*t23 - params_56 - t26 - t27 + t28 + q_4 - s_1;
-    const double t30 = (1.0/sqrt((t25*t25) + (t29*t29)));
-    const double t31 = 2.0*t26 - 2.0*t28;
-    const double t32 = 2.0*t22 + 2.0*t24;
-    const double t33 = cos(q_2);
-    const double t34 = params_4*t33;
-    const double t35 = sin(q_2);
-    const double t36 = params_3*t35;
-    const double t37 = params_63*t33;
-    const double t38 = params_62*t35;
-    const double t39 = params_65*t21 + params_64*t23 - t22 - t24 + t34 + t36 - t37 - t38 - q_0 + q_3;
-    const double t40 = params_4*t35;
-    const double t41 = params_65*t23;
-    const double t42 = params_62*t33;
-    const double t43 = params_64*t21;
-    const double t44 = -params_3*t33 - params_63*t35 - t26 + t28 + t40 + t41 + t42 - t43 - q_1 + q_4;
-    const double t45 = (1.0/sqrt((t39*t39) + (t44*t44)));
-    const double t46 = ((1.0/2.0))*t39;
-    const double t47 = ((1.0/2.0))*t44;
-    v[0] = -qd_2*(t0*(t0*t3 + t4) + t5) - qd_5*(t0*(-t0*t3 - t4) - t5);
-    v[1] = -qd_2*(t0*(t0*t8 + t9) + t10) - qd_5*(t0*(-t0*t8 - t9) - t10);
-    v[2] = -qd_2*(t0*(t0*t13 + t14) + t15) - qd_5*(t0*(-t0*t13 - t14) - t15);
-    v[3] = -qd_2*(-params_46 + t0*(t0*t18 + t19) + t20) - qd_5*(t0*(-t0*t18 - t19) - t20);
-    v[4] = -t25*t30*qd_3 - t29*t30*qd_4 - t30*qd_5*(((1.0/2.0))*t25*(-2.0*params_58*t23 + 2.0*t27 + t31) + ((1.0/2.0))*t29*(2.0*params_58*t21 + 2.0*params_57*t23 - t32));
-    v[5] = t39*t45*qd_0 - t39*t45*qd_3 + t44*t45*qd_1 - t44*t45*qd_4 - t45*qd_2*(t46*(2.0*params_3*t33 + 2.0*params_63*t35 - 2.0*t40 - 2.0*t42) + t47*(2.0*t34 + 2.0*t36 - 2.0*t37 - 2.0*t38)) - t45*qd_5*(t46*(t31 - 2.0*t41 + 2.0*t43) + t47*(2.0*params_65*t21 + 2.0*params_64*t23 - t32));
+    const double t153 = M_PI + q_2 - q_5;
+    const double t154 = qd_5 - qd_2;
+    const double t155 = cos(q_5);
+    const double t156 = t155*params_9;
+    const double t157 = sin(q_5);
+    const double t158 = t157*params_8;
+    const double t159 = t156 + t158 + s_0 - q_3 - t155*params_58 - t157*params_57;
+    const double t160 = -t159 - params_55;
+    const double t161 = t157*params_9;
+    const double t162 = t155*params_57;
+    const double t163 = t155*params_8;
+    const double t164 = t157*params_58;
+    const double t165 = t161 + t162 + s_1 - t163 - t164 - q_4;
+    const double t166 = -t165 - params_56;
+    const double t167 = (1.0/sqrt((t160*t160) + (t166*t166)));
+    const double t168 = t166*t167;
+    const double t169 = t160*t167;
+    const double t170 = cos(q_2);
+    const double t171 = sin(q_2);
+    const double t172 = t163 + q_4 - t161 - q_1 + t171*params_4 - t170*params_3;
+    const double t173 = t172 + t170*params_2;
+    const double t174 = q_3 - t156 - t158 - q_0 + t170*params_4 + t171*params_3;
+    const double t175 = t174 - t171*params_2;
+    const double t176 = t155*params_65 + t157*params_64;
+    const double t177 = t174 + t176 - t170*params_63 - t171*params_62;
+    const double t178 = t157*params_65 - t155*params_64;
+    const double t179 = t172 + t178 + t170*params_62 - t171*params_63;
+    const double t180 = (1.0/sqrt((t177*t177) + (t179*t179)));
+    v[0] = t154*(params_19 + t153*(params_18 + t153*(params_17 + t153*params_16)));
+    v[1] = t154*(params_29 + t153*(params_28 + t153*(params_27 + t153*params_26)));
+    v[2] = t154*(params_39 + t153*(params_38 + t153*(params_37 + t153*params_36)));
+    v[3] = t154*(params_50 + t153*(params_49 + t153*(params_48 + t153*params_47))) + params_46*qd_2;
+    v[4] = t154*(-t168*(t175 + t155*params_58 + t157*params_57) - t169*(t162 - t164 - t173)) + qd_2*(t159*t168 - t165*t169);
+    v[5] = t154*(-t177*t180*(-t173 - t178) - t179*t180*(t175 + t176));
     v[6] = -params_71*qd_2;
     v[7] = params_78*qd_2;
 }
@@ -4370,9 +4407,11 @@ void upper_limb_oi_absolute_muscle_velocities_batch(long n, const double *q, con
         upper_limb_oi_absolute_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 529 before CSE, 123 after */
+ * operations: 547 before CSE, 123 after */
 void upper_limb_oi_absolute_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -4415,49 +4454,44 @@ void upper_limb_oi_absolute_moment_arms(const double *q, const double *s, const 
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = sin(q_5);
-    const double t1 = params_9*t0;
-    const double t2 = cos(q_5);
-    const double t3 = params_57*t2;
-    const double t4 = params_8*t2;
-    const double t5 = params_58*t0;
-    const double t6 = t1 + t3 - t4 - t5 - q_4 + s_1;
-    const double t7 = -params_56 - t6;
-    const double t8 = params_9*t2;
-    const double t9 = params_8*t0;
-    const double t10 = -params_58*t2 - params_57*t0 + t8 + t9 - q_3 + s_0;
-    const double t11 = -params_55 - t10;
-    const double t12 = (1.0/sqrt((t11*t11) + (t7*t7)));
-    const double t13 = t11*t12;
-    const double t14 = t12*t7;
-    const double t15 = q_2 - q_5 + M_PI;
-    const double t16 = sin(q_2);
-    const double t17 = cos(q_2);
-    const double t18 = params_4*t17 + params_3*t16 - t8 - t9 - q_0 + q_3;
-    const double t19 = -params_2*t16 + t18;
-    const double t20 = params_4*t16 - params_3*t17 - t1 + t4 - q_1 + q_4;
-    const double t21 = params_2*t17 + t20;
-    const double t22 = params_65*t2 + params_64*t0;
-    const double t23 = params_65*t0 - params_64*t2;
-    const double t24 = -params_63*t16 + params_62*t17 + t20 + t23;
-    const double t25 = -params_63*t17 - params_62*t16 + t18 + t22;
-    const double t26 = (1.0/sqrt((t24*t24) + (t25*t25)));
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t181 = cos(q_5);
+    const double t182 = t181*params_9;
+    const double t183 = sin(q_5);
+    const double t184 = t183*params_8;
+    const double t185 = t182 + t184 + s_0 - q_3 - t181*params_58 - t183*params_57;
+    const double t186 = -t185 - params_55;
+    const double t187 = t183*params_9;
+    const double t188 = t181*params_57;
+    const double t189 = t181*params_8;
+    const double t190 = t183*params_58;
+    const double t191 = t187 + t188 + s_1 - t189 - t190 - q_4;
+    const double t192 = -t191 - params_56;
+    const double t193 = (1.0/sqrt((t186*t186) + (t192*t192)));
+    const double t194 = t192*t193;
+    const double t195 = t186*t193;
+    const double t196 = M_PI + q_2 - q_5;
+    const double t197 = cos(q_2);
+    const double t198 = sin(q_2);
+    const double t199 = t189 + q_4 - t187 - q_1 + t198*params_4 - t197*params_3;
+    const double t200 = t199 + t197*params_2;
+    const double t201 = q_3 - t182 - t184 - q_0 + t197*params_4 + t198*params_3;
+    const double t202 = t201 - t198*params_2;
+    const double t203 = t181*params_65 + t183*params_64;
+    const double t204 = t201 + t203 - t197*params_63 - t198*params_62;
+    const double t205 = t183*params_65 - t181*params_64;
+    const double t206 = t199 + t205 + t197*params_62 - t198*params_63;
+    const double t207 = (1.0/sqrt((t204*t204) + (t206*t206)));
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = t10*t14 - t13*t6;
-    r[5] = 0.0;
+    r[4] = t185*t194 - t191*t195;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t15*(params_18 + t15*(params_17 + params_16*t15));
-    r[9] = params_29 + t15*(params_28 + t15*(params_27 + params_26*t15));
-    r[10] = params_39 + t15*(params_38 + t15*(params_37 + params_36*t15));
-    r[11] = params_50 + t15*(params_49 + t15*(params_48 + params_47*t15));
-    r[12] = -t13*(-t21 + t3 - t5) - t14*(params_58*t2 + params_57*t0 + t19);
-    r[13] = -t24*t26*(t19 + t22) - t25*t26*(-t21 - t23);
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t196*(params_18 + t196*(params_17 + t196*params_16));
+    r[9] = params_29 + t196*(params_28 + t196*(params_27 + t196*params_26));
+    r[10] = params_39 + t196*(params_38 + t196*(params_37 + t196*params_36));
+    r[11] = params_50 + t196*(params_49 + t196*(params_48 + t196*params_47));
+    r[12] = -t194*(t202 + t181*params_58 + t183*params_57) - t195*(t188 - t190 - t200);
+    r[13] = -t204*t207*(-t200 - t205) - t206*t207*(t202 + t203);
 }
 
 void upper_limb_oi_absolute_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -4466,7 +4500,9 @@ void upper_limb_oi_absolute_moment_arms_batch(long n, const double *q, const dou
         upper_limb_oi_absolute_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint residuals Φ
  * operations: 46 before CSE, 30 after */
 void upper_limb_oi_absolute_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -4484,17 +4520,17 @@ void upper_limb_oi_absolute_constraints(const double *q, const double *s, const 
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = cos(q_2);
-    const double t1 = params_4*t0;
-    const double t2 = sin(q_2);
-    const double t3 = params_3*t2;
-    const double t4 = params_4*t2 - params_3*t0 - q_1;
-    const double t5 = cos(q_5);
-    const double t6 = sin(q_5);
-    Phi[0] = t1 + t3 - q_0 + s_0;
-    Phi[1] = t4 + s_1;
-    Phi[2] = params_2*t2 + params_9*t5 + params_8*t6 - t1 - t3 + q_0 - q_3;
-    Phi[3] = -params_2*t0 + params_9*t6 - params_8*t5 - t4 - q_4;
+    const double t208 = cos(q_2);
+    const double t209 = t208*params_4;
+    const double t210 = sin(q_2);
+    const double t211 = t210*params_3;
+    const double t212 = -q_1 + t210*params_4 - t208*params_3;
+    const double t213 = cos(q_5);
+    const double t214 = sin(q_5);
+    Phi[0] = t209 + t211 + s_0 - q_0;
+    Phi[1] = t212 + s_1;
+    Phi[2] = q_0 - t209 - t211 - q_3 + t210*params_2 + t213*params_9 + t214*params_8;
+    Phi[3] = -t212 - q_4 + t214*params_9 - t208*params_2 - t213*params_8;
 }
 
 void upper_limb_oi_absolute_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -4503,9 +4539,11 @@ void upper_limb_oi_absolute_constraints_batch(long n, const double *q, const dou
         upper_limb_oi_absolute_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 40 before CSE, 25 after */
+ * operations: 41 before CSE, 25 after */
 void upper_limb_oi_absolute_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_2 = q[2];
@@ -4516,36 +4554,25 @@ void upper_limb_oi_absolute_constraint_jacobian(const double *q, const double *s
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = sin(q_2);
-    const double t1 = cos(q_2);
-    const double t2 = params_4*t0 - params_3*t1;
-    const double t3 = params_4*t1 + params_3*t0;
-    const double t4 = sin(q_5);
-    const double t5 = cos(q_5);
+    const double t215 = sin(q_2);
+    const double t216 = cos(q_2);
+    const double t217 = t215*params_4 - t216*params_3;
+    const double t218 = t215*params_3 + t216*params_4;
+    const double t219 = sin(q_5);
+    const double t220 = cos(q_5);
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
     C[0] = -1.0;
-    C[1] = 0.0;
-    C[2] = -t2;
-    C[3] = 0.0;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
+    C[2] = -t217;
     C[7] = -1.0;
-    C[8] = t3;
-    C[9] = 0.0;
-    C[10] = 0.0;
-    C[11] = 0.0;
+    C[8] = t218;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = params_2*t1 + t2;
+    C[14] = t217 + t216*params_2;
     C[15] = -1.0;
-    C[16] = 0.0;
-    C[17] = -params_9*t4 + params_8*t5;
-    C[18] = 0.0;
+    C[17] = t220*params_8 - t219*params_9;
     C[19] = 1.0;
-    C[20] = params_2*t0 - t3;
-    C[21] = 0.0;
+    C[20] = -t218 + t215*params_2;
     C[22] = -1.0;
-    C[23] = params_9*t5 + params_8*t4;
+    C[23] = t219*params_8 + t220*params_9;
 }
 
 void upper_limb_oi_absolute_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -4554,9 +4581,11 @@ void upper_limb_oi_absolute_constraint_jacobian_batch(long n, const double *q, c
         upper_limb_oi_absolute_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* right-hand side of C ẍ = rhs
- * operations: 58 before CSE, 35 after */
+ * operations: 55 before CSE, 35 after */
 void upper_limb_oi_absolute_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     const double q_2 = q[2];
@@ -4570,18 +4599,18 @@ void upper_limb_oi_absolute_constraint_rhs(const double *q, const double *qd, co
     const double params_4 = params[4];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (qd_2*qd_2);
-    const double t1 = cos(q_2);
-    const double t2 = sin(q_2);
-    const double t3 = params_4*t1 + params_3*t2;
-    const double t4 = params_4*t2 - params_3*t1;
-    const double t5 = (qd_5*qd_5);
-    const double t6 = cos(q_5);
-    const double t7 = sin(q_5);
-    rhs[0] = t0*t3 - s_4;
-    rhs[1] = t0*t4 - s_5;
-    rhs[2] = -t0*(-params_2*t2 + t3) - t5*(-params_9*t6 - params_8*t7);
-    rhs[3] = -t0*(params_2*t1 + t4) - t5*(-params_9*t7 + params_8*t6);
+    const double t221 = (qd_2*qd_2);
+    const double t222 = cos(q_2);
+    const double t223 = sin(q_2);
+    const double t224 = t222*params_4 + t223*params_3;
+    const double t225 = t223*params_4 - t222*params_3;
+    const double t226 = (qd_5*qd_5);
+    const double t227 = cos(q_5);
+    const double t228 = sin(q_5);
+    rhs[0] = -s_4 + t221*t224;
+    rhs[1] = -s_5 + t221*t225;
+    rhs[2] = -t221*(t224 - t223*params_2) - t226*(-t227*params_9 - t228*params_8);
+    rhs[3] = -t221*(t225 + t222*params_2) - t226*(t227*params_8 - t228*params_9);
 }
 
 void upper_limb_oi_absolute_constraint_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *rhs)
@@ -4590,7 +4619,9 @@ void upper_limb_oi_absolute_constraint_rhs_batch(long n, const double *q, const 
         upper_limb_oi_absolute_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
  * operations: 0 before CSE, 0 after */
 void upper_limb_oi_absolute_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
@@ -4617,9 +4648,11 @@ void upper_limb_oi_absolute_reactions_batch(long n, const double *q, const doubl
         upper_limb_oi_absolute_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* mass matrix (M̄ = DᵀMD, M̂ or M)
- * operations: 262 before CSE, 61 after */
+ * operations: 342 before CSE, 61 after */
 void upper_limb_oi_matrix_r_mass_matrix(const double *q, const double *params, double *M)
 {
     (void)q;
@@ -4634,61 +4667,48 @@ void upper_limb_oi_matrix_r_mass_matrix(const double *q, const double *params, d
     const double params_9 = params[9];
     const double params_10 = params[10];
     const double t0 = (1.0/(params_2*params_2));
-    const double t1 = params_5*t0;
-    const double t2 = (params_4*params_4)*t0;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -params_3*t3 + 1.0;
-    const double t5 = params_1*(t2 + (t4*t4)) + t1;
-    const double t6 = params_1*(params_3*t3*t4 - t2) - t1;
-    const double t7 = params_4*params_3*t0 + params_4*t3*t4;
-    const double t8 = -params_1*t7;
-    const double t9 = params_1*t7;
+    const double t1 = t0*params_5;
+    const double t2 = (1.0/(params_2));
+    const double t3 = 1.0 - t2*params_3;
+    const double t4 = t0*(params_4*params_4);
+    const double t5 = t1 + params_1*(t4 + (t3*t3));
+    const double t6 = -t1 + params_1*(-t4 + t2*t3*params_3);
+    const double t7 = t0*params_4*params_3 + t2*t3*params_4;
+    const double t8 = -t7*params_1;
+    const double t9 = t7*params_1;
     const double t10 = (1.0/(params_7*params_7));
-    const double t11 = params_10*t10;
-    const double t12 = (params_9*params_9)*t10;
-    const double t13 = (1.0/(params_7));
-    const double t14 = -params_8*t13 + 1.0;
-    const double t15 = params_1*((params_3*params_3)*t0 + t2) + params_6*(t12 + (t14*t14)) + t1 + t11;
-    const double t16 = params_6*(params_8*t13*t14 - t12) - t11;
-    const double t17 = params_9*params_8*t10 + params_9*t13*t14;
-    const double t18 = -params_6*t17;
-    const double t19 = params_6*t17;
-    const double t20 = params_6*((params_8*params_8)*t10 + t12) + t11;
+    const double t11 = t10*params_10;
+    const double t12 = (1.0/(params_7));
+    const double t13 = 1.0 - t12*params_8;
+    const double t14 = t10*(params_9*params_9);
+    const double t15 = t1 + t11 + params_1*(t4 + t0*(params_3*params_3)) + params_6*(t14 + (t13*t13));
+    const double t16 = -t11 + params_6*(-t14 + t12*t13*params_8);
+    const double t17 = t10*params_9*params_8 + t12*t13*params_9;
+    const double t18 = -t17*params_6;
+    const double t19 = t17*params_6;
+    const double t20 = t11 + params_6*(t14 + t10*(params_8*params_8));
+    for (int k = 0; k < 36; ++k) M[k] = 0.0;
     M[0] = t5;
-    M[1] = 0.0;
     M[2] = t6;
     M[3] = t8;
-    M[4] = 0.0;
-    M[5] = 0.0;
-    M[6] = 0.0;
     M[7] = t5;
     M[8] = t9;
     M[9] = t6;
-    M[10] = 0.0;
-    M[11] = 0.0;
     M[12] = t6;
     M[13] = t9;
     M[14] = t15;
-    M[15] = 0.0;
     M[16] = t16;
     M[17] = t18;
     M[18] = t8;
     M[19] = t6;
-    M[20] = 0.0;
     M[21] = t15;
     M[22] = t19;
     M[23] = t16;
-    M[24] = 0.0;
-    M[25] = 0.0;
     M[26] = t16;
     M[27] = t19;
     M[28] = t20;
-    M[29] = 0.0;
-    M[30] = 0.0;
-    M[31] = 0.0;
     M[32] = t18;
     M[33] = t16;
-    M[34] = 0.0;
     M[35] = t20;
 }
 
@@ -4698,7 +4718,9 @@ void upper_limb_oi_matrix_r_mass_matrix_batch(long n, const double *q, const dou
         upper_limb_oi_matrix_r_mass_matrix(q + i*6, params + i*params_stride, M + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* velocity terms d̄ = DᵀMγ (zero in the DAE forms)
  * operations: 0 before CSE, 0 after */
 void upper_limb_oi_matrix_r_velocity_terms(const double *q, const double *qd, const double *s, const double *params, double *d)
@@ -4707,12 +4729,7 @@ void upper_limb_oi_matrix_r_velocity_terms(const double *q, const double *qd, co
     (void)qd;
     (void)s;
     (void)params;
-    d[0] = 0.0;
-    d[1] = 0.0;
-    d[2] = 0.0;
-    d[3] = 0.0;
-    d[4] = 0.0;
-    d[5] = 0.0;
+    for (int k = 0; k < 6; ++k) d[k] = 0.0;
 }
 
 void upper_limb_oi_matrix_r_velocity_terms_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *d)
@@ -4721,9 +4738,11 @@ void upper_limb_oi_matrix_r_velocity_terms_batch(long n, const double *q, const 
         upper_limb_oi_matrix_r_velocity_terms(q + i*6, qd + i*6, s + i*6, params + i*params_stride, d + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* generalized gravity and external loads f_g
- * operations: 32 before CSE, 23 after */
+ * operations: 36 before CSE, 16 after */
 void upper_limb_oi_matrix_r_gravity(const double *q, const double *params, double *f_g)
 {
     (void)q;
@@ -4736,20 +4755,20 @@ void upper_limb_oi_matrix_r_gravity(const double *q, const double *params, doubl
     const double params_7 = params[7];
     const double params_8 = params[8];
     const double params_9 = params[9];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_1*params_0;
-    const double t2 = params_4*t0*t1;
-    const double t3 = params_3*t0;
-    const double t4 = (1.0/(params_7));
-    const double t5 = params_6*params_0;
-    const double t6 = -params_9*t4*t5;
-    const double t7 = params_8*t4;
-    f_g[0] = t2;
-    f_g[1] = -t1*(1.0 - t3);
-    f_g[2] = -t2 - t6;
-    f_g[3] = -t1*t3 - t5*(1.0 - t7);
-    f_g[4] = t6;
-    f_g[5] = -t5*t7;
+    const double t21 = params_1*params_0;
+    const double t22 = t21/params_2;
+    const double t23 = t22*params_4;
+    const double t24 = t22*params_3;
+    const double t25 = params_6*params_0;
+    const double t26 = t25/params_7;
+    const double t27 = -t26*params_9;
+    const double t28 = -t26*params_8;
+    f_g[0] = t23;
+    f_g[1] = t24 - t21;
+    f_g[2] = -t23 - t27;
+    f_g[3] = -t24 - t25 - t28;
+    f_g[4] = t27;
+    f_g[5] = t28;
 }
 
 void upper_limb_oi_matrix_r_gravity_batch(long n, const double *q, const double *params, long params_stride, double *f_g)
@@ -4758,9 +4777,11 @@ void upper_limb_oi_matrix_r_gravity_batch(long n, const double *q, const double 
         upper_limb_oi_matrix_r_gravity(q + i*6, params + i*params_stride, f_g + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* muscle distribution matrix B (per unit stress, F = Aσ)
- * operations: 42807 before CSE, 662 after */
+ * operations: 23907 before CSE, 606 after */
 void upper_limb_oi_matrix_r_muscle_matrix(const double *q, const double *s, const double *params, double *B)
 {
     const double q_0 = q[0];
@@ -4820,261 +4841,240 @@ void upper_limb_oi_matrix_r_muscle_matrix(const double *q, const double *s, cons
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t0*t2;
-    const double t4 = params_14*t3;
-    const double t5 = -q_3;
-    const double t6 = t5 + q_1;
-    const double t7 = -t0*t6;
-    const double t8 = params_15*t7;
-    const double t9 = -t2 - t4 + t8;
-    const double t10 = params_15*t3 + params_14*t7;
-    const double t11 = -t10 - t6;
-    const double t12 = (t11*t11) + (t9*t9);
-    const double t13 = (1.0/(t12));
-    const double t14 = (1.0/(params_7));
-    const double t15 = -q_3 + q_5;
-    const double t16 = t14*t15;
-    const double t17 = -q_2 + q_4;
-    const double t18 = t14*t17;
-    const double t19 = M_PI - atan2(t16*t3 - t18*t7, t16*t7 + t18*t3);
-    const double t20 = params_19 + t19*(params_18 + t19*(params_17 + params_16*t19));
-    const double t21 = t13*t20;
-    const double t22 = sqrt(-t13*(t20*t20) + 1.0);
-    const double t23 = (1.0/sqrt(t12));
-    const double t24 = t11*t22*t23 + t21*t9;
-    const double t25 = t4 - t8;
-    const double t26 = t0*(t10*t3 - t25*t7);
-    const double t27 = t24*t26;
-    const double t28 = t0*(t10*t7 + t25*t3);
-    const double t29 = 1.0 - t28;
-    const double t30 = t11*t21 - t22*t23*t9;
-    const double t31 = -t30;
-    const double t32 = params_24*t3;
-    const double t33 = params_25*t7;
-    const double t34 = -t2 - t32 + t33;
-    const double t35 = params_25*t3 + params_24*t7;
-    const double t36 = -t35 - t6;
-    const double t37 = (t34*t34) + (t36*t36);
-    const double t38 = (1.0/(t37));
-    const double t39 = params_29 + t19*(params_28 + t19*(params_27 + params_26*t19));
-    const double t40 = t38*t39;
-    const double t41 = sqrt(-t38*(t39*t39) + 1.0);
-    const double t42 = (1.0/sqrt(t37));
-    const double t43 = t34*t40 + t36*t41*t42;
-    const double t44 = t32 - t33;
-    const double t45 = t0*(t3*t35 - t44*t7);
-    const double t46 = t43*t45;
-    const double t47 = t0*(t3*t44 + t35*t7);
-    const double t48 = 1.0 - t47;
-    const double t49 = -t34*t41*t42 + t36*t40;
-    const double t50 = -t49;
-    const double t51 = params_34*t3;
-    const double t52 = params_35*t7;
-    const double t53 = -t2 - t51 + t52;
-    const double t54 = params_35*t3 + params_34*t7;
-    const double t55 = -t54 - t6;
-    const double t56 = (t53*t53) + (t55*t55);
-    const double t57 = (1.0/(t56));
-    const double t58 = params_39 + t19*(params_38 + t19*(params_37 + params_36*t19));
-    const double t59 = t57*t58;
-    const double t60 = sqrt(-t57*(t58*t58) + 1.0);
-    const double t61 = (1.0/sqrt(t56));
-    const double t62 = t53*t59 + t55*t60*t61;
-    const double t63 = t51 - t52;
-    const double t64 = t0*(t3*t54 - t63*t7);
-    const double t65 = t62*t64;
-    const double t66 = t0*(t3*t63 + t54*t7);
-    const double t67 = 1.0 - t66;
-    const double t68 = -t53*t60*t61 + t55*t59;
-    const double t69 = -t68;
-    const double t70 = (params_45*params_45) + (params_44*params_44);
-    const double t71 = (1.0/(t70));
-    const double t72 = params_46*t71;
-    const double t73 = sqrt(-(params_46*params_46)*t71 + 1.0)/sqrt(t70);
-    const double t74 = params_45*t73 + params_44*t72;
-    const double t75 = params_45*t72 - params_44*t73;
-    const double t76 = s_1 - q_1;
-    const double t77 = params_46*t75 + t76;
-    const double t78 = s_0 - q_0;
-    const double t79 = params_46*t74 + t78;
-    const double t80 = t0*(t3*t77 - t7*t79);
-    const double t81 = t74*t80;
-    const double t82 = -t75;
-    const double t83 = t0*(t3*t79 + t7*t77);
-    const double t84 = 1.0 - t83;
-    const double t85 = t1 + s_0;
-    const double t86 = -t85;
-    const double t87 = -t5 - s_1;
-    const double t88 = (t86*t86) + (t87*t87);
-    const double t89 = (1.0/(t88));
-    const double t90 = params_50 + t19*(params_49 + t19*(params_48 + params_47*t19));
-    const double t91 = -params_46 + t90;
-    const double t92 = t89*t91;
-    const double t93 = sqrt(-t89*(t91*t91) + 1.0)/sqrt(t88);
-    const double t94 = t86*t92 + t87*t93;
-    const double t95 = t86*t93 - t87*t92;
-    const double t96 = params_46*t95 + t76;
-    const double t97 = -t94;
-    const double t98 = params_46*t97 + t78;
-    const double t99 = t0*(t3*t96 - t7*t98);
-    const double t100 = t94*t99;
-    const double t101 = t0*(t3*t98 + t7*t96);
-    const double t102 = 1.0 - t101;
-    const double t103 = params_62*t3;
-    const double t104 = params_63*t7;
-    const double t105 = params_65*t16 - params_64*t14*t17;
-    const double t106 = -t103 + t104 - t105 - t2;
-    const double t107 = params_63*t3 + params_62*t7;
-    const double t108 = params_65*t14*t17 + params_64*t14*t15 - t107 - t6;
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
+    const double t96 = -t95;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
     const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
-    const double t110 = t108*t109;
-    const double t111 = t103 - t104;
-    const double t112 = t0*(t107*t3 - t111*t7);
-    const double t113 = t110*t112;
-    const double t114 = t107*t7 + t111*t3;
-    const double t115 = t0*t114;
-    const double t116 = t109*(1.0 - t115);
-    const double t117 = (params_70*params_70) + (params_69*params_69);
-    const double t118 = (1.0/(t117));
-    const double t119 = params_71*t118;
-    const double t120 = sqrt(-(params_71*params_71)*t118 + 1.0)/sqrt(t117);
-    const double t121 = params_70*t120 - params_69*t119;
-    const double t122 = -s_1;
-    const double t123 = params_70*t119 + params_69*t120;
-    const double t124 = params_71*t123 - t122 - q_1;
-    const double t125 = -params_71*t121 + s_0 - q_0;
-    const double t126 = t0*(t124*t3 - t125*t7);
-    const double t127 = t121*t126;
-    const double t128 = t124*t7 + t125*t3;
-    const double t129 = t0*t128;
-    const double t130 = 1.0 - t129;
-    const double t131 = (params_77*params_77) + (params_76*params_76);
-    const double t132 = (1.0/(t131));
-    const double t133 = params_78*t132;
-    const double t134 = sqrt(-(params_78*params_78)*t132 + 1.0)/sqrt(t131);
-    const double t135 = params_77*t134 + params_76*t133;
-    const double t136 = params_77*t133 - params_76*t134;
-    const double t137 = params_78*t136 + t76;
-    const double t138 = params_78*t135 + t78;
-    const double t139 = t0*(t137*t3 - t138*t7);
-    const double t140 = t135*t139;
-    const double t141 = -t136;
-    const double t142 = t137*t7 + t138*t3;
-    const double t143 = t0*t142;
-    const double t144 = 1.0 - t143;
-    const double t145 = t26*t31;
-    const double t146 = t45*t50;
-    const double t147 = t64*t69;
-    const double t148 = t80*t82;
-    const double t149 = t95*t99;
-    const double t150 = t106*t109;
-    const double t151 = t112*t150;
-    const double t152 = t123*t126;
-    const double t153 = t139*t141;
-    const double t154 = -t24;
-    const double t155 = -t20;
-    const double t156 = t155*t31;
-    const double t157 = t14*(t14*t15*t154*t155 - t156*t18);
-    const double t158 = t154*t157;
-    const double t159 = t14*(-t154*t155*t18 - t156*t16);
-    const double t160 = 1.0 - t159;
-    const double t161 = -t43;
-    const double t162 = -t39;
-    const double t163 = t162*t50;
-    const double t164 = t14*(t14*t15*t161*t162 - t163*t18);
-    const double t165 = t161*t164;
-    const double t166 = t14*(-t16*t163 - t161*t162*t18);
-    const double t167 = 1.0 - t166;
-    const double t168 = -t62;
-    const double t169 = -t58;
-    const double t170 = t169*t69;
-    const double t171 = t14*(t14*t15*t168*t169 - t170*t18);
-    const double t172 = t168*t171;
-    const double t173 = t14*(-t16*t170 - t168*t169*t18);
-    const double t174 = 1.0 - t173;
-    const double t175 = -t90;
-    const double t176 = t175*t95;
-    const double t177 = t14*(t14*t15*t175*t97 - t176*t18);
-    const double t178 = t177*t97;
-    const double t179 = -t95;
-    const double t180 = -t16*t176 - t175*t18*t97;
-    const double t181 = t14*t180;
-    const double t182 = 1.0 - t181;
-    const double t183 = params_58*t18 + params_57*t16;
-    const double t184 = -params_56 + t122 + t183 + q_3;
-    const double t185 = params_58*t16 - params_57*t14*t17;
-    const double t186 = -params_55 - t185 - t85;
-    const double t187 = (1.0/sqrt((t184*t184) + (t186*t186)));
-    const double t188 = t184*t187;
-    const double t189 = -t185;
-    const double t190 = t14*(-t16*t189 + t18*t183);
-    const double t191 = t188*t190;
-    const double t192 = t14*(t16*t183 + t18*t189);
-    const double t193 = t187*(1.0 - t192);
-    const double t194 = params_65*t18 + params_64*t16;
-    const double t195 = -t105;
-    const double t196 = t14*(-t16*t195 + t18*t194);
-    const double t197 = t110*t196;
-    const double t198 = t14*(t16*t194 + t18*t195);
-    const double t199 = t109*(1.0 - t198);
-    const double t200 = t157*t30;
-    const double t201 = t164*t49;
-    const double t202 = t171*t68;
-    const double t203 = t177*t179;
-    const double t204 = t186*t187;
-    const double t205 = t190*t204;
-    const double t206 = t150*t196;
-    B[0] = params_11*(-t27 + t29*t31);
-    B[1] = params_21*(-t46 + t48*t50);
-    B[2] = params_31*(-t65 + t67*t69);
-    B[3] = params_41*(-t100 + t102*t95 - t81 + t82*t84);
-    B[4] = 0.0;
-    B[5] = params_59*(t106*t116 - t113);
-    B[6] = params_66*(t123*t130 - t127);
-    B[7] = params_73*(-t140 + t141*t144);
-    B[8] = params_11*(t145 + t24*t29);
-    B[9] = params_21*(t146 + t43*t48);
-    B[10] = params_31*(t147 + t62*t67);
-    B[11] = params_41*(t102*t94 + t148 + t149 + t74*t84);
-    B[12] = 0.0;
-    B[13] = params_59*(t108*t116 + t151);
-    B[14] = params_66*(t121*t130 + t152);
-    B[15] = params_73*(t135*t144 + t153);
-    B[16] = params_11*(-t158 + t160*t30 + t27 + t28*t31);
-    B[17] = params_21*(-t165 + t167*t49 + t46 + t47*t50);
-    B[18] = params_31*(-t172 + t174*t68 + t65 + t66*t69);
-    B[19] = params_41*(t100 + t101*t95 - t178 + t179*t182 + t81 + t82*t83);
-    B[20] = params_52*(-t186*t193 + t191);
-    B[21] = params_59*(-t106*t199 + t113 + t115*t150 + t197);
-    B[22] = params_66*(t123*t129 + t127);
-    B[23] = params_73*(t140 + t141*t143);
-    B[24] = params_11*(-t145 + t154*t160 + t200 + t24*t28);
-    B[25] = params_21*(-t146 + t161*t167 + t201 + t43*t47);
-    B[26] = params_31*(-t147 + t168*t174 + t202 + t62*t66);
-    B[27] = params_41*(t101*t94 - t148 - t149 + t182*t97 + t203 + t74*t83);
-    B[28] = params_52*(-t184*t193 - t205);
-    B[29] = params_59*(t0*t108*t109*t114 - t108*t199 - t151 - t206);
-    B[30] = params_66*(t0*t121*t128 - t152);
-    B[31] = params_73*(t0*t135*t142 - t153);
-    B[32] = params_11*(t158 + t159*t30);
-    B[33] = params_21*(t165 + t166*t49);
-    B[34] = params_31*(t172 + t173*t68);
-    B[35] = params_41*(t178 + t179*t181);
-    B[36] = params_52*(-t191 - t192*t204);
-    B[37] = params_59*(-t150*t198 - t197);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t154*t159 - t200);
-    B[41] = params_21*(t161*t166 - t201);
-    B[42] = params_31*(t168*t173 - t202);
-    B[43] = params_41*(t14*t180*t97 - t203);
-    B[44] = params_52*(-t188*t192 + t205);
-    B[45] = params_59*(-t110*t198 + t206);
-    B[46] = 0.0;
-    B[47] = 0.0;
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
+    const double t120 = (1.0/(t119));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double t172 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double t173 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t172 - mf_w_m4_0_x);
+    B[5] = params_59*(mf_w_m6_0_x - mf_g_S1_x_6);
+    B[6] = params_66*(-mf_g_S1_x_7 - mf_w_m7_0_x);
+    B[7] = params_73*(-mf_g_S1_x_8 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t173 - mf_w_m4_0_y);
+    B[13] = params_59*(mf_w_m6_0_y - mf_g_S1_y_6);
+    B[14] = params_66*(-mf_g_S1_y_7 - mf_w_m7_0_y);
+    B[15] = params_73*(-mf_g_S1_y_8 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t172 - mf_g_S2_x_4);
+    B[20] = params_52*(-mf_g_S2_x_5 - mf_w_m5_0_x);
+    B[21] = params_59*(mf_g_S1_x_6 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_66*mf_g_S1_x_7;
+    B[23] = params_73*mf_g_S1_x_8;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t173 - mf_g_S2_y_4);
+    B[28] = params_52*(-mf_g_S2_y_5 - mf_w_m5_0_y);
+    B[29] = params_59*(mf_g_S1_y_6 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_66*mf_g_S1_y_7;
+    B[31] = params_73*mf_g_S1_y_8;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_59*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_59*mf_g_S2_y_6;
 }
 
 void upper_limb_oi_matrix_r_muscle_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *B)
@@ -5083,9 +5083,11 @@ void upper_limb_oi_matrix_r_muscle_matrix_batch(long n, const double *q, const d
         upper_limb_oi_matrix_r_muscle_matrix(q + i*6, s + i*6, params + i*params_stride, B + i*48);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* M q̈ + d − f_g: the generalized force the muscles (and, in the DAE forms, the constraints) must provide
- * operations: 334 before CSE, 115 after */
+ * operations: 424 before CSE, 115 after */
 void upper_limb_oi_matrix_r_inverse_dynamics(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau)
 {
     (void)q;
@@ -5108,41 +5110,43 @@ void upper_limb_oi_matrix_r_inverse_dynamics(const double *q, const double *qd, 
     const double params_8 = params[8];
     const double params_9 = params[9];
     const double params_10 = params[10];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
+    const double t174 = (1.0/(params_2*params_2));
+    const double t175 = t174*params_5;
+    const double t176 = t174*(params_4*params_4);
+    const double t177 = (1.0/(params_2));
+    const double t178 = t177*params_3;
+    const double t179 = 1.0 - t178;
+    const double t180 = -t175 + params_1*(-t176 + t177*t179*params_3);
+    const double t181 = t175 + params_1*(t176 + (t179*t179));
+    const double t182 = t177*params_4;
+    const double t183 = t179*t182 + t174*params_4*params_3;
+    const double t184 = -t183*params_1;
+    const double t185 = params_1*params_0;
+    const double t186 = t182*t185;
+    const double t187 = t183*params_1;
+    const double t188 = t178*t185;
+    const double t189 = (1.0/(params_7*params_7));
+    const double t190 = t189*params_10;
+    const double t191 = (1.0/(params_7));
+    const double t192 = t191*params_8;
+    const double t193 = 1.0 - t192;
+    const double t194 = t189*(params_9*params_9);
+    const double t195 = t175 + t190 + params_1*(t176 + t174*(params_3*params_3)) + params_6*(t194 + (t193*t193));
+    const double t196 = -t190 + params_6*(-t194 + t191*t193*params_8);
+    const double t197 = t191*params_9;
+    const double t198 = t193*t197 + t189*params_9*params_8;
+    const double t199 = -t198*params_6;
+    const double t200 = params_6*params_0;
+    const double t201 = t197*t200;
+    const double t202 = t198*params_6;
+    const double t203 = t192*t200;
+    const double t204 = t190 + params_6*(t194 + t189*(params_8*params_8));
+    tau[0] = -t186 + t180*qdd_2 + t181*qdd_0 + t184*qdd_3;
+    tau[1] = t185 - t188 + t180*qdd_3 + t181*qdd_1 + t187*qdd_2;
+    tau[2] = t186 - t201 + t180*qdd_0 + t187*qdd_1 + t195*qdd_2 + t196*qdd_4 + t199*qdd_5;
+    tau[3] = t188 + t200 - t203 + t180*qdd_1 + t184*qdd_0 + t195*qdd_3 + t196*qdd_5 + t202*qdd_4;
+    tau[4] = t201 + t196*qdd_2 + t202*qdd_3 + t204*qdd_4;
+    tau[5] = t203 + t196*qdd_3 + t199*qdd_2 + t204*qdd_5;
 }
 
 void upper_limb_oi_matrix_r_inverse_dynamics_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau)
@@ -5151,9 +5155,11 @@ void upper_limb_oi_matrix_r_inverse_dynamics_batch(long n, const double *q, cons
         upper_limb_oi_matrix_r_inverse_dynamics(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* all the static-optimization problem needs for one frame: tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)
- * operations: 43759 before CSE, 836 after */
+ * operations: 25163 before CSE, 797 after */
 void upper_limb_oi_matrix_r_static_terms(const double *q, const double *qd, const double *qdd, const double *s, const double *params, double *tau, double *B, double *C, double *A)
 {
     const double q_0 = q[0];
@@ -5229,378 +5235,338 @@ void upper_limb_oi_matrix_r_static_terms(const double *q, const double *qd, cons
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = params_1*params_0;
-    const double t3 = t1*t2;
-    const double t4 = (1.0/(params_2*params_2));
-    const double t5 = params_3*t0;
-    const double t6 = 1.0 - t5;
-    const double t7 = params_4*params_3*t4 + t1*t6;
-    const double t8 = -params_1*t7;
-    const double t9 = params_5*t4;
-    const double t10 = (params_4*params_4)*t4;
-    const double t11 = params_1*(t10 + (t6*t6)) + t9;
-    const double t12 = params_1*(params_3*t0*t6 - t10) - t9;
-    const double t13 = params_1*t7;
-    const double t14 = (1.0/(params_7));
-    const double t15 = params_9*t14;
-    const double t16 = params_6*params_0;
-    const double t17 = t15*t16;
-    const double t18 = (1.0/(params_7*params_7));
-    const double t19 = params_8*t14;
-    const double t20 = 1.0 - t19;
-    const double t21 = params_9*params_8*t18 + t15*t20;
-    const double t22 = -params_6*t21;
-    const double t23 = params_10*t18;
-    const double t24 = (params_9*params_9)*t18;
-    const double t25 = params_6*(params_8*t14*t20 - t24) - t23;
-    const double t26 = params_1*((params_3*params_3)*t4 + t10) + params_6*((t20*t20) + t24) + t23 + t9;
-    const double t27 = params_6*t21;
-    const double t28 = params_6*((params_8*params_8)*t18 + t24) + t23;
-    const double t29 = -q_2;
-    const double t30 = t29 + q_0;
-    const double t31 = -t30;
-    const double t32 = t0*t31;
-    const double t33 = params_14*t32;
-    const double t34 = -q_3;
-    const double t35 = t34 + q_1;
-    const double t36 = -t35;
-    const double t37 = t0*t36;
-    const double t38 = params_15*t37;
-    const double t39 = -t30 - t33 + t38;
-    const double t40 = params_15*t32 + params_14*t37;
-    const double t41 = -t35 - t40;
-    const double t42 = (t39*t39) + (t41*t41);
-    const double t43 = (1.0/(t42));
-    const double t44 = -q_3 + q_5;
-    const double t45 = t14*t44;
-    const double t46 = -q_2 + q_4;
-    const double t47 = t14*t46;
-    const double t48 = t32*t45 - t37*t47;
-    const double t49 = t32*t47 + t37*t45;
-    const double t50 = M_PI - atan2(t48, t49);
-    const double t51 = params_19 + t50*(params_18 + t50*(params_17 + params_16*t50));
-    const double t52 = t43*t51;
-    const double t53 = sqrt(-t43*(t51*t51) + 1.0);
-    const double t54 = (1.0/sqrt(t42));
-    const double t55 = t39*t52 + t41*t53*t54;
-    const double t56 = t33 - t38;
-    const double t57 = t0*(t32*t40 - t37*t56);
-    const double t58 = t55*t57;
-    const double t59 = t0*(t32*t56 + t37*t40);
-    const double t60 = 1.0 - t59;
-    const double t61 = -t39*t53*t54 + t41*t52;
-    const double t62 = -t61;
-    const double t63 = params_24*t32;
-    const double t64 = params_25*t37;
-    const double t65 = -t30 - t63 + t64;
-    const double t66 = params_25*t32 + params_24*t37;
-    const double t67 = -t35 - t66;
-    const double t68 = (t65*t65) + (t67*t67);
-    const double t69 = (1.0/(t68));
-    const double t70 = params_29 + t50*(params_28 + t50*(params_27 + params_26*t50));
-    const double t71 = t69*t70;
-    const double t72 = sqrt(-t69*(t70*t70) + 1.0);
-    const double t73 = (1.0/sqrt(t68));
-    const double t74 = t65*t71 + t67*t72*t73;
-    const double t75 = t63 - t64;
-    const double t76 = t0*(t32*t66 - t37*t75);
-    const double t77 = t74*t76;
-    const double t78 = t0*(t32*t75 + t37*t66);
-    const double t79 = 1.0 - t78;
-    const double t80 = -t65*t72*t73 + t67*t71;
-    const double t81 = -t80;
-    const double t82 = params_34*t32;
-    const double t83 = params_35*t37;
-    const double t84 = -t30 - t82 + t83;
-    const double t85 = params_35*t32 + params_34*t37;
-    const double t86 = -t35 - t85;
-    const double t87 = (t84*t84) + (t86*t86);
-    const double t88 = (1.0/(t87));
-    const double t89 = params_39 + t50*(params_38 + t50*(params_37 + params_36*t50));
-    const double t90 = t88*t89;
-    const double t91 = sqrt(-t88*(t89*t89) + 1.0);
-    const double t92 = (1.0/sqrt(t87));
-    const double t93 = t84*t90 + t86*t91*t92;
-    const double t94 = t82 - t83;
-    const double t95 = t0*(t32*t85 - t37*t94);
-    const double t96 = t93*t95;
-    const double t97 = t0*(t32*t94 + t37*t85);
-    const double t98 = 1.0 - t97;
-    const double t99 = -t84*t91*t92 + t86*t90;
-    const double t100 = -t99;
-    const double t101 = (params_45*params_45) + (params_44*params_44);
-    const double t102 = (1.0/(t101));
-    const double t103 = params_46*t102;
-    const double t104 = sqrt(-(params_46*params_46)*t102 + 1.0)/sqrt(t101);
-    const double t105 = params_45*t104 + params_44*t103;
-    const double t106 = params_45*t103 - params_44*t104;
-    const double t107 = s_1 - q_1;
-    const double t108 = params_46*t106 + t107;
-    const double t109 = s_0 - q_0;
-    const double t110 = params_46*t105 + t109;
-    const double t111 = t0*(t108*t32 - t110*t37);
-    const double t112 = t105*t111;
-    const double t113 = -t106;
-    const double t114 = t0*(t108*t37 + t110*t32);
-    const double t115 = 1.0 - t114;
-    const double t116 = t29 + s_0;
-    const double t117 = -t116;
-    const double t118 = -t34 - s_1;
-    const double t119 = (t117*t117) + (t118*t118);
+    const double t174 = (1.0/(params_2*params_2));
+    const double t175 = t174*params_5;
+    const double t176 = t174*(params_4*params_4);
+    const double t177 = (1.0/(params_2));
+    const double t178 = t177*params_3;
+    const double t179 = 1.0 - t178;
+    const double t180 = -t175 + params_1*(-t176 + t177*t179*params_3);
+    const double t181 = t175 + params_1*(t176 + (t179*t179));
+    const double t182 = t177*params_4;
+    const double t183 = t179*t182 + t174*params_4*params_3;
+    const double t184 = -t183*params_1;
+    const double t185 = params_1*params_0;
+    const double t186 = t182*t185;
+    const double t187 = t183*params_1;
+    const double t188 = t178*t185;
+    const double t189 = (1.0/(params_7*params_7));
+    const double t190 = t189*params_10;
+    const double t191 = (1.0/(params_7));
+    const double t192 = t191*params_8;
+    const double t193 = 1.0 - t192;
+    const double t194 = t189*(params_9*params_9);
+    const double t195 = t175 + t190 + params_1*(t176 + t174*(params_3*params_3)) + params_6*(t194 + (t193*t193));
+    const double t196 = -t190 + params_6*(-t194 + t191*t193*params_8);
+    const double t197 = t191*params_9;
+    const double t198 = t193*t197 + t189*params_9*params_8;
+    const double t199 = -t198*params_6;
+    const double t200 = params_6*params_0;
+    const double t201 = t197*t200;
+    const double t202 = t198*params_6;
+    const double t203 = t192*t200;
+    const double t204 = t190 + params_6*(t194 + t189*(params_8*params_8));
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
+    const double t96 = -t95;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
+    const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
     const double t120 = (1.0/(t119));
-    const double t121 = params_50 + t50*(params_49 + t50*(params_48 + params_47*t50));
-    const double t122 = -params_46 + t121;
-    const double t123 = t120*t122;
-    const double t124 = sqrt(-t120*(t122*t122) + 1.0)/sqrt(t119);
-    const double t125 = t117*t123 + t118*t124;
-    const double t126 = t117*t124 - t118*t123;
-    const double t127 = params_46*t126 + t107;
-    const double t128 = -t125;
-    const double t129 = params_46*t128 + t109;
-    const double t130 = t0*(t127*t32 - t129*t37);
-    const double t131 = t125*t130;
-    const double t132 = t0*(t127*t37 + t129*t32);
-    const double t133 = 1.0 - t132;
-    const double t134 = params_62*t32;
-    const double t135 = params_63*t37;
-    const double t136 = params_65*t45 - params_64*t14*t46;
-    const double t137 = -t134 + t135 - t136 - t30;
-    const double t138 = params_63*t32 + params_62*t37;
-    const double t139 = params_65*t14*t46 + params_64*t14*t44 - t138 - t35;
-    const double t140 = (1.0/sqrt((t137*t137) + (t139*t139)));
-    const double t141 = t139*t140;
-    const double t142 = t134 - t135;
-    const double t143 = t0*(t138*t32 - t142*t37);
-    const double t144 = t141*t143;
-    const double t145 = t138*t37 + t142*t32;
-    const double t146 = t0*t145;
-    const double t147 = t140*(1.0 - t146);
-    const double t148 = (params_70*params_70) + (params_69*params_69);
-    const double t149 = (1.0/(t148));
-    const double t150 = params_71*t149;
-    const double t151 = sqrt(-(params_71*params_71)*t149 + 1.0)/sqrt(t148);
-    const double t152 = params_70*t151 - params_69*t150;
-    const double t153 = -s_1;
-    const double t154 = params_70*t150 + params_69*t151;
-    const double t155 = params_71*t154 - t153 - q_1;
-    const double t156 = -params_71*t152 + s_0 - q_0;
-    const double t157 = t0*(t155*t32 - t156*t37);
-    const double t158 = t152*t157;
-    const double t159 = t155*t37 + t156*t32;
-    const double t160 = t0*t159;
-    const double t161 = 1.0 - t160;
-    const double t162 = (params_77*params_77) + (params_76*params_76);
-    const double t163 = (1.0/(t162));
-    const double t164 = params_78*t163;
-    const double t165 = sqrt(-(params_78*params_78)*t163 + 1.0)/sqrt(t162);
-    const double t166 = params_77*t165 + params_76*t164;
-    const double t167 = params_77*t164 - params_76*t165;
-    const double t168 = params_78*t167 + t107;
-    const double t169 = params_78*t166 + t109;
-    const double t170 = t0*(t168*t32 - t169*t37);
-    const double t171 = t166*t170;
-    const double t172 = -t167;
-    const double t173 = t168*t37 + t169*t32;
-    const double t174 = t0*t173;
-    const double t175 = 1.0 - t174;
-    const double t176 = t57*t62;
-    const double t177 = t76*t81;
-    const double t178 = t100*t95;
-    const double t179 = t111*t113;
-    const double t180 = t126*t130;
-    const double t181 = t137*t140;
-    const double t182 = t143*t181;
-    const double t183 = t154*t157;
-    const double t184 = t170*t172;
-    const double t185 = -t55;
-    const double t186 = -t51;
-    const double t187 = t186*t62;
-    const double t188 = t14*(t14*t185*t186*t44 - t187*t47);
-    const double t189 = t185*t188;
-    const double t190 = t14*(-t185*t186*t47 - t187*t45);
-    const double t191 = 1.0 - t190;
-    const double t192 = -t74;
-    const double t193 = -t70;
-    const double t194 = t193*t81;
-    const double t195 = t14*(t14*t192*t193*t44 - t194*t47);
-    const double t196 = t192*t195;
-    const double t197 = t14*(-t192*t193*t47 - t194*t45);
-    const double t198 = 1.0 - t197;
-    const double t199 = -t93;
-    const double t200 = -t89;
-    const double t201 = t100*t200;
-    const double t202 = t14*(t14*t199*t200*t44 - t201*t47);
-    const double t203 = t199*t202;
-    const double t204 = t14*(-t199*t200*t47 - t201*t45);
-    const double t205 = 1.0 - t204;
-    const double t206 = -t121;
-    const double t207 = t126*t206;
-    const double t208 = t14*(t128*t14*t206*t44 - t207*t47);
-    const double t209 = t128*t208;
-    const double t210 = -t126;
-    const double t211 = -t128*t206*t47 - t207*t45;
-    const double t212 = t14*t211;
-    const double t213 = 1.0 - t212;
-    const double t214 = params_58*t47 + params_57*t45;
-    const double t215 = -params_56 + t153 + t214 + q_3;
-    const double t216 = params_58*t45 - params_57*t14*t46;
-    const double t217 = -params_55 - t116 - t216;
-    const double t218 = (1.0/sqrt((t215*t215) + (t217*t217)));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double t172 = mf_g_S1_x_4 + mf_g_S1_x_5 - mf_w_m4_2_x;
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double t173 = mf_g_S1_y_4 + mf_g_S1_y_5 - mf_w_m4_2_y;
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    const double t205 = 2.0*q_2;
+    const double t206 = -t205 + 2.0*q_0;
+    const double t207 = 2.0*q_3;
+    const double t208 = -t207 + 2.0*q_1;
+    const double t209 = -t206;
+    const double t210 = -t208;
+    const double t211 = t205 - 2.0*q_4;
+    const double t212 = t207 - 2.0*q_5;
+    const double t213 = -t211;
+    const double t214 = -t212;
+    const double t215 = q_3 - q_1;
+    const double t216 = (1.0/(params_2*params_2));
+    const double t217 = q_2 - q_0;
+    const double t218 = t216/(t216*(t215*t215) + t216*(t217*t217));
     const double t219 = t215*t218;
-    const double t220 = -t216;
-    const double t221 = t14*(t214*t47 - t220*t45);
-    const double t222 = t219*t221;
-    const double t223 = t14*(t214*t45 + t220*t47);
-    const double t224 = t218*(1.0 - t223);
-    const double t225 = params_65*t47 + params_64*t45;
-    const double t226 = -t136;
-    const double t227 = t14*(t225*t47 - t226*t45);
-    const double t228 = t141*t227;
-    const double t229 = t14*(t225*t45 + t226*t47);
-    const double t230 = t140*(1.0 - t229);
-    const double t231 = t188*t61;
-    const double t232 = t195*t80;
-    const double t233 = t202*t99;
-    const double t234 = t208*t210;
-    const double t235 = t217*t218;
-    const double t236 = t221*t235;
-    const double t237 = t181*t227;
-    const double t238 = 2.0*q_2;
-    const double t239 = -t238 + 2.0*q_0;
-    const double t240 = 2.0*q_3;
-    const double t241 = -t240 + 2.0*q_1;
-    const double t242 = -t239;
-    const double t243 = -t241;
-    const double t244 = t238 - 2.0*q_4;
-    const double t245 = t240 - 2.0*q_5;
-    const double t246 = -t244;
-    const double t247 = -t245;
-    const double t248 = t4/((t31*t31)*t4 + (t36*t36)*t4);
-    const double t249 = t248*t36;
-    const double t250 = t248*t31;
-    const double t251 = t0*t45;
-    const double t252 = (1.0/(((t48*t48) + (t49*t49))));
-    const double t253 = t252*t49;
-    const double t254 = t0*t47;
-    const double t255 = -t252*t48;
-    const double t256 = t14*t37;
-    const double t257 = t14*t32;
-    tau[0] = t11*qdd_0 + t12*qdd_2 - t3 + t8*qdd_3;
-    tau[1] = t11*qdd_1 + t12*qdd_3 + t13*qdd_2 + t2*t6;
-    tau[2] = t12*qdd_0 + t13*qdd_1 - t17 + t22*qdd_5 + t25*qdd_4 + t26*qdd_2 + t3;
-    tau[3] = t12*qdd_1 + t16*t20 + t2*t5 + t25*qdd_5 + t26*qdd_3 + t27*qdd_4 + t8*qdd_0;
-    tau[4] = t17 + t25*qdd_2 + t27*qdd_3 + t28*qdd_4;
-    tau[5] = t16*t19 + t22*qdd_2 + t25*qdd_3 + t28*qdd_5;
-    B[0] = params_11*(-t58 + t60*t62);
-    B[1] = params_21*(-t77 + t79*t81);
-    B[2] = params_31*(t100*t98 - t96);
-    B[3] = params_41*(-t112 + t113*t115 + t126*t133 - t131);
-    B[4] = 0.0;
-    B[5] = params_59*(t137*t147 - t144);
-    B[6] = params_66*(t154*t161 - t158);
-    B[7] = params_73*(-t171 + t172*t175);
-    B[8] = params_11*(t176 + t55*t60);
-    B[9] = params_21*(t177 + t74*t79);
-    B[10] = params_31*(t178 + t93*t98);
-    B[11] = params_41*(t105*t115 + t125*t133 + t179 + t180);
-    B[12] = 0.0;
-    B[13] = params_59*(t139*t147 + t182);
-    B[14] = params_66*(t152*t161 + t183);
-    B[15] = params_73*(t166*t175 + t184);
-    B[16] = params_11*(-t189 + t191*t61 + t58 + t59*t62);
-    B[17] = params_21*(-t196 + t198*t80 + t77 + t78*t81);
-    B[18] = params_31*(t100*t97 - t203 + t205*t99 + t96);
-    B[19] = params_41*(t112 + t113*t114 + t126*t132 + t131 - t209 + t210*t213);
-    B[20] = params_52*(-t217*t224 + t222);
-    B[21] = params_59*(-t137*t230 + t144 + t146*t181 + t228);
-    B[22] = params_66*(t154*t160 + t158);
-    B[23] = params_73*(t171 + t172*t174);
-    B[24] = params_11*(-t176 + t185*t191 + t231 + t55*t59);
-    B[25] = params_21*(-t177 + t192*t198 + t232 + t74*t78);
-    B[26] = params_31*(-t178 + t199*t205 + t233 + t93*t97);
-    B[27] = params_41*(t105*t114 + t125*t132 + t128*t213 - t179 - t180 + t234);
-    B[28] = params_52*(-t215*t224 - t236);
-    B[29] = params_59*(t0*t139*t140*t145 - t139*t230 - t182 - t237);
-    B[30] = params_66*(t0*t152*t159 - t183);
-    B[31] = params_73*(t0*t166*t173 - t184);
-    B[32] = params_11*(t189 + t190*t61);
-    B[33] = params_21*(t196 + t197*t80);
-    B[34] = params_31*(t203 + t204*t99);
-    B[35] = params_41*(t209 + t210*t212);
-    B[36] = params_52*(-t222 - t223*t235);
-    B[37] = params_59*(-t181*t229 - t228);
-    B[38] = 0.0;
-    B[39] = 0.0;
-    B[40] = params_11*(t185*t190 - t231);
-    B[41] = params_21*(t192*t197 - t232);
-    B[42] = params_31*(t199*t204 - t233);
-    B[43] = params_41*(t128*t14*t211 - t234);
-    B[44] = params_52*(-t219*t223 + t236);
-    B[45] = params_59*(-t141*t229 + t237);
-    B[46] = 0.0;
-    B[47] = 0.0;
-    C[0] = t239;
-    C[1] = t241;
-    C[2] = t242;
-    C[3] = t243;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t244;
-    C[9] = t245;
-    C[10] = t246;
-    C[11] = t247;
+    const double t220 = t217*t218;
+    const double t221 = (1.0/(params_2));
+    const double t222 = (1.0/(params_7));
+    const double t223 = t221*t222;
+    const double t224 = t223*(q_4 - q_2);
+    const double t225 = q_5 - q_3;
+    const double t226 = t215*t223;
+    const double t227 = t217*t224 + t225*t226;
+    const double t228 = t217*t223;
+    const double t229 = t225*t228 - t215*t224;
+    const double t230 = (1.0/(((t227*t227) + (t229*t229))));
+    const double t231 = -t229*t230;
+    const double t232 = t223*t225;
+    const double t233 = t227*t230;
+    tau[0] = -t186 + t180*qdd_2 + t181*qdd_0 + t184*qdd_3;
+    tau[1] = t185 - t188 + t180*qdd_3 + t181*qdd_1 + t187*qdd_2;
+    tau[2] = t186 - t201 + t180*qdd_0 + t187*qdd_1 + t195*qdd_2 + t196*qdd_4 + t199*qdd_5;
+    tau[3] = t188 + t200 - t203 + t180*qdd_1 + t184*qdd_0 + t195*qdd_3 + t196*qdd_5 + t202*qdd_4;
+    tau[4] = t201 + t196*qdd_2 + t202*qdd_3 + t204*qdd_4;
+    tau[5] = t203 + t196*qdd_3 + t199*qdd_2 + t204*qdd_5;
+    for (int k = 0; k < 48; ++k) B[k] = 0.0;
+    B[0] = params_11*(mf_w_m1_0_x - mf_g_S1_x);
+    B[1] = params_21*(mf_w_m2_0_x - mf_g_S1_x_2);
+    B[2] = params_31*(mf_w_m3_0_x - mf_g_S1_x_3);
+    B[3] = params_41*(-t172 - mf_w_m4_0_x);
+    B[5] = params_59*(mf_w_m6_0_x - mf_g_S1_x_6);
+    B[6] = params_66*(-mf_g_S1_x_7 - mf_w_m7_0_x);
+    B[7] = params_73*(-mf_g_S1_x_8 - mf_w_m8_0_x);
+    B[8] = params_11*(mf_w_m1_0_y - mf_g_S1_y);
+    B[9] = params_21*(mf_w_m2_0_y - mf_g_S1_y_2);
+    B[10] = params_31*(mf_w_m3_0_y - mf_g_S1_y_3);
+    B[11] = params_41*(-t173 - mf_w_m4_0_y);
+    B[13] = params_59*(mf_w_m6_0_y - mf_g_S1_y_6);
+    B[14] = params_66*(-mf_g_S1_y_7 - mf_w_m7_0_y);
+    B[15] = params_73*(-mf_g_S1_y_8 - mf_w_m8_0_y);
+    B[16] = params_11*(mf_g_S1_x - mf_g_S2_x - mf_w_m1_0_x);
+    B[17] = params_21*(mf_g_S1_x_2 - mf_g_S2_x_2 - mf_w_m2_0_x);
+    B[18] = params_31*(mf_g_S1_x_3 - mf_g_S2_x_3 - mf_w_m3_0_x);
+    B[19] = params_41*(t172 - mf_g_S2_x_4);
+    B[20] = params_52*(-mf_g_S2_x_5 - mf_w_m5_0_x);
+    B[21] = params_59*(mf_g_S1_x_6 - mf_g_S2_x_6 - mf_w_m6_0_x);
+    B[22] = params_66*mf_g_S1_x_7;
+    B[23] = params_73*mf_g_S1_x_8;
+    B[24] = params_11*(mf_g_S1_y - mf_g_S2_y - mf_w_m1_0_y);
+    B[25] = params_21*(mf_g_S1_y_2 - mf_g_S2_y_2 - mf_w_m2_0_y);
+    B[26] = params_31*(mf_g_S1_y_3 - mf_g_S2_y_3 - mf_w_m3_0_y);
+    B[27] = params_41*(t173 - mf_g_S2_y_4);
+    B[28] = params_52*(-mf_g_S2_y_5 - mf_w_m5_0_y);
+    B[29] = params_59*(mf_g_S1_y_6 - mf_g_S2_y_6 - mf_w_m6_0_y);
+    B[30] = params_66*mf_g_S1_y_7;
+    B[31] = params_73*mf_g_S1_y_8;
+    B[32] = params_11*mf_g_S2_x;
+    B[33] = params_21*mf_g_S2_x_2;
+    B[34] = params_31*mf_g_S2_x_3;
+    B[35] = params_41*mf_g_S2_x_4;
+    B[36] = params_52*mf_g_S2_x_5;
+    B[37] = params_59*mf_g_S2_x_6;
+    B[40] = params_11*mf_g_S2_y;
+    B[41] = params_21*mf_g_S2_y_2;
+    B[42] = params_31*mf_g_S2_y_3;
+    B[43] = params_41*mf_g_S2_y_4;
+    B[44] = params_52*mf_g_S2_y_5;
+    B[45] = params_59*mf_g_S2_y_6;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t206;
+    C[1] = t208;
+    C[2] = t209;
+    C[3] = t210;
+    C[8] = t211;
+    C[9] = t212;
+    C[10] = t213;
+    C[11] = t214;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
-    A[0] = t239;
-    A[1] = t241;
-    A[2] = t242;
-    A[3] = t243;
-    A[4] = 0.0;
-    A[5] = 0.0;
-    A[6] = 0.0;
-    A[7] = 0.0;
-    A[8] = t244;
-    A[9] = t245;
-    A[10] = t246;
-    A[11] = t247;
+    for (int k = 0; k < 36; ++k) A[k] = 0.0;
+    A[0] = t206;
+    A[1] = t208;
+    A[2] = t209;
+    A[3] = t210;
+    A[8] = t211;
+    A[9] = t212;
+    A[10] = t213;
+    A[11] = t214;
     A[12] = 1.0;
-    A[13] = 0.0;
-    A[14] = 0.0;
-    A[15] = 0.0;
-    A[16] = 0.0;
-    A[17] = 0.0;
-    A[18] = 0.0;
     A[19] = 1.0;
-    A[20] = 0.0;
-    A[21] = 0.0;
-    A[22] = 0.0;
-    A[23] = 0.0;
-    A[24] = t249;
-    A[25] = -t250;
-    A[26] = -t249;
-    A[27] = t250;
-    A[28] = 0.0;
-    A[29] = 0.0;
-    A[30] = -t251*t253 - t254*t255;
-    A[31] = -t251*t255 + t253*t254;
-    A[32] = t253*(t251 + t256) + t255*(t254 - t257);
-    A[33] = t253*(-t254 - t257) + t255*(t0*t14*t44 - t256);
-    A[34] = -t253*t256 + t255*t257;
-    A[35] = t253*t257 + t255*t256;
+    A[24] = t219;
+    A[25] = -t220;
+    A[26] = -t219;
+    A[27] = t220;
+    A[30] = -t224*t231 - t232*t233;
+    A[31] = t224*t233 - t231*t232;
+    A[32] = t231*(t224 - t228) + t233*(t226 + t232);
+    A[33] = t231*(-t226 + t221*t222*t225) + t233*(-t224 - t228);
+    A[34] = t228*t231 - t226*t233;
+    A[35] = t226*t231 + t228*t233;
 }
 
 void upper_limb_oi_matrix_r_static_terms_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *params, long params_stride, double *tau, double *B, double *C, double *A)
@@ -5609,9 +5575,11 @@ void upper_limb_oi_matrix_r_static_terms_batch(long n, const double *q, const do
         upper_limb_oi_matrix_r_static_terms(q + i*6, qd + i*6, qdd + i*6, s + i*6, params + i*params_stride, tau + i*6, B + i*48, C + i*24, A + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle lengths l
- * operations: 560 before CSE, 148 after */
+ * operations: 819 before CSE, 148 after */
 void upper_limb_oi_matrix_r_muscle_lengths(const double *q, const double *s, const double *params, double *l)
 {
     const double q_0 = q[0];
@@ -5657,40 +5625,40 @@ void upper_limb_oi_matrix_r_muscle_lengths(const double *q, const double *s, con
     const double params_72 = params[72];
     const double params_78 = params[78];
     const double params_79 = params[79];
-    const double t0 = ((1.0/2.0))*params_18;
-    const double t1 = ((1.0/3.0))*params_17;
-    const double t2 = ((1.0/4.0))*params_16;
-    const double t3 = (1.0/(params_2));
-    const double t4 = -q_2;
-    const double t5 = t4 + q_0;
-    const double t6 = -t3*t5;
-    const double t7 = (1.0/(params_7));
-    const double t8 = -q_3 + q_5;
-    const double t9 = t7*t8;
-    const double t10 = q_1 - q_3;
-    const double t11 = -t10;
-    const double t12 = t11*t3;
-    const double t13 = -q_2 + q_4;
-    const double t14 = t13*t7;
-    const double t15 = M_PI - atan2(-t12*t14 + t6*t9, t12*t9 + t14*t6);
-    const double t16 = ((1.0/2.0))*params_28;
-    const double t17 = ((1.0/3.0))*params_27;
-    const double t18 = ((1.0/4.0))*params_26;
-    const double t19 = ((1.0/2.0))*params_38;
-    const double t20 = ((1.0/3.0))*params_37;
-    const double t21 = ((1.0/4.0))*params_36;
-    const double t22 = ((1.0/2.0))*params_49;
-    const double t23 = ((1.0/3.0))*params_48;
-    const double t24 = ((1.0/4.0))*params_47;
-    const double t25 = atan2(t6, -t12);
-    l[0] = params_20 + t15*(params_19 + t15*(t0 + t15*(t1 + t15*t2))) - M_PI*(params_19 + M_PI*(t0 + M_PI*(t1 + M_PI*t2)));
-    l[1] = params_30 + t15*(params_29 + t15*(t15*(t15*t18 + t17) + t16)) - M_PI*(params_29 + M_PI*(t16 + M_PI*(t17 + M_PI*t18)));
-    l[2] = params_40 + t15*(params_39 + t15*(t15*(t15*t21 + t20) + t19)) - M_PI*(params_39 + M_PI*(t19 + M_PI*(t20 + M_PI*t21)));
-    l[3] = -params_46*t25 + params_51 + t15*(params_50 + t15*(t15*(t15*t24 + t23) + t22)) - M_PI*(params_50 + M_PI*(t22 + M_PI*(t23 + M_PI*t24)));
-    l[4] = sqrt(((params_58*t14 + params_57*t9 - params_56 - s_1 + q_3)*(params_58*t14 + params_57*t9 - params_56 - s_1 + q_3)) + ((-params_58*t9 + params_57*t13*t7 - params_55 - t4 - s_0)*(-params_58*t9 + params_57*t13*t7 - params_55 - t4 - s_0)));
-    l[5] = sqrt(((-params_65*t9 + params_64*t13*t7 + params_63*t11*t3 - params_62*t6 - t5)*(-params_65*t9 + params_64*t13*t7 + params_63*t11*t3 - params_62*t6 - t5)) + ((params_65*t13*t7 + params_64*t7*t8 - params_63*t6 - params_62*t12 - t10)*(params_65*t13*t7 + params_64*t7*t8 - params_63*t6 - params_62*t12 - t10)));
-    l[6] = params_71*t25 + params_72;
-    l[7] = -params_78*t25 + params_79;
+    const double t234 = (1.0/(params_2));
+    const double t235 = -q_2;
+    const double t236 = t235 + q_0;
+    const double t237 = -t234*t236;
+    const double t238 = (1.0/(params_7));
+    const double t239 = q_5 - q_3;
+    const double t240 = t238*t239;
+    const double t241 = q_1 - q_3;
+    const double t242 = -t241;
+    const double t243 = t234*t242;
+    const double t244 = q_4 - q_2;
+    const double t245 = t238*t244;
+    const double t246 = M_PI - atan2(t237*t240 - t243*t245, t237*t245 + t240*t243);
+    const double t247 = ((1.0/2.0))*params_18;
+    const double t248 = ((1.0/3.0))*params_17;
+    const double t249 = ((1.0/4.0))*params_16;
+    const double t250 = ((1.0/2.0))*params_28;
+    const double t251 = ((1.0/3.0))*params_27;
+    const double t252 = ((1.0/4.0))*params_26;
+    const double t253 = ((1.0/2.0))*params_38;
+    const double t254 = ((1.0/3.0))*params_37;
+    const double t255 = ((1.0/4.0))*params_36;
+    const double t256 = ((1.0/2.0))*params_49;
+    const double t257 = ((1.0/3.0))*params_48;
+    const double t258 = ((1.0/4.0))*params_47;
+    const double t259 = atan2(t237, -t243);
+    l[0] = params_20 + t246*(params_19 + t246*(t247 + t246*(t248 + t246*t249))) - M_PI*(params_19 + M_PI*(t247 + M_PI*(t248 + M_PI*t249)));
+    l[1] = params_30 + t246*(params_29 + t246*(t250 + t246*(t251 + t246*t252))) - M_PI*(params_29 + M_PI*(t250 + M_PI*(t251 + M_PI*t252)));
+    l[2] = params_40 + t246*(params_39 + t246*(t253 + t246*(t254 + t246*t255))) - M_PI*(params_39 + M_PI*(t253 + M_PI*(t254 + M_PI*t255)));
+    l[3] = params_51 + t246*(params_50 + t246*(t256 + t246*(t257 + t246*t258))) - M_PI*(params_50 + M_PI*(t256 + M_PI*(t257 + M_PI*t258))) - t259*params_46;
+    l[4] = sqrt(((q_3 - params_56 - s_1 + t240*params_57 + t245*params_58)*(q_3 - params_56 - s_1 + t240*params_57 + t245*params_58)) + ((-t235 - params_55 - s_0 - t240*params_58 + t238*t244*params_57)*(-t235 - params_55 - s_0 - t240*params_58 + t238*t244*params_57)));
+    l[5] = sqrt(((-t236 - t237*params_62 - t240*params_65 + t234*t242*params_63 + t238*t244*params_64)*(-t236 - t237*params_62 - t240*params_65 + t234*t242*params_63 + t238*t244*params_64)) + ((-t241 - t237*params_63 - t243*params_62 + t238*t239*params_64 + t238*t244*params_65)*(-t241 - t237*params_63 - t243*params_62 + t238*t239*params_64 + t238*t244*params_65)));
+    l[6] = params_72 + t259*params_71;
+    l[7] = params_79 - t259*params_78;
 }
 
 void upper_limb_oi_matrix_r_muscle_lengths_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *l)
@@ -5699,9 +5667,11 @@ void upper_limb_oi_matrix_r_muscle_lengths_batch(long n, const double *q, const 
         upper_limb_oi_matrix_r_muscle_lengths(q + i*6, s + i*6, params + i*params_stride, l + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 15183 before CSE, 527 after */
+ * operations: 1151 before CSE, 139 after */
 void upper_limb_oi_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -5747,90 +5717,50 @@ void upper_limb_oi_matrix_r_muscle_velocities(const double *q, const double *qd,
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = -q_3 + q_5;
-    const double t1 = -q_2;
-    const double t2 = t1 + q_0;
-    const double t3 = -t2;
-    const double t4 = (1.0/(params_2));
-    const double t5 = (1.0/(params_7));
-    const double t6 = t4*t5;
-    const double t7 = t3*t6;
-    const double t8 = q_1 - q_3;
-    const double t9 = -t8;
-    const double t10 = -q_2 + q_4;
-    const double t11 = t10*t6;
-    const double t12 = t0*t7 - t11*t9;
-    const double t13 = t6*t9;
-    const double t14 = t0*t13 + t11*t3;
-    const double t15 = M_PI - atan2(t12, t14);
-    const double t16 = ((1.0/4.0))*t15;
-    const double t17 = params_16*t16;
-    const double t18 = ((1.0/3.0))*params_17 + t17;
-    const double t19 = ((1.0/2.0))*params_18 + t15*t18;
-    const double t20 = params_19 + t15*t19;
-    const double t21 = t0*t6;
-    const double t22 = (1.0/(((t12*t12) + (t14*t14))));
-    const double t23 = t14*t22;
-    const double t24 = -t12;
-    const double t25 = t22*t24;
-    const double t26 = t11*t25 + t21*t23;
-    const double t27 = t14*t22*t4*t5*t9 - t25*t7;
-    const double t28 = t0*t22*t24*t4*t5 - t11*t23;
-    const double t29 = -t13*t25 - t23*t7;
-    const double t30 = -t23*(t13 + t21) - t25*(t11 - t7);
-    const double t31 = -t23*(-t11 - t7) - t25*(t0*t4*t5 - t13);
-    const double t32 = params_26*t16;
-    const double t33 = ((1.0/3.0))*params_27 + t32;
-    const double t34 = ((1.0/2.0))*params_28 + t15*t33;
-    const double t35 = params_29 + t15*t34;
-    const double t36 = params_36*t16;
-    const double t37 = ((1.0/3.0))*params_37 + t36;
-    const double t38 = ((1.0/2.0))*params_38 + t15*t37;
-    const double t39 = params_39 + t15*t38;
-    const double t40 = params_47*t16;
-    const double t41 = ((1.0/3.0))*params_48 + t40;
-    const double t42 = ((1.0/2.0))*params_49 + t15*t41;
-    const double t43 = params_50 + t15*t42;
-    const double t44 = (1.0/(params_2*params_2));
-    const double t45 = (1.0/(((t3*t3)*t44 + t44*(t9*t9))));
-    const double t46 = t44*t45;
-    const double t47 = params_46*t46;
-    const double t48 = t47*t9;
-    const double t49 = t3*t47;
-    const double t50 = t0*t5;
-    const double t51 = params_58*t10*t5 + params_57*t50 - params_56 - s_1 + q_3;
-    const double t52 = -params_58*t50 + params_57*t10*t5 - params_55 - t1 - s_0;
-    const double t53 = (1.0/sqrt((t51*t51) + (t52*t52)));
-    const double t54 = params_58*t5;
-    const double t55 = t51*t54;
-    const double t56 = params_57*t5;
-    const double t57 = t52*t54;
-    const double t58 = 1.0 - t56;
-    const double t59 = params_62*t4;
-    const double t60 = -params_65*t50 + params_64*t10*t5 + params_63*t4*t9 - t2 - t3*t59;
-    const double t61 = params_63*t4;
-    const double t62 = params_65*t10*t5 + params_64*t0*t5 - t3*t61 - t59*t9 - t8;
-    const double t63 = (1.0/sqrt((t60*t60) + (t62*t62)));
-    const double t64 = t5*t60;
-    const double t65 = 2.0*t59;
-    const double t66 = t65 - 2.0;
-    const double t67 = ((1.0/2.0))*t60;
-    const double t68 = ((1.0/2.0))*t62;
-    const double t69 = 2.0*t5;
-    const double t70 = params_65*t69 + 2.0*t61;
-    const double t71 = -params_64*t69 - t65 + 2.0;
-    const double t72 = params_71*t46;
-    const double t73 = t72*t9;
-    const double t74 = t3*t72;
-    const double t75 = params_78*t46;
-    v[0] = -qd_2*(t15*(t15*(t17*t30 + t18*t30) + t19*t30) + t20*t30) - qd_4*(t15*(t15*(t17*t27 + t18*t27) + t19*t27) + t20*t27) - qd_0*(t15*(t15*(t17*t26 + t18*t26) + t19*t26) + t20*t26) - qd_3*(t15*(t15*(t17*t31 + t18*t31) + t19*t31) + t20*t31) - qd_5*(t15*(t15*(t17*t29 + t18*t29) + t19*t29) + t20*t29) - qd_1*(t15*(t15*(t17*t28 + t18*t28) + t19*t28) + t20*t28);
-    v[1] = -qd_2*(t15*(t15*(t30*t32 + t30*t33) + t30*t34) + t30*t35) - qd_4*(t15*(t15*(t27*t32 + t27*t33) + t27*t34) + t27*t35) - qd_0*(t15*(t15*(t26*t32 + t26*t33) + t26*t34) + t26*t35) - qd_3*(t15*(t15*(t31*t32 + t31*t33) + t31*t34) + t31*t35) - qd_5*(t15*(t15*(t29*t32 + t29*t33) + t29*t34) + t29*t35) - qd_1*(t15*(t15*(t28*t32 + t28*t33) + t28*t34) + t28*t35);
-    v[2] = -qd_2*(t15*(t15*(t30*t36 + t30*t37) + t30*t38) + t30*t39) - qd_4*(t15*(t15*(t27*t36 + t27*t37) + t27*t38) + t27*t39) - qd_0*(t15*(t15*(t26*t36 + t26*t37) + t26*t38) + t26*t39) - qd_3*(t15*(t15*(t31*t36 + t31*t37) + t31*t38) + t31*t39) - qd_5*(t15*(t15*(t29*t36 + t29*t37) + t29*t38) + t29*t39) - qd_1*(t15*(t15*(t28*t36 + t28*t37) + t28*t38) + t28*t39);
-    v[3] = -qd_2*(t15*(t15*(t30*t40 + t30*t41) + t30*t42) + t30*t43 + t48) - qd_4*(t15*(t15*(t27*t40 + t27*t41) + t27*t42) + t27*t43) - qd_0*(t15*(t15*(t26*t40 + t26*t41) + t26*t42) + t26*t43 - t48) - qd_3*(t15*(t15*(t31*t40 + t31*t41) + t31*t42) + t31*t43 - t49) - qd_5*(t15*(t15*(t29*t40 + t29*t41) + t29*t42) + t29*t43) - qd_1*(t15*(t15*(t28*t40 + t28*t41) + t28*t42) + t28*t43 + t49);
-    v[4] = -t53*qd_2*(t52*t58 - t55) - t53*qd_4*(t52*t56 + t55) - t53*qd_3*(t51*t58 + t57) - t53*qd_5*(params_57*t5*t51 - t57);
-    v[5] = -t63*qd_2*(t67*t71 - t68*t70) - t63*qd_4*(params_65*t5*t62 + params_64*t64) - t63*qd_0*(t61*t62 + t66*t67) - t63*qd_3*(t67*t70 + t68*t71) - t63*qd_5*(-params_65*t64 + params_64*t5*t62) - t63*qd_1*(-t60*t61 + t66*t68);
-    v[6] = t73*qd_2 - t73*qd_0 - t74*qd_3 + t74*qd_1;
-    v[7] = params_78*t3*t44*t45*qd_3 + params_78*t44*t45*t9*qd_0 - t3*t75*qd_1 - t75*t9*qd_2;
+    const double t260 = q_5 - q_3;
+    const double t261 = (1.0/(params_7));
+    const double t262 = t260*t261;
+    const double t263 = -q_2;
+    const double t264 = t263 + q_0;
+    const double t265 = -t264;
+    const double t266 = (1.0/(params_2));
+    const double t267 = t265*t266;
+    const double t268 = q_4 - q_2;
+    const double t269 = t261*t268;
+    const double t270 = q_1 - q_3;
+    const double t271 = -t270;
+    const double t272 = t266*t271;
+    const double t273 = M_PI - atan2(t262*t267 - t269*t272, t262*t272 + t267*t269);
+    const double t274 = (1.0/(params_2*params_2));
+    const double t275 = t271*t274*(qd_2 - qd_0);
+    const double t276 = (1.0/(params_7*params_7));
+    const double t277 = t265*t274*(qd_3 - qd_1);
+    const double t278 = t275 - t277 + t268*t276*(qd_5 - qd_3) - t260*t276*(qd_4 - qd_2);
+    const double t279 = t277 - t275;
+    const double t280 = t262*params_58 - t261*t268*params_57;
+    const double t281 = t263 + t280 + s_0;
+    const double t282 = -t281 - params_55;
+    const double t283 = t262*params_57 + t269*params_58;
+    const double t284 = t283 + q_3 - s_1;
+    const double t285 = t284 - params_56;
+    const double t286 = (1.0/sqrt((t282*t282) + (t285*t285)));
+    const double t287 = t285*t286;
+    const double t288 = t282*t286;
+    const double t289 = t266*params_62;
+    const double t290 = t262*params_65 - t261*t268*params_64;
+    const double t291 = -t264 - t290 - t265*t289 + t266*t271*params_63;
+    const double t292 = t269*params_65;
+    const double t293 = t262*params_64;
+    const double t294 = t292 + t293 - t270 - t271*t289 - t265*t266*params_63;
+    const double t295 = (1.0/sqrt((t291*t291) + (t294*t294)));
+    v[0] = t278*(params_19 + t273*(params_18 + t273*(params_17 + t273*params_16)));
+    v[1] = t278*(params_29 + t273*(params_28 + t273*(params_27 + t273*params_26)));
+    v[2] = t278*(params_39 + t273*(params_38 + t273*(params_37 + t273*params_36)));
+    v[3] = t278*(params_50 + t273*(params_49 + t273*(params_48 + t273*params_47))) + t279*params_46;
+    v[4] = t278*(t280*t287 + t283*t288) + t279*(t281*t287 + t284*t288);
+    v[5] = t278*(t290*t294*t295 - t291*t295*(-t292 - t293));
+    v[6] = -t279*params_71;
+    v[7] = t279*params_78;
 }
 
 void upper_limb_oi_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -5839,9 +5769,11 @@ void upper_limb_oi_matrix_r_muscle_velocities_batch(long n, const double *q, con
         upper_limb_oi_matrix_r_muscle_velocities(q + i*6, qd + i*6, s + i*6, params + i*params_stride, v + i*8);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* signed moment arms −∂l/∂θ, rows joints S, E
- * operations: 631 before CSE, 107 after */
+ * operations: 895 before CSE, 107 after */
 void upper_limb_oi_matrix_r_moment_arms(const double *q, const double *s, const double *params, double *r)
 {
     const double q_0 = q[0];
@@ -5881,51 +5813,46 @@ void upper_limb_oi_matrix_r_moment_arms(const double *q, const double *s, const 
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t0 = -q_2;
-    const double t1 = (1.0/(params_7));
-    const double t2 = t1*(-q_3 + q_5);
-    const double t3 = -q_2 + q_4;
-    const double t4 = params_58*t2 - params_57*t1*t3;
-    const double t5 = t0 + t4 + s_0;
-    const double t6 = t1*t3;
-    const double t7 = params_58*t6 + params_57*t2;
-    const double t8 = t7 - s_1 + q_3;
-    const double t9 = -params_56 + t8;
-    const double t10 = -params_55 - t5;
-    const double t11 = (1.0/sqrt((t10*t10) + (t9*t9)));
-    const double t12 = t11*t9;
-    const double t13 = t10*t11;
-    const double t14 = (1.0/(params_2));
-    const double t15 = t0 + q_0;
-    const double t16 = -t15;
-    const double t17 = t14*t16;
-    const double t18 = q_1 - q_3;
-    const double t19 = -t18;
-    const double t20 = t14*t19;
-    const double t21 = M_PI - atan2(t17*t2 - t20*t6, t17*t6 + t2*t20);
-    const double t22 = params_65*t2 - params_64*t1*t3;
-    const double t23 = params_62*t14;
-    const double t24 = params_65*t6;
-    const double t25 = params_64*t2;
-    const double t26 = -params_63*t14*t16 - t18 - t19*t23 + t24 + t25;
-    const double t27 = params_63*t14*t19 - t15 - t16*t23 - t22;
-    const double t28 = (1.0/sqrt((t26*t26) + (t27*t27)));
-    r[0] = 0.0;
-    r[1] = 0.0;
-    r[2] = 0.0;
+    const double t296 = -q_2;
+    const double t297 = (1.0/(params_7));
+    const double t298 = t297*(q_5 - q_3);
+    const double t299 = q_4 - q_2;
+    const double t300 = t298*params_58 - t297*t299*params_57;
+    const double t301 = t296 + t300 + s_0;
+    const double t302 = -t301 - params_55;
+    const double t303 = t297*t299;
+    const double t304 = t298*params_57 + t303*params_58;
+    const double t305 = t304 + q_3 - s_1;
+    const double t306 = t305 - params_56;
+    const double t307 = (1.0/sqrt((t302*t302) + (t306*t306)));
+    const double t308 = t306*t307;
+    const double t309 = t302*t307;
+    const double t310 = (1.0/(params_2));
+    const double t311 = t296 + q_0;
+    const double t312 = -t311;
+    const double t313 = t310*t312;
+    const double t314 = q_1 - q_3;
+    const double t315 = -t314;
+    const double t316 = t310*t315;
+    const double t317 = M_PI - atan2(t298*t313 - t303*t316, t298*t316 + t303*t313);
+    const double t318 = t310*params_62;
+    const double t319 = t298*params_65 - t297*t299*params_64;
+    const double t320 = -t311 - t319 - t312*t318 + t310*t315*params_63;
+    const double t321 = t303*params_65;
+    const double t322 = t298*params_64;
+    const double t323 = t321 + t322 - t314 - t315*t318 - t310*t312*params_63;
+    const double t324 = (1.0/sqrt((t320*t320) + (t323*t323)));
+    for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = t12*t5 + t13*t8;
-    r[5] = 0.0;
+    r[4] = t301*t308 + t305*t309;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t21*(params_18 + t21*(params_17 + params_16*t21));
-    r[9] = params_29 + t21*(params_28 + t21*(params_27 + params_26*t21));
-    r[10] = params_39 + t21*(params_38 + t21*(params_37 + params_36*t21));
-    r[11] = params_50 + t21*(params_49 + t21*(params_48 + params_47*t21));
-    r[12] = t12*t4 + t13*t7;
-    r[13] = t22*t26*t28 - t27*t28*(-t24 - t25);
-    r[14] = 0.0;
-    r[15] = 0.0;
+    r[8] = params_19 + t317*(params_18 + t317*(params_17 + t317*params_16));
+    r[9] = params_29 + t317*(params_28 + t317*(params_27 + t317*params_26));
+    r[10] = params_39 + t317*(params_38 + t317*(params_37 + t317*params_36));
+    r[11] = params_50 + t317*(params_49 + t317*(params_48 + t317*params_47));
+    r[12] = t300*t308 + t304*t309;
+    r[13] = t319*t323*t324 - t320*t324*(-t321 - t322);
 }
 
 void upper_limb_oi_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -5934,7 +5861,9 @@ void upper_limb_oi_matrix_r_moment_arms_batch(long n, const double *q, const dou
         upper_limb_oi_matrix_r_moment_arms(q + i*6, s + i*6, params + i*params_stride, r + i*16);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint residuals Φ
  * operations: 16 before CSE, 16 after */
 void upper_limb_oi_matrix_r_constraints(const double *q, const double *s, const double *params, double *Phi)
@@ -5949,10 +5878,10 @@ void upper_limb_oi_matrix_r_constraints(const double *q, const double *s, const 
     const double s_1 = s[1];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    Phi[0] = -(params_2*params_2) + ((-q_0 + q_2)*(-q_0 + q_2)) + ((-q_1 + q_3)*(-q_1 + q_3));
-    Phi[1] = -(params_7*params_7) + ((-q_2 + q_4)*(-q_2 + q_4)) + ((-q_3 + q_5)*(-q_3 + q_5));
-    Phi[2] = -s_0 + q_0;
-    Phi[3] = -s_1 + q_1;
+    Phi[0] = ((q_2 - q_0)*(q_2 - q_0)) + ((q_3 - q_1)*(q_3 - q_1)) - (params_2*params_2);
+    Phi[1] = ((q_4 - q_2)*(q_4 - q_2)) + ((q_5 - q_3)*(q_5 - q_3)) - (params_7*params_7);
+    Phi[2] = q_0 - s_0;
+    Phi[3] = q_1 - s_1;
 }
 
 void upper_limb_oi_matrix_r_constraints_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *Phi)
@@ -5961,9 +5890,11 @@ void upper_limb_oi_matrix_r_constraints_batch(long n, const double *q, const dou
         upper_limb_oi_matrix_r_constraints(q + i*6, s + i*6, params + i*params_stride, Phi + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* constraint Jacobian C = ∂Φ/∂x
- * operations: 24 before CSE, 14 after */
+ * operations: 28 before CSE, 14 after */
 void upper_limb_oi_matrix_r_constraint_jacobian(const double *q, const double *s, const double *params, double *C)
 {
     const double q_0 = q[0];
@@ -5974,36 +5905,23 @@ void upper_limb_oi_matrix_r_constraint_jacobian(const double *q, const double *s
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    C[0] = t1;
-    C[1] = t3;
-    C[2] = -t1;
-    C[3] = -t3;
-    C[4] = 0.0;
-    C[5] = 0.0;
-    C[6] = 0.0;
-    C[7] = 0.0;
-    C[8] = t4;
-    C[9] = t5;
-    C[10] = -t4;
-    C[11] = -t5;
+    const double t325 = 2.0*q_2;
+    const double t326 = -t325 + 2.0*q_0;
+    const double t327 = 2.0*q_3;
+    const double t328 = -t327 + 2.0*q_1;
+    const double t329 = t325 - 2.0*q_4;
+    const double t330 = t327 - 2.0*q_5;
+    for (int k = 0; k < 24; ++k) C[k] = 0.0;
+    C[0] = t326;
+    C[1] = t328;
+    C[2] = -t326;
+    C[3] = -t328;
+    C[8] = t329;
+    C[9] = t330;
+    C[10] = -t329;
+    C[11] = -t330;
     C[12] = 1.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 0.0;
-    C[16] = 0.0;
-    C[17] = 0.0;
-    C[18] = 0.0;
     C[19] = 1.0;
-    C[20] = 0.0;
-    C[21] = 0.0;
-    C[22] = 0.0;
-    C[23] = 0.0;
 }
 
 void upper_limb_oi_matrix_r_constraint_jacobian_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *C)
@@ -6012,9 +5930,11 @@ void upper_limb_oi_matrix_r_constraint_jacobian_batch(long n, const double *q, c
         upper_limb_oi_matrix_r_constraint_jacobian(q + i*6, s + i*6, params + i*params_stride, C + i*24);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* right-hand side of C ẍ = rhs
- * operations: 40 before CSE, 24 after */
+ * operations: 38 before CSE, 24 after */
 void upper_limb_oi_matrix_r_constraint_rhs(const double *q, const double *qd, const double *s, const double *params, double *rhs)
 {
     (void)q;
@@ -6027,14 +5947,14 @@ void upper_limb_oi_matrix_r_constraint_rhs(const double *q, const double *qd, co
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    rhs[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    rhs[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t331 = 2.0*qd_2;
+    const double t332 = t331 - 2.0*qd_0;
+    const double t333 = 2.0*qd_3;
+    const double t334 = t333 - 2.0*qd_1;
+    const double t335 = t331 - 2.0*qd_4;
+    const double t336 = t333 - 2.0*qd_5;
+    rhs[0] = t332*qd_0 + t334*qd_1 - t332*qd_2 - t334*qd_3;
+    rhs[1] = t335*qd_4 + t336*qd_5 - t335*qd_2 - t336*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -6045,9 +5965,11 @@ void upper_limb_oi_matrix_r_constraint_rhs_batch(long n, const double *q, const 
         upper_limb_oi_matrix_r_constraint_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, rhs + i*4);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* A = [C; dTheta/dx] of the velocity problem A xd = [-Phi_t; zd] (R = A^-1 [0; I])
- * operations: 594 before CSE, 76 after */
+ * operations: 804 before CSE, 76 after */
 void upper_limb_oi_matrix_r_velocity_matrix(const double *q, const double *s, const double *params, double *A)
 {
     const double q_0 = q[0];
@@ -6059,67 +5981,52 @@ void upper_limb_oi_matrix_r_velocity_matrix(const double *q, const double *s, co
     (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t0 = 2.0*q_2;
-    const double t1 = -t0 + 2.0*q_0;
-    const double t2 = 2.0*q_3;
-    const double t3 = -t2 + 2.0*q_1;
-    const double t4 = t0 - 2.0*q_4;
-    const double t5 = t2 - 2.0*q_5;
-    const double t6 = -q_1 + q_3;
-    const double t7 = (1.0/(params_2*params_2));
-    const double t8 = -q_0 + q_2;
-    const double t9 = t7/((t6*t6)*t7 + t7*(t8*t8));
-    const double t10 = t6*t9;
-    const double t11 = t8*t9;
-    const double t12 = -q_3 + q_5;
-    const double t13 = (1.0/(params_2));
-    const double t14 = (1.0/(params_7));
-    const double t15 = t13*t14;
-    const double t16 = t12*t15;
-    const double t17 = t15*(-q_2 + q_4);
-    const double t18 = t15*t6;
-    const double t19 = t12*t18 + t17*t8;
-    const double t20 = t15*t8;
-    const double t21 = t12*t20 - t17*t6;
-    const double t22 = (1.0/(((t19*t19) + (t21*t21))));
-    const double t23 = t19*t22;
-    const double t24 = -t21*t22;
-    A[0] = t1;
-    A[1] = t3;
-    A[2] = -t1;
-    A[3] = -t3;
-    A[4] = 0.0;
-    A[5] = 0.0;
-    A[6] = 0.0;
-    A[7] = 0.0;
-    A[8] = t4;
-    A[9] = t5;
-    A[10] = -t4;
-    A[11] = -t5;
+    const double t337 = 2.0*q_2;
+    const double t338 = -t337 + 2.0*q_0;
+    const double t339 = 2.0*q_3;
+    const double t340 = -t339 + 2.0*q_1;
+    const double t341 = t337 - 2.0*q_4;
+    const double t342 = t339 - 2.0*q_5;
+    const double t343 = q_3 - q_1;
+    const double t344 = (1.0/(params_2*params_2));
+    const double t345 = q_2 - q_0;
+    const double t346 = t344/(t344*(t343*t343) + t344*(t345*t345));
+    const double t347 = t343*t346;
+    const double t348 = t345*t346;
+    const double t349 = (1.0/(params_2));
+    const double t350 = (1.0/(params_7));
+    const double t351 = t349*t350;
+    const double t352 = t351*(q_4 - q_2);
+    const double t353 = q_5 - q_3;
+    const double t354 = t343*t351;
+    const double t355 = t345*t352 + t353*t354;
+    const double t356 = t345*t351;
+    const double t357 = t353*t356 - t343*t352;
+    const double t358 = (1.0/(((t355*t355) + (t357*t357))));
+    const double t359 = -t357*t358;
+    const double t360 = t351*t353;
+    const double t361 = t355*t358;
+    for (int k = 0; k < 36; ++k) A[k] = 0.0;
+    A[0] = t338;
+    A[1] = t340;
+    A[2] = -t338;
+    A[3] = -t340;
+    A[8] = t341;
+    A[9] = t342;
+    A[10] = -t341;
+    A[11] = -t342;
     A[12] = 1.0;
-    A[13] = 0.0;
-    A[14] = 0.0;
-    A[15] = 0.0;
-    A[16] = 0.0;
-    A[17] = 0.0;
-    A[18] = 0.0;
     A[19] = 1.0;
-    A[20] = 0.0;
-    A[21] = 0.0;
-    A[22] = 0.0;
-    A[23] = 0.0;
-    A[24] = t10;
-    A[25] = -t11;
-    A[26] = -t10;
-    A[27] = t11;
-    A[28] = 0.0;
-    A[29] = 0.0;
-    A[30] = -t16*t23 - t17*t24;
-    A[31] = -t16*t24 + t17*t23;
-    A[32] = t23*(t16 + t18) + t24*(t17 - t20);
-    A[33] = t23*(-t17 - t20) + t24*(t12*t13*t14 - t18);
-    A[34] = -t18*t23 + t20*t24;
-    A[35] = t18*t24 + t20*t23;
+    A[24] = t347;
+    A[25] = -t348;
+    A[26] = -t347;
+    A[27] = t348;
+    A[30] = -t352*t359 - t360*t361;
+    A[31] = t352*t361 - t359*t360;
+    A[32] = t359*(t352 - t356) + t361*(t354 + t360);
+    A[33] = t359*(-t354 + t349*t350*t353) + t361*(-t352 - t356);
+    A[34] = t356*t359 - t354*t361;
+    A[35] = t354*t359 + t356*t361;
 }
 
 void upper_limb_oi_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A)
@@ -6128,9 +6035,11 @@ void upper_limb_oi_matrix_r_velocity_matrix_batch(long n, const double *q, const
         upper_limb_oi_matrix_r_velocity_matrix(q + i*6, s + i*6, params + i*params_stride, A + i*36);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(1)
 /* [c; -(dTheta/dx)' xd] of the acceleration problem (A^-1 of it: Rd zd)
- * operations: 9958 before CSE, 567 after */
+ * operations: 13349 before CSE, 567 after */
 void upper_limb_oi_matrix_r_acceleration_rhs(const double *q, const double *qd, const double *s, const double *params, double *a)
 {
     const double q_0 = q[0];
@@ -6149,125 +6058,125 @@ void upper_limb_oi_matrix_r_acceleration_rhs(const double *q, const double *qd, 
     const double s_5 = s[5];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t0 = 2.0*qd_2;
-    const double t1 = t0 - 2.0*qd_0;
-    const double t2 = 2.0*qd_3;
-    const double t3 = t2 - 2.0*qd_1;
-    const double t4 = t0 - 2.0*qd_4;
-    const double t5 = t2 - 2.0*qd_5;
-    const double t6 = -q_1 + q_3;
-    const double t7 = 2.0*q_0 - 2.0*q_2;
-    const double t8 = (1.0/(params_2*params_2*params_2*params_2));
-    const double t9 = (1.0/(params_2*params_2));
-    const double t10 = -q_0 + q_2;
-    const double t11 = (t10*t10)*t9;
-    const double t12 = (t6*t6)*t9;
-    const double t13 = t11 + t12;
-    const double t14 = (1.0/(t13*t13));
-    const double t15 = t14*t8;
-    const double t16 = -t15*t7;
-    const double t17 = t16*t6;
-    const double t18 = t10*t16;
-    const double t19 = t9/t13;
-    const double t20 = t19*qd_3 - t19*qd_1;
-    const double t21 = t15*t7;
-    const double t22 = 2.0*q_1 - 2.0*q_3;
-    const double t23 = -t22;
-    const double t24 = t15*t23;
-    const double t25 = t19*qd_2 - t19*qd_0;
-    const double t26 = t15*t22;
-    const double t27 = t26*t6;
-    const double t28 = t10*t26;
-    const double t29 = (1.0/(params_2));
-    const double t30 = (1.0/(params_7));
-    const double t31 = t29*t30;
-    const double t32 = t10*t31;
-    const double t33 = -q_3 + q_5;
-    const double t34 = -q_2 + q_4;
-    const double t35 = t31*t34;
-    const double t36 = t32*t33 - t35*t6;
-    const double t37 = -t36;
-    const double t38 = t31*t6;
-    const double t39 = t10*t35 + t33*t38;
-    const double t40 = (t36*t36) + (t39*t39);
-    const double t41 = (1.0/(t40*t40));
-    const double t42 = 2.0*t32;
-    const double t43 = t41*(2.0*t29*t30*t36*t6 - t39*t42);
-    const double t44 = t37*t43;
-    const double t45 = t39*t43;
-    const double t46 = (1.0/(t40));
-    const double t47 = t46/(params_7*params_7);
-    const double t48 = t11*t47 + t12*t47;
-    const double t49 = t47*t9;
-    const double t50 = t10*t49;
-    const double t51 = t34*t50;
-    const double t52 = t49*t6;
-    const double t53 = t33*t52;
-    const double t54 = t31*t46;
-    const double t55 = t39*t54;
-    const double t56 = t31*t33;
-    const double t57 = t37*t54;
-    const double t58 = t33*t50 + t34*t52;
-    const double t59 = t57 + t58;
-    const double t60 = t38 + t56;
-    const double t61 = t32*t46;
-    const double t62 = -t32 + t35;
-    const double t63 = t46*t62;
-    const double t64 = t38*t63;
-    const double t65 = -t38 + t56;
-    const double t66 = t46*t65;
-    const double t67 = t38*t66;
-    const double t68 = t32 + t35;
-    const double t69 = -t68;
-    const double t70 = -t55;
-    const double t71 = 2.0*t35;
-    const double t72 = 2.0*t56;
-    const double t73 = t36*t72 + t39*t71;
-    const double t74 = t41*t73;
-    const double t75 = t39*t74;
-    const double t76 = t37*t74;
-    const double t77 = (t34*t34)*t49;
-    const double t78 = (t33*t33)*t49;
-    const double t79 = -t51 + t53;
-    const double t80 = -t57;
-    const double t81 = t58 + t80;
-    const double t82 = t35*t46;
-    const double t83 = t56*t63;
-    const double t84 = t56*t66;
-    const double t85 = 2.0*t38;
-    const double t86 = -t36*t42 - t39*t85;
-    const double t87 = t41*t86;
-    const double t88 = t39*t87;
-    const double t89 = t37*t87;
-    const double t90 = t55 + t79;
-    const double t91 = t38*t46;
-    const double t92 = t32*t63;
-    const double t93 = t32*t66;
-    const double t94 = 2.0*t29*t30*t33*t39 - t36*t71;
-    const double t95 = t41*t94;
-    const double t96 = t39*t95;
-    const double t97 = t37*t95;
-    const double t98 = t46*t56;
-    const double t99 = t35*t63;
-    const double t100 = t35*t66;
-    const double t101 = -t36*(-t42 - t71) - t39*(2.0*t29*t30*t33 - t85);
-    const double t102 = t101*t41;
-    const double t103 = t102*t39;
-    const double t104 = t102*t37;
-    const double t105 = t46*t68;
-    const double t106 = -2.0*t57;
-    const double t107 = -t60;
-    const double t108 = -t36*(t72 + t85) - t39*(-t42 + t71);
-    const double t109 = t108*t41;
-    const double t110 = t109*t39;
-    const double t111 = t109*t37;
-    const double t112 = t107*t46;
-    a[0] = -t1*qd_2 + t1*qd_0 - t3*qd_3 + t3*qd_1;
-    a[1] = -t4*qd_2 + t4*qd_4 - t5*qd_3 + t5*qd_5;
+    const double t362 = 2.0*qd_2;
+    const double t363 = t362 - 2.0*qd_0;
+    const double t364 = 2.0*qd_3;
+    const double t365 = t364 - 2.0*qd_1;
+    const double t366 = t362 - 2.0*qd_4;
+    const double t367 = t364 - 2.0*qd_5;
+    const double t368 = q_3 - q_1;
+    const double t369 = -2.0*q_2 + 2.0*q_0;
+    const double t370 = (1.0/(params_2*params_2*params_2*params_2));
+    const double t371 = (1.0/(params_2*params_2));
+    const double t372 = q_2 - q_0;
+    const double t373 = t371*(t372*t372);
+    const double t374 = t371*(t368*t368);
+    const double t375 = t373 + t374;
+    const double t376 = (1.0/(t375*t375));
+    const double t377 = t370*t376;
+    const double t378 = -t369*t377;
+    const double t379 = t368*t378;
+    const double t380 = t372*t378;
+    const double t381 = t371/t375;
+    const double t382 = t381*qd_3 - t381*qd_1;
+    const double t383 = t369*t377;
+    const double t384 = -2.0*q_3 + 2.0*q_1;
+    const double t385 = -t384;
+    const double t386 = t377*t385;
+    const double t387 = t381*qd_2 - t381*qd_0;
+    const double t388 = t377*t384;
+    const double t389 = t368*t388;
+    const double t390 = t372*t388;
+    const double t391 = (1.0/(params_2));
+    const double t392 = (1.0/(params_7));
+    const double t393 = t391*t392;
+    const double t394 = t368*t393;
+    const double t395 = q_5 - q_3;
+    const double t396 = t393*t395;
+    const double t397 = t394 + t396;
+    const double t398 = q_4 - q_2;
+    const double t399 = t393*t398;
+    const double t400 = t372*t399 + t394*t395;
+    const double t401 = t372*t393;
+    const double t402 = t395*t401 - t368*t399;
+    const double t403 = (t400*t400) + (t402*t402);
+    const double t404 = (1.0/(t403));
+    const double t405 = t399 - t401;
+    const double t406 = t404*t405;
+    const double t407 = -t397;
+    const double t408 = -t402;
+    const double t409 = (1.0/(t403*t403));
+    const double t410 = 2.0*t399;
+    const double t411 = 2.0*t401;
+    const double t412 = 2.0*t394;
+    const double t413 = 2.0*t396;
+    const double t414 = -t400*(t410 - t411) - t402*(t412 + t413);
+    const double t415 = t409*t414;
+    const double t416 = t408*t415;
+    const double t417 = t400*t415;
+    const double t418 = t393*t404;
+    const double t419 = t408*t418;
+    const double t420 = -2.0*t419;
+    const double t421 = t404*t407;
+    const double t422 = t394*t406;
+    const double t423 = -t419;
+    const double t424 = t396*t406;
+    const double t425 = t399 + t401;
+    const double t426 = -t425;
+    const double t427 = t396 - t394;
+    const double t428 = t404*t427;
+    const double t429 = t400*t418;
+    const double t430 = t401*t406;
+    const double t431 = t399*t406;
+    const double t432 = t409*(-t400*t411 + 2.0*t368*t391*t392*t402);
+    const double t433 = t408*t432;
+    const double t434 = t400*t432;
+    const double t435 = t401*t404;
+    const double t436 = t404/(params_7*params_7);
+    const double t437 = t371*t436;
+    const double t438 = t372*t437;
+    const double t439 = t368*t437;
+    const double t440 = t395*t438 + t398*t439;
+    const double t441 = t419 + t440;
+    const double t442 = -t429;
+    const double t443 = t394*t428;
+    const double t444 = t373*t436 + t374*t436;
+    const double t445 = t398*t438;
+    const double t446 = t395*t439;
+    const double t447 = t400*t410 + t402*t413;
+    const double t448 = t409*t447;
+    const double t449 = t408*t448;
+    const double t450 = t400*t448;
+    const double t451 = t399*t404;
+    const double t452 = t423 + t440;
+    const double t453 = t396*t428;
+    const double t454 = t446 - t445;
+    const double t455 = t437*(t398*t398);
+    const double t456 = t437*(t395*t395);
+    const double t457 = -t400*(-t412 + 2.0*t391*t392*t395) - t402*(-t410 - t411);
+    const double t458 = t409*t457;
+    const double t459 = t408*t458;
+    const double t460 = t400*t458;
+    const double t461 = t401*t428;
+    const double t462 = t404*t425;
+    const double t463 = t399*t428;
+    const double t464 = -t400*t412 - t402*t411;
+    const double t465 = t409*t464;
+    const double t466 = t408*t465;
+    const double t467 = t400*t465;
+    const double t468 = t394*t404;
+    const double t469 = t429 + t454;
+    const double t470 = -t402*t410 + 2.0*t391*t392*t395*t400;
+    const double t471 = t396*t404;
+    const double t472 = t409*t470;
+    const double t473 = t408*t472;
+    const double t474 = t400*t472;
+    a[0] = t363*qd_0 + t365*qd_1 - t363*qd_2 - t365*qd_3;
+    a[1] = t366*qd_4 + t367*qd_5 - t366*qd_2 - t367*qd_3;
     a[2] = s_4;
     a[3] = s_5;
-    a[4] = -qd_2*(t17*qd_2 - t17*qd_0 - t18*qd_3 + t18*qd_1 + t20) - qd_0*(t10*t14*t7*t8*qd_1 - t10*t21*qd_3 + t14*t6*t7*t8*qd_2 - t20 - t21*t6*qd_0) - qd_3*(t10*t14*t23*t8*qd_1 - t10*t24*qd_3 + t14*t23*t6*t8*qd_2 - t24*t6*qd_0 - t25) - qd_1*(t25 + t27*qd_2 - t27*qd_0 - t28*qd_3 + t28*qd_1);
-    a[5] = -qd_2*(qd_2*(t106 + t107*t63 + t110*t60 + t111*t62 + t60*t63) + qd_4*(-t110*t38 + t111*t32 + t112*t32 + t57 - t64) + qd_0*(-t110*t56 - t111*t35 - t112*t35 - t80 - t83) + qd_3*(t107*t66 + t110*t69 + t111*t65 + t63*t69) + qd_5*(t110*t32 + t111*t38 + t112*t38 + t55 + t92) + qd_1*(t108*t29*t30*t34*t39*t41 - t111*t56 - t112*t56 - t55 + t99)) - qd_4*(qd_2*(t44*t62 + t45*t60 + t57 + t60*t61 + t64) + qd_4*(t32*t44 - t38*t45) + qd_0*(-t35*t44 - t45*t56 - t59) + qd_3*(t44*t65 + t45*t69 + t61*t69 + t67 + t70) + qd_5*(t32*t45 + t38*t44 + t48) + qd_1*(t35*t45 - t44*t56 + t51 - t53 + t55)) - qd_0*(qd_2*(t57 + t60*t75 - t60*t82 + t62*t76 + t83) + qd_4*(t32*t76 - t38*t75 + t81) + qd_0*(-t35*t76 - t56*t75) + qd_3*(t55 + t65*t76 + t69*t75 - t69*t82 + t84) + qd_5*(t32*t75 + t38*t76 + t70 + t79) + qd_1*(t29*t30*t34*t39*t41*t73 - t56*t76 - t77 - t78)) - qd_3*(qd_2*(t103*t60 + t104*t62 + t60*t66 + t63*t68) + qd_4*(t10*t101*t29*t30*t37*t41 + t10*t29*t30*t46*t68 - t103*t38 - t55 - t67) + qd_0*(-t103*t56 - t104*t35 - t68*t82 - t70 - t84) + qd_3*(t103*t69 + t104*t65 + t106 + t66*t68 + t66*t69) + qd_5*(t103*t32 + t104*t38 + t105*t38 + t57 + t93) + qd_1*(t100 + t103*t35 - t104*t56 - t105*t56 + t57)) - qd_5*(qd_2*(t55 + t60*t88 + t60*t91 + t62*t89 - t92) + qd_4*(t10*t29*t30*t37*t41*t86 - t38*t88 - t48) + qd_0*(-t35*t89 - t56*t88 - t90) + qd_3*(t57 + t65*t89 + t69*t88 + t69*t91 - t93) + qd_5*(t32*t88 + t38*t89) + qd_1*(t35*t88 - t56*t89 + t81)) - qd_1*(qd_2*(t37*t41*t62*t94 + t39*t41*t60*t94 - t55 - t60*t98 - t99) + qd_4*(t32*t97 - t38*t96 + t90) + qd_0*(-t35*t97 - t56*t96 + t77 + t78) + qd_3*(-t100 + t57 + t65*t97 + t69*t96 - t69*t98) + qd_5*(t10*t29*t30*t39*t41*t94 + t29*t30*t37*t41*t6*t94 - t59) + qd_1*(t35*t96 - t56*t97));
+    a[4] = -qd_2*(t382 + t379*qd_2 + t380*qd_1 - t379*qd_0 - t380*qd_3) - qd_0*(-t382 - t368*t383*qd_0 - t372*t383*qd_3 + t368*t369*t370*t376*qd_2 + t369*t370*t372*t376*qd_1) - qd_3*(-t387 - t368*t386*qd_0 - t372*t386*qd_3 + t368*t370*t376*t385*qd_2 + t370*t372*t376*t385*qd_1) - qd_1*(t387 + t389*qd_2 + t390*qd_1 - t389*qd_0 - t390*qd_3);
+    a[5] = -qd_2*(qd_2*(t420 + t397*t406 + t397*t417 + t405*t416 + t406*t407) + qd_4*(t419 - t422 + t401*t416 + t401*t421 - t394*t417) + qd_0*(-t423 - t424 - t396*t417 - t399*t416 - t399*t421) + qd_3*(t406*t426 + t407*t428 + t416*t427 + t417*t426) + qd_5*(t429 + t430 + t394*t416 + t394*t421 + t401*t417) + qd_1*(t431 - t429 - t396*t416 - t396*t421 + t391*t392*t398*t400*t409*t414)) - qd_4*(qd_2*(t419 + t422 + t397*t434 + t397*t435 + t405*t433) + qd_4*(t401*t433 - t394*t434) + qd_0*(-t441 - t396*t434 - t399*t433) + qd_3*(t442 + t443 + t426*t434 + t426*t435 + t427*t433) + qd_5*(t444 + t394*t433 + t401*t434) + qd_1*(t429 + t445 - t446 + t399*t434 - t396*t433)) - qd_0*(qd_2*(t419 + t424 + t397*t450 + t405*t449 - t397*t451) + qd_4*(t452 + t401*t449 - t394*t450) + qd_0*(-t396*t450 - t399*t449) + qd_3*(t429 + t453 + t426*t450 + t427*t449 - t426*t451) + qd_5*(t442 + t454 + t394*t449 + t401*t450) + qd_1*(-t455 - t456 - t396*t449 + t391*t392*t398*t400*t409*t447)) - qd_3*(qd_2*(t397*t428 + t397*t460 + t405*t459 + t406*t425) + qd_4*(-t429 - t443 - t394*t460 + t372*t391*t392*t404*t425 + t372*t391*t392*t408*t409*t457) + qd_0*(-t442 - t453 - t396*t460 - t399*t459 - t425*t451) + qd_3*(t420 + t425*t428 + t426*t428 + t426*t460 + t427*t459) + qd_5*(t419 + t461 + t394*t459 + t394*t462 + t401*t460) + qd_1*(t419 + t463 + t399*t460 - t396*t459 - t396*t462)) - qd_5*(qd_2*(t429 - t430 + t397*t467 + t397*t468 + t405*t466) + qd_4*(-t444 - t394*t467 + t372*t391*t392*t408*t409*t464) + qd_0*(-t469 - t396*t467 - t399*t466) + qd_3*(t419 - t461 + t426*t467 + t426*t468 + t427*t466) + qd_5*(t394*t466 + t401*t467) + qd_1*(t452 + t399*t467 - t396*t466)) - qd_1*(qd_2*(-t429 - t431 - t397*t471 + t397*t400*t409*t470 + t405*t408*t409*t470) + qd_4*(t469 + t401*t473 - t394*t474) + qd_0*(t455 + t456 - t396*t474 - t399*t473) + qd_3*(t419 - t463 + t426*t474 + t427*t473 - t426*t471) + qd_5*(-t441 + t368*t391*t392*t408*t409*t470 + t372*t391*t392*t400*t409*t470) + qd_1*(t399*t474 - t396*t473));
 }
 
 void upper_limb_oi_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a)
@@ -6276,9 +6185,11 @@ void upper_limb_oi_matrix_r_acceleration_rhs_batch(long n, const double *q, cons
         upper_limb_oi_matrix_r_acceleration_rhs(q + i*6, qd + i*6, s + i*6, params + i*params_stride, a + i*6);
     }
 }
+#endif
 
+#if SYMBIO_IN_PART(0)
 /* force on each segment from its parent at its proximal joint (global x, y; rows per segment in model order)
- * operations: 21662 before CSE, 707 after */
+ * operations: 24177 before CSE, 728 after */
 void upper_limb_oi_matrix_r_reactions(const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, double *R)
 {
     const double q_0 = q[0];
@@ -6364,194 +6275,231 @@ void upper_limb_oi_matrix_r_reactions(const double *q, const double *qd, const d
     const double params_76 = params[76];
     const double params_77 = params[77];
     const double params_78 = params[78];
-    const double t0 = (1.0/(params_2));
-    const double t1 = params_4*t0;
-    const double t2 = 2.0*q_2;
-    const double t3 = (1.0/(params_2*params_2));
-    const double t4 = -params_3*t0 + 1.0;
-    const double t5 = params_4*params_3*t3 + t1*t4;
-    const double t6 = params_5*t3;
-    const double t7 = (params_4*params_4)*t3;
-    const double t8 = params_1*((t4*t4) + t7) + t6;
-    const double t9 = params_1*(params_3*t0*t4 - t7) - t6;
-    const double t10 = (params_45*params_45) + (params_44*params_44);
-    const double t11 = (1.0/(t10));
-    const double t12 = params_46*t11;
-    const double t13 = sqrt(-(params_46*params_46)*t11 + 1.0)/sqrt(t10);
-    const double t14 = params_45*t13 + params_44*t12;
-    const double t15 = params_45*t12 - params_44*t13;
-    const double t16 = s_1 - q_1;
-    const double t17 = params_46*t15 + t16;
-    const double t18 = -q_2;
-    const double t19 = t18 + q_0;
-    const double t20 = -t0*t19;
-    const double t21 = s_0 - q_0;
-    const double t22 = params_46*t14 + t21;
-    const double t23 = -q_3;
-    const double t24 = t23 + q_1;
-    const double t25 = -t0*t24;
-    const double t26 = t0*(t17*t20 - t22*t25);
-    const double t27 = -t15;
-    const double t28 = -t0*(t17*t25 + t20*t22) + 1.0;
-    const double t29 = params_41*sigma_3;
-    const double t30 = (params_77*params_77) + (params_76*params_76);
-    const double t31 = (1.0/(t30));
-    const double t32 = params_78*t31;
-    const double t33 = sqrt(-(params_78*params_78)*t31 + 1.0)/sqrt(t30);
-    const double t34 = params_77*t33 + params_76*t32;
-    const double t35 = params_77*t32 - params_76*t33;
-    const double t36 = params_78*t35 + t16;
-    const double t37 = params_78*t34 + t21;
-    const double t38 = t0*(t20*t36 - t25*t37);
-    const double t39 = -t35;
-    const double t40 = -t0*(t20*t37 + t25*t36) + 1.0;
-    const double t41 = params_73*sigma_7;
-    const double t42 = (params_70*params_70) + (params_69*params_69);
-    const double t43 = (1.0/(t42));
-    const double t44 = params_71*t43;
-    const double t45 = sqrt(-(params_71*params_71)*t43 + 1.0)/sqrt(t42);
-    const double t46 = params_70*t45 - params_69*t44;
-    const double t47 = -s_1;
-    const double t48 = params_70*t44 + params_69*t45;
-    const double t49 = params_71*t48 - t47 - q_1;
-    const double t50 = -params_71*t46 + s_0 - q_0;
-    const double t51 = t0*(t20*t49 - t25*t50);
-    const double t52 = -t0*(t20*t50 + t25*t49) + 1.0;
-    const double t53 = params_66*sigma_6;
-    const double t54 = params_62*t20;
-    const double t55 = params_63*t25;
-    const double t56 = (1.0/(params_7));
-    const double t57 = -q_3 + q_5;
-    const double t58 = t56*t57;
-    const double t59 = -q_2 + q_4;
-    const double t60 = params_65*t58 - params_64*t56*t59;
-    const double t61 = -t19 - t54 + t55 - t60;
-    const double t62 = params_63*t20 + params_62*t25;
-    const double t63 = params_65*t56*t59 + params_64*t56*t57 - t24 - t62;
-    const double t64 = (1.0/sqrt((t61*t61) + (t63*t63)));
-    const double t65 = t54 - t55;
-    const double t66 = t0*(t20*t62 - t25*t65);
-    const double t67 = t64*(-t0*(t20*t65 + t25*t62) + 1.0);
-    const double t68 = params_59*sigma_5;
-    const double t69 = params_14*t20;
-    const double t70 = params_15*t25;
-    const double t71 = -t19 - t69 + t70;
-    const double t72 = params_15*t20 + params_14*t25;
-    const double t73 = -t24 - t72;
-    const double t74 = (t71*t71) + (t73*t73);
-    const double t75 = (1.0/(t74));
-    const double t76 = t56*t59;
-    const double t77 = M_PI - atan2(t20*t58 - t25*t76, t20*t76 + t25*t58);
-    const double t78 = params_19 + t77*(params_18 + t77*(params_17 + params_16*t77));
-    const double t79 = t75*t78;
-    const double t80 = sqrt(-t75*(t78*t78) + 1.0);
-    const double t81 = (1.0/sqrt(t74));
-    const double t82 = t71*t79 + t73*t80*t81;
-    const double t83 = t69 - t70;
-    const double t84 = t0*(t20*t72 - t25*t83);
-    const double t85 = -t0*(t20*t83 + t25*t72) + 1.0;
-    const double t86 = -t71*t80*t81 + t73*t79;
-    const double t87 = -t86;
-    const double t88 = params_11*sigma_0;
-    const double t89 = params_24*t20;
-    const double t90 = params_25*t25;
-    const double t91 = -t19 - t89 + t90;
-    const double t92 = params_25*t20 + params_24*t25;
-    const double t93 = -t24 - t92;
-    const double t94 = (t91*t91) + (t93*t93);
-    const double t95 = (1.0/(t94));
-    const double t96 = params_29 + t77*(params_28 + t77*(params_27 + params_26*t77));
-    const double t97 = t95*t96;
-    const double t98 = sqrt(-t95*(t96*t96) + 1.0);
-    const double t99 = (1.0/sqrt(t94));
-    const double t100 = t91*t97 + t93*t98*t99;
-    const double t101 = t89 - t90;
-    const double t102 = t0*(-t101*t25 + t20*t92);
-    const double t103 = -t0*(t101*t20 + t25*t92) + 1.0;
-    const double t104 = -t91*t98*t99 + t93*t97;
-    const double t105 = -t104;
-    const double t106 = params_21*sigma_1;
-    const double t107 = params_34*t20;
-    const double t108 = params_35*t25;
-    const double t109 = -t107 + t108 - t19;
-    const double t110 = params_35*t20 + params_34*t25;
-    const double t111 = -t110 - t24;
-    const double t112 = (t109*t109) + (t111*t111);
-    const double t113 = (1.0/(t112));
-    const double t114 = params_39 + t77*(params_38 + t77*(params_37 + params_36*t77));
-    const double t115 = t113*t114;
-    const double t116 = sqrt(-t113*(t114*t114) + 1.0);
-    const double t117 = (1.0/sqrt(t112));
-    const double t118 = t109*t115 + t111*t116*t117;
-    const double t119 = t107 - t108;
-    const double t120 = t0*(t110*t20 - t119*t25);
-    const double t121 = -t0*(t110*t25 + t119*t20) + 1.0;
-    const double t122 = -t109*t116*t117 + t111*t115;
-    const double t123 = -t122;
-    const double t124 = params_31*sigma_2;
-    const double t125 = t18 + s_0;
-    const double t126 = -t125;
-    const double t127 = -t23 - s_1;
-    const double t128 = (t126*t126) + (t127*t127);
-    const double t129 = (1.0/(t128));
-    const double t130 = params_50 + t77*(params_49 + t77*(params_48 + params_47*t77));
-    const double t131 = -params_46 + t130;
-    const double t132 = t129*t131;
-    const double t133 = sqrt(-t129*(t131*t131) + 1.0)/sqrt(t128);
-    const double t134 = t126*t132 + t127*t133;
-    const double t135 = t126*t133 - t127*t132;
-    const double t136 = params_46*t135 + t16;
-    const double t137 = -t134;
-    const double t138 = params_46*t137 + t21;
-    const double t139 = t0*(t136*t20 - t138*t25);
-    const double t140 = -t0*(t136*t25 + t138*t20) + 1.0;
-    const double t141 = 2.0*q_3;
-    const double t142 = t61*t64;
-    const double t143 = params_9*t56;
-    const double t144 = (1.0/(params_7*params_7));
-    const double t145 = -params_8*t56 + 1.0;
-    const double t146 = params_9*params_8*t144 + t143*t145;
-    const double t147 = params_10*t144;
-    const double t148 = (params_9*params_9)*t144;
-    const double t149 = params_6*((t145*t145) + t148) + t147;
-    const double t150 = params_6*(params_8*t145*t56 - t148) - t147;
-    const double t151 = params_58*t76 + params_57*t58;
-    const double t152 = -params_56 + t151 + t47 + q_3;
-    const double t153 = params_58*t58 - params_57*t56*t59;
-    const double t154 = -t153;
-    const double t155 = t151*t76 - t154*t58;
-    const double t156 = -params_55 - t125 - t153;
-    const double t157 = (1.0/sqrt((t152*t152) + (t156*t156)));
-    const double t158 = t157*(-t56*(t151*t58 + t154*t76) + 1.0);
-    const double t159 = params_52*sigma_4;
-    const double t160 = params_65*t76 + params_64*t58;
-    const double t161 = -t60;
-    const double t162 = t160*t76 - t161*t58;
-    const double t163 = t64*(-t56*(t160*t58 + t161*t76) + 1.0);
-    const double t164 = -t130;
-    const double t165 = t135*t164;
-    const double t166 = t56*(t137*t164*t56*t57 - t165*t76);
-    const double t167 = -t135;
-    const double t168 = -t56*(-t137*t164*t76 - t165*t58) + 1.0;
-    const double t169 = -t82;
-    const double t170 = -t78;
-    const double t171 = t170*t87;
-    const double t172 = t56*(t169*t170*t56*t57 - t171*t76);
-    const double t173 = -t56*(-t169*t170*t76 - t171*t58) + 1.0;
-    const double t174 = -t100;
-    const double t175 = -t96;
-    const double t176 = t105*t175;
-    const double t177 = t56*(t174*t175*t56*t57 - t176*t76);
-    const double t178 = -t56*(-t174*t175*t76 - t176*t58) + 1.0;
-    const double t179 = -t118;
-    const double t180 = -t114;
-    const double t181 = t123*t180;
-    const double t182 = t56*(t179*t180*t56*t57 - t181*t76);
-    const double t183 = -t56*(-t179*t180*t76 - t181*t58) + 1.0;
-    R[0] = -params_1*params_0*t1 - params_1*t5*qdd_3 + lam_0*(-t2 + 2.0*q_0) - t106*(-t100*t102 + t103*t105) - t124*(-t118*t120 + t121*t123) - t29*(-t134*t139 + t135*t140) - t29*(-t14*t26 + t27*t28) - t41*(-t34*t38 + t39*t40) - t53*(-t46*t51 + t48*t52) - t68*(t61*t67 - t63*t64*t66) + t8*qdd_0 - t88*(-t82*t84 + t85*t87) + t9*qdd_2;
-    R[1] = params_1*params_0*t4 + params_1*t5*qdd_2 + lam_0*(-t141 + 2.0*q_1) - t106*(t100*t103 + t102*t105) - t124*(t118*t121 + t120*t123) - t29*(t134*t140 + t135*t139) - t29*(t14*t28 + t26*t27) - t41*(t34*t40 + t38*t39) - t53*(t46*t52 + t48*t51) - t68*(t142*t66 + t63*t67) + t8*qdd_1 - t88*(t82*t85 + t84*t87) + t9*qdd_3;
-    R[2] = -params_6*params_0*t143 - params_6*t146*qdd_5 + lam_1*(t2 - 2.0*q_4) - t106*(t104*t178 - t174*t177) - t124*(t122*t183 - t179*t182) + t149*qdd_2 + t150*qdd_4 - t159*(t152*t155*t157*t56 - t156*t158) - t29*(-t137*t166 + t167*t168) - t68*(t162*t56*t63*t64 - t163*t61) - t88*(-t169*t172 + t173*t86);
-    R[3] = params_6*params_0*t145 + params_6*t146*qdd_4 + lam_1*(t141 - 2.0*q_5) - t106*(t104*t177 + t174*t178) - t124*(t122*t182 + t179*t183) + t149*qdd_3 + t150*qdd_5 - t159*(-t152*t158 - t155*t156*t157*t56) - t29*(t137*t168 + t166*t167) - t68*(-t142*t162*t56 - t163*t63) - t88*(t169*t173 + t172*t86);
+    const double t29 = -q_3;
+    const double t30 = t29 + q_1;
+    const double t31 = -q_2;
+    const double t32 = t31 + q_0;
+    const double t33 = -t32;
+    const double t34 = (1.0/(params_2));
+    const double t35 = t34*params_15;
+    const double t36 = -t30;
+    const double t37 = t34*params_14;
+    const double t38 = t33*t35 + t36*t37;
+    const double t39 = -t30 - t38;
+    const double t40 = t33*t37;
+    const double t41 = t35*t36;
+    const double t42 = t41 - t32 - t40;
+    const double t43 = (t39*t39) + (t42*t42);
+    const double t44 = (1.0/(t43));
+    const double t45 = (1.0/(params_7));
+    const double t46 = q_5 - q_3;
+    const double t47 = t45*t46;
+    const double t48 = t33*t34;
+    const double t49 = q_4 - q_2;
+    const double t50 = t45*t49;
+    const double t51 = t34*t36;
+    const double t52 = M_PI - atan2(t47*t48 - t50*t51, t47*t51 + t48*t50);
+    const double t53 = params_19 + t52*(params_18 + t52*(params_17 + t52*params_16));
+    const double t54 = t44*t53;
+    const double t55 = sqrt(1.0 - t44*(t53*t53));
+    const double t56 = (1.0/sqrt(t43));
+    const double t57 = -t39*t54 + t42*t55*t56;
+    const double t58 = t42*t54 + t39*t55*t56;
+    const double t59 = t34*params_25;
+    const double t60 = t34*params_24;
+    const double t61 = t33*t59 + t36*t60;
+    const double t62 = -t30 - t61;
+    const double t63 = t33*t60;
+    const double t64 = t36*t59;
+    const double t65 = t64 - t32 - t63;
+    const double t66 = (t62*t62) + (t65*t65);
+    const double t67 = (1.0/(t66));
+    const double t68 = params_29 + t52*(params_28 + t52*(params_27 + t52*params_26));
+    const double t69 = t67*t68;
+    const double t70 = sqrt(1.0 - t67*(t68*t68));
+    const double t71 = (1.0/sqrt(t66));
+    const double t72 = -t62*t69 + t65*t70*t71;
+    const double t73 = t65*t69 + t62*t70*t71;
+    const double t74 = t34*params_35;
+    const double t75 = t34*params_34;
+    const double t76 = t33*t74 + t36*t75;
+    const double t77 = -t30 - t76;
+    const double t78 = t33*t75;
+    const double t79 = t36*t74;
+    const double t80 = t79 - t32 - t78;
+    const double t81 = (t77*t77) + (t80*t80);
+    const double t82 = (1.0/(t81));
+    const double t83 = params_39 + t52*(params_38 + t52*(params_37 + t52*params_36));
+    const double t84 = t82*t83;
+    const double t85 = sqrt(1.0 - t82*(t83*t83));
+    const double t86 = (1.0/sqrt(t81));
+    const double t87 = -t77*t84 + t80*t85*t86;
+    const double t88 = t80*t84 + t77*t85*t86;
+    const double t89 = (params_45*params_45) + (params_44*params_44);
+    const double t90 = (1.0/(t89));
+    const double t91 = t90*params_46;
+    const double t92 = sqrt(1.0 - t90*(params_46*params_46))/sqrt(t89);
+    const double t93 = t91*params_45 - t92*params_44;
+    const double t94 = t91*params_44 + t92*params_45;
+    const double t95 = t31 + s_0;
+    const double t96 = -t95;
+    const double t97 = -t29 - s_1;
+    const double t98 = (t96*t96) + (t97*t97);
+    const double t99 = (1.0/(t98));
+    const double t100 = params_50 + t52*(params_49 + t52*(params_48 + t52*params_47));
+    const double t101 = t100 - params_46;
+    const double t102 = sqrt(1.0 - t99*(t101*t101))/sqrt(t98);
+    const double t103 = t101*t99;
+    const double t104 = t102*t96 - t103*t97;
+    const double t105 = t102*t97 + t103*t96;
+    const double t106 = -t95 - params_55 - t47*params_58 + t45*t49*params_57;
+    const double t107 = -s_1;
+    const double t108 = t107 + q_3 - params_56 + t47*params_57 + t50*params_58;
+    const double t109 = (1.0/sqrt((t106*t106) + (t108*t108)));
+    const double t110 = t34*params_62;
+    const double t111 = -t32 - t110*t33 - t47*params_65 + t34*t36*params_63 + t45*t49*params_64;
+    const double t112 = -t30 - t110*t36 + t45*t46*params_64 + t45*t49*params_65 - t33*t34*params_63;
+    const double t113 = (1.0/sqrt((t111*t111) + (t112*t112)));
+    const double t114 = (params_70*params_70) + (params_69*params_69);
+    const double t115 = (1.0/(t114));
+    const double t116 = sqrt(1.0 - t115*(params_71*params_71))/sqrt(t114);
+    const double t117 = -t116*params_69 - t115*params_70*params_71;
+    const double t118 = t116*params_70 - t115*params_69*params_71;
+    const double t119 = (params_77*params_77) + (params_76*params_76);
+    const double t120 = (1.0/(t119));
+    const double t121 = t120*params_78;
+    const double t122 = sqrt(1.0 - t120*(params_78*params_78))/sqrt(t119);
+    const double t123 = t121*params_77 - t122*params_76;
+    const double t124 = t121*params_76 + t122*params_77;
+    const double t125 = t40 - t41;
+    const double t126 = t125*t48 + t38*t51;
+    const double t127 = t38*t48 - t125*t51;
+    const double t128 = -t53;
+    const double t129 = -t58;
+    const double t130 = t128*t57;
+    const double t131 = -t130*t47 - t128*t129*t50;
+    const double t132 = -t130*t50 + t128*t129*t45*t46;
+    const double t133 = t63 - t64;
+    const double t134 = t133*t48 + t51*t61;
+    const double t135 = t48*t61 - t133*t51;
+    const double t136 = -t68;
+    const double t137 = -t73;
+    const double t138 = t136*t72;
+    const double t139 = -t138*t47 - t136*t137*t50;
+    const double t140 = -t138*t50 + t136*t137*t45*t46;
+    const double t141 = t78 - t79;
+    const double t142 = t141*t48 + t51*t76;
+    const double t143 = t48*t76 - t141*t51;
+    const double t144 = -t83;
+    const double t145 = -t88;
+    const double t146 = t144*t87;
+    const double t147 = -t146*t47 - t144*t145*t50;
+    const double t148 = -t146*t50 + t144*t145*t45*t46;
+    const double t149 = s_0 - q_0;
+    const double t150 = t149 + t94*params_46;
+    const double t151 = s_1 - q_1;
+    const double t152 = t151 + t93*params_46;
+    const double t153 = t150*t48 + t152*t51;
+    const double t154 = t152*t48 - t150*t51;
+    const double t155 = -t105;
+    const double t156 = t149 + t155*params_46;
+    const double t157 = t151 + t104*params_46;
+    const double t158 = t156*t48 + t157*t51;
+    const double t159 = t157*t48 - t156*t51;
+    const double t160 = -t100;
+    const double t161 = t104*t160;
+    const double t162 = -t161*t47 - t155*t160*t50;
+    const double t163 = -t161*t50 + t155*t160*t45*t46;
+    const double t164 = s_0 - q_0 - t118*params_71;
+    const double t165 = -t107 - q_1 - t117*params_71;
+    const double t166 = t164*t48 + t165*t51;
+    const double t167 = t165*t48 - t164*t51;
+    const double t168 = t149 + t124*params_78;
+    const double t169 = t151 + t123*params_78;
+    const double t170 = t168*t48 + t169*t51;
+    const double t171 = t169*t48 - t168*t51;
+    const double t475 = 2.0*q_2;
+    const double t476 = (1.0/(params_2*params_2));
+    const double t477 = t476*params_5;
+    const double t478 = t476*(params_4*params_4);
+    const double t479 = (1.0/(params_2));
+    const double t480 = t479*params_3;
+    const double t481 = 1.0 - t480;
+    const double t482 = -t477 + params_1*(-t478 + t479*t481*params_3);
+    const double t483 = t477 + params_1*(t478 + (t481*t481));
+    const double t484 = params_11*sigma_0;
+    const double t485 = params_21*sigma_1;
+    const double t486 = params_31*sigma_2;
+    const double t487 = params_41*sigma_3;
+    const double t488 = params_59*sigma_5;
+    const double t489 = params_66*sigma_6;
+    const double t490 = params_73*sigma_7;
+    const double t491 = t479*params_4;
+    const double t492 = t481*t491 + t476*params_4*params_3;
+    const double t493 = params_1*params_0;
+    const double t494 = 2.0*q_3;
+    const double t495 = (1.0/(params_7*params_7));
+    const double t496 = t495*params_10;
+    const double t497 = (1.0/(params_7));
+    const double t498 = t497*params_8;
+    const double t499 = 1.0 - t498;
+    const double t500 = t495*(params_9*params_9);
+    const double t501 = t496 + params_6*(t500 + (t499*t499));
+    const double t502 = -t496 + params_6*(-t500 + t497*t499*params_8);
+    const double t503 = params_52*sigma_4;
+    const double t504 = t497*params_9;
+    const double t505 = t499*t504 + t495*params_9*params_8;
+    const double t506 = params_6*params_0;
+    const double mf_w_m1_0_x = t57;
+    const double mf_w_m1_0_y = t58;
+    const double mf_w_m2_0_x = t72;
+    const double mf_w_m2_0_y = t73;
+    const double mf_w_m3_0_x = t87;
+    const double mf_w_m3_0_y = t88;
+    const double mf_w_m4_0_x = t93;
+    const double mf_w_m4_0_y = -t94;
+    const double mf_w_m4_2_x = t104;
+    const double mf_w_m4_2_y = t105;
+    const double mf_w_m5_0_x = t106*t109;
+    const double mf_w_m5_0_y = t108*t109;
+    const double mf_w_m6_0_x = t111*t113;
+    const double mf_w_m6_0_y = t112*t113;
+    const double mf_w_m7_0_x = t117;
+    const double mf_w_m7_0_y = -t118;
+    const double mf_w_m8_0_x = t123;
+    const double mf_w_m8_0_y = -t124;
+    const double mf_g_S1_x = t34*(t126*mf_w_m1_0_x + t127*mf_w_m1_0_y);
+    const double mf_g_S1_y = t34*(t126*mf_w_m1_0_y - t127*mf_w_m1_0_x);
+    const double mf_g_S2_x = t45*(-t131*mf_w_m1_0_x - t132*mf_w_m1_0_y);
+    const double mf_g_S2_y = t45*(t132*mf_w_m1_0_x - t131*mf_w_m1_0_y);
+    const double mf_g_S1_x_2 = t34*(t134*mf_w_m2_0_x + t135*mf_w_m2_0_y);
+    const double mf_g_S1_y_2 = t34*(t134*mf_w_m2_0_y - t135*mf_w_m2_0_x);
+    const double mf_g_S2_x_2 = t45*(-t139*mf_w_m2_0_x - t140*mf_w_m2_0_y);
+    const double mf_g_S2_y_2 = t45*(t140*mf_w_m2_0_x - t139*mf_w_m2_0_y);
+    const double mf_g_S1_x_3 = t34*(t142*mf_w_m3_0_x + t143*mf_w_m3_0_y);
+    const double mf_g_S1_y_3 = t34*(t142*mf_w_m3_0_y - t143*mf_w_m3_0_x);
+    const double mf_g_S2_x_3 = t45*(-t147*mf_w_m3_0_x - t148*mf_w_m3_0_y);
+    const double mf_g_S2_y_3 = t45*(t148*mf_w_m3_0_x - t147*mf_w_m3_0_y);
+    const double mf_g_S1_x_4 = t34*(-t153*mf_w_m4_0_x - t154*mf_w_m4_0_y);
+    const double mf_g_S1_y_4 = t34*(t154*mf_w_m4_0_x - t153*mf_w_m4_0_y);
+    const double mf_g_S1_x_5 = t34*(t158*mf_w_m4_2_x + t159*mf_w_m4_2_y);
+    const double mf_g_S1_y_5 = t34*(t158*mf_w_m4_2_y - t159*mf_w_m4_2_x);
+    const double mf_g_S2_x_4 = t45*(-t162*mf_w_m4_2_x - t163*mf_w_m4_2_y);
+    const double mf_g_S2_y_4 = t45*(t163*mf_w_m4_2_x - t162*mf_w_m4_2_y);
+    const double mf_g_S2_x_5 = t45*(-params_58*mf_w_m5_0_y - params_57*mf_w_m5_0_x);
+    const double mf_g_S2_y_5 = t45*(params_58*mf_w_m5_0_x - params_57*mf_w_m5_0_y);
+    const double mf_g_S1_x_6 = t34*(params_63*mf_w_m6_0_y + params_62*mf_w_m6_0_x);
+    const double mf_g_S1_y_6 = t34*(params_62*mf_w_m6_0_y - params_63*mf_w_m6_0_x);
+    const double mf_g_S2_x_6 = t45*(-params_65*mf_w_m6_0_y - params_64*mf_w_m6_0_x);
+    const double mf_g_S2_y_6 = t45*(params_65*mf_w_m6_0_x - params_64*mf_w_m6_0_y);
+    const double mf_g_S1_x_7 = t34*(-t166*mf_w_m7_0_x - t167*mf_w_m7_0_y);
+    const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
+    const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
+    const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
+    R[0] = t482*qdd_2 + t483*qdd_0 + lam_0*(-t475 + 2.0*q_0) - t484*(mf_w_m1_0_x - mf_g_S1_x) - t485*(mf_w_m2_0_x - mf_g_S1_x_2) - t486*(mf_w_m3_0_x - mf_g_S1_x_3) - t487*(mf_w_m4_2_x - mf_g_S1_x_5) - t487*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t488*(mf_w_m6_0_x - mf_g_S1_x_6) - t489*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t490*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t491*t493 - t492*params_1*qdd_3;
+    R[1] = t482*qdd_3 + t483*qdd_1 + params_1*params_0 + lam_0*(-t494 + 2.0*q_1) - t480*t493 - t484*(mf_w_m1_0_y - mf_g_S1_y) - t485*(mf_w_m2_0_y - mf_g_S1_y_2) - t486*(mf_w_m3_0_y - mf_g_S1_y_3) - t487*(mf_w_m4_2_y - mf_g_S1_y_5) - t487*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t488*(mf_w_m6_0_y - mf_g_S1_y_6) - t489*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t490*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t492*params_1*qdd_2;
+    R[2] = t501*qdd_2 + t502*qdd_4 + lam_1*(t475 - 2.0*q_4) - t484*(-mf_g_S2_x - mf_w_m1_0_x) - t485*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t486*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t487*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t488*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t503*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t504*t506 - t505*params_6*qdd_5;
+    R[3] = t501*qdd_3 + t502*qdd_5 + params_6*params_0 + lam_1*(t494 - 2.0*q_5) - t484*(-mf_g_S2_y - mf_w_m1_0_y) - t485*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t486*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t487*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t488*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t498*t506 - t503*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t505*params_6*qdd_4;
 }
 
 void upper_limb_oi_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -6560,4 +6508,5 @@ void upper_limb_oi_matrix_r_reactions_batch(long n, const double *q, const doubl
         upper_limb_oi_matrix_r_reactions(q + i*6, qd + i*6, qdd + i*6, s + i*6, sigma + i*8, lam + i*4, params + i*params_stride, R + i*4);
     }
 }
+#endif
 

@@ -115,7 +115,8 @@ def _arg_doc(k: Kernel, prefix: str) -> list[str]:
 
 
 def _kernel_context(
-    sl: StraightLine, n_params: int | None = None, prefix: str = "model"
+    sl: StraightLine, n_params: int | None = None, prefix: str = "model",
+    memo: dict[str, dict] | None = None,
 ) -> dict:
     k = sl.kernel
     sizes = {a: len(s) for a, s in k.args.items()}
@@ -133,9 +134,11 @@ def _kernel_context(
         "c_arg_doc": _arg_doc(k, prefix),
         "c_batch_args": c_batch,
         "c_batch_call": c_call,
-        "c_body": c_body(sl),
-        "numpy_body": numpy_body(sl),
-        "casadi_body": casadi_body(sl),
+        "c_body": c_body(sl, memo=None if memo is None else memo.setdefault("c", {})),
+        "numpy_body": numpy_body(
+            sl, memo=None if memo is None else memo.setdefault("numpy", {})),
+        "casadi_body": casadi_body(
+            sl, memo=None if memo is None else memo.setdefault("casadi", {})),
         "py_args": ", ".join(arrays + ["params=None"]),
         "py_arg_names": ", ".join(arrays + ["params"]),
         "py_call_arrays": ", ".join(arrays + ["params"]),
@@ -199,11 +202,13 @@ def compile_model(
         eq = form.derive(symbols)
         report.derive_seconds[c] = time.perf_counter() - t0
         t0 = time.perf_counter()
+        known: dict = {}  # the programs written so far (static_terms reuses two)
+        printed: dict = {}  # their lines, per target
         for k in kernels_for(eq, params.symbols):
             say(f"  CSE {k.name}")
-            sl = straight_line(k, subs)
+            sl = known[k.name] = straight_line(k, subs, known)
             report.kernels.append(k)
-            contexts.append(_kernel_context(sl, len(params), prefix))
+            contexts.append(_kernel_context(sl, len(params), prefix, printed))
         t_emit += time.perf_counter() - t0
         sets.append(
             {
@@ -216,8 +221,10 @@ def compile_model(
         )
 
     t0 = time.perf_counter()
+    c_parts = _c_parts(contexts)
     env = _env()
     ctx = {
+        "c_parts": c_parts,
         "banner": BANNER.format(version=__version__),
         "model": model.name,
         "title": model.title or model.name,
@@ -256,6 +263,7 @@ def compile_model(
         "prefix": prefix,
         "coordinate_sets": sets,
         "targets": targets,
+        "c_parts": c_parts,
         "baked_parameters": bake,
         "support": model.support.motion,
         "support_inputs": list(SUPPORT_INPUTS) + load_input_names(model),
@@ -307,6 +315,26 @@ def compile_model(
             except RuntimeError as exc:
                 report.c_error = str(exc)
     return report
+
+
+#: C operations (after CSE) per part of kernels.c: a larger library is compiled in
+#: parts side by side (gcc's time grows faster than the length of a function)
+C_PART_OPS = 6000
+#: at most this many parts
+C_MAX_PARTS = 4
+
+
+def _c_parts(contexts: list[dict]) -> int:
+    """How many parts kernels.c is compiled in, and each kernel's (``c_part``): the
+    kernels by size, each to the lightest part so far."""
+    total = sum(k["op_count_cse"] for k in contexts)
+    parts = max(1, min(C_MAX_PARTS, -(-total // C_PART_OPS)))
+    load = [0] * parts
+    for k in sorted(contexts, key=lambda k: -k["op_count_cse"]):
+        i = load.index(min(load))
+        k["c_part"] = i
+        load[i] += k["op_count_cse"]
+    return parts
 
 
 def _check_replaceable(out: Path) -> None:

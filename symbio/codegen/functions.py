@@ -48,6 +48,10 @@ class Kernel:
     coords: str = ""
     #: assignments to intermediate symbols evaluated before the outputs (structured forms)
     intermediates: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    #: output name → the expanded expression it must equal (made when called; tests)
+    references: dict = field(default_factory=dict)
+    #: output name → the kernel (full name) whose program computes the same output
+    parts: dict[str, str] = field(default_factory=dict)
     op_count: int = 0
     op_count_cse: int = 0
 
@@ -84,6 +88,8 @@ def kernels_for(eq: Equations, params: list[sp.Symbol] | None = None) -> list[Ke
             outputs=[Output(o, sp.Matrix(m)) for o, m in spec.outputs],
             coords=name,
             intermediates=list(spec.intermediates),
+            references=dict(spec.references),
+            parts={o: f"{name}_{k}" for o, k in spec.parts.items()},
         )
         for spec in eq.formulation.kernel_specs(eq)
     ]

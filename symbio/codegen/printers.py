@@ -18,6 +18,11 @@ from sympy.printing.pycode import PythonCodePrinter
 from symbio.codegen.functions import Kernel
 from symbio.model.functions import lower_splines
 
+#: every printer writes a sum's terms and a product's factors in the order SymPy keeps
+#: them (its canonical argument order: deterministic), not sorted again for reading —
+#: sorting every sum of a large kernel took a third of its printing
+PRINT_SETTINGS = {"order": "none"}
+
 
 @dataclass
 class StraightLine:
@@ -123,11 +128,63 @@ def _tree_ops(root: sp.Basic, memo: dict[sp.Basic, int]) -> int:
     return memo[root]
 
 
-def straight_line(kernel: Kernel, substitutions: dict | None = None) -> StraightLine:
+def inlined_op_count(assignments: list[tuple[sp.Symbol, sp.Expr]], outputs: list,
+                     temporaries: set) -> tuple[int, int]:
+    """(inlined, program): the operations of a CSE'd program with its ``temporaries``
+    written out again at every use — the count of the expression trees it came from —
+    computed from the program itself (each temporary's inlined count once, times its
+    uses; assignments that are not temporaries, the named intermediates of a structured
+    form, count once), and the program's own operations (:func:`op_count` of its
+    assignments and outputs)."""
+    from collections import Counter
+
+    full: dict[sp.Basic, int] = {}
+    program = 0
+
+    def inlined(expr) -> int:
+        nonlocal program
+        expr = sp.sympify(expr)
+        uses: Counter = Counter()
+        stack = [expr]
+        while stack:  # the CSE'd expressions are small trees: walk them whole
+            a = stack.pop()
+            if a in temporaries:
+                uses[a] += 1
+            else:
+                stack.extend(a.args)
+        own = op_count([expr])
+        program += own
+        return own + sum(n * full[t] for t, n in uses.items())
+
+    total = 0
+    for sym, expr in assignments:
+        n = inlined(expr)
+        if sym in temporaries:
+            full[sym] = n
+        else:
+            total += n
+    total += sum(inlined(e) for e in outputs)
+    return total, program
+
+
+#: the key of ``known`` (:func:`straight_line`) holding the next temporary's number
+NEXT_TEMPORARY = "next temporary"
+
+
+def straight_line(
+    kernel: Kernel,
+    substitutions: dict | None = None,
+    known: dict[str, StraightLine] | None = None,
+) -> StraightLine:
     """CSE over all outputs of ``kernel`` jointly; records op counts on the kernel.
 
-    ``substitutions`` bakes values in (e.g. parameter defaults) before the CSE.
+    ``substitutions`` bakes values in (e.g. parameter defaults) before the CSE. ``known``
+    holds the programs of kernels already written (by name): an output the kernel takes
+    from one of them (``kernel.parts``: ``static_terms``' τ and B) is that program again,
+    not a second CSE of the same expressions.
     """
+    if known and kernel.parts and all(src in known for src in kernel.parts.values()):
+        return _composed(kernel, substitutions, known)
     flat: list[sp.Expr] = []
     sizes = []
     for out in kernel.outputs:
@@ -138,10 +195,33 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
         sizes.append(len(entries))
     inter = kernel.intermediates
     inter_exprs = [e.xreplace(substitutions) if substitutions else e for _, e in inter]
-    kernel.op_count = op_count(flat) + op_count(inter_exprs)
-    temps_gen = sp.numbered_symbols("t")
-    replacements, reduced_all = sp.cse(inter_exprs + flat, symbols=temps_gen, order="canonical")
+    # temporaries are numbered on from the kernels written before (``known``): no two
+    # kernels of a package share a temporary's name, so a program can be reused whole
+    start = known.get(NEXT_TEMPORARY, 0) if known is not None else 0
+    temps_gen = sp.numbered_symbols("t", start=start)
+    # order "none": the temporaries in the order the traversal meets them (deterministic:
+    # SymPy keeps every sum's and product's arguments in its canonical order); SymPy's
+    # "canonical" sorts them by size, which for large kernels took most of the CSE.
+    # Named intermediates (a structured program) are CSE'd on their own, once for every
+    # kernel written in the same ones (``known``), then the outputs over them.
+    if inter:
+        key = ("intermediates", tuple(zip([s for s, _ in inter], inter_exprs, strict=True)))
+        if known is not None and key in known:
+            head, inter_reduced = known[key]
+        else:
+            head, inter_reduced = _cse(inter_exprs, temps_gen)
+            if known is not None:
+                known[key] = (head, inter_reduced)
+        start = max([start, *(int(t.name[1:]) + 1 for t, _ in head)])
+        tail, reduced = _cse(flat, sp.numbered_symbols("t", start=start))
+        replacements = list(head) + list(tail)
+        reduced_all = list(inter_reduced) + list(reduced)
+    else:
+        replacements, reduced_all = _cse(flat, temps_gen)
+    if known is not None:
+        known[NEXT_TEMPORARY] = max([start, *(int(t.name[1:]) + 1 for t, _ in replacements)])
     reduced = reduced_all[len(inter) :]
+    temporaries = {t for t, _ in replacements}
     assignments = _topological(
         list(replacements) + [(s, e) for (s, _), e in zip(inter, reduced_all, strict=False)]
     )
@@ -150,7 +230,9 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     # now, after the CSE: each distinct call is evaluated once
     assignments = [(s, lower_splines(e)) for s, e in assignments]
     reduced = [lower_splines(e) for e in reduced]
-    kernel.op_count_cse = op_count([e for _, e in assignments]) + op_count(reduced)
+    # before CSE (the temporaries written out) and after, both from the program: the
+    # expanded trees are never walked
+    kernel.op_count, kernel.op_count_cse = inlined_op_count(assignments, reduced, temporaries)
     replacements = assignments
     outputs, k = [], 0
     for n in sizes:
@@ -165,6 +247,53 @@ def straight_line(kernel: Kernel, substitutions: dict | None = None) -> Straight
     for t, _ in replacements:
         names[t] = t.name
     return StraightLine(kernel, replacements, outputs, names)
+
+
+def _composed(kernel: Kernel, substitutions, known: dict[str, StraightLine]) -> StraightLine:
+    """``kernel`` from the programs of its parts and one CSE of its other outputs, one
+    after the other (their temporaries are numbered apart), named intermediates once."""
+    import dataclasses
+
+    rest = [o for o in kernel.outputs if o.name not in kernel.parts]
+    programs: list[tuple[StraightLine, list[str]]] = []
+    for src in dict.fromkeys(kernel.parts.values()):
+        programs.append((known[src], [o for o, s in kernel.parts.items() if s == src]))
+    if rest:
+        exprs = [e for o in rest for e in o.matrix]
+        inter = _live(list(kernel.intermediates), exprs)  # only what the rest reads
+        sub = dataclasses.replace(kernel, outputs=rest, parts={}, intermediates=inter)
+        programs.append((straight_line(sub, substitutions, known), [o.name for o in rest]))
+    assignments: list[tuple[sp.Symbol, sp.Expr]] = []
+    values: dict[sp.Symbol, sp.Expr] = {}
+    by_name: dict[str, list] = {}
+    kernel.op_count = kernel.op_count_cse = 0
+    for sl, outs in programs:
+        for sym, expr in sl.temporaries:
+            if sym in values:  # an assignment both parts hold (a named intermediate)
+                if values[sym] != expr:  # temporaries are numbered apart: never
+                    raise ValueError(f"{kernel.name}: {sym} means two things in its parts")
+                continue
+            values[sym] = expr
+            assignments.append((sym, expr))
+        for o, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
+            if o.name in outs:
+                by_name[o.name] = list(entries)
+        kernel.op_count += sl.kernel.op_count
+        kernel.op_count_cse += sl.kernel.op_count_cse
+    outputs = [by_name[o.name] for o in kernel.outputs]
+    names: dict[sp.Symbol, str] = {}
+    for vec, syms in kernel.args.items():
+        for i, s in enumerate(syms):
+            names[s] = f"{vec}_{i}"
+    for t, _ in assignments:
+        names[t] = t.name
+    return StraightLine(kernel, assignments, outputs, names)
+
+
+def _cse(exprs: list, symbols) -> tuple[list, list]:
+    """SymPy's CSE (repeated subtrees, then common argument subsets of sums and products),
+    temporaries in traversal order."""
+    return sp.cse(exprs, symbols=symbols, order="none")
 
 
 def _live(assignments: list[tuple[sp.Symbol, sp.Expr]], outputs: list) -> list:
@@ -229,7 +358,7 @@ class KernelCPrinter(C99CodePrinter):
     """C99 with locals for symbols and small integer powers as products."""
 
     def __init__(self, names: dict[sp.Symbol, str]) -> None:
-        super().__init__()
+        super().__init__(PRINT_SETTINGS)
         self._names = names
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802 (SymPy's naming)
@@ -260,7 +389,20 @@ class KernelCPrinter(C99CodePrinter):
         return f"{float(expr)!r}"
 
 
-def c_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+def _printed(pr, memo: dict | None, sym: sp.Symbol, expr) -> str:
+    """``pr.doprint(expr)``, remembered in ``memo`` by the assignment (a program two
+    kernels share is printed once; the names of symbols are the same in every kernel of
+    a package)."""
+    if memo is None:
+        return pr.doprint(expr)
+    key = (sym, expr)
+    text = memo.get(key)
+    if text is None:
+        text = memo[key] = pr.doprint(expr)
+    return text
+
+
+def c_body(sl: StraightLine, indent: str = "    ", memo: dict | None = None) -> list[str]:
     """Statements of a C kernel body: unpacking, temporaries, output stores."""
     pr = KernelCPrinter(sl.local_names)
     lines = []
@@ -270,10 +412,15 @@ def c_body(sl: StraightLine, indent: str = "    ") -> list[str]:
         for i, name in pairs:
             lines.append(f"{indent}const double {name} = {vec}[{i}];")
     for t, e in sl.temporaries:
-        lines.append(f"{indent}const double {t.name} = {pr.doprint(e)};")
+        lines.append(f"{indent}const double {t.name} = {_printed(pr, memo, t, e)};")
     for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
+        entries = [sp.sympify(e) for e in entries]
+        zeros = sum(1 for e in entries if e == 0)
+        if zeros:  # one loop, not a store per zero (thousands in a sparse B: slow to compile)
+            lines.append(f"{indent}for (int k = 0; k < {len(entries)}; ++k) {out.name}[k] = 0.0;")
         for k, e in enumerate(entries):
-            lines.append(f"{indent}{out.name}[{k}] = {pr.doprint(sp.sympify(e))};")
+            if e != 0:
+                lines.append(f"{indent}{out.name}[{k}] = {pr.doprint(e)};")
     return lines
 
 
@@ -284,7 +431,7 @@ class KernelNumPyPrinter(NumPyPrinter):
     """NumPy expressions over frame-vectorized locals."""
 
     def __init__(self, names: dict[sp.Symbol, str]) -> None:
-        super().__init__({"fully_qualified_modules": True})
+        super().__init__({"fully_qualified_modules": True, **PRINT_SETTINGS})
         self._names = names
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802
@@ -295,7 +442,8 @@ class KernelNumPyPrinter(NumPyPrinter):
 
 
 def _python_body(
-    sl: StraightLine, pr, unpack: str, zeros: str, store: str, indent: str
+    sl: StraightLine, pr, unpack: str, zeros: str, store: str, indent: str,
+    memo: dict | None = None,
 ) -> list[str]:
     """Python statements shared by the NumPy and CasADi targets: ``unpack`` formats an
     argument entry ({vec}, {i}), ``zeros`` an output allocation ({r}, {c}) and ``store``
@@ -305,7 +453,7 @@ def _python_body(
         for i, name in pairs:
             lines.append(f"{indent}{name} = {unpack.format(vec=vec, i=i)}")
     for t, e in sl.temporaries:
-        lines.append(f"{indent}{t.name} = {pr.doprint(e)}")
+        lines.append(f"{indent}{t.name} = {_printed(pr, memo, t, e)}")
     for out, entries in zip(sl.kernel.outputs, sl.outputs, strict=True):
         r, c = out.shape
         lines.append(f"{indent}{out.name} = {zeros.format(r=r, c=c)}")
@@ -317,11 +465,11 @@ def _python_body(
     return lines
 
 
-def numpy_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+def numpy_body(sl: StraightLine, indent: str = "    ", memo: dict | None = None) -> list[str]:
     """Statements of a vectorized NumPy kernel: inputs are (N, k) arrays."""
     pr = KernelNumPyPrinter(sl.local_names)
     return _python_body(
-        sl, pr, "{vec}[:, {i}]", "numpy.zeros((n, {r}, {c}))", "[:, {i}, {j}]", indent
+        sl, pr, "{vec}[:, {i}]", "numpy.zeros((n, {r}, {c}))", "[:, {i}, {j}]", indent, memo
     )
 
 
@@ -343,7 +491,7 @@ class KernelCasadiPrinter(PythonCodePrinter):
     }
 
     def __init__(self, names: dict[sp.Symbol, str]) -> None:
-        super().__init__()
+        super().__init__(PRINT_SETTINGS)
         self._names = names
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:  # noqa: N802
@@ -407,7 +555,8 @@ class KernelCasadiPrinter(PythonCodePrinter):
         return f"ca.cos({self._print(expr.args[0])})"
 
 
-def casadi_body(sl: StraightLine, indent: str = "    ") -> list[str]:
+def casadi_body(sl: StraightLine, indent: str = "    ", memo: dict | None = None) -> list[str]:
     """Statements building SX outputs from SX argument vectors."""
     pr = KernelCasadiPrinter(sl.local_names)
-    return _python_body(sl, pr, "{vec}[{i}]", "ca.SX.zeros({r}, {c})", "[{i}, {j}]", indent)
+    return _python_body(sl, pr, "{vec}[{i}]", "ca.SX.zeros({r}, {c})", "[{i}, {j}]", indent,
+                        memo)

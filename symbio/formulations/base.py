@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -40,6 +40,7 @@ from symbio.model.paths import PathGeometry
 
 __all__ = [
     "ConstrainedEquations",
+    "Lazy",
     "ConstrainedFormulation",
     "Equations",
     "Formulation",
@@ -124,13 +125,29 @@ class KernelSpec:
     """One kernel of a formulation's bundle: its name (without the formulation prefix),
     what it computes, the argument vectors it uses and its named outputs (matrices);
     ``intermediates`` are assignments evaluated first (structured forms, e.g. recursive
-    inverse dynamics)."""
+    inverse dynamics) and ``references`` gives, for an output written in them, the
+    expanded expression of the equations it must equal (made when called: tests compare
+    the two; emission never needs them)."""
 
     name: str
     doc: str
     uses: tuple[str, ...]
     outputs: list[tuple[str, Any]]
     intermediates: list[tuple[Any, Any]] = field(default_factory=list)
+    references: dict[str, Callable[[], Any]] = field(default_factory=dict)
+    #: output → the kernel (name) that computes the same output: its program is reused
+    parts: dict[str, str] = field(default_factory=dict)
+
+
+class Lazy:
+    """A field of :class:`Equations` made on first access (``make()``, then kept): the
+    expanded forms a structured kernel does not need (M̄ = DᵀMD, d̄ = DᵀMγ, …), derived
+    only when someone reads them."""
+
+    __slots__ = ("make",)
+
+    def __init__(self, make: Callable[[], Any]) -> None:
+        self.make = make
 
 
 @dataclass
@@ -162,6 +179,16 @@ class Equations:
     muscles: list[PathGeometry]
     reactions: dict[str, Any]
     derivation_seconds: float = 0.0
+    #: structured forms the derivation made on its way, kernel output → (matrix written in
+    #: intermediates, their assignments): "B", "reactions"
+    programs: dict[str, tuple[Any, list]] = field(default_factory=dict)
+
+    def __getattribute__(self, name: str) -> Any:
+        value = object.__getattribute__(self, name)
+        if type(value) is Lazy:  # derived on first access, then kept
+            value = value.make()
+            object.__setattr__(self, name, value)
+        return value
 
     @property
     def n(self) -> int:
@@ -187,10 +214,17 @@ class Equations:
     def muscle_lengths(self) -> Any:
         return sp.Matrix([g.length for g in self.muscles])
 
+    def joint_rates(self) -> Any:
+        """θ̇_J of every joint (model order): :meth:`Formulation.joint_rates`."""
+        return self.formulation.joint_rates(self)
+
     def muscle_velocities(self) -> Any:
-        """Shortening velocities v = −dl/dt = −(∂l/∂q) q̇ (seed 004, eq. 24); a path's length
-        does not change when the whole model translates with the support."""
-        return -(self.muscle_lengths().jacobian(self.q) * sp.Matrix(self.qd))
+        """Shortening velocities v = −dl/dt (seed 004, eq. 24) as Σ_J r_J θ̇_J (DESIGN.md,
+        invariant 4): a path's length is a function of the joint angles alone, and its
+        moment arms r_J = −∂l/∂θ_J are already derived. (Differentiating l(q) instead
+        would also need ∂l/∂r_S ṙ_S wherever q holds absolute positions — natural
+        coordinates with a moving support — and costs a Jacobian of every length.)"""
+        return self.moment_arm_matrix().T * self.joint_rates()
 
     def muscle_units(self) -> tuple[Any, Any, Any, Any]:
         """(gain, offset, l̃, ṽ), each m × 1: F = gain · a + offset of every muscle with a
@@ -353,17 +387,23 @@ def gravity_and_loads(
 
 
 def distribution(
-    model: Model, symbols: ModelSymbols, muscles, n: int, force_at, on_angle=None
+    model: Model, symbols: ModelSymbols, muscles, n: int, force_at, on_angle=None,
+    force_at_local=None,
 ) -> Any:
     """B: column j is the generalized force of muscle j per unit stress (F = A σ), with
-    ``force_at(body, global point, force)`` the generalized force of one force and
+    ``force_at(body, global point, force)`` the generalized force of one force,
+    ``force_at_local(body, local point, force)`` the same at a body-fixed point given by
+    its local coordinates (used where the path gives them, when given) and
     ``on_angle(joint, value)`` that of a generalized force ``value`` on a joint angle
     (the work a force at a moving path point does along the point's own motion)."""
     cols = []
     for mus, geo in zip(model.muscles, muscles, strict=True):
         col = sp.zeros(n, 1)
         for f in geo.forces:
-            col += force_at(f.body, f.at, f.force)
+            if f.local is not None and force_at_local is not None:
+                col += force_at_local(f.body, f.local, f.force)
+            else:
+                col += force_at(f.body, f.at, f.force)
             if f.along is not None:
                 col += on_angle(f.joint, f.force[0] * f.along[0] + f.force[1] * f.along[1])
         cols.append(symbols.muscles[mus.name].A * col)
@@ -451,6 +491,57 @@ class Formulation(ABC):
     def sigma_symbols(self) -> list:
         return [sp.Symbol(f"sigma_{m.name}", real=True) for m in self.model.muscles]
 
+    def joint_rates(self, eq: Equations) -> Any:
+        """θ̇_J of every joint (model order) by the chain rule: a relative angle depends on
+        q alone (the support translates, it never turns)."""
+        theta = sp.Matrix([eq.frames.relative_angle(j.name) for j in self.model.joints])
+        return theta.jacobian(eq.q) * sp.Matrix(eq.qd)
+
+    def namer(self, symbols: ModelSymbols, prefix: str):
+        """(steps, let, let2) for a structured program: ``let(name, expr)`` appends the
+        assignment of ``expr`` to a new intermediate symbol ``<prefix>_<name>`` and
+        returns the symbol (an atom is returned as it is; an expression already named, or
+        its negative, gives that symbol again; a name made twice is numbered, ``_2``, …);
+        a name that would merge with one of the model's symbols is a
+        :class:`~symbio.model.ModelError`."""
+        from symbio.model import ModelError
+        from symbio.model.names import identifier
+
+        steps: list[tuple[Any, Any]] = []
+        named: dict[Any, Any] = {}
+        taken = {p.name: f"'{p.key}' (kernel parameter)" for p in symbols.parameters}
+        taken.update({n: f"'{k}' ({what})" if k else what for n, k, what in self.identifiers()})
+
+        def let(name: str, expr: Any) -> Any:
+            expr = sp.sympify(expr)
+            if expr.is_Atom:
+                return expr
+            if expr in named:
+                return named[expr]
+            if -expr in named:
+                return -named[-expr]
+            ident = base = f"{prefix}_{identifier(name)}"
+            k = 1
+            while taken.get(ident, "").startswith("intermediate"):  # numbered in turn
+                k += 1
+                ident = f"{base}_{k}"
+            if ident in taken:  # one name, one symbol: it would merge two quantities
+                raise ModelError(
+                    f"{taken[ident]} and an intermediate of the {self.name} kernels "
+                    f"({name}) both make the identifier '{ident}'; rename one of the names "
+                    "they are made of",
+                    file=self.model.source,
+                )
+            taken[ident] = f"intermediate {name}"
+            sym = named[expr] = sp.Symbol(ident, real=True)
+            steps.append((sym, expr))
+            return sym
+
+        def let2(name: str, v) -> tuple:
+            return (let(f"{name}_x", v[0]), let(f"{name}_y", v[1]))
+
+        return steps, let, let2
+
     # -- shared machinery: virtual work over the frames ----------------------------------
     def generalized_force_local(
         self, frames: Frames, coords: Sequence, body: str, at: Sequence, force: Sequence
@@ -485,6 +576,19 @@ class Formulation(ABC):
             for m in self.model.muscles
         ]
 
+    def named_forces(self, muscles: list[PathGeometry], let2) -> list[PathGeometry]:
+        """``muscles`` with each force per unit tension (the pieces' unit vectors) an
+        intermediate symbol pair (``let2``, :meth:`namer`): B and the reactions written in
+        them are small; the assignments give their values."""
+        import dataclasses
+
+        out = []
+        for mus, geo in zip(self.model.muscles, muscles, strict=True):
+            forces = [dataclasses.replace(f, force=let2(f"w_{mus.name}_{k}", f.force))
+                      for k, f in enumerate(geo.forces)]
+            out.append(dataclasses.replace(geo, forces=forces))
+        return out
+
     def distribution(self, symbols: ModelSymbols, frames: Frames, coords: Sequence, muscles) -> Any:
         """B: column j is the generalized force of muscle j per unit stress (F = A σ)."""
         return distribution(
@@ -495,33 +599,42 @@ class Formulation(ABC):
             lambda body, at, force: self.generalized_force(frames, coords, body, at, force),
             lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
                 list(coords)).T * value,
+            lambda body, at, force: self.generalized_force_local(frames, coords, body, at, force),
         )
 
     # ============================================================ kernels (what to emit)
     def kernel_specs(self, eq: Equations) -> list[KernelSpec]:
         """The kernels of this coordinate set: the same names and roles in every set."""
         tau, steps = self.inverse_dynamics_program(eq)
+        M, m_steps = self.mass_matrix_program(eq)
+        d, d_steps = self.velocity_terms_program(eq)
+        f_g, g_steps = self.gravity_program(eq)
+        B, b_steps = self.muscle_matrix_program(eq)
+
+        def refs(name: str, expanded: Callable[[], Any], structured: list) -> dict:
+            return {name: expanded} if structured else {}
+
         specs = [
             KernelSpec(
                 "mass_matrix", "mass matrix (M̄ = DᵀMD, M̂ or M)", ("q", "params"),
-                [("M", eq.mass_matrix)],
+                [("M", M)], m_steps, refs("M", lambda: eq.mass_matrix, m_steps),
             ),
             KernelSpec(
                 "velocity_terms",
                 "velocity terms d̄ = DᵀMγ (zero in the DAE forms)",
                 ("q", "qd", "s", "params"),
-                [("d", eq.velocity_terms)],
+                [("d", d)], d_steps, refs("d", lambda: eq.velocity_terms, d_steps),
             ),
             KernelSpec(
                 "gravity", "generalized gravity and external loads f_g",
                 ("q", "s", "params") if self.model.external_loads else ("q", "params"),
-                [("f_g", eq.gravity)],
+                [("f_g", f_g)], g_steps, refs("f_g", lambda: eq.gravity, g_steps),
             ),
             KernelSpec(
                 "muscle_matrix",
                 "muscle distribution matrix B (per unit stress, F = Aσ)",
                 ("q", "s", "params"),
-                [("B", eq.B)],
+                [("B", B)], b_steps, refs("B", lambda: eq.B, b_steps),
             ),
             KernelSpec(
                 "inverse_dynamics",
@@ -529,15 +642,17 @@ class Formulation(ABC):
                 "the DAE forms, the constraints) must provide",
                 ("q", "qd", "qdd", "s", "params"),
                 [("tau", tau)],
-                steps,
+                steps, refs("tau", eq.inverse_dynamics, steps),
             ),
             KernelSpec(
                 "static_terms",
                 "all the static-optimization problem needs for one frame: "
                 "tau = Mq̈ + d − f_g, B (and C in the DAE forms); eq. (20)/(21)",
                 ("q", "qd", "qdd", "s", "params"),
-                [("tau", tau), ("B", eq.B)] + self._static_extra(eq),
-                steps,
+                [("tau", tau), ("B", B)] + self._static_extra(eq),
+                steps + b_steps,
+                {**refs("tau", eq.inverse_dynamics, steps), **refs("B", lambda: eq.B, b_steps)},
+                {"tau": "inverse_dynamics", "B": "muscle_matrix"},
             ),
             KernelSpec(
                 "muscle_lengths",
@@ -561,9 +676,7 @@ class Formulation(ABC):
             ),
         ]
         specs += self._extra_kernels(eq)
-        reactions = sp.Matrix.vstack(
-            *[eq.reactions[s.name] for s in self.model.segments if s.name in eq.reactions]
-        )
+        reactions, r_steps = self.reactions_program(eq)
         uses = ("q", "qd", "qdd", "s", "sigma") + (("lam",) if eq.multipliers else ()) + ("params",)
         specs.append(
             KernelSpec(
@@ -572,9 +685,41 @@ class Formulation(ABC):
                 "(global x, y; rows per segment in model order)",
                 uses,
                 [("R", reactions)],
+                r_steps, refs("R", lambda: self.reaction_matrix(eq), r_steps),
             )
         )
         return specs
+
+    def reaction_matrix(self, eq: Equations) -> Any:
+        """The reactions of ``eq`` stacked as the ``reactions`` kernel returns them: (x, y)
+        of each segment in model order."""
+        return sp.Matrix.vstack(
+            *[eq.reactions[s.name] for s in self.model.segments if s.name in eq.reactions]
+        )
+
+    # Structured forms of some kernels (output, intermediate assignments); by default the
+    # expanded equations themselves, no intermediates.
+    def mass_matrix_program(self, eq: Equations) -> tuple[Any, list]:
+        """(M, intermediates) as emitted."""
+        return eq.mass_matrix, []
+
+    def muscle_matrix_program(self, eq: Equations) -> tuple[Any, list]:
+        """(B, intermediates) as emitted."""
+        return eq.programs.get("B", (eq.B, []))
+
+    def velocity_terms_program(self, eq: Equations) -> tuple[Any, list]:
+        """(d, intermediates) as emitted."""
+        return eq.velocity_terms, []
+
+    def gravity_program(self, eq: Equations) -> tuple[Any, list]:
+        """(f_g, intermediates) as emitted."""
+        return eq.gravity, []
+
+    def reactions_program(self, eq: Equations) -> tuple[Any, list]:
+        """(stacked reactions, intermediates) as emitted."""
+        if "reactions" in eq.programs:
+            return eq.programs["reactions"]
+        return self.reaction_matrix(eq), []
 
     def _unit_kernels(self, eq: Equations) -> list[KernelSpec]:
         """``muscle_units`` when a muscle has a Hill unit: F = gain · a + offset and the

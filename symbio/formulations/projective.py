@@ -29,6 +29,7 @@ from typing import Any
 from symbio.formulations._sympy import sp
 from symbio.formulations.base import (
     Formulation,
+    Lazy,
     ProjectedEquations,
     SupportMotion,
     applied_loads,
@@ -37,8 +38,6 @@ from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
 from symbio.geometry.frames import frames_from_angles
-from symbio.model import ModelError
-from symbio.model.names import identifier
 
 __all__ = ["ProjectiveFormulation"]
 
@@ -65,42 +64,15 @@ class ProjectiveFormulation(Formulation):
     def _derive(
         self, symbols: ModelSymbols, reaction_joints: list[str] | None = None
     ) -> ProjectedEquations:
-        """The projected equations; z* opens the joints ``reaction_joints`` (default all)."""
+        """The projected equations; z* opens the joints ``reaction_joints`` (default all).
+        The expanded projections (D, γ, M̄, d̄, f̄_g, DᵀB, λ*, the reactions) are derived
+        when first read (:class:`~symbio.formulations.base.Lazy`): the kernels are
+        emitted from the structured programs below, which need none of them."""
         model = self.model
         support = SupportMotion.of(symbols)
         q, qd, qdd = self.coordinate_symbols()
         phi = self.segment_angles(q)
         frames = frames_from_angles(model, phi, tuple(support.r), symbols.joint_at, symbolic())
-
-        # p = g(q) + η(t): the lumped centres of mass and angles (eq. 8)
-        p_rows = []
-        for seg in model.segments:
-            _, xi, eta, _ = symbols.lumped_inertia(seg.name)
-            rc = frames.point(seg.name, (xi, eta))
-            p_rows += [rc[0], rc[1], phi[seg.name]]
-        p_of_q = sp.Matrix(p_rows)
-        D = p_of_q.jacobian(q)  # eq. (9)
-        Dqd = D * sp.Matrix(qd)
-        gamma = Dqd.jacobian(q) * sp.Matrix(qd)  # Ḋq̇
-        if support.inputs:  # + η̈: the support acceleration on every x_C, y_C row
-            eta_dd = []
-            for _ in model.segments:
-                eta_dd += [support.rdd[0], support.rdd[1], 0]
-            gamma += sp.Matrix(eta_dd)
-
-        # M, f_g, B of the free bodies, evaluated on p = g(q) + η(t)
-        p_sym = [sp.Symbol(n, real=True) for n in body_coordinate_names(model)]
-        core = body_equations(model, symbols, p_sym, support)
-        on_q = dict(zip(p_sym, p_rows, strict=True))
-        fg_p = core.f_g.xreplace(on_q)
-        B_p = core.B.xreplace(on_q)
-        M = core.M.xreplace(on_q)
-
-        Mbar = D.T * M * D
-        dbar = D.T * M * gamma
-        fgbar = D.T * fg_p
-        B_projected = D.T * B_p  # eq. (10): B̄ = DᵀB
-
         muscles = self.muscle_geometry(symbols, frames)  # lengths, moment arms in q
         Bbar = self._moment_arm_distribution(symbols, muscles)
 
@@ -117,18 +89,41 @@ class ProjectiveFormulation(Formulation):
                     moved = child in model.ancestors(seg.name)
                     col += [int(moved and axis_ == 0), int(moved and axis_ == 1), 0]
                 cols.append(sp.Matrix(col))
-        E_star = sp.Matrix.hstack(*cols) if cols else sp.zeros(len(p_rows), 0)
+        E_star = sp.Matrix.hstack(*cols) if cols else sp.zeros(3 * len(model.segments), 0)
         sigma = self.sigma_symbols()
-        pdd = D * sp.Matrix(qdd) + gamma
-        sigma_col = sp.Matrix(len(sigma), 1, list(sigma))  # (m, 1), also without muscles
-        lambda_star = E_star.T * (fg_p + B_p * sigma_col - M * pdd)  # eq. (11)
-        # λ* is the generalized force along z* of everything but the joint: minus the force
-        # the parent exerts on the child subtree.
-        reactions = {
-            model.joint(jn).child: -lambda_star[2 * k : 2 * k + 2, 0]
-            for k, jn in enumerate(reaction_joints)
-        }
-        return ProjectedEquations(
+        made: dict[str, Any] = {}
+
+        def projection() -> dict[str, Any]:
+            """D, γ and the free bodies' M, f_g, B on p = g(q) + η(t) (eqs. 8, 9)."""
+            if made:
+                return made
+            p_rows = []
+            for seg in model.segments:
+                _, xi, eta, _ = symbols.lumped_inertia(seg.name)
+                rc = frames.point(seg.name, (xi, eta))
+                p_rows += [rc[0], rc[1], phi[seg.name]]
+            D = sp.Matrix(p_rows).jacobian(q)  # eq. (9)
+            gamma = (D * sp.Matrix(qd)).jacobian(q) * sp.Matrix(qd)  # Ḋq̇
+            if support.inputs:  # + η̈: the support acceleration on every x_C, y_C row
+                eta_dd = []
+                for _ in model.segments:
+                    eta_dd += [support.rdd[0], support.rdd[1], 0]
+                gamma += sp.Matrix(eta_dd)
+            p_sym = [sp.Symbol(n, real=True) for n in body_coordinate_names(model)]
+            core = body_equations(model, symbols, p_sym, support)
+            on_q = dict(zip(p_sym, p_rows, strict=True))
+            made.update(D=D, gamma=gamma, M=core.M.xreplace(on_q),
+                        fg=core.f_g.xreplace(on_q), B=core.B.xreplace(on_q))
+            return made
+
+        def lambda_star() -> Any:
+            """λ* = E*ᵀ[f_g + Bσ − M(Dq̈ + γ)] (eq. 11)."""
+            c = projection()
+            pdd = c["D"] * sp.Matrix(qdd) + c["gamma"]
+            sigma_col = sp.Matrix(len(sigma), 1, list(sigma))  # (m, 1), also without muscles
+            return E_star.T * (c["fg"] + c["B"] * sigma_col - c["M"] * pdd)
+
+        eq = ProjectedEquations(
             model=model,
             formulation=self,
             symbols=symbols,
@@ -138,20 +133,31 @@ class ProjectiveFormulation(Formulation):
             coordinate_names=self.coordinate_names(),
             support=support,
             sigma=sigma,
-            mass_matrix=Mbar,
-            velocity_terms=dbar,
-            gravity=fgbar,
+            mass_matrix=Lazy(lambda: projection()["D"].T * projection()["M"] * projection()["D"]),
+            velocity_terms=Lazy(
+                lambda: projection()["D"].T * projection()["M"] * projection()["gamma"]),
+            gravity=Lazy(lambda: projection()["D"].T * projection()["fg"]),
             B=Bbar,
             frames=frames,
             muscles=muscles,
-            reactions=reactions,
-            D=D,
-            gamma=gamma,
+            reactions={},
+            D=Lazy(lambda: projection()["D"]),
+            gamma=Lazy(lambda: projection()["gamma"]),
             E_star=E_star,
-            lambda_star=lambda_star,
-            B_projected=B_projected,
+            lambda_star=Lazy(lambda_star),
+            B_projected=Lazy(lambda: projection()["D"].T * projection()["B"]),  # eq. (10)
             reaction_joints=reaction_joints,
         )
+
+        # λ* is the generalized force along z* of everything but the joint: minus the force
+        # the parent exerts on the child subtree.
+        def reactions() -> dict[str, Any]:
+            lam = eq.lambda_star
+            return {model.joint(jn).child: -lam[2 * k : 2 * k + 2, 0]
+                    for k, jn in enumerate(reaction_joints)}
+
+        eq.reactions = Lazy(reactions)
+        return eq
 
     def _moment_arm_distribution(self, symbols: ModelSymbols, muscles) -> Any:
         """B̄ with column j = A_j × (signed moment arms of muscle j about each segment's
@@ -166,46 +172,120 @@ class ProjectiveFormulation(Formulation):
                     B_rel[i, j] = symbols.muscles[mus.name].A * geo.moment_arms[joint]
         return self.from_joint_angles(B_rel)
 
-    # -------------------------------------------------------- recursive inverse dynamics
+    # ----------------------------------------------------------- structured kernels
     def inverse_dynamics_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
         """τ = M̄q̈ + d̄ − f̄_g (no muscles) as assignments to intermediate symbols and an
         output, in recursive Newton–Euler form (see the module docstring); the tests check
         it equals the projected form exactly."""
+        tau, _, steps = self._newton_euler(eq)
+        return tau, steps
+
+    def velocity_terms_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
+        """d̄ = DᵀMγ as the Newton–Euler recursion at q̈ = 0 without gravity and loads (γ
+        holds the support's acceleration)."""
+        tau, _, steps = self._newton_euler(eq, accelerations=False, gravity=False)
+        return tau, steps
+
+    def gravity_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
+        """f̄_g = Dᵀf_g as minus the Newton–Euler recursion at rest: q̇ = q̈ = 0, the support
+        not accelerating, gravity and the external loads only."""
+        tau, _, steps = self._newton_euler(eq, velocities=False, accelerations=False,
+                                           support=False)
+        return -tau, steps
+
+    def reactions_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
+        """The force on each segment from its parent (λ*, eq. 11) as the Newton–Euler
+        recursion's joint forces with the muscles' forces on each body (F = A σ per unit
+        tension) among the applied ones."""
+        if eq.reaction_joints != [j.name for j in self.model.joints]:
+            return super().reactions_program(eq)
+        _, force, steps = self._newton_euler(eq, muscles=True)
+        return sp.Matrix([c for seg in self.model.segments for c in force[seg.name]]), steps
+
+    def mass_matrix_program(self, eq: ProjectedEquations) -> tuple[Any, list]:
+        """M̄ by composite bodies (the composite-rigid-body algorithm, planar): a unit rate
+        of joint j turns its child's subtree about the joint centre p_j, so for segment i
+        in the subtree of j's child (its proximal joint i)
+
+            M_θ[i, j] = Σ_{k ∈ sub(i)} J_k + m_k (c_k − p_j)·(c_k − p_i) = I_i + (p_i − p_j)·h_i
+
+        with the subtree's inertia about p_i, I_i = Σ J_k + m_k |c_k − p_i|², and first
+        moment h_i = Σ m_k (c_k − p_i), both accumulated from the leaves; zero where
+        neither joint is the other's ancestor. On q: M̄ = Tᵀ M_θ T (θ = Tq). O(n²)
+        operations where DᵀMD has O(n³). A moving joint centre also translates the
+        subtree: the expanded form is emitted then."""
+        model, symbols, frames = eq.model, eq.symbols, eq.frames
+        if any(j.location is not None for j in model.joints):
+            return super().mass_matrix_program(eq)
+        alg = frames.alg
+        steps, let, let2 = self.namer(symbols, "crb")
+        segs = [s.name for s in model.segments]
+        d_joint, d_com = {}, {}
+        for seg in segs:
+            j = model.parent_joint(seg)
+            parent, fr = frames[j.parent], frames[seg]
+            d_joint[seg] = let2(f"dj_{seg}", alg.sub(frames.joint_centre(j.name), parent.origin))
+            _, xi, eta, _ = symbols.lumped_inertia(seg)
+            d_com[seg] = let2(f"dC_{seg}", alg.sub(fr.point((xi, eta)), fr.origin))
+        mass, h, inertia = {}, {}, {}
+        for seg in reversed(segs):  # children after their parents in model order
+            m, _, _, J = symbols.lumped_inertia(seg)
+            mc, hc = m, alg.scale(m, d_com[seg])
+            Ic = J + m * alg.dot(d_com[seg], d_com[seg])
+            for child in segs:
+                if model.parent_joint(child).parent == seg:
+                    d = d_joint[child]  # p_child − p_seg
+                    mc = mc + mass[child]
+                    hc = alg.add(alg.add(hc, h[child]), alg.scale(mass[child], d))
+                    Ic = (Ic + inertia[child] + 2 * alg.dot(d, h[child])
+                          + mass[child] * alg.dot(d, d))
+            mass[seg] = let(f"m_{seg}", mc)
+            h[seg] = let2(f"h_{seg}", hc)
+            inertia[seg] = let(f"I_{seg}", Ic)
+        n = len(segs)
+        M = sp.zeros(n, n)
+        for i, seg in enumerate(segs):
+            M[i, i] = inertia[seg]
+            offset, node = (0, 0), seg
+            while model.parent_joint(node).parent in segs:  # p_i − p_j up the chain
+                parent = model.parent_joint(node).parent
+                offset = let2(f"o_{seg}_{parent}", alg.add(offset, d_joint[node]))
+                j = segs.index(parent)
+                M[i, j] = M[j, i] = inertia[seg] + alg.dot(offset, h[seg])
+                node = parent
+        return self.from_joint_angles(self.from_joint_angles(M).T).T, steps
+
+    def _newton_euler(
+        self,
+        eq: ProjectedEquations,
+        *,
+        velocities: bool = True,
+        accelerations: bool = True,
+        support: bool = True,
+        gravity: bool = True,
+        muscles: bool = False,
+    ) -> tuple[Any, dict[str, tuple], list]:
+        """The recursive Newton–Euler program (see the module docstring): (generalized force
+        on q, the force on each segment from its parent, intermediate assignments). The
+        switches leave out the rates, the accelerations q̈, the support's acceleration,
+        gravity with the external loads, or put the muscles' forces in (``sigma``)."""
         model, symbols, frames = eq.model, eq.symbols, eq.frames
         alg = frames.alg
-        steps: list[tuple[Any, Any]] = []
-        taken = {p.name: f"'{p.key}' (kernel parameter)" for p in symbols.parameters}
-        taken.update({n: f"'{k}' ({what})" if k else what for n, k, what in self.identifiers()})
-
-        def let(name: str, expr: Any) -> Any:
-            expr = sp.sympify(expr)
-            if expr.is_Atom:
-                return expr
-            ident = f"rne_{identifier(name)}"
-            if ident in taken:  # one name, one symbol: it would merge two quantities
-                raise ModelError(
-                    f"{taken[ident]} and an intermediate of the {self.name} inverse dynamics "
-                    f"({name}) both make the identifier '{ident}'; rename one of the names "
-                    "they are made of",
-                    file=model.source,
-                )
-            taken[ident] = f"intermediate {name}"
-            s = sp.Symbol(ident, real=True)
-            steps.append((s, expr))
-            return s
-
-        def let2(name: str, v) -> tuple:
-            return (let(f"{name}_x", v[0]), let(f"{name}_y", v[1]))
+        steps, let, let2 = self.namer(symbols, "rne")
+        zero = [sp.Integer(0)] * eq.n
+        qd = list(eq.qd) if velocities else zero
+        qdd = list(eq.qdd) if accelerations else zero
 
         sup = model.support.name
         omega: dict[str, Any] = {sup: sp.Integer(0)}
         alpha: dict[str, Any] = {sup: sp.Integer(0)}
-        a_origin: dict[str, tuple] = {sup: tuple(eq.support.rdd)}
+        rdd = tuple(eq.support.rdd) if support else (0, 0)
+        a_origin: dict[str, tuple] = {sup: rdd}
         a_com: dict[str, tuple] = {}
         d_com: dict[str, tuple] = {}
         d_joint: dict[str, tuple] = {}  # child joint offset on its parent, per child
         shift: dict[str, tuple] = {}  # ∂c_J/∂θ_J of a moving joint centre, per child
-        g = (0, -symbols.g)
+        g = (0, -symbols.g) if gravity else (0, 0)
 
         def acc(a_p, al, w, d):
             return alg.sub(alg.add(a_p, alg.scale(al, alg.perp(d))), alg.scale(w**2, d))
@@ -213,7 +293,7 @@ class ProjectiveFormulation(Formulation):
         for i, seg in enumerate(model.segments):
             j = model.parent_joint(seg.name)
             omega[seg.name], alpha[seg.name] = self.segment_rates(
-                i, omega[j.parent], alpha[j.parent], eq.qd, eq.qdd, let
+                i, omega[j.parent], alpha[j.parent], qd, qdd, let
             )
             parent = frames[j.parent]
             d = alg.sub(frames.joint_centre(j.name), parent.origin)
@@ -239,6 +319,15 @@ class ProjectiveFormulation(Formulation):
                 f"aC_{seg.name}", acc(a_origin[seg.name], alpha[seg.name], omega[seg.name], dc)
             )
 
+        applied = applied_loads(symbols, frames) if gravity else []
+        if muscles:  # every muscle force on a segment, F = A σ per unit tension
+            for mus, geo, s in zip(model.muscles, eq.muscles, eq.sigma, strict=True):
+                A = symbols.muscles[mus.name].A
+                for f in geo.forces:
+                    if f.body in frames.fixed:
+                        continue
+                    at = f.local if f.local is not None else frames[f.body].local(f.at)
+                    applied.append((f.body, at[0], at[1], A * s * f.force[0], A * s * f.force[1]))
         force: dict[str, tuple] = {}
         torque: dict[str, Any] = {}
         for seg in reversed(model.segments):
@@ -247,7 +336,7 @@ class ProjectiveFormulation(Formulation):
             inertial = alg.scale(m, alg.sub(a_com[seg.name], g))
             F = inertial
             tau = J * alpha[seg.name] + alg.cross(d_com[seg.name], inertial)
-            for body, lxi, leta, fx, fy in applied_loads(symbols, frames):
+            for body, lxi, leta, fx, fy in applied:
                 if body == seg.name:
                     f = (fx, fy)
                     F = alg.sub(F, f)
@@ -267,7 +356,7 @@ class ProjectiveFormulation(Formulation):
                                 if seg.name in shift else 0)
             for seg in model.segments
         ])
-        return self.from_joint_angles(tau_theta), steps
+        return self.from_joint_angles(tau_theta), force, steps
 
 
 def _centre_rates(frames, joint) -> tuple[tuple, tuple]:

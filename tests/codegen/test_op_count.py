@@ -9,7 +9,7 @@ import random
 import pytest
 import sympy as sp
 
-from symbio.codegen.printers import op_count
+from symbio.codegen.printers import inlined_op_count, op_count
 
 x, y, z = sp.symbols("x y z")
 f = sp.Function("f")
@@ -48,3 +48,34 @@ def test_random_expressions_and_shared_subexpressions():
     s = sp.sin(x) * y + z
     tree = (s + 1) * (s - 1) / (s**2 + 2)
     assert op_count([tree]) == sp.count_ops(tree) > 3 * sp.count_ops(s)
+
+
+def test_counts_from_a_program_equal_the_trees_it_stands_for():
+    """``inlined_op_count`` of a program (temporaries used several times, a named
+    intermediate counted once) equals count_ops of the trees with every temporary written
+    out as it stands (substituted without re-evaluation; sums, products and functions of
+    positive terms: count_ops groups a quotient's factors and a negated term's sign across
+    nodes, where the two counts may differ by one per use), and the program's own count is
+    the sum over its lines."""
+    rng = random.Random(7)
+    atoms = [x, y, z, sp.Integer(3)]
+    for _ in range(200):
+        temps = [sp.Symbol(f"t{i}") for i in range(6)]
+        assignments, pool = [], list(atoms)
+        for t in temps:
+            a, b = rng.choice(pool), rng.choice(pool)
+            assignments.append((t, rng.choice([a + b, a * b, sp.sin(a) * b, sp.cos(a + b)])))
+            pool.append(t)
+        named = sp.Symbol("rne_w")
+        assignments.append((named, temps[-1] * temps[2] + 1))
+        outputs = [pool[-1] * named + temps[0], temps[3] ** 2 + temps[1]]
+        full: dict = {}
+        with sp.evaluate(False):
+            for t, e in assignments[:-1]:
+                full[t] = e.xreplace(full)
+            trees = [e.xreplace(full) for e in outputs] + [assignments[-1][1].xreplace(full)]
+        expect = sum(sp.count_ops(e) for e in trees)
+        inlined, program = inlined_op_count(assignments, outputs, set(temps))
+        assert inlined == expect
+        assert program == sum(sp.count_ops(e) for _, e in assignments) + sum(
+            sp.count_ops(e) for e in outputs)

@@ -92,7 +92,8 @@ class MatrixR(Natural):
         A = sp.Matrix.vstack(nat.constraint_jacobian, Theta_x)
         Theta_dot_x_xd = nat.support.time_derivative(Theta_x * sp.Matrix(xd), x, xd)
         rhs = sp.Matrix.vstack(nat.constraint_rhs, -Theta_dot_x_xd)
-        fields = {f: getattr(nat, f) for f in nat.__dataclass_fields__}
+        # the fields as they are (a Lazy one stays lazy)
+        fields = {f: object.__getattribute__(nat, f) for f in nat.__dataclass_fields__}
         fields["formulation"] = self
         return MatrixREquations(
             **fields,

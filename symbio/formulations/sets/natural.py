@@ -25,9 +25,11 @@ from symbio.formulations.base import (
     R90,
     ConstrainedEquations,
     ConstrainedFormulation,
+    Lazy,
     SupportMotion,
     applied_loads,
-    point_jacobian_force,
+    distribution,
+    gravity_and_loads,
 )
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
@@ -98,6 +100,64 @@ class Natural(ConstrainedFormulation):
             bodies[seg.name] = BodyFrame(p, u, alg.atan2(u[0], -u[1]), alg)
         return UnitVectorFrames(self.model, bodies, symbols.joint_at, alg)
 
+    def joint_rates(self, eq) -> Any:
+        """θ̇_J = φ̇_child − φ̇_parent with φ̇ = u × u̇ of each body's unit axis u = (Q − P)/l
+        (d/dt atan2(u_y, u_x) on |u| = 1, which the constraints keep; the support does not
+        turn)."""
+        layout, symbols = self.layout, eq.symbols
+        rate: dict[str, Any] = {self.model.support.name: sp.Integer(0)}
+        for seg in self.model.segments:
+            p, q = layout.P[seg.name], layout.Q[seg.name]
+            l = symbols.segments[seg.name].l
+            u = ((eq.q[2 * q] - eq.q[2 * p]) / l, (eq.q[2 * q + 1] - eq.q[2 * p + 1]) / l)
+            ud = ((eq.qd[2 * q] - eq.qd[2 * p]) / l, (eq.qd[2 * q + 1] - eq.qd[2 * p + 1]) / l)
+            rate[seg.name] = u[0] * ud[1] - u[1] * ud[0]
+        return sp.Matrix([rate[j.child] - rate[j.parent] for j in self.model.joints])
+
+    def _on_points(self, symbols: ModelSymbols, body: str, at, force, let2=None) -> Any:
+        """The generalized force on (P, Q) of ``body`` of ``force`` at its local point
+        ``at`` = (ξ, η): r = P + ξu + ηRu with u = (Q − P)/l, so ∂r/∂Q = (ξI + ηR)/l and
+        ∂r/∂P = I − ∂r/∂Q — the point's share g = (ξF − ηRF)/l on Q, F − g on P (the
+        virtual work of F, written out: no Jacobians). ``let2`` names g (a program)."""
+        xi, eta = at
+        l = symbols.segments[body].l
+        fx, fy = force
+        g = ((xi * fx + eta * fy) / l, (xi * fy - eta * fx) / l)
+        if let2 is not None:
+            g = let2(f"g_{body}", g)
+        return sp.Matrix([fx - g[0], fy - g[1], g[0], g[1]])
+
+    def _at_local(self, symbols: ModelSymbols, frames, n: int, let2=None):
+        """``force_at_local(body, at, force)``: :meth:`_on_points` on the rows of the body's
+        basic points (x in the layout's order); zero on the support."""
+        layout = self.layout
+
+        def force_at_local(body, at, force) -> Any:
+            out = sp.zeros(n, 1)
+            if body in frames.fixed:
+                return out
+            own = self._on_points(symbols, body, at, force, let2)
+            for k, i in enumerate((layout.P[body], layout.Q[body])):
+                out[2 * i] += own[2 * k]
+                out[2 * i + 1] += own[2 * k + 1]
+            return out
+
+        return force_at_local
+
+    def gravity_and_loads(self, symbols: ModelSymbols, frames, coords) -> Any:
+        return gravity_and_loads(self.model, symbols, len(coords),
+                                 self._at_local(symbols, frames, len(coords)), frames)
+
+    def distribution(self, symbols: ModelSymbols, frames, coords, muscles, let2=None) -> Any:
+        at_local = self._at_local(symbols, frames, len(coords), let2)
+        return distribution(
+            self.model, symbols, muscles, len(coords),
+            lambda body, at, force: at_local(body, frames[body].local(at), force),
+            lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
+                list(coords)).T * value,
+            at_local,
+        )
+
     def _derive(self, symbols: ModelSymbols) -> ConstrainedEquations:
         model = self.model
         support = SupportMotion.of(symbols)
@@ -120,7 +180,11 @@ class Natural(ConstrainedFormulation):
                     M[idx[a], idx[b]] += block[a, b]
         fg = self.gravity_and_loads(symbols, frames, x)
         muscles = self.muscle_geometry(symbols, frames)
-        B = self.distribution(symbols, frames, x, muscles)
+        # B̂ and the reactions are written in the pieces' unit vectors as intermediates
+        # (the kernels' programs); the equations' own are those with the vectors put in
+        steps, _, let2 = self.namer(symbols, "mf")
+        named = self.named_forces(muscles, let2)
+        B_named = self.distribution(symbols, frames, x, named, let2)
 
         # constraints (eq. 14): constant distances first, then the joints' ties and drivers
         alg = frames.alg
@@ -149,16 +213,17 @@ class Natural(ConstrainedFormulation):
             idx = seg_index(seg.name)
             own = [x[i] for i in idx]
             m, xi, eta, J = symbols.lumped_inertia(seg.name)
-            f_own = point_jacobian_force(frames, own, seg.name, (xi, eta), (0, -m * symbols.g))
+            f_own = self._on_points(symbols, seg.name, (xi, eta), (0, -m * symbols.g))
             for body, lxi, leta, fx, fy in applied_loads(symbols, frames):
                 if body == seg.name:
-                    f_own += point_jacobian_force(frames, own, body, (lxi, leta), (fx, fy))
-            for mus, geo, s in zip(model.muscles, muscles, sigma, strict=True):
+                    f_own += self._on_points(symbols, body, (lxi, leta), (fx, fy))
+            for mus, geo, s in zip(model.muscles, named, sigma, strict=True):
                 A = symbols.muscles[mus.name].A
                 for f in geo.forces:
                     if f.body == seg.name:
-                        local = frames[f.body].local(f.at)
-                        f_own += A * s * point_jacobian_force(frames, own, f.body, local, f.force)
+                        local = f.local if f.local is not None else frames[f.body].local(f.at)
+                        f_own += A * s * self._on_points(symbols, f.body, local, f.force,
+                                                         let2)
                     j_along = model.joint(f.joint) if f.along is not None else None
                     if j_along is not None and seg.name in (j_along.parent, j_along.child):
                         # a moving point's work along its own motion, on the two segments
@@ -191,7 +256,12 @@ class Natural(ConstrainedFormulation):
                 reaction = sp.Matrix([d * reaction[0] - c * reaction[1],
                                       -b * reaction[0] + a * reaction[1]]) / det
             reactions[seg.name] = reaction
-        return ConstrainedEquations(
+        R_named = sp.Matrix.vstack(
+            *[reactions[s.name] for s in model.segments if s.name in reactions])
+        values: dict = {}  # each intermediate as an expression of x (they nest: g of w)
+        for sym, expr in steps:
+            values[sym] = expr.xreplace(values)
+        eq = ConstrainedEquations(
             model=model,
             formulation=self,
             symbols=symbols,
@@ -204,16 +274,18 @@ class Natural(ConstrainedFormulation):
             mass_matrix=M,
             velocity_terms=sp.zeros(n, 1),
             gravity=fg,
-            B=B,
+            B=Lazy(lambda: B_named.xreplace(values)),
             frames=frames,
             muscles=muscles,
-            reactions=reactions,
+            reactions=Lazy(lambda: {k: v.xreplace(values) for k, v in reactions.items()}),
             constraints=Phi,
             constraint_jacobian=C,
             constraint_rhs=rhs,
             constraint_names=cnames,
             lambdas=lam,
+            programs={"B": (B_named, steps), "reactions": (R_named, steps)},
         )
+        return eq
 
     # ------------------------------------------------------------------------ runtime
     def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -75,7 +75,9 @@ class Kinematics(Protocol):
 
 @dataclass
 class AppliedForce:
-    """Force ``force`` per unit tension (a vector) at the global point ``at`` of ``body``."""
+    """Force ``force`` per unit tension (a vector) at the global point ``at`` of ``body``;
+    ``local`` is that point's body-fixed local coordinates (ξ, η) where the path knows
+    them (a path point), None where it does not (a tangent point on a wrapping surface)."""
 
     body: str
     at: tuple
@@ -84,6 +86,7 @@ class AppliedForce:
     #: global): the force also does work along it, a generalized force on that angle
     along: tuple | None = None
     joint: str = ""
+    local: tuple | None = None
 
 
 @dataclass

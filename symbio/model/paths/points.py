@@ -233,8 +233,8 @@ def _straight_pieces(model: Model, kin: Kinematics, placed, crossed) -> PathGeom
         dz = pb.z - pa.z
         L = alg.norm(delta) if dz == 0 else alg.sqrt(alg.dot(delta, delta) + dz * dz)
         w = alg.scale(1 / L, delta)
-        forces.append(_force(kin, pa, ba, a, w))
-        forces.append(_force(kin, pb, bb, b, alg.scale(-1, w)))
+        forces.append(_force(kin, pa, ba, a, la, w))
+        forces.append(_force(kin, pb, bb, b, lb, alg.scale(-1, w)))
         length = length + L
         for j in crossed:  # −∂L/∂θ_J = −ŵ · (∂b/∂θ_J − ∂a/∂θ_J)
             va, vb = _rate(model, kin, pa, ba, la, j), _rate(model, kin, pb, bb, lb, j)
@@ -245,13 +245,14 @@ def _straight_pieces(model: Model, kin: Kinematics, placed, crossed) -> PathGeom
     return PathGeometry(forces, length, arms)
 
 
-def _force(kin: Kinematics, pt: Point, body: str, r, f) -> AppliedForce:
-    """The force ``f`` at ``r`` on ``body``; a moving point also carries its own motion."""
+def _force(kin: Kinematics, pt: Point, body: str, r, local, f) -> AppliedForce:
+    """The force ``f`` at ``r`` (local coordinates ``local``) on ``body``; a moving point
+    also carries its own motion."""
     if pt.moving is None:
-        return AppliedForce(body, r, f)
+        return AppliedForce(body, r, f, local=tuple(local))
     th = kin.relative_angle(pt.moving.joint)
     own = kin.vector(body, (pt.moving.xi.slope(th), pt.moving.eta.slope(th)))
-    return AppliedForce(body, r, f, along=own, joint=pt.moving.joint)
+    return AppliedForce(body, r, f, along=own, joint=pt.moving.joint, local=tuple(local))
 
 
 def _rate(model: Model, kin: Kinematics, pt: Point, body: str, at, joint: str):
@@ -273,9 +274,9 @@ def _rate(model: Model, kin: Kinematics, pt: Point, body: str, at, joint: str):
 def _choose(alg, cond, a: PathGeometry, b: PathGeometry) -> PathGeometry:
     """``a`` where ``cond`` holds, else ``b`` (forces of both, each zero where not chosen)."""
     forces = [AppliedForce(f.body, f.at, tuple(alg.where(cond, x, 0) for x in f.force),
-                           f.along, f.joint) for f in a.forces]
+                           f.along, f.joint, f.local) for f in a.forces]
     forces += [AppliedForce(f.body, f.at, tuple(alg.where(cond, 0, x) for x in f.force),
-                            f.along, f.joint) for f in b.forces]
+                            f.along, f.joint, f.local) for f in b.forces]
     arms = {j: alg.where(cond, a.moment_arms[j], b.moment_arms[j]) for j in a.moment_arms}
     return PathGeometry(forces, alg.where(cond, a.length, b.length), arms)
 
