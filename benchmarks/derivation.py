@@ -36,6 +36,10 @@ def main() -> None:
         for c in sets:
             t0 = time.perf_counter()
             eq = derive(model, c)
+            # the equations in full: the expanded forms the kernels do not need are made
+            # on first access (symbio.formulations.base.Lazy)
+            for field in ("mass_matrix", "velocity_terms", "gravity", "B", "reactions"):
+                getattr(eq, field)
             dt = time.perf_counter() - t0
             total += dt
             # SymPy's count_ops of the trees, counted once per distinct subexpression

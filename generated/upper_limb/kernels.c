@@ -5,8 +5,42 @@
 #include <math.h>
 #include "kernels.h"
 
-#ifndef M_PI /* not in strict C99's math.h */
+/* the constants SymPy's C printer writes by name: not in strict C99's math.h */
+#ifndef M_E
+#define M_E 2.7182818284590452354
+#endif
+#ifndef M_LOG2E
+#define M_LOG2E 1.4426950408889634074
+#endif
+#ifndef M_LN2
+#define M_LN2 0.69314718055994530942
+#endif
+#ifndef M_LN10
+#define M_LN10 2.30258509299404568402
+#endif
+#ifndef M_PI
 #define M_PI 3.14159265358979323846
+#endif
+#ifndef M_PI_2
+#define M_PI_2 1.57079632679489661923
+#endif
+#ifndef M_PI_4
+#define M_PI_4 0.78539816339744830962
+#endif
+#ifndef M_1_PI
+#define M_1_PI 0.31830988618379067154
+#endif
+#ifndef M_2_PI
+#define M_2_PI 0.63661977236758134308
+#endif
+#ifndef M_2_SQRTPI
+#define M_2_SQRTPI 1.12837916709551257390
+#endif
+#ifndef M_SQRT2
+#define M_SQRT2 1.41421356237309504880
+#endif
+#ifndef M_SQRT1_2
+#define M_SQRT1_2 0.70710678118654752440
 #endif
 
 /* In 2 parts: compiled with -DSYMBIO_PART=k, only part k (the package's loader
@@ -3008,7 +3042,7 @@ void upper_limb_natural_muscle_lengths_batch(long n, const double *q, const doub
 
 #if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 769 before CSE, 87 after */
+ * operations: 769 before CSE, 86 after */
 void upper_limb_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -3062,20 +3096,16 @@ void upper_limb_natural_muscle_velocities(const double *q, const double *qd, con
     const double t292 = q_3 - q_1;
     const double t293 = t289*t292;
     const double t294 = M_PI - atan2(t287*t290 - t291*t293, t287*t293 + t290*t291);
-    const double t295 = (1.0/(params_2*params_2));
-    const double t296 = t292*t295*(qd_2 - qd_0);
-    const double t297 = (1.0/(params_7*params_7));
-    const double t298 = t288*t295*(qd_3 - qd_1);
-    const double t299 = t296 - t298 + t291*t297*(qd_5 - qd_3) - t287*t297*(qd_4 - qd_2);
-    const double t300 = t298 - t296;
-    v[0] = t299*(params_19 + t294*(params_18 + t294*(params_17 + t294*params_16)));
-    v[1] = t299*(params_29 + t294*(params_28 + t294*(params_27 + t294*params_26)));
-    v[2] = t299*(params_39 + t294*(params_38 + t294*(params_37 + t294*params_36)));
-    v[3] = t299*(params_50 + t294*(params_49 + t294*(params_48 + t294*params_47))) + t300*params_46;
-    v[4] = t299*(-params_61 - t294*(params_60 + t294*(params_59 + t294*params_58))) - t300*params_57;
-    v[5] = t299*(-params_71 - t294*(params_70 + t294*(params_69 + t294*params_68)));
-    v[6] = -t300*params_78;
-    v[7] = t300*params_85;
+    const double t295 = (t288*(qd_3 - qd_1) - t292*(qd_2 - qd_0))/((t288*t288) + (t292*t292));
+    const double t296 = -t295 + (t291*(qd_5 - qd_3) - t287*(qd_4 - qd_2))/((t287*t287) + (t291*t291));
+    v[0] = t296*(params_19 + t294*(params_18 + t294*(params_17 + t294*params_16)));
+    v[1] = t296*(params_29 + t294*(params_28 + t294*(params_27 + t294*params_26)));
+    v[2] = t296*(params_39 + t294*(params_38 + t294*(params_37 + t294*params_36)));
+    v[3] = t295*params_46 + t296*(params_50 + t294*(params_49 + t294*(params_48 + t294*params_47)));
+    v[4] = t296*(-params_61 - t294*(params_60 + t294*(params_59 + t294*params_58))) - t295*params_57;
+    v[5] = t296*(-params_71 - t294*(params_70 + t294*(params_69 + t294*params_68)));
+    v[6] = -t295*params_78;
+    v[7] = t295*params_85;
 }
 
 void upper_limb_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -3128,23 +3158,23 @@ void upper_limb_natural_moment_arms(const double *q, const double *s, const doub
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t301 = q_5 - q_3;
-    const double t302 = 1.0/(params_2*params_7);
-    const double t303 = t302*(q_2 - q_0);
-    const double t304 = q_4 - q_2;
-    const double t305 = t302*(q_3 - q_1);
-    const double t306 = M_PI - atan2(t301*t303 - t304*t305, t301*t305 + t303*t304);
+    const double t297 = q_5 - q_3;
+    const double t298 = 1.0/(params_2*params_7);
+    const double t299 = t298*(q_2 - q_0);
+    const double t300 = q_4 - q_2;
+    const double t301 = t298*(q_3 - q_1);
+    const double t302 = M_PI - atan2(t297*t299 - t300*t301, t297*t301 + t299*t300);
     for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t306*(params_18 + t306*(params_17 + t306*params_16));
-    r[9] = params_29 + t306*(params_28 + t306*(params_27 + t306*params_26));
-    r[10] = params_39 + t306*(params_38 + t306*(params_37 + t306*params_36));
-    r[11] = params_50 + t306*(params_49 + t306*(params_48 + t306*params_47));
-    r[12] = -params_61 - t306*(params_60 + t306*(params_59 + t306*params_58));
-    r[13] = -params_71 - t306*(params_70 + t306*(params_69 + t306*params_68));
+    r[8] = params_19 + t302*(params_18 + t302*(params_17 + t302*params_16));
+    r[9] = params_29 + t302*(params_28 + t302*(params_27 + t302*params_26));
+    r[10] = params_39 + t302*(params_38 + t302*(params_37 + t302*params_36));
+    r[11] = params_50 + t302*(params_49 + t302*(params_48 + t302*params_47));
+    r[12] = -params_61 - t302*(params_60 + t302*(params_59 + t302*params_58));
+    r[13] = -params_71 - t302*(params_70 + t302*(params_69 + t302*params_68));
 }
 
 void upper_limb_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -3197,21 +3227,21 @@ void upper_limb_natural_constraint_jacobian(const double *q, const double *s, co
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t307 = 2.0*q_2;
-    const double t308 = -t307 + 2.0*q_0;
-    const double t309 = 2.0*q_3;
-    const double t310 = -t309 + 2.0*q_1;
-    const double t311 = t307 - 2.0*q_4;
-    const double t312 = t309 - 2.0*q_5;
+    const double t303 = 2.0*q_2;
+    const double t304 = -t303 + 2.0*q_0;
+    const double t305 = 2.0*q_3;
+    const double t306 = -t305 + 2.0*q_1;
+    const double t307 = t303 - 2.0*q_4;
+    const double t308 = t305 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t308;
-    C[1] = t310;
-    C[2] = -t308;
-    C[3] = -t310;
-    C[8] = t311;
-    C[9] = t312;
-    C[10] = -t311;
-    C[11] = -t312;
+    C[0] = t304;
+    C[1] = t306;
+    C[2] = -t304;
+    C[3] = -t306;
+    C[8] = t307;
+    C[9] = t308;
+    C[10] = -t307;
+    C[11] = -t308;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -3239,14 +3269,14 @@ void upper_limb_natural_constraint_rhs(const double *q, const double *qd, const 
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t313 = 2.0*qd_2;
-    const double t314 = t313 - 2.0*qd_0;
-    const double t315 = 2.0*qd_3;
-    const double t316 = t315 - 2.0*qd_1;
-    const double t317 = t313 - 2.0*qd_4;
-    const double t318 = t315 - 2.0*qd_5;
-    rhs[0] = t314*qd_0 + t316*qd_1 - t314*qd_2 - t316*qd_3;
-    rhs[1] = t317*qd_4 + t318*qd_5 - t317*qd_2 - t318*qd_3;
+    const double t309 = 2.0*qd_2;
+    const double t310 = t309 - 2.0*qd_0;
+    const double t311 = 2.0*qd_3;
+    const double t312 = t311 - 2.0*qd_1;
+    const double t313 = t309 - 2.0*qd_4;
+    const double t314 = t311 - 2.0*qd_5;
+    rhs[0] = t310*qd_0 + t312*qd_1 - t310*qd_2 - t312*qd_3;
+    rhs[1] = t313*qd_4 + t314*qd_5 - t313*qd_2 - t314*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -3541,38 +3571,38 @@ void upper_limb_natural_reactions(const double *q, const double *qd, const doubl
     const double t215 = t173 + t142*params_85;
     const double t216 = t214*t47 + t215*t50;
     const double t217 = t215*t47 - t214*t50;
-    const double t319 = 2.0*q_2;
-    const double t320 = (1.0/(params_2*params_2));
-    const double t321 = t320*params_5;
-    const double t322 = t320*(params_4*params_4);
-    const double t323 = (1.0/(params_2));
-    const double t324 = t323*params_3;
-    const double t325 = 1.0 - t324;
-    const double t326 = -t321 + params_1*(-t322 + t323*t325*params_3);
-    const double t327 = t321 + params_1*(t322 + (t325*t325));
-    const double t328 = params_11*sigma_0;
-    const double t329 = params_21*sigma_1;
-    const double t330 = params_31*sigma_2;
-    const double t331 = params_41*sigma_3;
-    const double t332 = params_52*sigma_4;
-    const double t333 = params_63*sigma_5;
-    const double t334 = params_73*sigma_6;
-    const double t335 = params_80*sigma_7;
-    const double t336 = t323*params_4;
-    const double t337 = t325*t336 + t320*params_4*params_3;
-    const double t338 = params_1*params_0;
-    const double t339 = 2.0*q_3;
-    const double t340 = (1.0/(params_7*params_7));
-    const double t341 = t340*params_10;
-    const double t342 = (1.0/(params_7));
-    const double t343 = t342*params_8;
-    const double t344 = 1.0 - t343;
-    const double t345 = t340*(params_9*params_9);
-    const double t346 = t341 + params_6*(t345 + (t344*t344));
-    const double t347 = -t341 + params_6*(-t345 + t342*t344*params_8);
-    const double t348 = t342*params_9;
-    const double t349 = t344*t348 + t340*params_9*params_8;
-    const double t350 = params_6*params_0;
+    const double t315 = 2.0*q_2;
+    const double t316 = (1.0/(params_2*params_2));
+    const double t317 = t316*params_5;
+    const double t318 = t316*(params_4*params_4);
+    const double t319 = (1.0/(params_2));
+    const double t320 = t319*params_3;
+    const double t321 = 1.0 - t320;
+    const double t322 = -t317 + params_1*(-t318 + t319*t321*params_3);
+    const double t323 = t317 + params_1*(t318 + (t321*t321));
+    const double t324 = params_11*sigma_0;
+    const double t325 = params_21*sigma_1;
+    const double t326 = params_31*sigma_2;
+    const double t327 = params_41*sigma_3;
+    const double t328 = params_52*sigma_4;
+    const double t329 = params_63*sigma_5;
+    const double t330 = params_73*sigma_6;
+    const double t331 = params_80*sigma_7;
+    const double t332 = t319*params_4;
+    const double t333 = t321*t332 + t316*params_4*params_3;
+    const double t334 = params_1*params_0;
+    const double t335 = 2.0*q_3;
+    const double t336 = (1.0/(params_7*params_7));
+    const double t337 = t336*params_10;
+    const double t338 = (1.0/(params_7));
+    const double t339 = t338*params_8;
+    const double t340 = 1.0 - t339;
+    const double t341 = t336*(params_9*params_9);
+    const double t342 = t337 + params_6*(t341 + (t340*t340));
+    const double t343 = -t337 + params_6*(-t341 + t338*t340*params_8);
+    const double t344 = t338*params_9;
+    const double t345 = t340*t344 + t336*params_9*params_8;
+    const double t346 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -3625,10 +3655,10 @@ void upper_limb_natural_reactions(const double *q, const double *qd, const doubl
     const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
     const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
     const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
-    R[0] = t326*qdd_2 + t327*qdd_0 + lam_0*(-t319 + 2.0*q_0) - t328*(mf_w_m1_0_x - mf_g_S1_x) - t329*(mf_w_m2_0_x - mf_g_S1_x_2) - t330*(mf_w_m3_0_x - mf_g_S1_x_3) - t331*(mf_w_m4_2_x - mf_g_S1_x_5) - t331*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t332*(mf_w_m5_2_x - mf_g_S1_x_7) - t332*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t333*(mf_w_m6_0_x - mf_g_S1_x_8) - t334*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t335*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t336*t338 - t337*params_1*qdd_3;
-    R[1] = t326*qdd_3 + t327*qdd_1 + params_1*params_0 + lam_0*(-t339 + 2.0*q_1) - t324*t338 - t328*(mf_w_m1_0_y - mf_g_S1_y) - t329*(mf_w_m2_0_y - mf_g_S1_y_2) - t330*(mf_w_m3_0_y - mf_g_S1_y_3) - t331*(mf_w_m4_2_y - mf_g_S1_y_5) - t331*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t332*(mf_w_m5_2_y - mf_g_S1_y_7) - t332*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t333*(mf_w_m6_0_y - mf_g_S1_y_8) - t334*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t335*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t337*params_1*qdd_2;
-    R[2] = t346*qdd_2 + t347*qdd_4 + lam_1*(t319 - 2.0*q_4) - t328*(-mf_g_S2_x - mf_w_m1_0_x) - t329*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t330*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t331*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t332*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t333*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t348*t350 - t349*params_6*qdd_5;
-    R[3] = t346*qdd_3 + t347*qdd_5 + params_6*params_0 + lam_1*(t339 - 2.0*q_5) - t328*(-mf_g_S2_y - mf_w_m1_0_y) - t329*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t330*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t331*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t332*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t333*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t343*t350 + t349*params_6*qdd_4;
+    R[0] = t322*qdd_2 + t323*qdd_0 + lam_0*(-t315 + 2.0*q_0) - t324*(mf_w_m1_0_x - mf_g_S1_x) - t325*(mf_w_m2_0_x - mf_g_S1_x_2) - t326*(mf_w_m3_0_x - mf_g_S1_x_3) - t327*(mf_w_m4_2_x - mf_g_S1_x_5) - t327*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t328*(mf_w_m5_2_x - mf_g_S1_x_7) - t328*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t329*(mf_w_m6_0_x - mf_g_S1_x_8) - t330*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t331*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t332*t334 - t333*params_1*qdd_3;
+    R[1] = t322*qdd_3 + t323*qdd_1 + params_1*params_0 + lam_0*(-t335 + 2.0*q_1) - t320*t334 - t324*(mf_w_m1_0_y - mf_g_S1_y) - t325*(mf_w_m2_0_y - mf_g_S1_y_2) - t326*(mf_w_m3_0_y - mf_g_S1_y_3) - t327*(mf_w_m4_2_y - mf_g_S1_y_5) - t327*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t328*(mf_w_m5_2_y - mf_g_S1_y_7) - t328*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t329*(mf_w_m6_0_y - mf_g_S1_y_8) - t330*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t331*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t333*params_1*qdd_2;
+    R[2] = t342*qdd_2 + t343*qdd_4 + lam_1*(t315 - 2.0*q_4) - t324*(-mf_g_S2_x - mf_w_m1_0_x) - t325*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t326*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t327*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t328*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t329*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t344*t346 - t345*params_6*qdd_5;
+    R[3] = t342*qdd_3 + t343*qdd_5 + params_6*params_0 + lam_1*(t335 - 2.0*q_5) - t324*(-mf_g_S2_y - mf_w_m1_0_y) - t325*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t326*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t327*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t328*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t329*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t339*t346 + t345*params_6*qdd_4;
 }
 
 void upper_limb_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -5792,7 +5822,7 @@ void upper_limb_matrix_r_muscle_lengths_batch(long n, const double *q, const dou
 
 #if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 769 before CSE, 87 after */
+ * operations: 769 before CSE, 86 after */
 void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -5846,20 +5876,16 @@ void upper_limb_matrix_r_muscle_velocities(const double *q, const double *qd, co
     const double t315 = q_3 - q_1;
     const double t316 = t312*t315;
     const double t317 = M_PI - atan2(t310*t313 - t314*t316, t310*t316 + t313*t314);
-    const double t318 = (1.0/(params_2*params_2));
-    const double t319 = t315*t318*(qd_2 - qd_0);
-    const double t320 = (1.0/(params_7*params_7));
-    const double t321 = t311*t318*(qd_3 - qd_1);
-    const double t322 = t319 - t321 + t314*t320*(qd_5 - qd_3) - t310*t320*(qd_4 - qd_2);
-    const double t323 = t321 - t319;
-    v[0] = t322*(params_19 + t317*(params_18 + t317*(params_17 + t317*params_16)));
-    v[1] = t322*(params_29 + t317*(params_28 + t317*(params_27 + t317*params_26)));
-    v[2] = t322*(params_39 + t317*(params_38 + t317*(params_37 + t317*params_36)));
-    v[3] = t322*(params_50 + t317*(params_49 + t317*(params_48 + t317*params_47))) + t323*params_46;
-    v[4] = t322*(-params_61 - t317*(params_60 + t317*(params_59 + t317*params_58))) - t323*params_57;
-    v[5] = t322*(-params_71 - t317*(params_70 + t317*(params_69 + t317*params_68)));
-    v[6] = -t323*params_78;
-    v[7] = t323*params_85;
+    const double t318 = (t311*(qd_3 - qd_1) - t315*(qd_2 - qd_0))/((t311*t311) + (t315*t315));
+    const double t319 = -t318 + (t314*(qd_5 - qd_3) - t310*(qd_4 - qd_2))/((t310*t310) + (t314*t314));
+    v[0] = t319*(params_19 + t317*(params_18 + t317*(params_17 + t317*params_16)));
+    v[1] = t319*(params_29 + t317*(params_28 + t317*(params_27 + t317*params_26)));
+    v[2] = t319*(params_39 + t317*(params_38 + t317*(params_37 + t317*params_36)));
+    v[3] = t318*params_46 + t319*(params_50 + t317*(params_49 + t317*(params_48 + t317*params_47)));
+    v[4] = t319*(-params_61 - t317*(params_60 + t317*(params_59 + t317*params_58))) - t318*params_57;
+    v[5] = t319*(-params_71 - t317*(params_70 + t317*(params_69 + t317*params_68)));
+    v[6] = -t318*params_78;
+    v[7] = t318*params_85;
 }
 
 void upper_limb_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -5912,23 +5938,23 @@ void upper_limb_matrix_r_moment_arms(const double *q, const double *s, const dou
     const double params_71 = params[71];
     const double params_78 = params[78];
     const double params_85 = params[85];
-    const double t324 = q_5 - q_3;
-    const double t325 = 1.0/(params_2*params_7);
-    const double t326 = t325*(q_2 - q_0);
-    const double t327 = q_4 - q_2;
-    const double t328 = t325*(q_3 - q_1);
-    const double t329 = M_PI - atan2(t324*t326 - t327*t328, t324*t328 + t326*t327);
+    const double t320 = q_5 - q_3;
+    const double t321 = 1.0/(params_2*params_7);
+    const double t322 = t321*(q_2 - q_0);
+    const double t323 = q_4 - q_2;
+    const double t324 = t321*(q_3 - q_1);
+    const double t325 = M_PI - atan2(t320*t322 - t323*t324, t320*t324 + t322*t323);
     for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = -params_57;
     r[6] = -params_78;
     r[7] = params_85;
-    r[8] = params_19 + t329*(params_18 + t329*(params_17 + t329*params_16));
-    r[9] = params_29 + t329*(params_28 + t329*(params_27 + t329*params_26));
-    r[10] = params_39 + t329*(params_38 + t329*(params_37 + t329*params_36));
-    r[11] = params_50 + t329*(params_49 + t329*(params_48 + t329*params_47));
-    r[12] = -params_61 - t329*(params_60 + t329*(params_59 + t329*params_58));
-    r[13] = -params_71 - t329*(params_70 + t329*(params_69 + t329*params_68));
+    r[8] = params_19 + t325*(params_18 + t325*(params_17 + t325*params_16));
+    r[9] = params_29 + t325*(params_28 + t325*(params_27 + t325*params_26));
+    r[10] = params_39 + t325*(params_38 + t325*(params_37 + t325*params_36));
+    r[11] = params_50 + t325*(params_49 + t325*(params_48 + t325*params_47));
+    r[12] = -params_61 - t325*(params_60 + t325*(params_59 + t325*params_58));
+    r[13] = -params_71 - t325*(params_70 + t325*(params_69 + t325*params_68));
 }
 
 void upper_limb_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -5981,21 +6007,21 @@ void upper_limb_matrix_r_constraint_jacobian(const double *q, const double *s, c
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t330 = 2.0*q_2;
-    const double t331 = -t330 + 2.0*q_0;
-    const double t332 = 2.0*q_3;
-    const double t333 = -t332 + 2.0*q_1;
-    const double t334 = t330 - 2.0*q_4;
-    const double t335 = t332 - 2.0*q_5;
+    const double t326 = 2.0*q_2;
+    const double t327 = -t326 + 2.0*q_0;
+    const double t328 = 2.0*q_3;
+    const double t329 = -t328 + 2.0*q_1;
+    const double t330 = t326 - 2.0*q_4;
+    const double t331 = t328 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t331;
-    C[1] = t333;
-    C[2] = -t331;
-    C[3] = -t333;
-    C[8] = t334;
-    C[9] = t335;
-    C[10] = -t334;
-    C[11] = -t335;
+    C[0] = t327;
+    C[1] = t329;
+    C[2] = -t327;
+    C[3] = -t329;
+    C[8] = t330;
+    C[9] = t331;
+    C[10] = -t330;
+    C[11] = -t331;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -6023,14 +6049,14 @@ void upper_limb_matrix_r_constraint_rhs(const double *q, const double *qd, const
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t336 = 2.0*qd_2;
-    const double t337 = t336 - 2.0*qd_0;
-    const double t338 = 2.0*qd_3;
-    const double t339 = t338 - 2.0*qd_1;
-    const double t340 = t336 - 2.0*qd_4;
-    const double t341 = t338 - 2.0*qd_5;
-    rhs[0] = t337*qd_0 + t339*qd_1 - t337*qd_2 - t339*qd_3;
-    rhs[1] = t340*qd_4 + t341*qd_5 - t340*qd_2 - t341*qd_3;
+    const double t332 = 2.0*qd_2;
+    const double t333 = t332 - 2.0*qd_0;
+    const double t334 = 2.0*qd_3;
+    const double t335 = t334 - 2.0*qd_1;
+    const double t336 = t332 - 2.0*qd_4;
+    const double t337 = t334 - 2.0*qd_5;
+    rhs[0] = t333*qd_0 + t335*qd_1 - t333*qd_2 - t335*qd_3;
+    rhs[1] = t336*qd_4 + t337*qd_5 - t336*qd_2 - t337*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -6057,52 +6083,52 @@ void upper_limb_matrix_r_velocity_matrix(const double *q, const double *s, const
     (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t342 = 2.0*q_2;
-    const double t343 = -t342 + 2.0*q_0;
-    const double t344 = 2.0*q_3;
-    const double t345 = -t344 + 2.0*q_1;
-    const double t346 = t342 - 2.0*q_4;
-    const double t347 = t344 - 2.0*q_5;
-    const double t348 = q_3 - q_1;
-    const double t349 = (1.0/(params_2*params_2));
-    const double t350 = q_2 - q_0;
-    const double t351 = t349/(t349*(t348*t348) + t349*(t350*t350));
-    const double t352 = t348*t351;
-    const double t353 = t350*t351;
-    const double t354 = (1.0/(params_2));
-    const double t355 = (1.0/(params_7));
-    const double t356 = t354*t355;
-    const double t357 = t356*(q_4 - q_2);
-    const double t358 = q_5 - q_3;
-    const double t359 = t348*t356;
-    const double t360 = t350*t357 + t358*t359;
-    const double t361 = t350*t356;
-    const double t362 = t358*t361 - t348*t357;
-    const double t363 = (1.0/(((t360*t360) + (t362*t362))));
-    const double t364 = -t362*t363;
-    const double t365 = t356*t358;
-    const double t366 = t360*t363;
+    const double t338 = 2.0*q_2;
+    const double t339 = -t338 + 2.0*q_0;
+    const double t340 = 2.0*q_3;
+    const double t341 = -t340 + 2.0*q_1;
+    const double t342 = t338 - 2.0*q_4;
+    const double t343 = t340 - 2.0*q_5;
+    const double t344 = q_3 - q_1;
+    const double t345 = (1.0/(params_2*params_2));
+    const double t346 = q_2 - q_0;
+    const double t347 = t345/(t345*(t344*t344) + t345*(t346*t346));
+    const double t348 = t344*t347;
+    const double t349 = t346*t347;
+    const double t350 = (1.0/(params_2));
+    const double t351 = (1.0/(params_7));
+    const double t352 = t350*t351;
+    const double t353 = t352*(q_4 - q_2);
+    const double t354 = q_5 - q_3;
+    const double t355 = t344*t352;
+    const double t356 = t346*t353 + t354*t355;
+    const double t357 = t346*t352;
+    const double t358 = t354*t357 - t344*t353;
+    const double t359 = (1.0/(((t356*t356) + (t358*t358))));
+    const double t360 = -t358*t359;
+    const double t361 = t352*t354;
+    const double t362 = t356*t359;
     for (int k = 0; k < 36; ++k) A[k] = 0.0;
-    A[0] = t343;
-    A[1] = t345;
-    A[2] = -t343;
-    A[3] = -t345;
-    A[8] = t346;
-    A[9] = t347;
-    A[10] = -t346;
-    A[11] = -t347;
+    A[0] = t339;
+    A[1] = t341;
+    A[2] = -t339;
+    A[3] = -t341;
+    A[8] = t342;
+    A[9] = t343;
+    A[10] = -t342;
+    A[11] = -t343;
     A[12] = 1.0;
     A[19] = 1.0;
-    A[24] = t352;
-    A[25] = -t353;
-    A[26] = -t352;
-    A[27] = t353;
-    A[30] = -t357*t364 - t365*t366;
-    A[31] = t357*t366 - t364*t365;
-    A[32] = t364*(t357 - t361) + t366*(t359 + t365);
-    A[33] = t364*(-t359 + t354*t355*t358) + t366*(-t357 - t361);
-    A[34] = t361*t364 - t359*t366;
-    A[35] = t359*t364 + t361*t366;
+    A[24] = t348;
+    A[25] = -t349;
+    A[26] = -t348;
+    A[27] = t349;
+    A[30] = -t353*t360 - t361*t362;
+    A[31] = t353*t362 - t360*t361;
+    A[32] = t360*(t353 - t357) + t362*(t355 + t361);
+    A[33] = t360*(-t355 + t350*t351*t354) + t362*(-t353 - t357);
+    A[34] = t357*t360 - t355*t362;
+    A[35] = t355*t360 + t357*t362;
 }
 
 void upper_limb_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A)
@@ -6134,125 +6160,125 @@ void upper_limb_matrix_r_acceleration_rhs(const double *q, const double *qd, con
     const double s_5 = s[5];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t367 = 2.0*qd_2;
-    const double t368 = t367 - 2.0*qd_0;
-    const double t369 = 2.0*qd_3;
-    const double t370 = t369 - 2.0*qd_1;
-    const double t371 = t367 - 2.0*qd_4;
-    const double t372 = t369 - 2.0*qd_5;
-    const double t373 = q_3 - q_1;
-    const double t374 = -2.0*q_2 + 2.0*q_0;
-    const double t375 = (1.0/(params_2*params_2*params_2*params_2));
-    const double t376 = (1.0/(params_2*params_2));
-    const double t377 = q_2 - q_0;
-    const double t378 = t376*(t377*t377);
-    const double t379 = t376*(t373*t373);
-    const double t380 = t378 + t379;
-    const double t381 = (1.0/(t380*t380));
-    const double t382 = t375*t381;
-    const double t383 = -t374*t382;
-    const double t384 = t373*t383;
-    const double t385 = t377*t383;
-    const double t386 = t376/t380;
-    const double t387 = t386*qd_3 - t386*qd_1;
-    const double t388 = t374*t382;
-    const double t389 = -2.0*q_3 + 2.0*q_1;
-    const double t390 = -t389;
-    const double t391 = t382*t390;
-    const double t392 = t386*qd_2 - t386*qd_0;
-    const double t393 = t382*t389;
-    const double t394 = t373*t393;
-    const double t395 = t377*t393;
-    const double t396 = (1.0/(params_2));
-    const double t397 = (1.0/(params_7));
-    const double t398 = t396*t397;
-    const double t399 = t373*t398;
-    const double t400 = q_5 - q_3;
-    const double t401 = t398*t400;
-    const double t402 = t399 + t401;
-    const double t403 = q_4 - q_2;
-    const double t404 = t398*t403;
-    const double t405 = t377*t404 + t399*t400;
-    const double t406 = t377*t398;
-    const double t407 = t400*t406 - t373*t404;
-    const double t408 = (t405*t405) + (t407*t407);
-    const double t409 = (1.0/(t408));
-    const double t410 = t404 - t406;
-    const double t411 = t409*t410;
-    const double t412 = -t402;
-    const double t413 = -t407;
-    const double t414 = (1.0/(t408*t408));
-    const double t415 = 2.0*t404;
-    const double t416 = 2.0*t406;
-    const double t417 = 2.0*t399;
-    const double t418 = 2.0*t401;
-    const double t419 = -t405*(t415 - t416) - t407*(t417 + t418);
-    const double t420 = t414*t419;
-    const double t421 = t413*t420;
-    const double t422 = t405*t420;
-    const double t423 = t398*t409;
-    const double t424 = t413*t423;
-    const double t425 = -2.0*t424;
-    const double t426 = t409*t412;
-    const double t427 = t399*t411;
-    const double t428 = -t424;
-    const double t429 = t401*t411;
-    const double t430 = t404 + t406;
-    const double t431 = -t430;
-    const double t432 = t401 - t399;
-    const double t433 = t409*t432;
-    const double t434 = t405*t423;
-    const double t435 = t406*t411;
-    const double t436 = t404*t411;
-    const double t437 = t414*(-t405*t416 + 2.0*t373*t396*t397*t407);
-    const double t438 = t413*t437;
-    const double t439 = t405*t437;
-    const double t440 = t406*t409;
-    const double t441 = t409/(params_7*params_7);
-    const double t442 = t376*t441;
-    const double t443 = t377*t442;
-    const double t444 = t373*t442;
-    const double t445 = t400*t443 + t403*t444;
-    const double t446 = t424 + t445;
-    const double t447 = -t434;
-    const double t448 = t399*t433;
-    const double t449 = t378*t441 + t379*t441;
-    const double t450 = t403*t443;
-    const double t451 = t400*t444;
-    const double t452 = t405*t415 + t407*t418;
-    const double t453 = t414*t452;
-    const double t454 = t413*t453;
-    const double t455 = t405*t453;
-    const double t456 = t404*t409;
-    const double t457 = t428 + t445;
-    const double t458 = t401*t433;
-    const double t459 = t451 - t450;
-    const double t460 = t442*(t403*t403);
-    const double t461 = t442*(t400*t400);
-    const double t462 = -t405*(-t417 + 2.0*t396*t397*t400) - t407*(-t415 - t416);
-    const double t463 = t414*t462;
-    const double t464 = t413*t463;
-    const double t465 = t405*t463;
-    const double t466 = t406*t433;
-    const double t467 = t409*t430;
-    const double t468 = t404*t433;
-    const double t469 = -t405*t417 - t407*t416;
-    const double t470 = t414*t469;
-    const double t471 = t413*t470;
-    const double t472 = t405*t470;
-    const double t473 = t399*t409;
-    const double t474 = t434 + t459;
-    const double t475 = -t407*t415 + 2.0*t396*t397*t400*t405;
-    const double t476 = t401*t409;
-    const double t477 = t414*t475;
-    const double t478 = t413*t477;
-    const double t479 = t405*t477;
-    a[0] = t368*qd_0 + t370*qd_1 - t368*qd_2 - t370*qd_3;
-    a[1] = t371*qd_4 + t372*qd_5 - t371*qd_2 - t372*qd_3;
+    const double t363 = 2.0*qd_2;
+    const double t364 = t363 - 2.0*qd_0;
+    const double t365 = 2.0*qd_3;
+    const double t366 = t365 - 2.0*qd_1;
+    const double t367 = t363 - 2.0*qd_4;
+    const double t368 = t365 - 2.0*qd_5;
+    const double t369 = q_3 - q_1;
+    const double t370 = -2.0*q_2 + 2.0*q_0;
+    const double t371 = (1.0/(params_2*params_2*params_2*params_2));
+    const double t372 = (1.0/(params_2*params_2));
+    const double t373 = q_2 - q_0;
+    const double t374 = t372*(t373*t373);
+    const double t375 = t372*(t369*t369);
+    const double t376 = t374 + t375;
+    const double t377 = (1.0/(t376*t376));
+    const double t378 = t371*t377;
+    const double t379 = -t370*t378;
+    const double t380 = t369*t379;
+    const double t381 = t373*t379;
+    const double t382 = t372/t376;
+    const double t383 = t382*qd_3 - t382*qd_1;
+    const double t384 = t370*t378;
+    const double t385 = -2.0*q_3 + 2.0*q_1;
+    const double t386 = -t385;
+    const double t387 = t378*t386;
+    const double t388 = t382*qd_2 - t382*qd_0;
+    const double t389 = t378*t385;
+    const double t390 = t369*t389;
+    const double t391 = t373*t389;
+    const double t392 = (1.0/(params_2));
+    const double t393 = (1.0/(params_7));
+    const double t394 = t392*t393;
+    const double t395 = t369*t394;
+    const double t396 = q_5 - q_3;
+    const double t397 = t394*t396;
+    const double t398 = t395 + t397;
+    const double t399 = q_4 - q_2;
+    const double t400 = t394*t399;
+    const double t401 = t373*t400 + t395*t396;
+    const double t402 = t373*t394;
+    const double t403 = t396*t402 - t369*t400;
+    const double t404 = (t401*t401) + (t403*t403);
+    const double t405 = (1.0/(t404));
+    const double t406 = t400 - t402;
+    const double t407 = t405*t406;
+    const double t408 = -t398;
+    const double t409 = -t403;
+    const double t410 = (1.0/(t404*t404));
+    const double t411 = 2.0*t400;
+    const double t412 = 2.0*t402;
+    const double t413 = 2.0*t395;
+    const double t414 = 2.0*t397;
+    const double t415 = -t401*(t411 - t412) - t403*(t413 + t414);
+    const double t416 = t410*t415;
+    const double t417 = t409*t416;
+    const double t418 = t401*t416;
+    const double t419 = t394*t405;
+    const double t420 = t409*t419;
+    const double t421 = -2.0*t420;
+    const double t422 = t405*t408;
+    const double t423 = t395*t407;
+    const double t424 = -t420;
+    const double t425 = t397*t407;
+    const double t426 = t400 + t402;
+    const double t427 = -t426;
+    const double t428 = t397 - t395;
+    const double t429 = t405*t428;
+    const double t430 = t401*t419;
+    const double t431 = t402*t407;
+    const double t432 = t400*t407;
+    const double t433 = t410*(-t401*t412 + 2.0*t369*t392*t393*t403);
+    const double t434 = t409*t433;
+    const double t435 = t401*t433;
+    const double t436 = t402*t405;
+    const double t437 = t405/(params_7*params_7);
+    const double t438 = t372*t437;
+    const double t439 = t373*t438;
+    const double t440 = t369*t438;
+    const double t441 = t396*t439 + t399*t440;
+    const double t442 = t420 + t441;
+    const double t443 = -t430;
+    const double t444 = t395*t429;
+    const double t445 = t374*t437 + t375*t437;
+    const double t446 = t399*t439;
+    const double t447 = t396*t440;
+    const double t448 = t401*t411 + t403*t414;
+    const double t449 = t410*t448;
+    const double t450 = t409*t449;
+    const double t451 = t401*t449;
+    const double t452 = t400*t405;
+    const double t453 = t424 + t441;
+    const double t454 = t397*t429;
+    const double t455 = t447 - t446;
+    const double t456 = t438*(t399*t399);
+    const double t457 = t438*(t396*t396);
+    const double t458 = -t401*(-t413 + 2.0*t392*t393*t396) - t403*(-t411 - t412);
+    const double t459 = t410*t458;
+    const double t460 = t409*t459;
+    const double t461 = t401*t459;
+    const double t462 = t402*t429;
+    const double t463 = t405*t426;
+    const double t464 = t400*t429;
+    const double t465 = -t401*t413 - t403*t412;
+    const double t466 = t410*t465;
+    const double t467 = t409*t466;
+    const double t468 = t401*t466;
+    const double t469 = t395*t405;
+    const double t470 = t430 + t455;
+    const double t471 = -t403*t411 + 2.0*t392*t393*t396*t401;
+    const double t472 = t397*t405;
+    const double t473 = t410*t471;
+    const double t474 = t409*t473;
+    const double t475 = t401*t473;
+    a[0] = t364*qd_0 + t366*qd_1 - t364*qd_2 - t366*qd_3;
+    a[1] = t367*qd_4 + t368*qd_5 - t367*qd_2 - t368*qd_3;
     a[2] = s_4;
     a[3] = s_5;
-    a[4] = -qd_2*(t387 + t384*qd_2 + t385*qd_1 - t384*qd_0 - t385*qd_3) - qd_0*(-t387 - t373*t388*qd_0 - t377*t388*qd_3 + t373*t374*t375*t381*qd_2 + t374*t375*t377*t381*qd_1) - qd_3*(-t392 - t373*t391*qd_0 - t377*t391*qd_3 + t373*t375*t381*t390*qd_2 + t375*t377*t381*t390*qd_1) - qd_1*(t392 + t394*qd_2 + t395*qd_1 - t394*qd_0 - t395*qd_3);
-    a[5] = -qd_2*(qd_2*(t425 + t402*t411 + t402*t422 + t410*t421 + t411*t412) + qd_4*(t424 - t427 + t406*t421 + t406*t426 - t399*t422) + qd_0*(-t428 - t429 - t401*t422 - t404*t421 - t404*t426) + qd_3*(t411*t431 + t412*t433 + t421*t432 + t422*t431) + qd_5*(t434 + t435 + t399*t421 + t399*t426 + t406*t422) + qd_1*(t436 - t434 - t401*t421 - t401*t426 + t396*t397*t403*t405*t414*t419)) - qd_4*(qd_2*(t424 + t427 + t402*t439 + t402*t440 + t410*t438) + qd_4*(t406*t438 - t399*t439) + qd_0*(-t446 - t401*t439 - t404*t438) + qd_3*(t447 + t448 + t431*t439 + t431*t440 + t432*t438) + qd_5*(t449 + t399*t438 + t406*t439) + qd_1*(t434 + t450 - t451 + t404*t439 - t401*t438)) - qd_0*(qd_2*(t424 + t429 + t402*t455 + t410*t454 - t402*t456) + qd_4*(t457 + t406*t454 - t399*t455) + qd_0*(-t401*t455 - t404*t454) + qd_3*(t434 + t458 + t431*t455 + t432*t454 - t431*t456) + qd_5*(t447 + t459 + t399*t454 + t406*t455) + qd_1*(-t460 - t461 - t401*t454 + t396*t397*t403*t405*t414*t452)) - qd_3*(qd_2*(t402*t433 + t402*t465 + t410*t464 + t411*t430) + qd_4*(-t434 - t448 - t399*t465 + t377*t396*t397*t409*t430 + t377*t396*t397*t413*t414*t462) + qd_0*(-t447 - t458 - t401*t465 - t404*t464 - t430*t456) + qd_3*(t425 + t430*t433 + t431*t433 + t431*t465 + t432*t464) + qd_5*(t424 + t466 + t399*t464 + t399*t467 + t406*t465) + qd_1*(t424 + t468 + t404*t465 - t401*t464 - t401*t467)) - qd_5*(qd_2*(t434 - t435 + t402*t472 + t402*t473 + t410*t471) + qd_4*(-t449 - t399*t472 + t377*t396*t397*t413*t414*t469) + qd_0*(-t474 - t401*t472 - t404*t471) + qd_3*(t424 - t466 + t431*t472 + t431*t473 + t432*t471) + qd_5*(t399*t471 + t406*t472) + qd_1*(t457 + t404*t472 - t401*t471)) - qd_1*(qd_2*(-t434 - t436 - t402*t476 + t402*t405*t414*t475 + t410*t413*t414*t475) + qd_4*(t474 + t406*t478 - t399*t479) + qd_0*(t460 + t461 - t401*t479 - t404*t478) + qd_3*(t424 - t468 + t431*t479 + t432*t478 - t431*t476) + qd_5*(-t446 + t373*t396*t397*t413*t414*t475 + t377*t396*t397*t405*t414*t475) + qd_1*(t404*t479 - t401*t478));
+    a[4] = -qd_2*(t383 + t380*qd_2 + t381*qd_1 - t380*qd_0 - t381*qd_3) - qd_0*(-t383 - t369*t384*qd_0 - t373*t384*qd_3 + t369*t370*t371*t377*qd_2 + t370*t371*t373*t377*qd_1) - qd_3*(-t388 - t369*t387*qd_0 - t373*t387*qd_3 + t369*t371*t377*t386*qd_2 + t371*t373*t377*t386*qd_1) - qd_1*(t388 + t390*qd_2 + t391*qd_1 - t390*qd_0 - t391*qd_3);
+    a[5] = -qd_2*(qd_2*(t421 + t398*t407 + t398*t418 + t406*t417 + t407*t408) + qd_4*(t420 - t423 + t402*t417 + t402*t422 - t395*t418) + qd_0*(-t424 - t425 - t397*t418 - t400*t417 - t400*t422) + qd_3*(t407*t427 + t408*t429 + t417*t428 + t418*t427) + qd_5*(t430 + t431 + t395*t417 + t395*t422 + t402*t418) + qd_1*(t432 - t430 - t397*t417 - t397*t422 + t392*t393*t399*t401*t410*t415)) - qd_4*(qd_2*(t420 + t423 + t398*t435 + t398*t436 + t406*t434) + qd_4*(t402*t434 - t395*t435) + qd_0*(-t442 - t397*t435 - t400*t434) + qd_3*(t443 + t444 + t427*t435 + t427*t436 + t428*t434) + qd_5*(t445 + t395*t434 + t402*t435) + qd_1*(t430 + t446 - t447 + t400*t435 - t397*t434)) - qd_0*(qd_2*(t420 + t425 + t398*t451 + t406*t450 - t398*t452) + qd_4*(t453 + t402*t450 - t395*t451) + qd_0*(-t397*t451 - t400*t450) + qd_3*(t430 + t454 + t427*t451 + t428*t450 - t427*t452) + qd_5*(t443 + t455 + t395*t450 + t402*t451) + qd_1*(-t456 - t457 - t397*t450 + t392*t393*t399*t401*t410*t448)) - qd_3*(qd_2*(t398*t429 + t398*t461 + t406*t460 + t407*t426) + qd_4*(-t430 - t444 - t395*t461 + t373*t392*t393*t405*t426 + t373*t392*t393*t409*t410*t458) + qd_0*(-t443 - t454 - t397*t461 - t400*t460 - t426*t452) + qd_3*(t421 + t426*t429 + t427*t429 + t427*t461 + t428*t460) + qd_5*(t420 + t462 + t395*t460 + t395*t463 + t402*t461) + qd_1*(t420 + t464 + t400*t461 - t397*t460 - t397*t463)) - qd_5*(qd_2*(t430 - t431 + t398*t468 + t398*t469 + t406*t467) + qd_4*(-t445 - t395*t468 + t373*t392*t393*t409*t410*t465) + qd_0*(-t470 - t397*t468 - t400*t467) + qd_3*(t420 - t462 + t427*t468 + t427*t469 + t428*t467) + qd_5*(t395*t467 + t402*t468) + qd_1*(t453 + t400*t468 - t397*t467)) - qd_1*(qd_2*(-t430 - t432 - t398*t472 + t398*t401*t410*t471 + t406*t409*t410*t471) + qd_4*(t470 + t402*t474 - t395*t475) + qd_0*(t456 + t457 - t397*t475 - t400*t474) + qd_3*(t420 - t464 + t427*t475 + t428*t474 - t427*t472) + qd_5*(-t442 + t369*t392*t393*t409*t410*t471 + t373*t392*t393*t401*t410*t471) + qd_1*(t400*t475 - t397*t474));
 }
 
 void upper_limb_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a)
@@ -6545,38 +6571,38 @@ void upper_limb_matrix_r_reactions(const double *q, const double *qd, const doub
     const double t215 = t173 + t142*params_85;
     const double t216 = t214*t47 + t215*t50;
     const double t217 = t215*t47 - t214*t50;
-    const double t480 = 2.0*q_2;
-    const double t481 = (1.0/(params_2*params_2));
-    const double t482 = t481*params_5;
-    const double t483 = t481*(params_4*params_4);
-    const double t484 = (1.0/(params_2));
-    const double t485 = t484*params_3;
-    const double t486 = 1.0 - t485;
-    const double t487 = -t482 + params_1*(-t483 + t484*t486*params_3);
-    const double t488 = t482 + params_1*(t483 + (t486*t486));
-    const double t489 = params_11*sigma_0;
-    const double t490 = params_21*sigma_1;
-    const double t491 = params_31*sigma_2;
-    const double t492 = params_41*sigma_3;
-    const double t493 = params_52*sigma_4;
-    const double t494 = params_63*sigma_5;
-    const double t495 = params_73*sigma_6;
-    const double t496 = params_80*sigma_7;
-    const double t497 = t484*params_4;
-    const double t498 = t486*t497 + t481*params_4*params_3;
-    const double t499 = params_1*params_0;
-    const double t500 = 2.0*q_3;
-    const double t501 = (1.0/(params_7*params_7));
-    const double t502 = t501*params_10;
-    const double t503 = (1.0/(params_7));
-    const double t504 = t503*params_8;
-    const double t505 = 1.0 - t504;
-    const double t506 = t501*(params_9*params_9);
-    const double t507 = t502 + params_6*(t506 + (t505*t505));
-    const double t508 = -t502 + params_6*(-t506 + t503*t505*params_8);
-    const double t509 = t503*params_9;
-    const double t510 = t505*t509 + t501*params_9*params_8;
-    const double t511 = params_6*params_0;
+    const double t476 = 2.0*q_2;
+    const double t477 = (1.0/(params_2*params_2));
+    const double t478 = t477*params_5;
+    const double t479 = t477*(params_4*params_4);
+    const double t480 = (1.0/(params_2));
+    const double t481 = t480*params_3;
+    const double t482 = 1.0 - t481;
+    const double t483 = -t478 + params_1*(-t479 + t480*t482*params_3);
+    const double t484 = t478 + params_1*(t479 + (t482*t482));
+    const double t485 = params_11*sigma_0;
+    const double t486 = params_21*sigma_1;
+    const double t487 = params_31*sigma_2;
+    const double t488 = params_41*sigma_3;
+    const double t489 = params_52*sigma_4;
+    const double t490 = params_63*sigma_5;
+    const double t491 = params_73*sigma_6;
+    const double t492 = params_80*sigma_7;
+    const double t493 = t480*params_4;
+    const double t494 = t482*t493 + t477*params_4*params_3;
+    const double t495 = params_1*params_0;
+    const double t496 = 2.0*q_3;
+    const double t497 = (1.0/(params_7*params_7));
+    const double t498 = t497*params_10;
+    const double t499 = (1.0/(params_7));
+    const double t500 = t499*params_8;
+    const double t501 = 1.0 - t500;
+    const double t502 = t497*(params_9*params_9);
+    const double t503 = t498 + params_6*(t502 + (t501*t501));
+    const double t504 = -t498 + params_6*(-t502 + t499*t501*params_8);
+    const double t505 = t499*params_9;
+    const double t506 = t501*t505 + t497*params_9*params_8;
+    const double t507 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -6629,10 +6655,10 @@ void upper_limb_matrix_r_reactions(const double *q, const double *qd, const doub
     const double mf_g_S1_y_9 = t34*(t213*mf_w_m7_0_x - t212*mf_w_m7_0_y);
     const double mf_g_S1_x_10 = t34*(-t216*mf_w_m8_0_x - t217*mf_w_m8_0_y);
     const double mf_g_S1_y_10 = t34*(t217*mf_w_m8_0_x - t216*mf_w_m8_0_y);
-    R[0] = t487*qdd_2 + t488*qdd_0 + lam_0*(-t480 + 2.0*q_0) - t489*(mf_w_m1_0_x - mf_g_S1_x) - t490*(mf_w_m2_0_x - mf_g_S1_x_2) - t491*(mf_w_m3_0_x - mf_g_S1_x_3) - t492*(mf_w_m4_2_x - mf_g_S1_x_5) - t492*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t493*(mf_w_m5_2_x - mf_g_S1_x_7) - t493*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t494*(mf_w_m6_0_x - mf_g_S1_x_8) - t495*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t496*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t497*t499 - t498*params_1*qdd_3;
-    R[1] = t487*qdd_3 + t488*qdd_1 + params_1*params_0 + lam_0*(-t500 + 2.0*q_1) - t485*t499 - t489*(mf_w_m1_0_y - mf_g_S1_y) - t490*(mf_w_m2_0_y - mf_g_S1_y_2) - t491*(mf_w_m3_0_y - mf_g_S1_y_3) - t492*(mf_w_m4_2_y - mf_g_S1_y_5) - t492*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t493*(mf_w_m5_2_y - mf_g_S1_y_7) - t493*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t494*(mf_w_m6_0_y - mf_g_S1_y_8) - t495*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t496*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t498*params_1*qdd_2;
-    R[2] = t507*qdd_2 + t508*qdd_4 + lam_1*(t480 - 2.0*q_4) - t489*(-mf_g_S2_x - mf_w_m1_0_x) - t490*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t491*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t492*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t493*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t494*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t509*t511 - t510*params_6*qdd_5;
-    R[3] = t507*qdd_3 + t508*qdd_5 + params_6*params_0 + lam_1*(t500 - 2.0*q_5) - t489*(-mf_g_S2_y - mf_w_m1_0_y) - t490*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t491*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t492*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t493*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t494*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t504*t511 + t510*params_6*qdd_4;
+    R[0] = t483*qdd_2 + t484*qdd_0 + lam_0*(-t476 + 2.0*q_0) - t485*(mf_w_m1_0_x - mf_g_S1_x) - t486*(mf_w_m2_0_x - mf_g_S1_x_2) - t487*(mf_w_m3_0_x - mf_g_S1_x_3) - t488*(mf_w_m4_2_x - mf_g_S1_x_5) - t488*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t489*(mf_w_m5_2_x - mf_g_S1_x_7) - t489*(-mf_g_S1_x_6 - mf_w_m5_0_x) - t490*(mf_w_m6_0_x - mf_g_S1_x_8) - t491*(-mf_g_S1_x_9 - mf_w_m7_0_x) - t492*(-mf_g_S1_x_10 - mf_w_m8_0_x) - t493*t495 - t494*params_1*qdd_3;
+    R[1] = t483*qdd_3 + t484*qdd_1 + params_1*params_0 + lam_0*(-t496 + 2.0*q_1) - t481*t495 - t485*(mf_w_m1_0_y - mf_g_S1_y) - t486*(mf_w_m2_0_y - mf_g_S1_y_2) - t487*(mf_w_m3_0_y - mf_g_S1_y_3) - t488*(mf_w_m4_2_y - mf_g_S1_y_5) - t488*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t489*(mf_w_m5_2_y - mf_g_S1_y_7) - t489*(-mf_g_S1_y_6 - mf_w_m5_0_y) - t490*(mf_w_m6_0_y - mf_g_S1_y_8) - t491*(-mf_g_S1_y_9 - mf_w_m7_0_y) - t492*(-mf_g_S1_y_10 - mf_w_m8_0_y) + t494*params_1*qdd_2;
+    R[2] = t503*qdd_2 + t504*qdd_4 + lam_1*(t476 - 2.0*q_4) - t485*(-mf_g_S2_x - mf_w_m1_0_x) - t486*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t487*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t488*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t489*(-mf_g_S2_x_5 - mf_w_m5_2_x) - t490*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t505*t507 - t506*params_6*qdd_5;
+    R[3] = t503*qdd_3 + t504*qdd_5 + params_6*params_0 + lam_1*(t496 - 2.0*q_5) - t485*(-mf_g_S2_y - mf_w_m1_0_y) - t486*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t487*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t488*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t489*(-mf_g_S2_y_5 - mf_w_m5_2_y) - t490*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t500*t507 + t506*params_6*qdd_4;
 }
 
 void upper_limb_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)

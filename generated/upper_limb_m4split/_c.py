@@ -94,7 +94,10 @@ def build(here, prefix, flags=("-O2",)):
             # temporary names unique per process and per thread: builds never share one
             tag = f"{os.getpid()}-{uuid.uuid4().hex[:12]}"
             tmp, record = folder / f".{name}.{tag}.tmp", folder / f".{name}.sha256.{tag}.tmp"
-            parts = max(1, min(int(manifest.get("c_parts", 1)), 16))
+            try:
+                parts = max(1, min(int(manifest.get("c_parts", 1)), 16))
+            except (TypeError, ValueError) as exc:
+                raise CompilerError(f"{here / 'manifest.json'}: c_parts is not a number") from exc
             objects = [folder / f".{name}.{tag}.part{k}.o" for k in range(parts)]
             try:
                 if parts == 1:
@@ -103,7 +106,9 @@ def build(here, prefix, flags=("-O2",)):
                 else:  # the parts side by side (-DSYMBIO_PART=k), then one link
                     cmds = [[_compiler(), *flags, "-fPIC", "-c", f"-DSYMBIO_PART={k}", "-o",
                              str(obj), str(src)] for k, obj in enumerate(objects)]
-                    jobs = max(1, min(parts, os.cpu_count() or 1))
+                    cores = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                             else os.cpu_count() or 1)
+                    jobs = max(1, min(parts, cores))
                     with ThreadPoolExecutor(jobs) as pool:
                         list(pool.map(_run, cmds))
                     _run([_compiler(), *flags, "-shared", "-o", str(tmp),

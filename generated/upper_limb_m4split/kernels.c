@@ -5,8 +5,42 @@
 #include <math.h>
 #include "kernels.h"
 
-#ifndef M_PI /* not in strict C99's math.h */
+/* the constants SymPy's C printer writes by name: not in strict C99's math.h */
+#ifndef M_E
+#define M_E 2.7182818284590452354
+#endif
+#ifndef M_LOG2E
+#define M_LOG2E 1.4426950408889634074
+#endif
+#ifndef M_LN2
+#define M_LN2 0.69314718055994530942
+#endif
+#ifndef M_LN10
+#define M_LN10 2.30258509299404568402
+#endif
+#ifndef M_PI
 #define M_PI 3.14159265358979323846
+#endif
+#ifndef M_PI_2
+#define M_PI_2 1.57079632679489661923
+#endif
+#ifndef M_PI_4
+#define M_PI_4 0.78539816339744830962
+#endif
+#ifndef M_1_PI
+#define M_1_PI 0.31830988618379067154
+#endif
+#ifndef M_2_PI
+#define M_2_PI 0.63661977236758134308
+#endif
+#ifndef M_2_SQRTPI
+#define M_2_SQRTPI 1.12837916709551257390
+#endif
+#ifndef M_SQRT2
+#define M_SQRT2 1.41421356237309504880
+#endif
+#ifndef M_SQRT1_2
+#define M_SQRT1_2 0.70710678118654752440
 #endif
 
 /* In 2 parts: compiled with -DSYMBIO_PART=k, only part k (the package's loader
@@ -3280,7 +3314,7 @@ void upper_limb_m4split_natural_muscle_lengths_batch(long n, const double *q, co
 
 #if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 902 before CSE, 96 after */
+ * operations: 902 before CSE, 95 after */
 void upper_limb_m4split_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -3339,21 +3373,17 @@ void upper_limb_m4split_natural_muscle_velocities(const double *q, const double 
     const double t323 = q_3 - q_1;
     const double t324 = t320*t323;
     const double t325 = M_PI - atan2(t318*t321 - t322*t324, t318*t324 + t321*t322);
-    const double t326 = (1.0/(params_2*params_2));
-    const double t327 = t323*t326*(qd_2 - qd_0);
-    const double t328 = (1.0/(params_7*params_7));
-    const double t329 = t319*t326*(qd_3 - qd_1);
-    const double t330 = t327 - t329 + t322*t328*(qd_5 - qd_3) - t318*t328*(qd_4 - qd_2);
-    const double t331 = t329 - t327;
-    v[0] = t330*(params_19 + t325*(params_18 + t325*(params_17 + t325*params_16)));
-    v[1] = t330*(params_29 + t325*(params_28 + t325*(params_27 + t325*params_26)));
-    v[2] = t330*(params_39 + t325*(params_38 + t325*(params_37 + t325*params_36)));
-    v[3] = t330*(params_50 + t325*(params_49 + t325*(params_48 + t325*params_47))) + t331*params_46;
-    v[4] = t330*(params_61 + t325*(params_60 + t325*(params_59 + t325*params_58))) + t331*params_57;
-    v[5] = t330*(-params_72 - t325*(params_71 + t325*(params_70 + t325*params_69))) - t331*params_68;
-    v[6] = t330*(-params_82 - t325*(params_81 + t325*(params_80 + t325*params_79)));
-    v[7] = -t331*params_89;
-    v[8] = t331*params_96;
+    const double t326 = (t319*(qd_3 - qd_1) - t323*(qd_2 - qd_0))/((t319*t319) + (t323*t323));
+    const double t327 = -t326 + (t322*(qd_5 - qd_3) - t318*(qd_4 - qd_2))/((t318*t318) + (t322*t322));
+    v[0] = t327*(params_19 + t325*(params_18 + t325*(params_17 + t325*params_16)));
+    v[1] = t327*(params_29 + t325*(params_28 + t325*(params_27 + t325*params_26)));
+    v[2] = t327*(params_39 + t325*(params_38 + t325*(params_37 + t325*params_36)));
+    v[3] = t326*params_46 + t327*(params_50 + t325*(params_49 + t325*(params_48 + t325*params_47)));
+    v[4] = t326*params_57 + t327*(params_61 + t325*(params_60 + t325*(params_59 + t325*params_58)));
+    v[5] = t327*(-params_72 - t325*(params_71 + t325*(params_70 + t325*params_69))) - t326*params_68;
+    v[6] = t327*(-params_82 - t325*(params_81 + t325*(params_80 + t325*params_79)));
+    v[7] = -t326*params_89;
+    v[8] = t326*params_96;
 }
 
 void upper_limb_m4split_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -3411,25 +3441,25 @@ void upper_limb_m4split_natural_moment_arms(const double *q, const double *s, co
     const double params_82 = params[82];
     const double params_89 = params[89];
     const double params_96 = params[96];
-    const double t332 = q_5 - q_3;
-    const double t333 = 1.0/(params_2*params_7);
-    const double t334 = t333*(q_2 - q_0);
-    const double t335 = q_4 - q_2;
-    const double t336 = t333*(q_3 - q_1);
-    const double t337 = M_PI - atan2(t332*t334 - t335*t336, t332*t336 + t334*t335);
+    const double t328 = q_5 - q_3;
+    const double t329 = 1.0/(params_2*params_7);
+    const double t330 = t329*(q_2 - q_0);
+    const double t331 = q_4 - q_2;
+    const double t332 = t329*(q_3 - q_1);
+    const double t333 = M_PI - atan2(t328*t330 - t331*t332, t328*t332 + t330*t331);
     for (int k = 0; k < 18; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = params_57;
     r[5] = -params_68;
     r[7] = -params_89;
     r[8] = params_96;
-    r[9] = params_19 + t337*(params_18 + t337*(params_17 + t337*params_16));
-    r[10] = params_29 + t337*(params_28 + t337*(params_27 + t337*params_26));
-    r[11] = params_39 + t337*(params_38 + t337*(params_37 + t337*params_36));
-    r[12] = params_50 + t337*(params_49 + t337*(params_48 + t337*params_47));
-    r[13] = params_61 + t337*(params_60 + t337*(params_59 + t337*params_58));
-    r[14] = -params_72 - t337*(params_71 + t337*(params_70 + t337*params_69));
-    r[15] = -params_82 - t337*(params_81 + t337*(params_80 + t337*params_79));
+    r[9] = params_19 + t333*(params_18 + t333*(params_17 + t333*params_16));
+    r[10] = params_29 + t333*(params_28 + t333*(params_27 + t333*params_26));
+    r[11] = params_39 + t333*(params_38 + t333*(params_37 + t333*params_36));
+    r[12] = params_50 + t333*(params_49 + t333*(params_48 + t333*params_47));
+    r[13] = params_61 + t333*(params_60 + t333*(params_59 + t333*params_58));
+    r[14] = -params_72 - t333*(params_71 + t333*(params_70 + t333*params_69));
+    r[15] = -params_82 - t333*(params_81 + t333*(params_80 + t333*params_79));
 }
 
 void upper_limb_m4split_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -3482,21 +3512,21 @@ void upper_limb_m4split_natural_constraint_jacobian(const double *q, const doubl
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t338 = 2.0*q_2;
-    const double t339 = -t338 + 2.0*q_0;
-    const double t340 = 2.0*q_3;
-    const double t341 = -t340 + 2.0*q_1;
-    const double t342 = t338 - 2.0*q_4;
-    const double t343 = t340 - 2.0*q_5;
+    const double t334 = 2.0*q_2;
+    const double t335 = -t334 + 2.0*q_0;
+    const double t336 = 2.0*q_3;
+    const double t337 = -t336 + 2.0*q_1;
+    const double t338 = t334 - 2.0*q_4;
+    const double t339 = t336 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t339;
-    C[1] = t341;
-    C[2] = -t339;
-    C[3] = -t341;
-    C[8] = t342;
-    C[9] = t343;
-    C[10] = -t342;
-    C[11] = -t343;
+    C[0] = t335;
+    C[1] = t337;
+    C[2] = -t335;
+    C[3] = -t337;
+    C[8] = t338;
+    C[9] = t339;
+    C[10] = -t338;
+    C[11] = -t339;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -3524,14 +3554,14 @@ void upper_limb_m4split_natural_constraint_rhs(const double *q, const double *qd
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t344 = 2.0*qd_2;
-    const double t345 = t344 - 2.0*qd_0;
-    const double t346 = 2.0*qd_3;
-    const double t347 = t346 - 2.0*qd_1;
-    const double t348 = t344 - 2.0*qd_4;
-    const double t349 = t346 - 2.0*qd_5;
-    rhs[0] = t345*qd_0 + t347*qd_1 - t345*qd_2 - t347*qd_3;
-    rhs[1] = t348*qd_4 + t349*qd_5 - t348*qd_2 - t349*qd_3;
+    const double t340 = 2.0*qd_2;
+    const double t341 = t340 - 2.0*qd_0;
+    const double t342 = 2.0*qd_3;
+    const double t343 = t342 - 2.0*qd_1;
+    const double t344 = t340 - 2.0*qd_4;
+    const double t345 = t342 - 2.0*qd_5;
+    rhs[0] = t341*qd_0 + t343*qd_1 - t341*qd_2 - t343*qd_3;
+    rhs[1] = t344*qd_4 + t345*qd_5 - t344*qd_2 - t345*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -3861,39 +3891,39 @@ void upper_limb_m4split_natural_reactions(const double *q, const double *qd, con
     const double t241 = t185 + t154*params_96;
     const double t242 = t240*t47 + t241*t50;
     const double t243 = t241*t47 - t240*t50;
-    const double t350 = 2.0*q_2;
-    const double t351 = (1.0/(params_2*params_2));
-    const double t352 = t351*params_5;
-    const double t353 = t351*(params_4*params_4);
-    const double t354 = (1.0/(params_2));
-    const double t355 = t354*params_3;
-    const double t356 = 1.0 - t355;
-    const double t357 = -t352 + params_1*(-t353 + t354*t356*params_3);
-    const double t358 = t352 + params_1*(t353 + (t356*t356));
-    const double t359 = params_11*sigma_0;
-    const double t360 = params_21*sigma_1;
-    const double t361 = params_31*sigma_2;
-    const double t362 = params_41*sigma_3;
-    const double t363 = params_52*sigma_4;
-    const double t364 = params_63*sigma_5;
-    const double t365 = params_74*sigma_6;
-    const double t366 = params_84*sigma_7;
-    const double t367 = params_91*sigma_8;
-    const double t368 = t354*params_4;
-    const double t369 = t356*t368 + t351*params_4*params_3;
-    const double t370 = params_1*params_0;
-    const double t371 = 2.0*q_3;
-    const double t372 = (1.0/(params_7*params_7));
-    const double t373 = t372*params_10;
-    const double t374 = (1.0/(params_7));
-    const double t375 = t374*params_8;
-    const double t376 = 1.0 - t375;
-    const double t377 = t372*(params_9*params_9);
-    const double t378 = t373 + params_6*(t377 + (t376*t376));
-    const double t379 = -t373 + params_6*(-t377 + t374*t376*params_8);
-    const double t380 = t374*params_9;
-    const double t381 = t376*t380 + t372*params_9*params_8;
-    const double t382 = params_6*params_0;
+    const double t346 = 2.0*q_2;
+    const double t347 = (1.0/(params_2*params_2));
+    const double t348 = t347*params_5;
+    const double t349 = t347*(params_4*params_4);
+    const double t350 = (1.0/(params_2));
+    const double t351 = t350*params_3;
+    const double t352 = 1.0 - t351;
+    const double t353 = -t348 + params_1*(-t349 + t350*t352*params_3);
+    const double t354 = t348 + params_1*(t349 + (t352*t352));
+    const double t355 = params_11*sigma_0;
+    const double t356 = params_21*sigma_1;
+    const double t357 = params_31*sigma_2;
+    const double t358 = params_41*sigma_3;
+    const double t359 = params_52*sigma_4;
+    const double t360 = params_63*sigma_5;
+    const double t361 = params_74*sigma_6;
+    const double t362 = params_84*sigma_7;
+    const double t363 = params_91*sigma_8;
+    const double t364 = t350*params_4;
+    const double t365 = t352*t364 + t347*params_4*params_3;
+    const double t366 = params_1*params_0;
+    const double t367 = 2.0*q_3;
+    const double t368 = (1.0/(params_7*params_7));
+    const double t369 = t368*params_10;
+    const double t370 = (1.0/(params_7));
+    const double t371 = t370*params_8;
+    const double t372 = 1.0 - t371;
+    const double t373 = t368*(params_9*params_9);
+    const double t374 = t369 + params_6*(t373 + (t372*t372));
+    const double t375 = -t369 + params_6*(-t373 + t370*t372*params_8);
+    const double t376 = t370*params_9;
+    const double t377 = t372*t376 + t368*params_9*params_8;
+    const double t378 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -3956,10 +3986,10 @@ void upper_limb_m4split_natural_reactions(const double *q, const double *qd, con
     const double mf_g_S1_y_11 = t34*(t239*mf_w_m7_0_x - t238*mf_w_m7_0_y);
     const double mf_g_S1_x_12 = t34*(-t242*mf_w_m8_0_x - t243*mf_w_m8_0_y);
     const double mf_g_S1_y_12 = t34*(t243*mf_w_m8_0_x - t242*mf_w_m8_0_y);
-    R[0] = t357*qdd_2 + t358*qdd_0 + lam_0*(-t350 + 2.0*q_0) - t359*(mf_w_m1_0_x - mf_g_S1_x) - t360*(mf_w_m2_0_x - mf_g_S1_x_2) - t361*(mf_w_m3_0_x - mf_g_S1_x_3) - t362*(mf_w_m4a_2_x - mf_g_S1_x_5) - t362*(-mf_g_S1_x_4 - mf_w_m4a_0_x) - t363*(mf_w_m4b_2_x - mf_g_S1_x_7) - t363*(-mf_g_S1_x_6 - mf_w_m4b_0_x) - t364*(mf_w_m5_2_x - mf_g_S1_x_9) - t364*(-mf_g_S1_x_8 - mf_w_m5_0_x) - t365*(mf_w_m6_0_x - mf_g_S1_x_10) - t366*(-mf_g_S1_x_11 - mf_w_m7_0_x) - t367*(-mf_g_S1_x_12 - mf_w_m8_0_x) - t368*t370 - t369*params_1*qdd_3;
-    R[1] = t357*qdd_3 + t358*qdd_1 + params_1*params_0 + lam_0*(-t371 + 2.0*q_1) - t355*t370 - t359*(mf_w_m1_0_y - mf_g_S1_y) - t360*(mf_w_m2_0_y - mf_g_S1_y_2) - t361*(mf_w_m3_0_y - mf_g_S1_y_3) - t362*(mf_w_m4a_2_y - mf_g_S1_y_5) - t362*(-mf_g_S1_y_4 - mf_w_m4a_0_y) - t363*(mf_w_m4b_2_y - mf_g_S1_y_7) - t363*(-mf_g_S1_y_6 - mf_w_m4b_0_y) - t364*(mf_w_m5_2_y - mf_g_S1_y_9) - t364*(-mf_g_S1_y_8 - mf_w_m5_0_y) - t365*(mf_w_m6_0_y - mf_g_S1_y_10) - t366*(-mf_g_S1_y_11 - mf_w_m7_0_y) - t367*(-mf_g_S1_y_12 - mf_w_m8_0_y) + t369*params_1*qdd_2;
-    R[2] = t378*qdd_2 + t379*qdd_4 + lam_1*(t350 - 2.0*q_4) - t359*(-mf_g_S2_x - mf_w_m1_0_x) - t360*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t361*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t362*(-mf_g_S2_x_4 - mf_w_m4a_2_x) - t363*(-mf_g_S2_x_5 - mf_w_m4b_2_x) - t364*(-mf_g_S2_x_6 - mf_w_m5_2_x) - t365*(-mf_g_S2_x_7 - mf_w_m6_0_x) - t380*t382 - t381*params_6*qdd_5;
-    R[3] = t378*qdd_3 + t379*qdd_5 + params_6*params_0 + lam_1*(t371 - 2.0*q_5) - t359*(-mf_g_S2_y - mf_w_m1_0_y) - t360*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t361*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t362*(-mf_g_S2_y_4 - mf_w_m4a_2_y) - t363*(-mf_g_S2_y_5 - mf_w_m4b_2_y) - t364*(-mf_g_S2_y_6 - mf_w_m5_2_y) - t365*(-mf_g_S2_y_7 - mf_w_m6_0_y) - t375*t382 + t381*params_6*qdd_4;
+    R[0] = t353*qdd_2 + t354*qdd_0 + lam_0*(-t346 + 2.0*q_0) - t355*(mf_w_m1_0_x - mf_g_S1_x) - t356*(mf_w_m2_0_x - mf_g_S1_x_2) - t357*(mf_w_m3_0_x - mf_g_S1_x_3) - t358*(mf_w_m4a_2_x - mf_g_S1_x_5) - t358*(-mf_g_S1_x_4 - mf_w_m4a_0_x) - t359*(mf_w_m4b_2_x - mf_g_S1_x_7) - t359*(-mf_g_S1_x_6 - mf_w_m4b_0_x) - t360*(mf_w_m5_2_x - mf_g_S1_x_9) - t360*(-mf_g_S1_x_8 - mf_w_m5_0_x) - t361*(mf_w_m6_0_x - mf_g_S1_x_10) - t362*(-mf_g_S1_x_11 - mf_w_m7_0_x) - t363*(-mf_g_S1_x_12 - mf_w_m8_0_x) - t364*t366 - t365*params_1*qdd_3;
+    R[1] = t353*qdd_3 + t354*qdd_1 + params_1*params_0 + lam_0*(-t367 + 2.0*q_1) - t351*t366 - t355*(mf_w_m1_0_y - mf_g_S1_y) - t356*(mf_w_m2_0_y - mf_g_S1_y_2) - t357*(mf_w_m3_0_y - mf_g_S1_y_3) - t358*(mf_w_m4a_2_y - mf_g_S1_y_5) - t358*(-mf_g_S1_y_4 - mf_w_m4a_0_y) - t359*(mf_w_m4b_2_y - mf_g_S1_y_7) - t359*(-mf_g_S1_y_6 - mf_w_m4b_0_y) - t360*(mf_w_m5_2_y - mf_g_S1_y_9) - t360*(-mf_g_S1_y_8 - mf_w_m5_0_y) - t361*(mf_w_m6_0_y - mf_g_S1_y_10) - t362*(-mf_g_S1_y_11 - mf_w_m7_0_y) - t363*(-mf_g_S1_y_12 - mf_w_m8_0_y) + t365*params_1*qdd_2;
+    R[2] = t374*qdd_2 + t375*qdd_4 + lam_1*(t346 - 2.0*q_4) - t355*(-mf_g_S2_x - mf_w_m1_0_x) - t356*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t357*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t358*(-mf_g_S2_x_4 - mf_w_m4a_2_x) - t359*(-mf_g_S2_x_5 - mf_w_m4b_2_x) - t360*(-mf_g_S2_x_6 - mf_w_m5_2_x) - t361*(-mf_g_S2_x_7 - mf_w_m6_0_x) - t376*t378 - t377*params_6*qdd_5;
+    R[3] = t374*qdd_3 + t375*qdd_5 + params_6*params_0 + lam_1*(t367 - 2.0*q_5) - t355*(-mf_g_S2_y - mf_w_m1_0_y) - t356*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t357*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t358*(-mf_g_S2_y_4 - mf_w_m4a_2_y) - t359*(-mf_g_S2_y_5 - mf_w_m4b_2_y) - t360*(-mf_g_S2_y_6 - mf_w_m5_2_y) - t361*(-mf_g_S2_y_7 - mf_w_m6_0_y) - t371*t378 + t377*params_6*qdd_4;
 }
 
 void upper_limb_m4split_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -6322,7 +6352,7 @@ void upper_limb_m4split_matrix_r_muscle_lengths_batch(long n, const double *q, c
 
 #if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 902 before CSE, 96 after */
+ * operations: 902 before CSE, 95 after */
 void upper_limb_m4split_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -6381,21 +6411,17 @@ void upper_limb_m4split_matrix_r_muscle_velocities(const double *q, const double
     const double t346 = q_3 - q_1;
     const double t347 = t343*t346;
     const double t348 = M_PI - atan2(t341*t344 - t345*t347, t341*t347 + t344*t345);
-    const double t349 = (1.0/(params_2*params_2));
-    const double t350 = t346*t349*(qd_2 - qd_0);
-    const double t351 = (1.0/(params_7*params_7));
-    const double t352 = t342*t349*(qd_3 - qd_1);
-    const double t353 = t350 - t352 + t345*t351*(qd_5 - qd_3) - t341*t351*(qd_4 - qd_2);
-    const double t354 = t352 - t350;
-    v[0] = t353*(params_19 + t348*(params_18 + t348*(params_17 + t348*params_16)));
-    v[1] = t353*(params_29 + t348*(params_28 + t348*(params_27 + t348*params_26)));
-    v[2] = t353*(params_39 + t348*(params_38 + t348*(params_37 + t348*params_36)));
-    v[3] = t353*(params_50 + t348*(params_49 + t348*(params_48 + t348*params_47))) + t354*params_46;
-    v[4] = t353*(params_61 + t348*(params_60 + t348*(params_59 + t348*params_58))) + t354*params_57;
-    v[5] = t353*(-params_72 - t348*(params_71 + t348*(params_70 + t348*params_69))) - t354*params_68;
-    v[6] = t353*(-params_82 - t348*(params_81 + t348*(params_80 + t348*params_79)));
-    v[7] = -t354*params_89;
-    v[8] = t354*params_96;
+    const double t349 = (t342*(qd_3 - qd_1) - t346*(qd_2 - qd_0))/((t342*t342) + (t346*t346));
+    const double t350 = -t349 + (t345*(qd_5 - qd_3) - t341*(qd_4 - qd_2))/((t341*t341) + (t345*t345));
+    v[0] = t350*(params_19 + t348*(params_18 + t348*(params_17 + t348*params_16)));
+    v[1] = t350*(params_29 + t348*(params_28 + t348*(params_27 + t348*params_26)));
+    v[2] = t350*(params_39 + t348*(params_38 + t348*(params_37 + t348*params_36)));
+    v[3] = t349*params_46 + t350*(params_50 + t348*(params_49 + t348*(params_48 + t348*params_47)));
+    v[4] = t349*params_57 + t350*(params_61 + t348*(params_60 + t348*(params_59 + t348*params_58)));
+    v[5] = t350*(-params_72 - t348*(params_71 + t348*(params_70 + t348*params_69))) - t349*params_68;
+    v[6] = t350*(-params_82 - t348*(params_81 + t348*(params_80 + t348*params_79)));
+    v[7] = -t349*params_89;
+    v[8] = t349*params_96;
 }
 
 void upper_limb_m4split_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -6453,25 +6479,25 @@ void upper_limb_m4split_matrix_r_moment_arms(const double *q, const double *s, c
     const double params_82 = params[82];
     const double params_89 = params[89];
     const double params_96 = params[96];
-    const double t355 = q_5 - q_3;
-    const double t356 = 1.0/(params_2*params_7);
-    const double t357 = t356*(q_2 - q_0);
-    const double t358 = q_4 - q_2;
-    const double t359 = t356*(q_3 - q_1);
-    const double t360 = M_PI - atan2(t355*t357 - t358*t359, t355*t359 + t357*t358);
+    const double t351 = q_5 - q_3;
+    const double t352 = 1.0/(params_2*params_7);
+    const double t353 = t352*(q_2 - q_0);
+    const double t354 = q_4 - q_2;
+    const double t355 = t352*(q_3 - q_1);
+    const double t356 = M_PI - atan2(t351*t353 - t354*t355, t351*t355 + t353*t354);
     for (int k = 0; k < 18; ++k) r[k] = 0.0;
     r[3] = params_46;
     r[4] = params_57;
     r[5] = -params_68;
     r[7] = -params_89;
     r[8] = params_96;
-    r[9] = params_19 + t360*(params_18 + t360*(params_17 + t360*params_16));
-    r[10] = params_29 + t360*(params_28 + t360*(params_27 + t360*params_26));
-    r[11] = params_39 + t360*(params_38 + t360*(params_37 + t360*params_36));
-    r[12] = params_50 + t360*(params_49 + t360*(params_48 + t360*params_47));
-    r[13] = params_61 + t360*(params_60 + t360*(params_59 + t360*params_58));
-    r[14] = -params_72 - t360*(params_71 + t360*(params_70 + t360*params_69));
-    r[15] = -params_82 - t360*(params_81 + t360*(params_80 + t360*params_79));
+    r[9] = params_19 + t356*(params_18 + t356*(params_17 + t356*params_16));
+    r[10] = params_29 + t356*(params_28 + t356*(params_27 + t356*params_26));
+    r[11] = params_39 + t356*(params_38 + t356*(params_37 + t356*params_36));
+    r[12] = params_50 + t356*(params_49 + t356*(params_48 + t356*params_47));
+    r[13] = params_61 + t356*(params_60 + t356*(params_59 + t356*params_58));
+    r[14] = -params_72 - t356*(params_71 + t356*(params_70 + t356*params_69));
+    r[15] = -params_82 - t356*(params_81 + t356*(params_80 + t356*params_79));
 }
 
 void upper_limb_m4split_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -6524,21 +6550,21 @@ void upper_limb_m4split_matrix_r_constraint_jacobian(const double *q, const doub
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t361 = 2.0*q_2;
-    const double t362 = -t361 + 2.0*q_0;
-    const double t363 = 2.0*q_3;
-    const double t364 = -t363 + 2.0*q_1;
-    const double t365 = t361 - 2.0*q_4;
-    const double t366 = t363 - 2.0*q_5;
+    const double t357 = 2.0*q_2;
+    const double t358 = -t357 + 2.0*q_0;
+    const double t359 = 2.0*q_3;
+    const double t360 = -t359 + 2.0*q_1;
+    const double t361 = t357 - 2.0*q_4;
+    const double t362 = t359 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t362;
-    C[1] = t364;
-    C[2] = -t362;
-    C[3] = -t364;
-    C[8] = t365;
-    C[9] = t366;
-    C[10] = -t365;
-    C[11] = -t366;
+    C[0] = t358;
+    C[1] = t360;
+    C[2] = -t358;
+    C[3] = -t360;
+    C[8] = t361;
+    C[9] = t362;
+    C[10] = -t361;
+    C[11] = -t362;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -6566,14 +6592,14 @@ void upper_limb_m4split_matrix_r_constraint_rhs(const double *q, const double *q
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t367 = 2.0*qd_2;
-    const double t368 = t367 - 2.0*qd_0;
-    const double t369 = 2.0*qd_3;
-    const double t370 = t369 - 2.0*qd_1;
-    const double t371 = t367 - 2.0*qd_4;
-    const double t372 = t369 - 2.0*qd_5;
-    rhs[0] = t368*qd_0 + t370*qd_1 - t368*qd_2 - t370*qd_3;
-    rhs[1] = t371*qd_4 + t372*qd_5 - t371*qd_2 - t372*qd_3;
+    const double t363 = 2.0*qd_2;
+    const double t364 = t363 - 2.0*qd_0;
+    const double t365 = 2.0*qd_3;
+    const double t366 = t365 - 2.0*qd_1;
+    const double t367 = t363 - 2.0*qd_4;
+    const double t368 = t365 - 2.0*qd_5;
+    rhs[0] = t364*qd_0 + t366*qd_1 - t364*qd_2 - t366*qd_3;
+    rhs[1] = t367*qd_4 + t368*qd_5 - t367*qd_2 - t368*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -6600,52 +6626,52 @@ void upper_limb_m4split_matrix_r_velocity_matrix(const double *q, const double *
     (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t373 = 2.0*q_2;
-    const double t374 = -t373 + 2.0*q_0;
-    const double t375 = 2.0*q_3;
-    const double t376 = -t375 + 2.0*q_1;
-    const double t377 = t373 - 2.0*q_4;
-    const double t378 = t375 - 2.0*q_5;
-    const double t379 = q_3 - q_1;
-    const double t380 = (1.0/(params_2*params_2));
-    const double t381 = q_2 - q_0;
-    const double t382 = t380/(t380*(t379*t379) + t380*(t381*t381));
-    const double t383 = t379*t382;
-    const double t384 = t381*t382;
-    const double t385 = (1.0/(params_2));
-    const double t386 = (1.0/(params_7));
-    const double t387 = t385*t386;
-    const double t388 = t387*(q_4 - q_2);
-    const double t389 = q_5 - q_3;
-    const double t390 = t379*t387;
-    const double t391 = t381*t388 + t389*t390;
-    const double t392 = t381*t387;
-    const double t393 = t389*t392 - t379*t388;
-    const double t394 = (1.0/(((t391*t391) + (t393*t393))));
-    const double t395 = -t393*t394;
-    const double t396 = t387*t389;
-    const double t397 = t391*t394;
+    const double t369 = 2.0*q_2;
+    const double t370 = -t369 + 2.0*q_0;
+    const double t371 = 2.0*q_3;
+    const double t372 = -t371 + 2.0*q_1;
+    const double t373 = t369 - 2.0*q_4;
+    const double t374 = t371 - 2.0*q_5;
+    const double t375 = q_3 - q_1;
+    const double t376 = (1.0/(params_2*params_2));
+    const double t377 = q_2 - q_0;
+    const double t378 = t376/(t376*(t375*t375) + t376*(t377*t377));
+    const double t379 = t375*t378;
+    const double t380 = t377*t378;
+    const double t381 = (1.0/(params_2));
+    const double t382 = (1.0/(params_7));
+    const double t383 = t381*t382;
+    const double t384 = t383*(q_4 - q_2);
+    const double t385 = q_5 - q_3;
+    const double t386 = t375*t383;
+    const double t387 = t377*t384 + t385*t386;
+    const double t388 = t377*t383;
+    const double t389 = t385*t388 - t375*t384;
+    const double t390 = (1.0/(((t387*t387) + (t389*t389))));
+    const double t391 = -t389*t390;
+    const double t392 = t383*t385;
+    const double t393 = t387*t390;
     for (int k = 0; k < 36; ++k) A[k] = 0.0;
-    A[0] = t374;
-    A[1] = t376;
-    A[2] = -t374;
-    A[3] = -t376;
-    A[8] = t377;
-    A[9] = t378;
-    A[10] = -t377;
-    A[11] = -t378;
+    A[0] = t370;
+    A[1] = t372;
+    A[2] = -t370;
+    A[3] = -t372;
+    A[8] = t373;
+    A[9] = t374;
+    A[10] = -t373;
+    A[11] = -t374;
     A[12] = 1.0;
     A[19] = 1.0;
-    A[24] = t383;
-    A[25] = -t384;
-    A[26] = -t383;
-    A[27] = t384;
-    A[30] = -t388*t395 - t396*t397;
-    A[31] = t388*t397 - t395*t396;
-    A[32] = t395*(t388 - t392) + t397*(t390 + t396);
-    A[33] = t395*(-t390 + t385*t386*t389) + t397*(-t388 - t392);
-    A[34] = t392*t395 - t390*t397;
-    A[35] = t390*t395 + t392*t397;
+    A[24] = t379;
+    A[25] = -t380;
+    A[26] = -t379;
+    A[27] = t380;
+    A[30] = -t384*t391 - t392*t393;
+    A[31] = t384*t393 - t391*t392;
+    A[32] = t391*(t384 - t388) + t393*(t386 + t392);
+    A[33] = t391*(-t386 + t381*t382*t385) + t393*(-t384 - t388);
+    A[34] = t388*t391 - t386*t393;
+    A[35] = t386*t391 + t388*t393;
 }
 
 void upper_limb_m4split_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A)
@@ -6677,125 +6703,125 @@ void upper_limb_m4split_matrix_r_acceleration_rhs(const double *q, const double 
     const double s_5 = s[5];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t398 = 2.0*qd_2;
-    const double t399 = t398 - 2.0*qd_0;
-    const double t400 = 2.0*qd_3;
-    const double t401 = t400 - 2.0*qd_1;
-    const double t402 = t398 - 2.0*qd_4;
-    const double t403 = t400 - 2.0*qd_5;
-    const double t404 = q_3 - q_1;
-    const double t405 = -2.0*q_2 + 2.0*q_0;
-    const double t406 = (1.0/(params_2*params_2*params_2*params_2));
-    const double t407 = (1.0/(params_2*params_2));
-    const double t408 = q_2 - q_0;
-    const double t409 = t407*(t408*t408);
-    const double t410 = t407*(t404*t404);
-    const double t411 = t409 + t410;
-    const double t412 = (1.0/(t411*t411));
-    const double t413 = t406*t412;
-    const double t414 = -t405*t413;
-    const double t415 = t404*t414;
-    const double t416 = t408*t414;
-    const double t417 = t407/t411;
-    const double t418 = t417*qd_3 - t417*qd_1;
-    const double t419 = t405*t413;
-    const double t420 = -2.0*q_3 + 2.0*q_1;
-    const double t421 = -t420;
-    const double t422 = t413*t421;
-    const double t423 = t417*qd_2 - t417*qd_0;
-    const double t424 = t413*t420;
-    const double t425 = t404*t424;
-    const double t426 = t408*t424;
-    const double t427 = (1.0/(params_2));
-    const double t428 = (1.0/(params_7));
-    const double t429 = t427*t428;
-    const double t430 = t404*t429;
-    const double t431 = q_5 - q_3;
-    const double t432 = t429*t431;
-    const double t433 = t430 + t432;
-    const double t434 = q_4 - q_2;
-    const double t435 = t429*t434;
-    const double t436 = t408*t435 + t430*t431;
-    const double t437 = t408*t429;
-    const double t438 = t431*t437 - t404*t435;
-    const double t439 = (t436*t436) + (t438*t438);
-    const double t440 = (1.0/(t439));
-    const double t441 = t435 - t437;
-    const double t442 = t440*t441;
-    const double t443 = -t433;
-    const double t444 = -t438;
-    const double t445 = (1.0/(t439*t439));
-    const double t446 = 2.0*t435;
-    const double t447 = 2.0*t437;
-    const double t448 = 2.0*t430;
-    const double t449 = 2.0*t432;
-    const double t450 = -t436*(t446 - t447) - t438*(t448 + t449);
-    const double t451 = t445*t450;
-    const double t452 = t444*t451;
-    const double t453 = t436*t451;
-    const double t454 = t429*t440;
-    const double t455 = t444*t454;
-    const double t456 = -2.0*t455;
-    const double t457 = t440*t443;
-    const double t458 = t430*t442;
-    const double t459 = -t455;
-    const double t460 = t432*t442;
-    const double t461 = t435 + t437;
-    const double t462 = -t461;
-    const double t463 = t432 - t430;
-    const double t464 = t440*t463;
-    const double t465 = t436*t454;
-    const double t466 = t437*t442;
-    const double t467 = t435*t442;
-    const double t468 = t445*(-t436*t447 + 2.0*t404*t427*t428*t438);
-    const double t469 = t444*t468;
-    const double t470 = t436*t468;
-    const double t471 = t437*t440;
-    const double t472 = t440/(params_7*params_7);
-    const double t473 = t407*t472;
-    const double t474 = t408*t473;
-    const double t475 = t404*t473;
-    const double t476 = t431*t474 + t434*t475;
-    const double t477 = t455 + t476;
-    const double t478 = -t465;
-    const double t479 = t430*t464;
-    const double t480 = t409*t472 + t410*t472;
-    const double t481 = t434*t474;
-    const double t482 = t431*t475;
-    const double t483 = t436*t446 + t438*t449;
-    const double t484 = t445*t483;
-    const double t485 = t444*t484;
-    const double t486 = t436*t484;
-    const double t487 = t435*t440;
-    const double t488 = t459 + t476;
-    const double t489 = t432*t464;
-    const double t490 = t482 - t481;
-    const double t491 = t473*(t434*t434);
-    const double t492 = t473*(t431*t431);
-    const double t493 = -t436*(-t448 + 2.0*t427*t428*t431) - t438*(-t446 - t447);
-    const double t494 = t445*t493;
-    const double t495 = t444*t494;
-    const double t496 = t436*t494;
-    const double t497 = t437*t464;
-    const double t498 = t440*t461;
-    const double t499 = t435*t464;
-    const double t500 = -t436*t448 - t438*t447;
-    const double t501 = t445*t500;
-    const double t502 = t444*t501;
-    const double t503 = t436*t501;
-    const double t504 = t430*t440;
-    const double t505 = t465 + t490;
-    const double t506 = -t438*t446 + 2.0*t427*t428*t431*t436;
-    const double t507 = t432*t440;
-    const double t508 = t445*t506;
-    const double t509 = t444*t508;
-    const double t510 = t436*t508;
-    a[0] = t399*qd_0 + t401*qd_1 - t399*qd_2 - t401*qd_3;
-    a[1] = t402*qd_4 + t403*qd_5 - t402*qd_2 - t403*qd_3;
+    const double t394 = 2.0*qd_2;
+    const double t395 = t394 - 2.0*qd_0;
+    const double t396 = 2.0*qd_3;
+    const double t397 = t396 - 2.0*qd_1;
+    const double t398 = t394 - 2.0*qd_4;
+    const double t399 = t396 - 2.0*qd_5;
+    const double t400 = q_3 - q_1;
+    const double t401 = -2.0*q_2 + 2.0*q_0;
+    const double t402 = (1.0/(params_2*params_2*params_2*params_2));
+    const double t403 = (1.0/(params_2*params_2));
+    const double t404 = q_2 - q_0;
+    const double t405 = t403*(t404*t404);
+    const double t406 = t403*(t400*t400);
+    const double t407 = t405 + t406;
+    const double t408 = (1.0/(t407*t407));
+    const double t409 = t402*t408;
+    const double t410 = -t401*t409;
+    const double t411 = t400*t410;
+    const double t412 = t404*t410;
+    const double t413 = t403/t407;
+    const double t414 = t413*qd_3 - t413*qd_1;
+    const double t415 = t401*t409;
+    const double t416 = -2.0*q_3 + 2.0*q_1;
+    const double t417 = -t416;
+    const double t418 = t409*t417;
+    const double t419 = t413*qd_2 - t413*qd_0;
+    const double t420 = t409*t416;
+    const double t421 = t400*t420;
+    const double t422 = t404*t420;
+    const double t423 = (1.0/(params_2));
+    const double t424 = (1.0/(params_7));
+    const double t425 = t423*t424;
+    const double t426 = t400*t425;
+    const double t427 = q_5 - q_3;
+    const double t428 = t425*t427;
+    const double t429 = t426 + t428;
+    const double t430 = q_4 - q_2;
+    const double t431 = t425*t430;
+    const double t432 = t404*t431 + t426*t427;
+    const double t433 = t404*t425;
+    const double t434 = t427*t433 - t400*t431;
+    const double t435 = (t432*t432) + (t434*t434);
+    const double t436 = (1.0/(t435));
+    const double t437 = t431 - t433;
+    const double t438 = t436*t437;
+    const double t439 = -t429;
+    const double t440 = -t434;
+    const double t441 = (1.0/(t435*t435));
+    const double t442 = 2.0*t431;
+    const double t443 = 2.0*t433;
+    const double t444 = 2.0*t426;
+    const double t445 = 2.0*t428;
+    const double t446 = -t432*(t442 - t443) - t434*(t444 + t445);
+    const double t447 = t441*t446;
+    const double t448 = t440*t447;
+    const double t449 = t432*t447;
+    const double t450 = t425*t436;
+    const double t451 = t440*t450;
+    const double t452 = -2.0*t451;
+    const double t453 = t436*t439;
+    const double t454 = t426*t438;
+    const double t455 = -t451;
+    const double t456 = t428*t438;
+    const double t457 = t431 + t433;
+    const double t458 = -t457;
+    const double t459 = t428 - t426;
+    const double t460 = t436*t459;
+    const double t461 = t432*t450;
+    const double t462 = t433*t438;
+    const double t463 = t431*t438;
+    const double t464 = t441*(-t432*t443 + 2.0*t400*t423*t424*t434);
+    const double t465 = t440*t464;
+    const double t466 = t432*t464;
+    const double t467 = t433*t436;
+    const double t468 = t436/(params_7*params_7);
+    const double t469 = t403*t468;
+    const double t470 = t404*t469;
+    const double t471 = t400*t469;
+    const double t472 = t427*t470 + t430*t471;
+    const double t473 = t451 + t472;
+    const double t474 = -t461;
+    const double t475 = t426*t460;
+    const double t476 = t405*t468 + t406*t468;
+    const double t477 = t430*t470;
+    const double t478 = t427*t471;
+    const double t479 = t432*t442 + t434*t445;
+    const double t480 = t441*t479;
+    const double t481 = t440*t480;
+    const double t482 = t432*t480;
+    const double t483 = t431*t436;
+    const double t484 = t455 + t472;
+    const double t485 = t428*t460;
+    const double t486 = t478 - t477;
+    const double t487 = t469*(t430*t430);
+    const double t488 = t469*(t427*t427);
+    const double t489 = -t432*(-t444 + 2.0*t423*t424*t427) - t434*(-t442 - t443);
+    const double t490 = t441*t489;
+    const double t491 = t440*t490;
+    const double t492 = t432*t490;
+    const double t493 = t433*t460;
+    const double t494 = t436*t457;
+    const double t495 = t431*t460;
+    const double t496 = -t432*t444 - t434*t443;
+    const double t497 = t441*t496;
+    const double t498 = t440*t497;
+    const double t499 = t432*t497;
+    const double t500 = t426*t436;
+    const double t501 = t461 + t486;
+    const double t502 = -t434*t442 + 2.0*t423*t424*t427*t432;
+    const double t503 = t428*t436;
+    const double t504 = t441*t502;
+    const double t505 = t440*t504;
+    const double t506 = t432*t504;
+    a[0] = t395*qd_0 + t397*qd_1 - t395*qd_2 - t397*qd_3;
+    a[1] = t398*qd_4 + t399*qd_5 - t398*qd_2 - t399*qd_3;
     a[2] = s_4;
     a[3] = s_5;
-    a[4] = -qd_2*(t418 + t415*qd_2 + t416*qd_1 - t415*qd_0 - t416*qd_3) - qd_0*(-t418 - t404*t419*qd_0 - t408*t419*qd_3 + t404*t405*t406*t412*qd_2 + t405*t406*t408*t412*qd_1) - qd_3*(-t423 - t404*t422*qd_0 - t408*t422*qd_3 + t404*t406*t412*t421*qd_2 + t406*t408*t412*t421*qd_1) - qd_1*(t423 + t425*qd_2 + t426*qd_1 - t425*qd_0 - t426*qd_3);
-    a[5] = -qd_2*(qd_2*(t456 + t433*t442 + t433*t453 + t441*t452 + t442*t443) + qd_4*(t455 - t458 + t437*t452 + t437*t457 - t430*t453) + qd_0*(-t459 - t460 - t432*t453 - t435*t452 - t435*t457) + qd_3*(t442*t462 + t443*t464 + t452*t463 + t453*t462) + qd_5*(t465 + t466 + t430*t452 + t430*t457 + t437*t453) + qd_1*(t467 - t465 - t432*t452 - t432*t457 + t427*t428*t434*t436*t445*t450)) - qd_4*(qd_2*(t455 + t458 + t433*t470 + t433*t471 + t441*t469) + qd_4*(t437*t469 - t430*t470) + qd_0*(-t477 - t432*t470 - t435*t469) + qd_3*(t478 + t479 + t462*t470 + t462*t471 + t463*t469) + qd_5*(t480 + t430*t469 + t437*t470) + qd_1*(t465 + t481 - t482 + t435*t470 - t432*t469)) - qd_0*(qd_2*(t455 + t460 + t433*t486 + t441*t485 - t433*t487) + qd_4*(t488 + t437*t485 - t430*t486) + qd_0*(-t432*t486 - t435*t485) + qd_3*(t465 + t489 + t462*t486 + t463*t485 - t462*t487) + qd_5*(t478 + t490 + t430*t485 + t437*t486) + qd_1*(-t491 - t492 - t432*t485 + t427*t428*t434*t436*t445*t483)) - qd_3*(qd_2*(t433*t464 + t433*t496 + t441*t495 + t442*t461) + qd_4*(-t465 - t479 - t430*t496 + t408*t427*t428*t440*t461 + t408*t427*t428*t444*t445*t493) + qd_0*(-t478 - t489 - t432*t496 - t435*t495 - t461*t487) + qd_3*(t456 + t461*t464 + t462*t464 + t462*t496 + t463*t495) + qd_5*(t455 + t497 + t430*t495 + t430*t498 + t437*t496) + qd_1*(t455 + t499 + t435*t496 - t432*t495 - t432*t498)) - qd_5*(qd_2*(t465 - t466 + t433*t503 + t433*t504 + t441*t502) + qd_4*(-t480 - t430*t503 + t408*t427*t428*t444*t445*t500) + qd_0*(-t505 - t432*t503 - t435*t502) + qd_3*(t455 - t497 + t462*t503 + t462*t504 + t463*t502) + qd_5*(t430*t502 + t437*t503) + qd_1*(t488 + t435*t503 - t432*t502)) - qd_1*(qd_2*(-t465 - t467 - t433*t507 + t433*t436*t445*t506 + t441*t444*t445*t506) + qd_4*(t505 + t437*t509 - t430*t510) + qd_0*(t491 + t492 - t432*t510 - t435*t509) + qd_3*(t455 - t499 + t462*t510 + t463*t509 - t462*t507) + qd_5*(-t477 + t404*t427*t428*t444*t445*t506 + t408*t427*t428*t436*t445*t506) + qd_1*(t435*t510 - t432*t509));
+    a[4] = -qd_2*(t414 + t411*qd_2 + t412*qd_1 - t411*qd_0 - t412*qd_3) - qd_0*(-t414 - t400*t415*qd_0 - t404*t415*qd_3 + t400*t401*t402*t408*qd_2 + t401*t402*t404*t408*qd_1) - qd_3*(-t419 - t400*t418*qd_0 - t404*t418*qd_3 + t400*t402*t408*t417*qd_2 + t402*t404*t408*t417*qd_1) - qd_1*(t419 + t421*qd_2 + t422*qd_1 - t421*qd_0 - t422*qd_3);
+    a[5] = -qd_2*(qd_2*(t452 + t429*t438 + t429*t449 + t437*t448 + t438*t439) + qd_4*(t451 - t454 + t433*t448 + t433*t453 - t426*t449) + qd_0*(-t455 - t456 - t428*t449 - t431*t448 - t431*t453) + qd_3*(t438*t458 + t439*t460 + t448*t459 + t449*t458) + qd_5*(t461 + t462 + t426*t448 + t426*t453 + t433*t449) + qd_1*(t463 - t461 - t428*t448 - t428*t453 + t423*t424*t430*t432*t441*t446)) - qd_4*(qd_2*(t451 + t454 + t429*t466 + t429*t467 + t437*t465) + qd_4*(t433*t465 - t426*t466) + qd_0*(-t473 - t428*t466 - t431*t465) + qd_3*(t474 + t475 + t458*t466 + t458*t467 + t459*t465) + qd_5*(t476 + t426*t465 + t433*t466) + qd_1*(t461 + t477 - t478 + t431*t466 - t428*t465)) - qd_0*(qd_2*(t451 + t456 + t429*t482 + t437*t481 - t429*t483) + qd_4*(t484 + t433*t481 - t426*t482) + qd_0*(-t428*t482 - t431*t481) + qd_3*(t461 + t485 + t458*t482 + t459*t481 - t458*t483) + qd_5*(t474 + t486 + t426*t481 + t433*t482) + qd_1*(-t487 - t488 - t428*t481 + t423*t424*t430*t432*t441*t479)) - qd_3*(qd_2*(t429*t460 + t429*t492 + t437*t491 + t438*t457) + qd_4*(-t461 - t475 - t426*t492 + t404*t423*t424*t436*t457 + t404*t423*t424*t440*t441*t489) + qd_0*(-t474 - t485 - t428*t492 - t431*t491 - t457*t483) + qd_3*(t452 + t457*t460 + t458*t460 + t458*t492 + t459*t491) + qd_5*(t451 + t493 + t426*t491 + t426*t494 + t433*t492) + qd_1*(t451 + t495 + t431*t492 - t428*t491 - t428*t494)) - qd_5*(qd_2*(t461 - t462 + t429*t499 + t429*t500 + t437*t498) + qd_4*(-t476 - t426*t499 + t404*t423*t424*t440*t441*t496) + qd_0*(-t501 - t428*t499 - t431*t498) + qd_3*(t451 - t493 + t458*t499 + t458*t500 + t459*t498) + qd_5*(t426*t498 + t433*t499) + qd_1*(t484 + t431*t499 - t428*t498)) - qd_1*(qd_2*(-t461 - t463 - t429*t503 + t429*t432*t441*t502 + t437*t440*t441*t502) + qd_4*(t501 + t433*t505 - t426*t506) + qd_0*(t487 + t488 - t428*t506 - t431*t505) + qd_3*(t451 - t495 + t458*t506 + t459*t505 - t458*t503) + qd_5*(-t473 + t400*t423*t424*t440*t441*t502 + t404*t423*t424*t432*t441*t502) + qd_1*(t431*t506 - t428*t505));
 }
 
 void upper_limb_m4split_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a)
@@ -7123,39 +7149,39 @@ void upper_limb_m4split_matrix_r_reactions(const double *q, const double *qd, co
     const double t241 = t185 + t154*params_96;
     const double t242 = t240*t47 + t241*t50;
     const double t243 = t241*t47 - t240*t50;
-    const double t511 = 2.0*q_2;
-    const double t512 = (1.0/(params_2*params_2));
-    const double t513 = t512*params_5;
-    const double t514 = t512*(params_4*params_4);
-    const double t515 = (1.0/(params_2));
-    const double t516 = t515*params_3;
-    const double t517 = 1.0 - t516;
-    const double t518 = -t513 + params_1*(-t514 + t515*t517*params_3);
-    const double t519 = t513 + params_1*(t514 + (t517*t517));
-    const double t520 = params_11*sigma_0;
-    const double t521 = params_21*sigma_1;
-    const double t522 = params_31*sigma_2;
-    const double t523 = params_41*sigma_3;
-    const double t524 = params_52*sigma_4;
-    const double t525 = params_63*sigma_5;
-    const double t526 = params_74*sigma_6;
-    const double t527 = params_84*sigma_7;
-    const double t528 = params_91*sigma_8;
-    const double t529 = t515*params_4;
-    const double t530 = t517*t529 + t512*params_4*params_3;
-    const double t531 = params_1*params_0;
-    const double t532 = 2.0*q_3;
-    const double t533 = (1.0/(params_7*params_7));
-    const double t534 = t533*params_10;
-    const double t535 = (1.0/(params_7));
-    const double t536 = t535*params_8;
-    const double t537 = 1.0 - t536;
-    const double t538 = t533*(params_9*params_9);
-    const double t539 = t534 + params_6*(t538 + (t537*t537));
-    const double t540 = -t534 + params_6*(-t538 + t535*t537*params_8);
-    const double t541 = t535*params_9;
-    const double t542 = t537*t541 + t533*params_9*params_8;
-    const double t543 = params_6*params_0;
+    const double t507 = 2.0*q_2;
+    const double t508 = (1.0/(params_2*params_2));
+    const double t509 = t508*params_5;
+    const double t510 = t508*(params_4*params_4);
+    const double t511 = (1.0/(params_2));
+    const double t512 = t511*params_3;
+    const double t513 = 1.0 - t512;
+    const double t514 = -t509 + params_1*(-t510 + t511*t513*params_3);
+    const double t515 = t509 + params_1*(t510 + (t513*t513));
+    const double t516 = params_11*sigma_0;
+    const double t517 = params_21*sigma_1;
+    const double t518 = params_31*sigma_2;
+    const double t519 = params_41*sigma_3;
+    const double t520 = params_52*sigma_4;
+    const double t521 = params_63*sigma_5;
+    const double t522 = params_74*sigma_6;
+    const double t523 = params_84*sigma_7;
+    const double t524 = params_91*sigma_8;
+    const double t525 = t511*params_4;
+    const double t526 = t513*t525 + t508*params_4*params_3;
+    const double t527 = params_1*params_0;
+    const double t528 = 2.0*q_3;
+    const double t529 = (1.0/(params_7*params_7));
+    const double t530 = t529*params_10;
+    const double t531 = (1.0/(params_7));
+    const double t532 = t531*params_8;
+    const double t533 = 1.0 - t532;
+    const double t534 = t529*(params_9*params_9);
+    const double t535 = t530 + params_6*(t534 + (t533*t533));
+    const double t536 = -t530 + params_6*(-t534 + t531*t533*params_8);
+    const double t537 = t531*params_9;
+    const double t538 = t533*t537 + t529*params_9*params_8;
+    const double t539 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -7218,10 +7244,10 @@ void upper_limb_m4split_matrix_r_reactions(const double *q, const double *qd, co
     const double mf_g_S1_y_11 = t34*(t239*mf_w_m7_0_x - t238*mf_w_m7_0_y);
     const double mf_g_S1_x_12 = t34*(-t242*mf_w_m8_0_x - t243*mf_w_m8_0_y);
     const double mf_g_S1_y_12 = t34*(t243*mf_w_m8_0_x - t242*mf_w_m8_0_y);
-    R[0] = t518*qdd_2 + t519*qdd_0 + lam_0*(-t511 + 2.0*q_0) - t520*(mf_w_m1_0_x - mf_g_S1_x) - t521*(mf_w_m2_0_x - mf_g_S1_x_2) - t522*(mf_w_m3_0_x - mf_g_S1_x_3) - t523*(mf_w_m4a_2_x - mf_g_S1_x_5) - t523*(-mf_g_S1_x_4 - mf_w_m4a_0_x) - t524*(mf_w_m4b_2_x - mf_g_S1_x_7) - t524*(-mf_g_S1_x_6 - mf_w_m4b_0_x) - t525*(mf_w_m5_2_x - mf_g_S1_x_9) - t525*(-mf_g_S1_x_8 - mf_w_m5_0_x) - t526*(mf_w_m6_0_x - mf_g_S1_x_10) - t527*(-mf_g_S1_x_11 - mf_w_m7_0_x) - t528*(-mf_g_S1_x_12 - mf_w_m8_0_x) - t529*t531 - t530*params_1*qdd_3;
-    R[1] = t518*qdd_3 + t519*qdd_1 + params_1*params_0 + lam_0*(-t532 + 2.0*q_1) - t516*t531 - t520*(mf_w_m1_0_y - mf_g_S1_y) - t521*(mf_w_m2_0_y - mf_g_S1_y_2) - t522*(mf_w_m3_0_y - mf_g_S1_y_3) - t523*(mf_w_m4a_2_y - mf_g_S1_y_5) - t523*(-mf_g_S1_y_4 - mf_w_m4a_0_y) - t524*(mf_w_m4b_2_y - mf_g_S1_y_7) - t524*(-mf_g_S1_y_6 - mf_w_m4b_0_y) - t525*(mf_w_m5_2_y - mf_g_S1_y_9) - t525*(-mf_g_S1_y_8 - mf_w_m5_0_y) - t526*(mf_w_m6_0_y - mf_g_S1_y_10) - t527*(-mf_g_S1_y_11 - mf_w_m7_0_y) - t528*(-mf_g_S1_y_12 - mf_w_m8_0_y) + t530*params_1*qdd_2;
-    R[2] = t539*qdd_2 + t540*qdd_4 + lam_1*(t511 - 2.0*q_4) - t520*(-mf_g_S2_x - mf_w_m1_0_x) - t521*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t522*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t523*(-mf_g_S2_x_4 - mf_w_m4a_2_x) - t524*(-mf_g_S2_x_5 - mf_w_m4b_2_x) - t525*(-mf_g_S2_x_6 - mf_w_m5_2_x) - t526*(-mf_g_S2_x_7 - mf_w_m6_0_x) - t541*t543 - t542*params_6*qdd_5;
-    R[3] = t539*qdd_3 + t540*qdd_5 + params_6*params_0 + lam_1*(t532 - 2.0*q_5) - t520*(-mf_g_S2_y - mf_w_m1_0_y) - t521*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t522*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t523*(-mf_g_S2_y_4 - mf_w_m4a_2_y) - t524*(-mf_g_S2_y_5 - mf_w_m4b_2_y) - t525*(-mf_g_S2_y_6 - mf_w_m5_2_y) - t526*(-mf_g_S2_y_7 - mf_w_m6_0_y) - t536*t543 + t542*params_6*qdd_4;
+    R[0] = t514*qdd_2 + t515*qdd_0 + lam_0*(-t507 + 2.0*q_0) - t516*(mf_w_m1_0_x - mf_g_S1_x) - t517*(mf_w_m2_0_x - mf_g_S1_x_2) - t518*(mf_w_m3_0_x - mf_g_S1_x_3) - t519*(mf_w_m4a_2_x - mf_g_S1_x_5) - t519*(-mf_g_S1_x_4 - mf_w_m4a_0_x) - t520*(mf_w_m4b_2_x - mf_g_S1_x_7) - t520*(-mf_g_S1_x_6 - mf_w_m4b_0_x) - t521*(mf_w_m5_2_x - mf_g_S1_x_9) - t521*(-mf_g_S1_x_8 - mf_w_m5_0_x) - t522*(mf_w_m6_0_x - mf_g_S1_x_10) - t523*(-mf_g_S1_x_11 - mf_w_m7_0_x) - t524*(-mf_g_S1_x_12 - mf_w_m8_0_x) - t525*t527 - t526*params_1*qdd_3;
+    R[1] = t514*qdd_3 + t515*qdd_1 + params_1*params_0 + lam_0*(-t528 + 2.0*q_1) - t512*t527 - t516*(mf_w_m1_0_y - mf_g_S1_y) - t517*(mf_w_m2_0_y - mf_g_S1_y_2) - t518*(mf_w_m3_0_y - mf_g_S1_y_3) - t519*(mf_w_m4a_2_y - mf_g_S1_y_5) - t519*(-mf_g_S1_y_4 - mf_w_m4a_0_y) - t520*(mf_w_m4b_2_y - mf_g_S1_y_7) - t520*(-mf_g_S1_y_6 - mf_w_m4b_0_y) - t521*(mf_w_m5_2_y - mf_g_S1_y_9) - t521*(-mf_g_S1_y_8 - mf_w_m5_0_y) - t522*(mf_w_m6_0_y - mf_g_S1_y_10) - t523*(-mf_g_S1_y_11 - mf_w_m7_0_y) - t524*(-mf_g_S1_y_12 - mf_w_m8_0_y) + t526*params_1*qdd_2;
+    R[2] = t535*qdd_2 + t536*qdd_4 + lam_1*(t507 - 2.0*q_4) - t516*(-mf_g_S2_x - mf_w_m1_0_x) - t517*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t518*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t519*(-mf_g_S2_x_4 - mf_w_m4a_2_x) - t520*(-mf_g_S2_x_5 - mf_w_m4b_2_x) - t521*(-mf_g_S2_x_6 - mf_w_m5_2_x) - t522*(-mf_g_S2_x_7 - mf_w_m6_0_x) - t537*t539 - t538*params_6*qdd_5;
+    R[3] = t535*qdd_3 + t536*qdd_5 + params_6*params_0 + lam_1*(t528 - 2.0*q_5) - t516*(-mf_g_S2_y - mf_w_m1_0_y) - t517*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t518*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t519*(-mf_g_S2_y_4 - mf_w_m4a_2_y) - t520*(-mf_g_S2_y_5 - mf_w_m4b_2_y) - t521*(-mf_g_S2_y_6 - mf_w_m5_2_y) - t522*(-mf_g_S2_y_7 - mf_w_m6_0_y) - t532*t539 + t538*params_6*qdd_4;
 }
 
 void upper_limb_m4split_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)

@@ -5,8 +5,42 @@
 #include <math.h>
 #include "kernels.h"
 
-#ifndef M_PI /* not in strict C99's math.h */
+/* the constants SymPy's C printer writes by name: not in strict C99's math.h */
+#ifndef M_E
+#define M_E 2.7182818284590452354
+#endif
+#ifndef M_LOG2E
+#define M_LOG2E 1.4426950408889634074
+#endif
+#ifndef M_LN2
+#define M_LN2 0.69314718055994530942
+#endif
+#ifndef M_LN10
+#define M_LN10 2.30258509299404568402
+#endif
+#ifndef M_PI
 #define M_PI 3.14159265358979323846
+#endif
+#ifndef M_PI_2
+#define M_PI_2 1.57079632679489661923
+#endif
+#ifndef M_PI_4
+#define M_PI_4 0.78539816339744830962
+#endif
+#ifndef M_1_PI
+#define M_1_PI 0.31830988618379067154
+#endif
+#ifndef M_2_PI
+#define M_2_PI 0.63661977236758134308
+#endif
+#ifndef M_2_SQRTPI
+#define M_2_SQRTPI 1.12837916709551257390
+#endif
+#ifndef M_SQRT2
+#define M_SQRT2 1.41421356237309504880
+#endif
+#ifndef M_SQRT1_2
+#define M_SQRT1_2 0.70710678118654752440
 #endif
 
 /* In 2 parts: compiled with -DSYMBIO_PART=k, only part k (the package's loader
@@ -2984,7 +3018,7 @@ void upper_limb_oi_natural_muscle_lengths_batch(long n, const double *q, const d
 
 #if SYMBIO_IN_PART(0)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 1151 before CSE, 139 after */
+ * operations: 1181 before CSE, 138 after */
 void upper_limb_oi_natural_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -3044,36 +3078,32 @@ void upper_limb_oi_natural_muscle_velocities(const double *q, const double *qd, 
     const double t248 = -t247;
     const double t249 = t243*t248;
     const double t250 = M_PI - atan2(t239*t244 - t246*t249, t239*t249 + t244*t246);
-    const double t251 = (1.0/(params_2*params_2));
-    const double t252 = t248*t251*(qd_2 - qd_0);
-    const double t253 = (1.0/(params_7*params_7));
-    const double t254 = t242*t251*(qd_3 - qd_1);
-    const double t255 = t252 - t254 + t245*t253*(qd_5 - qd_3) - t237*t253*(qd_4 - qd_2);
-    const double t256 = t254 - t252;
-    const double t257 = t239*params_58 - t238*t245*params_57;
-    const double t258 = t240 + t257 + s_0;
-    const double t259 = -t258 - params_55;
-    const double t260 = t239*params_57 + t246*params_58;
-    const double t261 = t260 + q_3 - s_1;
-    const double t262 = t261 - params_56;
-    const double t263 = (1.0/sqrt((t259*t259) + (t262*t262)));
-    const double t264 = t262*t263;
-    const double t265 = t259*t263;
-    const double t266 = t243*params_62;
-    const double t267 = t239*params_65 - t238*t245*params_64;
-    const double t268 = -t241 - t267 - t242*t266 + t243*t248*params_63;
-    const double t269 = t246*params_65;
-    const double t270 = t239*params_64;
-    const double t271 = t269 + t270 - t247 - t248*t266 - t242*t243*params_63;
-    const double t272 = (1.0/sqrt((t268*t268) + (t271*t271)));
-    v[0] = t255*(params_19 + t250*(params_18 + t250*(params_17 + t250*params_16)));
-    v[1] = t255*(params_29 + t250*(params_28 + t250*(params_27 + t250*params_26)));
-    v[2] = t255*(params_39 + t250*(params_38 + t250*(params_37 + t250*params_36)));
-    v[3] = t255*(params_50 + t250*(params_49 + t250*(params_48 + t250*params_47))) + t256*params_46;
-    v[4] = t255*(t257*t264 + t260*t265) + t256*(t258*t264 + t261*t265);
-    v[5] = t255*(t267*t271*t272 - t268*t272*(-t269 - t270));
-    v[6] = -t256*params_71;
-    v[7] = t256*params_78;
+    const double t251 = (t242*(qd_3 - qd_1) - t248*(qd_2 - qd_0))/((t242*t242) + (t248*t248));
+    const double t252 = -t251 + (t245*(qd_5 - qd_3) - t237*(qd_4 - qd_2))/((t237*t237) + (t245*t245));
+    const double t253 = t239*params_58 - t238*t245*params_57;
+    const double t254 = t240 + t253 + s_0;
+    const double t255 = -t254 - params_55;
+    const double t256 = t239*params_57 + t246*params_58;
+    const double t257 = t256 + q_3 - s_1;
+    const double t258 = t257 - params_56;
+    const double t259 = (1.0/sqrt((t255*t255) + (t258*t258)));
+    const double t260 = t258*t259;
+    const double t261 = t255*t259;
+    const double t262 = t243*params_62;
+    const double t263 = t239*params_65 - t238*t245*params_64;
+    const double t264 = -t241 - t263 - t242*t262 + t243*t248*params_63;
+    const double t265 = t246*params_65;
+    const double t266 = t239*params_64;
+    const double t267 = t265 + t266 - t247 - t248*t262 - t242*t243*params_63;
+    const double t268 = (1.0/sqrt((t264*t264) + (t267*t267)));
+    v[0] = t252*(params_19 + t250*(params_18 + t250*(params_17 + t250*params_16)));
+    v[1] = t252*(params_29 + t250*(params_28 + t250*(params_27 + t250*params_26)));
+    v[2] = t252*(params_39 + t250*(params_38 + t250*(params_37 + t250*params_36)));
+    v[3] = t251*params_46 + t252*(params_50 + t250*(params_49 + t250*(params_48 + t250*params_47)));
+    v[4] = t251*(t254*t260 + t257*t261) + t252*(t253*t260 + t256*t261);
+    v[5] = t252*(t263*t267*t268 - t264*t268*(-t265 - t266));
+    v[6] = -t251*params_71;
+    v[7] = t251*params_78;
 }
 
 void upper_limb_oi_natural_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -3126,46 +3156,46 @@ void upper_limb_oi_natural_moment_arms(const double *q, const double *s, const d
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t273 = -q_2;
-    const double t274 = (1.0/(params_7));
-    const double t275 = t274*(q_5 - q_3);
-    const double t276 = q_4 - q_2;
-    const double t277 = t275*params_58 - t274*t276*params_57;
-    const double t278 = t273 + t277 + s_0;
-    const double t279 = -t278 - params_55;
-    const double t280 = t274*t276;
-    const double t281 = t275*params_57 + t280*params_58;
-    const double t282 = t281 + q_3 - s_1;
-    const double t283 = t282 - params_56;
-    const double t284 = (1.0/sqrt((t279*t279) + (t283*t283)));
-    const double t285 = t283*t284;
-    const double t286 = t279*t284;
-    const double t287 = (1.0/(params_2));
-    const double t288 = t273 + q_0;
-    const double t289 = -t288;
-    const double t290 = t287*t289;
-    const double t291 = q_1 - q_3;
-    const double t292 = -t291;
-    const double t293 = t287*t292;
-    const double t294 = M_PI - atan2(t275*t290 - t280*t293, t275*t293 + t280*t290);
-    const double t295 = t287*params_62;
-    const double t296 = t275*params_65 - t274*t276*params_64;
-    const double t297 = -t288 - t296 - t289*t295 + t287*t292*params_63;
-    const double t298 = t280*params_65;
-    const double t299 = t275*params_64;
-    const double t300 = t298 + t299 - t291 - t292*t295 - t287*t289*params_63;
-    const double t301 = (1.0/sqrt((t297*t297) + (t300*t300)));
+    const double t269 = -q_2;
+    const double t270 = (1.0/(params_7));
+    const double t271 = t270*(q_5 - q_3);
+    const double t272 = q_4 - q_2;
+    const double t273 = t271*params_58 - t270*t272*params_57;
+    const double t274 = t269 + t273 + s_0;
+    const double t275 = -t274 - params_55;
+    const double t276 = t270*t272;
+    const double t277 = t271*params_57 + t276*params_58;
+    const double t278 = t277 + q_3 - s_1;
+    const double t279 = t278 - params_56;
+    const double t280 = (1.0/sqrt((t275*t275) + (t279*t279)));
+    const double t281 = t279*t280;
+    const double t282 = t275*t280;
+    const double t283 = (1.0/(params_2));
+    const double t284 = t269 + q_0;
+    const double t285 = -t284;
+    const double t286 = t283*t285;
+    const double t287 = q_1 - q_3;
+    const double t288 = -t287;
+    const double t289 = t283*t288;
+    const double t290 = M_PI - atan2(t271*t286 - t276*t289, t271*t289 + t276*t286);
+    const double t291 = t283*params_62;
+    const double t292 = t271*params_65 - t270*t272*params_64;
+    const double t293 = -t284 - t292 - t285*t291 + t283*t288*params_63;
+    const double t294 = t276*params_65;
+    const double t295 = t271*params_64;
+    const double t296 = t294 + t295 - t287 - t288*t291 - t283*t285*params_63;
+    const double t297 = (1.0/sqrt((t293*t293) + (t296*t296)));
     for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = t278*t285 + t282*t286;
+    r[4] = t274*t281 + t278*t282;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t294*(params_18 + t294*(params_17 + t294*params_16));
-    r[9] = params_29 + t294*(params_28 + t294*(params_27 + t294*params_26));
-    r[10] = params_39 + t294*(params_38 + t294*(params_37 + t294*params_36));
-    r[11] = params_50 + t294*(params_49 + t294*(params_48 + t294*params_47));
-    r[12] = t277*t285 + t281*t286;
-    r[13] = t296*t300*t301 - t297*t301*(-t298 - t299);
+    r[8] = params_19 + t290*(params_18 + t290*(params_17 + t290*params_16));
+    r[9] = params_29 + t290*(params_28 + t290*(params_27 + t290*params_26));
+    r[10] = params_39 + t290*(params_38 + t290*(params_37 + t290*params_36));
+    r[11] = params_50 + t290*(params_49 + t290*(params_48 + t290*params_47));
+    r[12] = t273*t281 + t277*t282;
+    r[13] = t292*t296*t297 - t293*t297*(-t294 - t295);
 }
 
 void upper_limb_oi_natural_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -3218,21 +3248,21 @@ void upper_limb_oi_natural_constraint_jacobian(const double *q, const double *s,
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t302 = 2.0*q_2;
-    const double t303 = -t302 + 2.0*q_0;
-    const double t304 = 2.0*q_3;
-    const double t305 = -t304 + 2.0*q_1;
-    const double t306 = t302 - 2.0*q_4;
-    const double t307 = t304 - 2.0*q_5;
+    const double t298 = 2.0*q_2;
+    const double t299 = -t298 + 2.0*q_0;
+    const double t300 = 2.0*q_3;
+    const double t301 = -t300 + 2.0*q_1;
+    const double t302 = t298 - 2.0*q_4;
+    const double t303 = t300 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t303;
-    C[1] = t305;
-    C[2] = -t303;
-    C[3] = -t305;
-    C[8] = t306;
-    C[9] = t307;
-    C[10] = -t306;
-    C[11] = -t307;
+    C[0] = t299;
+    C[1] = t301;
+    C[2] = -t299;
+    C[3] = -t301;
+    C[8] = t302;
+    C[9] = t303;
+    C[10] = -t302;
+    C[11] = -t303;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -3260,14 +3290,14 @@ void upper_limb_oi_natural_constraint_rhs(const double *q, const double *qd, con
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t308 = 2.0*qd_2;
-    const double t309 = t308 - 2.0*qd_0;
-    const double t310 = 2.0*qd_3;
-    const double t311 = t310 - 2.0*qd_1;
-    const double t312 = t308 - 2.0*qd_4;
-    const double t313 = t310 - 2.0*qd_5;
-    rhs[0] = t309*qd_0 + t311*qd_1 - t309*qd_2 - t311*qd_3;
-    rhs[1] = t312*qd_4 + t313*qd_5 - t312*qd_2 - t313*qd_3;
+    const double t304 = 2.0*qd_2;
+    const double t305 = t304 - 2.0*qd_0;
+    const double t306 = 2.0*qd_3;
+    const double t307 = t306 - 2.0*qd_1;
+    const double t308 = t304 - 2.0*qd_4;
+    const double t309 = t306 - 2.0*qd_5;
+    rhs[0] = t305*qd_0 + t307*qd_1 - t305*qd_2 - t307*qd_3;
+    rhs[1] = t308*qd_4 + t309*qd_5 - t308*qd_2 - t309*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -3511,38 +3541,38 @@ void upper_limb_oi_natural_reactions(const double *q, const double *qd, const do
     const double t169 = t151 + t123*params_78;
     const double t170 = t168*t48 + t169*t51;
     const double t171 = t169*t48 - t168*t51;
-    const double t314 = 2.0*q_2;
-    const double t315 = (1.0/(params_2*params_2));
-    const double t316 = t315*params_5;
-    const double t317 = t315*(params_4*params_4);
-    const double t318 = (1.0/(params_2));
-    const double t319 = t318*params_3;
-    const double t320 = 1.0 - t319;
-    const double t321 = -t316 + params_1*(-t317 + t318*t320*params_3);
-    const double t322 = t316 + params_1*(t317 + (t320*t320));
-    const double t323 = params_11*sigma_0;
-    const double t324 = params_21*sigma_1;
-    const double t325 = params_31*sigma_2;
-    const double t326 = params_41*sigma_3;
-    const double t327 = params_59*sigma_5;
-    const double t328 = params_66*sigma_6;
-    const double t329 = params_73*sigma_7;
-    const double t330 = t318*params_4;
-    const double t331 = t320*t330 + t315*params_4*params_3;
-    const double t332 = params_1*params_0;
-    const double t333 = 2.0*q_3;
-    const double t334 = (1.0/(params_7*params_7));
-    const double t335 = t334*params_10;
-    const double t336 = (1.0/(params_7));
-    const double t337 = t336*params_8;
-    const double t338 = 1.0 - t337;
-    const double t339 = t334*(params_9*params_9);
-    const double t340 = t335 + params_6*(t339 + (t338*t338));
-    const double t341 = -t335 + params_6*(-t339 + t336*t338*params_8);
-    const double t342 = params_52*sigma_4;
-    const double t343 = t336*params_9;
-    const double t344 = t338*t343 + t334*params_9*params_8;
-    const double t345 = params_6*params_0;
+    const double t310 = 2.0*q_2;
+    const double t311 = (1.0/(params_2*params_2));
+    const double t312 = t311*params_5;
+    const double t313 = t311*(params_4*params_4);
+    const double t314 = (1.0/(params_2));
+    const double t315 = t314*params_3;
+    const double t316 = 1.0 - t315;
+    const double t317 = -t312 + params_1*(-t313 + t314*t316*params_3);
+    const double t318 = t312 + params_1*(t313 + (t316*t316));
+    const double t319 = params_11*sigma_0;
+    const double t320 = params_21*sigma_1;
+    const double t321 = params_31*sigma_2;
+    const double t322 = params_41*sigma_3;
+    const double t323 = params_59*sigma_5;
+    const double t324 = params_66*sigma_6;
+    const double t325 = params_73*sigma_7;
+    const double t326 = t314*params_4;
+    const double t327 = t316*t326 + t311*params_4*params_3;
+    const double t328 = params_1*params_0;
+    const double t329 = 2.0*q_3;
+    const double t330 = (1.0/(params_7*params_7));
+    const double t331 = t330*params_10;
+    const double t332 = (1.0/(params_7));
+    const double t333 = t332*params_8;
+    const double t334 = 1.0 - t333;
+    const double t335 = t330*(params_9*params_9);
+    const double t336 = t331 + params_6*(t335 + (t334*t334));
+    const double t337 = -t331 + params_6*(-t335 + t332*t334*params_8);
+    const double t338 = params_52*sigma_4;
+    const double t339 = t332*params_9;
+    const double t340 = t334*t339 + t330*params_9*params_8;
+    const double t341 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -3589,10 +3619,10 @@ void upper_limb_oi_natural_reactions(const double *q, const double *qd, const do
     const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
     const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
     const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
-    R[0] = t321*qdd_2 + t322*qdd_0 + lam_0*(-t314 + 2.0*q_0) - t323*(mf_w_m1_0_x - mf_g_S1_x) - t324*(mf_w_m2_0_x - mf_g_S1_x_2) - t325*(mf_w_m3_0_x - mf_g_S1_x_3) - t326*(mf_w_m4_2_x - mf_g_S1_x_5) - t326*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t327*(mf_w_m6_0_x - mf_g_S1_x_6) - t328*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t329*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t330*t332 - t331*params_1*qdd_3;
-    R[1] = t321*qdd_3 + t322*qdd_1 + params_1*params_0 + lam_0*(-t333 + 2.0*q_1) - t319*t332 - t323*(mf_w_m1_0_y - mf_g_S1_y) - t324*(mf_w_m2_0_y - mf_g_S1_y_2) - t325*(mf_w_m3_0_y - mf_g_S1_y_3) - t326*(mf_w_m4_2_y - mf_g_S1_y_5) - t326*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t327*(mf_w_m6_0_y - mf_g_S1_y_6) - t328*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t329*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t331*params_1*qdd_2;
-    R[2] = t340*qdd_2 + t341*qdd_4 + lam_1*(t314 - 2.0*q_4) - t323*(-mf_g_S2_x - mf_w_m1_0_x) - t324*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t325*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t326*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t327*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t342*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t343*t345 - t344*params_6*qdd_5;
-    R[3] = t340*qdd_3 + t341*qdd_5 + params_6*params_0 + lam_1*(t333 - 2.0*q_5) - t323*(-mf_g_S2_y - mf_w_m1_0_y) - t324*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t325*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t326*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t327*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t337*t345 - t342*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t344*params_6*qdd_4;
+    R[0] = t317*qdd_2 + t318*qdd_0 + lam_0*(-t310 + 2.0*q_0) - t319*(mf_w_m1_0_x - mf_g_S1_x) - t320*(mf_w_m2_0_x - mf_g_S1_x_2) - t321*(mf_w_m3_0_x - mf_g_S1_x_3) - t322*(mf_w_m4_2_x - mf_g_S1_x_5) - t322*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t323*(mf_w_m6_0_x - mf_g_S1_x_6) - t324*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t325*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t326*t328 - t327*params_1*qdd_3;
+    R[1] = t317*qdd_3 + t318*qdd_1 + params_1*params_0 + lam_0*(-t329 + 2.0*q_1) - t315*t328 - t319*(mf_w_m1_0_y - mf_g_S1_y) - t320*(mf_w_m2_0_y - mf_g_S1_y_2) - t321*(mf_w_m3_0_y - mf_g_S1_y_3) - t322*(mf_w_m4_2_y - mf_g_S1_y_5) - t322*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t323*(mf_w_m6_0_y - mf_g_S1_y_6) - t324*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t325*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t327*params_1*qdd_2;
+    R[2] = t336*qdd_2 + t337*qdd_4 + lam_1*(t310 - 2.0*q_4) - t319*(-mf_g_S2_x - mf_w_m1_0_x) - t320*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t321*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t322*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t323*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t338*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t339*t341 - t340*params_6*qdd_5;
+    R[3] = t336*qdd_3 + t337*qdd_5 + params_6*params_0 + lam_1*(t329 - 2.0*q_5) - t319*(-mf_g_S2_y - mf_w_m1_0_y) - t320*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t321*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t322*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t323*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t333*t341 - t338*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t340*params_6*qdd_4;
 }
 
 void upper_limb_oi_natural_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)
@@ -5671,7 +5701,7 @@ void upper_limb_oi_matrix_r_muscle_lengths_batch(long n, const double *q, const 
 
 #if SYMBIO_IN_PART(1)
 /* muscle shortening velocities v = −dl/dt (eq. 24)
- * operations: 1151 before CSE, 139 after */
+ * operations: 1181 before CSE, 138 after */
 void upper_limb_oi_matrix_r_muscle_velocities(const double *q, const double *qd, const double *s, const double *params, double *v)
 {
     const double q_0 = q[0];
@@ -5731,36 +5761,32 @@ void upper_limb_oi_matrix_r_muscle_velocities(const double *q, const double *qd,
     const double t271 = -t270;
     const double t272 = t266*t271;
     const double t273 = M_PI - atan2(t262*t267 - t269*t272, t262*t272 + t267*t269);
-    const double t274 = (1.0/(params_2*params_2));
-    const double t275 = t271*t274*(qd_2 - qd_0);
-    const double t276 = (1.0/(params_7*params_7));
-    const double t277 = t265*t274*(qd_3 - qd_1);
-    const double t278 = t275 - t277 + t268*t276*(qd_5 - qd_3) - t260*t276*(qd_4 - qd_2);
-    const double t279 = t277 - t275;
-    const double t280 = t262*params_58 - t261*t268*params_57;
-    const double t281 = t263 + t280 + s_0;
-    const double t282 = -t281 - params_55;
-    const double t283 = t262*params_57 + t269*params_58;
-    const double t284 = t283 + q_3 - s_1;
-    const double t285 = t284 - params_56;
-    const double t286 = (1.0/sqrt((t282*t282) + (t285*t285)));
-    const double t287 = t285*t286;
-    const double t288 = t282*t286;
-    const double t289 = t266*params_62;
-    const double t290 = t262*params_65 - t261*t268*params_64;
-    const double t291 = -t264 - t290 - t265*t289 + t266*t271*params_63;
-    const double t292 = t269*params_65;
-    const double t293 = t262*params_64;
-    const double t294 = t292 + t293 - t270 - t271*t289 - t265*t266*params_63;
-    const double t295 = (1.0/sqrt((t291*t291) + (t294*t294)));
-    v[0] = t278*(params_19 + t273*(params_18 + t273*(params_17 + t273*params_16)));
-    v[1] = t278*(params_29 + t273*(params_28 + t273*(params_27 + t273*params_26)));
-    v[2] = t278*(params_39 + t273*(params_38 + t273*(params_37 + t273*params_36)));
-    v[3] = t278*(params_50 + t273*(params_49 + t273*(params_48 + t273*params_47))) + t279*params_46;
-    v[4] = t278*(t280*t287 + t283*t288) + t279*(t281*t287 + t284*t288);
-    v[5] = t278*(t290*t294*t295 - t291*t295*(-t292 - t293));
-    v[6] = -t279*params_71;
-    v[7] = t279*params_78;
+    const double t274 = (t265*(qd_3 - qd_1) - t271*(qd_2 - qd_0))/((t265*t265) + (t271*t271));
+    const double t275 = -t274 + (t268*(qd_5 - qd_3) - t260*(qd_4 - qd_2))/((t260*t260) + (t268*t268));
+    const double t276 = t262*params_58 - t261*t268*params_57;
+    const double t277 = t263 + t276 + s_0;
+    const double t278 = -t277 - params_55;
+    const double t279 = t262*params_57 + t269*params_58;
+    const double t280 = t279 + q_3 - s_1;
+    const double t281 = t280 - params_56;
+    const double t282 = (1.0/sqrt((t278*t278) + (t281*t281)));
+    const double t283 = t281*t282;
+    const double t284 = t278*t282;
+    const double t285 = t266*params_62;
+    const double t286 = t262*params_65 - t261*t268*params_64;
+    const double t287 = -t264 - t286 - t265*t285 + t266*t271*params_63;
+    const double t288 = t269*params_65;
+    const double t289 = t262*params_64;
+    const double t290 = t288 + t289 - t270 - t271*t285 - t265*t266*params_63;
+    const double t291 = (1.0/sqrt((t287*t287) + (t290*t290)));
+    v[0] = t275*(params_19 + t273*(params_18 + t273*(params_17 + t273*params_16)));
+    v[1] = t275*(params_29 + t273*(params_28 + t273*(params_27 + t273*params_26)));
+    v[2] = t275*(params_39 + t273*(params_38 + t273*(params_37 + t273*params_36)));
+    v[3] = t274*params_46 + t275*(params_50 + t273*(params_49 + t273*(params_48 + t273*params_47)));
+    v[4] = t274*(t277*t283 + t280*t284) + t275*(t276*t283 + t279*t284);
+    v[5] = t275*(t286*t290*t291 - t287*t291*(-t288 - t289));
+    v[6] = -t274*params_71;
+    v[7] = t274*params_78;
 }
 
 void upper_limb_oi_matrix_r_muscle_velocities_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *v)
@@ -5813,46 +5839,46 @@ void upper_limb_oi_matrix_r_moment_arms(const double *q, const double *s, const 
     const double params_65 = params[65];
     const double params_71 = params[71];
     const double params_78 = params[78];
-    const double t296 = -q_2;
-    const double t297 = (1.0/(params_7));
-    const double t298 = t297*(q_5 - q_3);
-    const double t299 = q_4 - q_2;
-    const double t300 = t298*params_58 - t297*t299*params_57;
-    const double t301 = t296 + t300 + s_0;
-    const double t302 = -t301 - params_55;
-    const double t303 = t297*t299;
-    const double t304 = t298*params_57 + t303*params_58;
-    const double t305 = t304 + q_3 - s_1;
-    const double t306 = t305 - params_56;
-    const double t307 = (1.0/sqrt((t302*t302) + (t306*t306)));
-    const double t308 = t306*t307;
-    const double t309 = t302*t307;
-    const double t310 = (1.0/(params_2));
-    const double t311 = t296 + q_0;
-    const double t312 = -t311;
-    const double t313 = t310*t312;
-    const double t314 = q_1 - q_3;
-    const double t315 = -t314;
-    const double t316 = t310*t315;
-    const double t317 = M_PI - atan2(t298*t313 - t303*t316, t298*t316 + t303*t313);
-    const double t318 = t310*params_62;
-    const double t319 = t298*params_65 - t297*t299*params_64;
-    const double t320 = -t311 - t319 - t312*t318 + t310*t315*params_63;
-    const double t321 = t303*params_65;
-    const double t322 = t298*params_64;
-    const double t323 = t321 + t322 - t314 - t315*t318 - t310*t312*params_63;
-    const double t324 = (1.0/sqrt((t320*t320) + (t323*t323)));
+    const double t292 = -q_2;
+    const double t293 = (1.0/(params_7));
+    const double t294 = t293*(q_5 - q_3);
+    const double t295 = q_4 - q_2;
+    const double t296 = t294*params_58 - t293*t295*params_57;
+    const double t297 = t292 + t296 + s_0;
+    const double t298 = -t297 - params_55;
+    const double t299 = t293*t295;
+    const double t300 = t294*params_57 + t299*params_58;
+    const double t301 = t300 + q_3 - s_1;
+    const double t302 = t301 - params_56;
+    const double t303 = (1.0/sqrt((t298*t298) + (t302*t302)));
+    const double t304 = t302*t303;
+    const double t305 = t298*t303;
+    const double t306 = (1.0/(params_2));
+    const double t307 = t292 + q_0;
+    const double t308 = -t307;
+    const double t309 = t306*t308;
+    const double t310 = q_1 - q_3;
+    const double t311 = -t310;
+    const double t312 = t306*t311;
+    const double t313 = M_PI - atan2(t294*t309 - t299*t312, t294*t312 + t299*t309);
+    const double t314 = t306*params_62;
+    const double t315 = t294*params_65 - t293*t295*params_64;
+    const double t316 = -t307 - t315 - t308*t314 + t306*t311*params_63;
+    const double t317 = t299*params_65;
+    const double t318 = t294*params_64;
+    const double t319 = t317 + t318 - t310 - t311*t314 - t306*t308*params_63;
+    const double t320 = (1.0/sqrt((t316*t316) + (t319*t319)));
     for (int k = 0; k < 16; ++k) r[k] = 0.0;
     r[3] = params_46;
-    r[4] = t301*t308 + t305*t309;
+    r[4] = t297*t304 + t301*t305;
     r[6] = -params_71;
     r[7] = params_78;
-    r[8] = params_19 + t317*(params_18 + t317*(params_17 + t317*params_16));
-    r[9] = params_29 + t317*(params_28 + t317*(params_27 + t317*params_26));
-    r[10] = params_39 + t317*(params_38 + t317*(params_37 + t317*params_36));
-    r[11] = params_50 + t317*(params_49 + t317*(params_48 + t317*params_47));
-    r[12] = t300*t308 + t304*t309;
-    r[13] = t319*t323*t324 - t320*t324*(-t321 - t322);
+    r[8] = params_19 + t313*(params_18 + t313*(params_17 + t313*params_16));
+    r[9] = params_29 + t313*(params_28 + t313*(params_27 + t313*params_26));
+    r[10] = params_39 + t313*(params_38 + t313*(params_37 + t313*params_36));
+    r[11] = params_50 + t313*(params_49 + t313*(params_48 + t313*params_47));
+    r[12] = t296*t304 + t300*t305;
+    r[13] = t315*t319*t320 - t316*t320*(-t317 - t318);
 }
 
 void upper_limb_oi_matrix_r_moment_arms_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *r)
@@ -5905,21 +5931,21 @@ void upper_limb_oi_matrix_r_constraint_jacobian(const double *q, const double *s
     const double q_5 = q[5];
     (void)s;
     (void)params;
-    const double t325 = 2.0*q_2;
-    const double t326 = -t325 + 2.0*q_0;
-    const double t327 = 2.0*q_3;
-    const double t328 = -t327 + 2.0*q_1;
-    const double t329 = t325 - 2.0*q_4;
-    const double t330 = t327 - 2.0*q_5;
+    const double t321 = 2.0*q_2;
+    const double t322 = -t321 + 2.0*q_0;
+    const double t323 = 2.0*q_3;
+    const double t324 = -t323 + 2.0*q_1;
+    const double t325 = t321 - 2.0*q_4;
+    const double t326 = t323 - 2.0*q_5;
     for (int k = 0; k < 24; ++k) C[k] = 0.0;
-    C[0] = t326;
-    C[1] = t328;
-    C[2] = -t326;
-    C[3] = -t328;
-    C[8] = t329;
-    C[9] = t330;
-    C[10] = -t329;
-    C[11] = -t330;
+    C[0] = t322;
+    C[1] = t324;
+    C[2] = -t322;
+    C[3] = -t324;
+    C[8] = t325;
+    C[9] = t326;
+    C[10] = -t325;
+    C[11] = -t326;
     C[12] = 1.0;
     C[19] = 1.0;
 }
@@ -5947,14 +5973,14 @@ void upper_limb_oi_matrix_r_constraint_rhs(const double *q, const double *qd, co
     const double s_4 = s[4];
     const double s_5 = s[5];
     (void)params;
-    const double t331 = 2.0*qd_2;
-    const double t332 = t331 - 2.0*qd_0;
-    const double t333 = 2.0*qd_3;
-    const double t334 = t333 - 2.0*qd_1;
-    const double t335 = t331 - 2.0*qd_4;
-    const double t336 = t333 - 2.0*qd_5;
-    rhs[0] = t332*qd_0 + t334*qd_1 - t332*qd_2 - t334*qd_3;
-    rhs[1] = t335*qd_4 + t336*qd_5 - t335*qd_2 - t336*qd_3;
+    const double t327 = 2.0*qd_2;
+    const double t328 = t327 - 2.0*qd_0;
+    const double t329 = 2.0*qd_3;
+    const double t330 = t329 - 2.0*qd_1;
+    const double t331 = t327 - 2.0*qd_4;
+    const double t332 = t329 - 2.0*qd_5;
+    rhs[0] = t328*qd_0 + t330*qd_1 - t328*qd_2 - t330*qd_3;
+    rhs[1] = t331*qd_4 + t332*qd_5 - t331*qd_2 - t332*qd_3;
     rhs[2] = s_4;
     rhs[3] = s_5;
 }
@@ -5981,52 +6007,52 @@ void upper_limb_oi_matrix_r_velocity_matrix(const double *q, const double *s, co
     (void)s;
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t337 = 2.0*q_2;
-    const double t338 = -t337 + 2.0*q_0;
-    const double t339 = 2.0*q_3;
-    const double t340 = -t339 + 2.0*q_1;
-    const double t341 = t337 - 2.0*q_4;
-    const double t342 = t339 - 2.0*q_5;
-    const double t343 = q_3 - q_1;
-    const double t344 = (1.0/(params_2*params_2));
-    const double t345 = q_2 - q_0;
-    const double t346 = t344/(t344*(t343*t343) + t344*(t345*t345));
-    const double t347 = t343*t346;
-    const double t348 = t345*t346;
-    const double t349 = (1.0/(params_2));
-    const double t350 = (1.0/(params_7));
-    const double t351 = t349*t350;
-    const double t352 = t351*(q_4 - q_2);
-    const double t353 = q_5 - q_3;
-    const double t354 = t343*t351;
-    const double t355 = t345*t352 + t353*t354;
-    const double t356 = t345*t351;
-    const double t357 = t353*t356 - t343*t352;
-    const double t358 = (1.0/(((t355*t355) + (t357*t357))));
-    const double t359 = -t357*t358;
-    const double t360 = t351*t353;
-    const double t361 = t355*t358;
+    const double t333 = 2.0*q_2;
+    const double t334 = -t333 + 2.0*q_0;
+    const double t335 = 2.0*q_3;
+    const double t336 = -t335 + 2.0*q_1;
+    const double t337 = t333 - 2.0*q_4;
+    const double t338 = t335 - 2.0*q_5;
+    const double t339 = q_3 - q_1;
+    const double t340 = (1.0/(params_2*params_2));
+    const double t341 = q_2 - q_0;
+    const double t342 = t340/(t340*(t339*t339) + t340*(t341*t341));
+    const double t343 = t339*t342;
+    const double t344 = t341*t342;
+    const double t345 = (1.0/(params_2));
+    const double t346 = (1.0/(params_7));
+    const double t347 = t345*t346;
+    const double t348 = t347*(q_4 - q_2);
+    const double t349 = q_5 - q_3;
+    const double t350 = t339*t347;
+    const double t351 = t341*t348 + t349*t350;
+    const double t352 = t341*t347;
+    const double t353 = t349*t352 - t339*t348;
+    const double t354 = (1.0/(((t351*t351) + (t353*t353))));
+    const double t355 = -t353*t354;
+    const double t356 = t347*t349;
+    const double t357 = t351*t354;
     for (int k = 0; k < 36; ++k) A[k] = 0.0;
-    A[0] = t338;
-    A[1] = t340;
-    A[2] = -t338;
-    A[3] = -t340;
-    A[8] = t341;
-    A[9] = t342;
-    A[10] = -t341;
-    A[11] = -t342;
+    A[0] = t334;
+    A[1] = t336;
+    A[2] = -t334;
+    A[3] = -t336;
+    A[8] = t337;
+    A[9] = t338;
+    A[10] = -t337;
+    A[11] = -t338;
     A[12] = 1.0;
     A[19] = 1.0;
-    A[24] = t347;
-    A[25] = -t348;
-    A[26] = -t347;
-    A[27] = t348;
-    A[30] = -t352*t359 - t360*t361;
-    A[31] = t352*t361 - t359*t360;
-    A[32] = t359*(t352 - t356) + t361*(t354 + t360);
-    A[33] = t359*(-t354 + t349*t350*t353) + t361*(-t352 - t356);
-    A[34] = t356*t359 - t354*t361;
-    A[35] = t354*t359 + t356*t361;
+    A[24] = t343;
+    A[25] = -t344;
+    A[26] = -t343;
+    A[27] = t344;
+    A[30] = -t348*t355 - t356*t357;
+    A[31] = t348*t357 - t355*t356;
+    A[32] = t355*(t348 - t352) + t357*(t350 + t356);
+    A[33] = t355*(-t350 + t345*t346*t349) + t357*(-t348 - t352);
+    A[34] = t352*t355 - t350*t357;
+    A[35] = t350*t355 + t352*t357;
 }
 
 void upper_limb_oi_matrix_r_velocity_matrix_batch(long n, const double *q, const double *s, const double *params, long params_stride, double *A)
@@ -6058,125 +6084,125 @@ void upper_limb_oi_matrix_r_acceleration_rhs(const double *q, const double *qd, 
     const double s_5 = s[5];
     const double params_2 = params[2];
     const double params_7 = params[7];
-    const double t362 = 2.0*qd_2;
-    const double t363 = t362 - 2.0*qd_0;
-    const double t364 = 2.0*qd_3;
-    const double t365 = t364 - 2.0*qd_1;
-    const double t366 = t362 - 2.0*qd_4;
-    const double t367 = t364 - 2.0*qd_5;
-    const double t368 = q_3 - q_1;
-    const double t369 = -2.0*q_2 + 2.0*q_0;
-    const double t370 = (1.0/(params_2*params_2*params_2*params_2));
-    const double t371 = (1.0/(params_2*params_2));
-    const double t372 = q_2 - q_0;
-    const double t373 = t371*(t372*t372);
-    const double t374 = t371*(t368*t368);
-    const double t375 = t373 + t374;
-    const double t376 = (1.0/(t375*t375));
-    const double t377 = t370*t376;
-    const double t378 = -t369*t377;
-    const double t379 = t368*t378;
-    const double t380 = t372*t378;
-    const double t381 = t371/t375;
-    const double t382 = t381*qd_3 - t381*qd_1;
-    const double t383 = t369*t377;
-    const double t384 = -2.0*q_3 + 2.0*q_1;
-    const double t385 = -t384;
-    const double t386 = t377*t385;
-    const double t387 = t381*qd_2 - t381*qd_0;
-    const double t388 = t377*t384;
-    const double t389 = t368*t388;
-    const double t390 = t372*t388;
-    const double t391 = (1.0/(params_2));
-    const double t392 = (1.0/(params_7));
-    const double t393 = t391*t392;
-    const double t394 = t368*t393;
-    const double t395 = q_5 - q_3;
-    const double t396 = t393*t395;
-    const double t397 = t394 + t396;
-    const double t398 = q_4 - q_2;
-    const double t399 = t393*t398;
-    const double t400 = t372*t399 + t394*t395;
-    const double t401 = t372*t393;
-    const double t402 = t395*t401 - t368*t399;
-    const double t403 = (t400*t400) + (t402*t402);
-    const double t404 = (1.0/(t403));
-    const double t405 = t399 - t401;
-    const double t406 = t404*t405;
-    const double t407 = -t397;
-    const double t408 = -t402;
-    const double t409 = (1.0/(t403*t403));
-    const double t410 = 2.0*t399;
-    const double t411 = 2.0*t401;
-    const double t412 = 2.0*t394;
-    const double t413 = 2.0*t396;
-    const double t414 = -t400*(t410 - t411) - t402*(t412 + t413);
-    const double t415 = t409*t414;
-    const double t416 = t408*t415;
-    const double t417 = t400*t415;
-    const double t418 = t393*t404;
-    const double t419 = t408*t418;
-    const double t420 = -2.0*t419;
-    const double t421 = t404*t407;
-    const double t422 = t394*t406;
-    const double t423 = -t419;
-    const double t424 = t396*t406;
-    const double t425 = t399 + t401;
-    const double t426 = -t425;
-    const double t427 = t396 - t394;
-    const double t428 = t404*t427;
-    const double t429 = t400*t418;
-    const double t430 = t401*t406;
-    const double t431 = t399*t406;
-    const double t432 = t409*(-t400*t411 + 2.0*t368*t391*t392*t402);
-    const double t433 = t408*t432;
-    const double t434 = t400*t432;
-    const double t435 = t401*t404;
-    const double t436 = t404/(params_7*params_7);
-    const double t437 = t371*t436;
-    const double t438 = t372*t437;
-    const double t439 = t368*t437;
-    const double t440 = t395*t438 + t398*t439;
-    const double t441 = t419 + t440;
-    const double t442 = -t429;
-    const double t443 = t394*t428;
-    const double t444 = t373*t436 + t374*t436;
-    const double t445 = t398*t438;
-    const double t446 = t395*t439;
-    const double t447 = t400*t410 + t402*t413;
-    const double t448 = t409*t447;
-    const double t449 = t408*t448;
-    const double t450 = t400*t448;
-    const double t451 = t399*t404;
-    const double t452 = t423 + t440;
-    const double t453 = t396*t428;
-    const double t454 = t446 - t445;
-    const double t455 = t437*(t398*t398);
-    const double t456 = t437*(t395*t395);
-    const double t457 = -t400*(-t412 + 2.0*t391*t392*t395) - t402*(-t410 - t411);
-    const double t458 = t409*t457;
-    const double t459 = t408*t458;
-    const double t460 = t400*t458;
-    const double t461 = t401*t428;
-    const double t462 = t404*t425;
-    const double t463 = t399*t428;
-    const double t464 = -t400*t412 - t402*t411;
-    const double t465 = t409*t464;
-    const double t466 = t408*t465;
-    const double t467 = t400*t465;
-    const double t468 = t394*t404;
-    const double t469 = t429 + t454;
-    const double t470 = -t402*t410 + 2.0*t391*t392*t395*t400;
-    const double t471 = t396*t404;
-    const double t472 = t409*t470;
-    const double t473 = t408*t472;
-    const double t474 = t400*t472;
-    a[0] = t363*qd_0 + t365*qd_1 - t363*qd_2 - t365*qd_3;
-    a[1] = t366*qd_4 + t367*qd_5 - t366*qd_2 - t367*qd_3;
+    const double t358 = 2.0*qd_2;
+    const double t359 = t358 - 2.0*qd_0;
+    const double t360 = 2.0*qd_3;
+    const double t361 = t360 - 2.0*qd_1;
+    const double t362 = t358 - 2.0*qd_4;
+    const double t363 = t360 - 2.0*qd_5;
+    const double t364 = q_3 - q_1;
+    const double t365 = -2.0*q_2 + 2.0*q_0;
+    const double t366 = (1.0/(params_2*params_2*params_2*params_2));
+    const double t367 = (1.0/(params_2*params_2));
+    const double t368 = q_2 - q_0;
+    const double t369 = t367*(t368*t368);
+    const double t370 = t367*(t364*t364);
+    const double t371 = t369 + t370;
+    const double t372 = (1.0/(t371*t371));
+    const double t373 = t366*t372;
+    const double t374 = -t365*t373;
+    const double t375 = t364*t374;
+    const double t376 = t368*t374;
+    const double t377 = t367/t371;
+    const double t378 = t377*qd_3 - t377*qd_1;
+    const double t379 = t365*t373;
+    const double t380 = -2.0*q_3 + 2.0*q_1;
+    const double t381 = -t380;
+    const double t382 = t373*t381;
+    const double t383 = t377*qd_2 - t377*qd_0;
+    const double t384 = t373*t380;
+    const double t385 = t364*t384;
+    const double t386 = t368*t384;
+    const double t387 = (1.0/(params_2));
+    const double t388 = (1.0/(params_7));
+    const double t389 = t387*t388;
+    const double t390 = t364*t389;
+    const double t391 = q_5 - q_3;
+    const double t392 = t389*t391;
+    const double t393 = t390 + t392;
+    const double t394 = q_4 - q_2;
+    const double t395 = t389*t394;
+    const double t396 = t368*t395 + t390*t391;
+    const double t397 = t368*t389;
+    const double t398 = t391*t397 - t364*t395;
+    const double t399 = (t396*t396) + (t398*t398);
+    const double t400 = (1.0/(t399));
+    const double t401 = t395 - t397;
+    const double t402 = t400*t401;
+    const double t403 = -t393;
+    const double t404 = -t398;
+    const double t405 = (1.0/(t399*t399));
+    const double t406 = 2.0*t395;
+    const double t407 = 2.0*t397;
+    const double t408 = 2.0*t390;
+    const double t409 = 2.0*t392;
+    const double t410 = -t396*(t406 - t407) - t398*(t408 + t409);
+    const double t411 = t405*t410;
+    const double t412 = t404*t411;
+    const double t413 = t396*t411;
+    const double t414 = t389*t400;
+    const double t415 = t404*t414;
+    const double t416 = -2.0*t415;
+    const double t417 = t400*t403;
+    const double t418 = t390*t402;
+    const double t419 = -t415;
+    const double t420 = t392*t402;
+    const double t421 = t395 + t397;
+    const double t422 = -t421;
+    const double t423 = t392 - t390;
+    const double t424 = t400*t423;
+    const double t425 = t396*t414;
+    const double t426 = t397*t402;
+    const double t427 = t395*t402;
+    const double t428 = t405*(-t396*t407 + 2.0*t364*t387*t388*t398);
+    const double t429 = t404*t428;
+    const double t430 = t396*t428;
+    const double t431 = t397*t400;
+    const double t432 = t400/(params_7*params_7);
+    const double t433 = t367*t432;
+    const double t434 = t368*t433;
+    const double t435 = t364*t433;
+    const double t436 = t391*t434 + t394*t435;
+    const double t437 = t415 + t436;
+    const double t438 = -t425;
+    const double t439 = t390*t424;
+    const double t440 = t369*t432 + t370*t432;
+    const double t441 = t394*t434;
+    const double t442 = t391*t435;
+    const double t443 = t396*t406 + t398*t409;
+    const double t444 = t405*t443;
+    const double t445 = t404*t444;
+    const double t446 = t396*t444;
+    const double t447 = t395*t400;
+    const double t448 = t419 + t436;
+    const double t449 = t392*t424;
+    const double t450 = t442 - t441;
+    const double t451 = t433*(t394*t394);
+    const double t452 = t433*(t391*t391);
+    const double t453 = -t396*(-t408 + 2.0*t387*t388*t391) - t398*(-t406 - t407);
+    const double t454 = t405*t453;
+    const double t455 = t404*t454;
+    const double t456 = t396*t454;
+    const double t457 = t397*t424;
+    const double t458 = t400*t421;
+    const double t459 = t395*t424;
+    const double t460 = -t396*t408 - t398*t407;
+    const double t461 = t405*t460;
+    const double t462 = t404*t461;
+    const double t463 = t396*t461;
+    const double t464 = t390*t400;
+    const double t465 = t425 + t450;
+    const double t466 = -t398*t406 + 2.0*t387*t388*t391*t396;
+    const double t467 = t392*t400;
+    const double t468 = t405*t466;
+    const double t469 = t404*t468;
+    const double t470 = t396*t468;
+    a[0] = t359*qd_0 + t361*qd_1 - t359*qd_2 - t361*qd_3;
+    a[1] = t362*qd_4 + t363*qd_5 - t362*qd_2 - t363*qd_3;
     a[2] = s_4;
     a[3] = s_5;
-    a[4] = -qd_2*(t382 + t379*qd_2 + t380*qd_1 - t379*qd_0 - t380*qd_3) - qd_0*(-t382 - t368*t383*qd_0 - t372*t383*qd_3 + t368*t369*t370*t376*qd_2 + t369*t370*t372*t376*qd_1) - qd_3*(-t387 - t368*t386*qd_0 - t372*t386*qd_3 + t368*t370*t376*t385*qd_2 + t370*t372*t376*t385*qd_1) - qd_1*(t387 + t389*qd_2 + t390*qd_1 - t389*qd_0 - t390*qd_3);
-    a[5] = -qd_2*(qd_2*(t420 + t397*t406 + t397*t417 + t405*t416 + t406*t407) + qd_4*(t419 - t422 + t401*t416 + t401*t421 - t394*t417) + qd_0*(-t423 - t424 - t396*t417 - t399*t416 - t399*t421) + qd_3*(t406*t426 + t407*t428 + t416*t427 + t417*t426) + qd_5*(t429 + t430 + t394*t416 + t394*t421 + t401*t417) + qd_1*(t431 - t429 - t396*t416 - t396*t421 + t391*t392*t398*t400*t409*t414)) - qd_4*(qd_2*(t419 + t422 + t397*t434 + t397*t435 + t405*t433) + qd_4*(t401*t433 - t394*t434) + qd_0*(-t441 - t396*t434 - t399*t433) + qd_3*(t442 + t443 + t426*t434 + t426*t435 + t427*t433) + qd_5*(t444 + t394*t433 + t401*t434) + qd_1*(t429 + t445 - t446 + t399*t434 - t396*t433)) - qd_0*(qd_2*(t419 + t424 + t397*t450 + t405*t449 - t397*t451) + qd_4*(t452 + t401*t449 - t394*t450) + qd_0*(-t396*t450 - t399*t449) + qd_3*(t429 + t453 + t426*t450 + t427*t449 - t426*t451) + qd_5*(t442 + t454 + t394*t449 + t401*t450) + qd_1*(-t455 - t456 - t396*t449 + t391*t392*t398*t400*t409*t447)) - qd_3*(qd_2*(t397*t428 + t397*t460 + t405*t459 + t406*t425) + qd_4*(-t429 - t443 - t394*t460 + t372*t391*t392*t404*t425 + t372*t391*t392*t408*t409*t457) + qd_0*(-t442 - t453 - t396*t460 - t399*t459 - t425*t451) + qd_3*(t420 + t425*t428 + t426*t428 + t426*t460 + t427*t459) + qd_5*(t419 + t461 + t394*t459 + t394*t462 + t401*t460) + qd_1*(t419 + t463 + t399*t460 - t396*t459 - t396*t462)) - qd_5*(qd_2*(t429 - t430 + t397*t467 + t397*t468 + t405*t466) + qd_4*(-t444 - t394*t467 + t372*t391*t392*t408*t409*t464) + qd_0*(-t469 - t396*t467 - t399*t466) + qd_3*(t419 - t461 + t426*t467 + t426*t468 + t427*t466) + qd_5*(t394*t466 + t401*t467) + qd_1*(t452 + t399*t467 - t396*t466)) - qd_1*(qd_2*(-t429 - t431 - t397*t471 + t397*t400*t409*t470 + t405*t408*t409*t470) + qd_4*(t469 + t401*t473 - t394*t474) + qd_0*(t455 + t456 - t396*t474 - t399*t473) + qd_3*(t419 - t463 + t426*t474 + t427*t473 - t426*t471) + qd_5*(-t441 + t368*t391*t392*t408*t409*t470 + t372*t391*t392*t400*t409*t470) + qd_1*(t399*t474 - t396*t473));
+    a[4] = -qd_2*(t378 + t375*qd_2 + t376*qd_1 - t375*qd_0 - t376*qd_3) - qd_0*(-t378 - t364*t379*qd_0 - t368*t379*qd_3 + t364*t365*t366*t372*qd_2 + t365*t366*t368*t372*qd_1) - qd_3*(-t383 - t364*t382*qd_0 - t368*t382*qd_3 + t364*t366*t372*t381*qd_2 + t366*t368*t372*t381*qd_1) - qd_1*(t383 + t385*qd_2 + t386*qd_1 - t385*qd_0 - t386*qd_3);
+    a[5] = -qd_2*(qd_2*(t416 + t393*t402 + t393*t413 + t401*t412 + t402*t403) + qd_4*(t415 - t418 + t397*t412 + t397*t417 - t390*t413) + qd_0*(-t419 - t420 - t392*t413 - t395*t412 - t395*t417) + qd_3*(t402*t422 + t403*t424 + t412*t423 + t413*t422) + qd_5*(t425 + t426 + t390*t412 + t390*t417 + t397*t413) + qd_1*(t427 - t425 - t392*t412 - t392*t417 + t387*t388*t394*t396*t405*t410)) - qd_4*(qd_2*(t415 + t418 + t393*t430 + t393*t431 + t401*t429) + qd_4*(t397*t429 - t390*t430) + qd_0*(-t437 - t392*t430 - t395*t429) + qd_3*(t438 + t439 + t422*t430 + t422*t431 + t423*t429) + qd_5*(t440 + t390*t429 + t397*t430) + qd_1*(t425 + t441 - t442 + t395*t430 - t392*t429)) - qd_0*(qd_2*(t415 + t420 + t393*t446 + t401*t445 - t393*t447) + qd_4*(t448 + t397*t445 - t390*t446) + qd_0*(-t392*t446 - t395*t445) + qd_3*(t425 + t449 + t422*t446 + t423*t445 - t422*t447) + qd_5*(t438 + t450 + t390*t445 + t397*t446) + qd_1*(-t451 - t452 - t392*t445 + t387*t388*t394*t396*t405*t443)) - qd_3*(qd_2*(t393*t424 + t393*t456 + t401*t455 + t402*t421) + qd_4*(-t425 - t439 - t390*t456 + t368*t387*t388*t400*t421 + t368*t387*t388*t404*t405*t453) + qd_0*(-t438 - t449 - t392*t456 - t395*t455 - t421*t447) + qd_3*(t416 + t421*t424 + t422*t424 + t422*t456 + t423*t455) + qd_5*(t415 + t457 + t390*t455 + t390*t458 + t397*t456) + qd_1*(t415 + t459 + t395*t456 - t392*t455 - t392*t458)) - qd_5*(qd_2*(t425 - t426 + t393*t463 + t393*t464 + t401*t462) + qd_4*(-t440 - t390*t463 + t368*t387*t388*t404*t405*t460) + qd_0*(-t465 - t392*t463 - t395*t462) + qd_3*(t415 - t457 + t422*t463 + t422*t464 + t423*t462) + qd_5*(t390*t462 + t397*t463) + qd_1*(t448 + t395*t463 - t392*t462)) - qd_1*(qd_2*(-t425 - t427 - t393*t467 + t393*t396*t405*t466 + t401*t404*t405*t466) + qd_4*(t465 + t397*t469 - t390*t470) + qd_0*(t451 + t452 - t392*t470 - t395*t469) + qd_3*(t415 - t459 + t422*t470 + t423*t469 - t422*t467) + qd_5*(-t437 + t364*t387*t388*t404*t405*t466 + t368*t387*t388*t396*t405*t466) + qd_1*(t395*t470 - t392*t469));
 }
 
 void upper_limb_oi_matrix_r_acceleration_rhs_batch(long n, const double *q, const double *qd, const double *s, const double *params, long params_stride, double *a)
@@ -6418,38 +6444,38 @@ void upper_limb_oi_matrix_r_reactions(const double *q, const double *qd, const d
     const double t169 = t151 + t123*params_78;
     const double t170 = t168*t48 + t169*t51;
     const double t171 = t169*t48 - t168*t51;
-    const double t475 = 2.0*q_2;
-    const double t476 = (1.0/(params_2*params_2));
-    const double t477 = t476*params_5;
-    const double t478 = t476*(params_4*params_4);
-    const double t479 = (1.0/(params_2));
-    const double t480 = t479*params_3;
-    const double t481 = 1.0 - t480;
-    const double t482 = -t477 + params_1*(-t478 + t479*t481*params_3);
-    const double t483 = t477 + params_1*(t478 + (t481*t481));
-    const double t484 = params_11*sigma_0;
-    const double t485 = params_21*sigma_1;
-    const double t486 = params_31*sigma_2;
-    const double t487 = params_41*sigma_3;
-    const double t488 = params_59*sigma_5;
-    const double t489 = params_66*sigma_6;
-    const double t490 = params_73*sigma_7;
-    const double t491 = t479*params_4;
-    const double t492 = t481*t491 + t476*params_4*params_3;
-    const double t493 = params_1*params_0;
-    const double t494 = 2.0*q_3;
-    const double t495 = (1.0/(params_7*params_7));
-    const double t496 = t495*params_10;
-    const double t497 = (1.0/(params_7));
-    const double t498 = t497*params_8;
-    const double t499 = 1.0 - t498;
-    const double t500 = t495*(params_9*params_9);
-    const double t501 = t496 + params_6*(t500 + (t499*t499));
-    const double t502 = -t496 + params_6*(-t500 + t497*t499*params_8);
-    const double t503 = params_52*sigma_4;
-    const double t504 = t497*params_9;
-    const double t505 = t499*t504 + t495*params_9*params_8;
-    const double t506 = params_6*params_0;
+    const double t471 = 2.0*q_2;
+    const double t472 = (1.0/(params_2*params_2));
+    const double t473 = t472*params_5;
+    const double t474 = t472*(params_4*params_4);
+    const double t475 = (1.0/(params_2));
+    const double t476 = t475*params_3;
+    const double t477 = 1.0 - t476;
+    const double t478 = -t473 + params_1*(-t474 + t475*t477*params_3);
+    const double t479 = t473 + params_1*(t474 + (t477*t477));
+    const double t480 = params_11*sigma_0;
+    const double t481 = params_21*sigma_1;
+    const double t482 = params_31*sigma_2;
+    const double t483 = params_41*sigma_3;
+    const double t484 = params_59*sigma_5;
+    const double t485 = params_66*sigma_6;
+    const double t486 = params_73*sigma_7;
+    const double t487 = t475*params_4;
+    const double t488 = t477*t487 + t472*params_4*params_3;
+    const double t489 = params_1*params_0;
+    const double t490 = 2.0*q_3;
+    const double t491 = (1.0/(params_7*params_7));
+    const double t492 = t491*params_10;
+    const double t493 = (1.0/(params_7));
+    const double t494 = t493*params_8;
+    const double t495 = 1.0 - t494;
+    const double t496 = t491*(params_9*params_9);
+    const double t497 = t492 + params_6*(t496 + (t495*t495));
+    const double t498 = -t492 + params_6*(-t496 + t493*t495*params_8);
+    const double t499 = params_52*sigma_4;
+    const double t500 = t493*params_9;
+    const double t501 = t495*t500 + t491*params_9*params_8;
+    const double t502 = params_6*params_0;
     const double mf_w_m1_0_x = t57;
     const double mf_w_m1_0_y = t58;
     const double mf_w_m2_0_x = t72;
@@ -6496,10 +6522,10 @@ void upper_limb_oi_matrix_r_reactions(const double *q, const double *qd, const d
     const double mf_g_S1_y_7 = t34*(t167*mf_w_m7_0_x - t166*mf_w_m7_0_y);
     const double mf_g_S1_x_8 = t34*(-t170*mf_w_m8_0_x - t171*mf_w_m8_0_y);
     const double mf_g_S1_y_8 = t34*(t171*mf_w_m8_0_x - t170*mf_w_m8_0_y);
-    R[0] = t482*qdd_2 + t483*qdd_0 + lam_0*(-t475 + 2.0*q_0) - t484*(mf_w_m1_0_x - mf_g_S1_x) - t485*(mf_w_m2_0_x - mf_g_S1_x_2) - t486*(mf_w_m3_0_x - mf_g_S1_x_3) - t487*(mf_w_m4_2_x - mf_g_S1_x_5) - t487*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t488*(mf_w_m6_0_x - mf_g_S1_x_6) - t489*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t490*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t491*t493 - t492*params_1*qdd_3;
-    R[1] = t482*qdd_3 + t483*qdd_1 + params_1*params_0 + lam_0*(-t494 + 2.0*q_1) - t480*t493 - t484*(mf_w_m1_0_y - mf_g_S1_y) - t485*(mf_w_m2_0_y - mf_g_S1_y_2) - t486*(mf_w_m3_0_y - mf_g_S1_y_3) - t487*(mf_w_m4_2_y - mf_g_S1_y_5) - t487*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t488*(mf_w_m6_0_y - mf_g_S1_y_6) - t489*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t490*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t492*params_1*qdd_2;
-    R[2] = t501*qdd_2 + t502*qdd_4 + lam_1*(t475 - 2.0*q_4) - t484*(-mf_g_S2_x - mf_w_m1_0_x) - t485*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t486*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t487*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t488*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t503*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t504*t506 - t505*params_6*qdd_5;
-    R[3] = t501*qdd_3 + t502*qdd_5 + params_6*params_0 + lam_1*(t494 - 2.0*q_5) - t484*(-mf_g_S2_y - mf_w_m1_0_y) - t485*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t486*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t487*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t488*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t498*t506 - t503*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t505*params_6*qdd_4;
+    R[0] = t478*qdd_2 + t479*qdd_0 + lam_0*(-t471 + 2.0*q_0) - t480*(mf_w_m1_0_x - mf_g_S1_x) - t481*(mf_w_m2_0_x - mf_g_S1_x_2) - t482*(mf_w_m3_0_x - mf_g_S1_x_3) - t483*(mf_w_m4_2_x - mf_g_S1_x_5) - t483*(-mf_g_S1_x_4 - mf_w_m4_0_x) - t484*(mf_w_m6_0_x - mf_g_S1_x_6) - t485*(-mf_g_S1_x_7 - mf_w_m7_0_x) - t486*(-mf_g_S1_x_8 - mf_w_m8_0_x) - t487*t489 - t488*params_1*qdd_3;
+    R[1] = t478*qdd_3 + t479*qdd_1 + params_1*params_0 + lam_0*(-t490 + 2.0*q_1) - t476*t489 - t480*(mf_w_m1_0_y - mf_g_S1_y) - t481*(mf_w_m2_0_y - mf_g_S1_y_2) - t482*(mf_w_m3_0_y - mf_g_S1_y_3) - t483*(mf_w_m4_2_y - mf_g_S1_y_5) - t483*(-mf_g_S1_y_4 - mf_w_m4_0_y) - t484*(mf_w_m6_0_y - mf_g_S1_y_6) - t485*(-mf_g_S1_y_7 - mf_w_m7_0_y) - t486*(-mf_g_S1_y_8 - mf_w_m8_0_y) + t488*params_1*qdd_2;
+    R[2] = t497*qdd_2 + t498*qdd_4 + lam_1*(t471 - 2.0*q_4) - t480*(-mf_g_S2_x - mf_w_m1_0_x) - t481*(-mf_g_S2_x_2 - mf_w_m2_0_x) - t482*(-mf_g_S2_x_3 - mf_w_m3_0_x) - t483*(-mf_g_S2_x_4 - mf_w_m4_2_x) - t484*(-mf_g_S2_x_6 - mf_w_m6_0_x) - t499*(-mf_g_S2_x_5 - mf_w_m5_0_x) - t500*t502 - t501*params_6*qdd_5;
+    R[3] = t497*qdd_3 + t498*qdd_5 + params_6*params_0 + lam_1*(t490 - 2.0*q_5) - t480*(-mf_g_S2_y - mf_w_m1_0_y) - t481*(-mf_g_S2_y_2 - mf_w_m2_0_y) - t482*(-mf_g_S2_y_3 - mf_w_m3_0_y) - t483*(-mf_g_S2_y_4 - mf_w_m4_2_y) - t484*(-mf_g_S2_y_6 - mf_w_m6_0_y) - t494*t502 - t499*(-mf_g_S2_y_5 - mf_w_m5_0_y) + t501*params_6*qdd_4;
 }
 
 void upper_limb_oi_matrix_r_reactions_batch(long n, const double *q, const double *qd, const double *qdd, const double *s, const double *sigma, const double *lam, const double *params, long params_stride, double *R)

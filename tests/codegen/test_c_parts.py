@@ -37,3 +37,42 @@ def test_parts_build_and_agree(tmp_path, monkeypatch):
     done = subprocess.run(["cc", "-O0", "-fsyntax-only", str(tmp_path / "pkg" / "kernels.c")],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_every_constant_the_c_printer_names_is_defined(tmp_path):
+    """SymPy's C printer writes π/4, 1/π, √2, … as M_PI_4, M_1_PI, M_SQRT2 (math.h names
+    that strict C99 does not define): kernels.c defines each one it may write, and a
+    kernel with them compiles with -std=c99 -pedantic."""
+    import math
+
+    import sympy as sp
+    from sympy.printing.c import get_math_macros
+
+    from symbio.codegen.functions import Kernel, Output
+    from symbio.codegen.printers import c_body, straight_line
+
+    model = planar_chain(2, muscles_per_segment=1)
+    compiled(model, tmp_path / "pkg", coords=["joint"], targets=["c"], build_c=False)
+    src = (tmp_path / "pkg" / "kernels.c").read_text()
+    for name in set(get_math_macros().values()):
+        assert f"#ifndef {name}\n#define {name} " in src, name
+    x = sp.Symbol("x", real=True)
+    exprs = [sp.pi / 4 + x, 1 / sp.pi + x, sp.sqrt(2) + x, sp.E + x, 2 / sp.pi + x,
+             sp.sqrt(2) / 2 + x]
+    k = Kernel("k", "", {"q": [x]}, [Output("y", sp.Matrix(exprs))])
+    body = "\n".join(c_body(straight_line(k)))
+    assert "M_PI_4" in body and "M_E" in body
+    begin = src.index("/* the constants")
+    block = src[begin: src.index("#endif", src.index("#define M_SQRT1_2")) + len("#endif")]
+    prog = tmp_path / "m.c"
+    prog.write_text(
+        "#include <math.h>\n#include <stdio.h>\n" + block + "\n"
+        "void k(const double *q, double *y) {\n" + body + "\n}\n"
+        "int main(void) {\n    double q[1] = {1.0}, y[6];\n    k(q, y);\n"
+        '    printf("%.17g %.17g\\n", y[0], y[2]);\n    return 0;\n}\n')
+    exe = tmp_path / "m"
+    done = subprocess.run(["cc", "-std=c99", "-pedantic", "-Werror", "-o", str(exe), str(prog),
+                           "-lm"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
+    assert float(out[0]) == math.pi / 4 + 1 and float(out[1]) == math.sqrt(2) + 1

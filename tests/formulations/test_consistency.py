@@ -39,6 +39,7 @@ def _off_distal():
 MODELS["chain3"] = lambda: _chain(3)
 MODELS["chain6"] = lambda: _chain(6)
 MODELS["chain3_off_distal"] = _off_distal
+MODELS["branched"] = lambda: load_model("tests/data/branched.toml")  # a tree
 
 _CACHE: dict[str, AllSets] = {}
 

@@ -21,6 +21,24 @@ from tests.formulations._states import (
 )
 
 
+def _knee_moves_a_shank_point():
+    """moving_knee with the tibialis anterior's origin (on the shank) moved by the knee,
+    which its straight piece (shank to foot) does not span: the knee still changes its
+    length."""
+    import tempfile
+    from pathlib import Path
+
+    text = Path("tests/data/moving_knee.toml").read_text()
+    old = 'origin = { body = "shank", at = ["0.13 m", "0.02 m"], z = "0.1 m" }'
+    assert old in text
+    text = text.replace(old, 'origin = { body = "shank", z = "0.1 m", moving = { joint = '
+                        '"knee", xi = { theta = [-2.0, 0.0, 0.2], value = [0.10, 0.13, 0.14] }, '
+                        'eta = { theta = [-2.0, 0.0, 0.2], value = [0.03, 0.02, 0.02] } } }')
+    path = Path(tempfile.mkdtemp()) / "moving_point.toml"
+    path.write_text(text)
+    return load_model(path)
+
+
 def _models():
     from symbio.model.library import planar_chain
 
@@ -28,6 +46,8 @@ def _models():
         "upper_limb": lambda: load_model("upper_limb"),
         "chain3": lambda: planar_chain(3, muscles_per_segment=3, moving_support=True, seed=3),
         "moving_knee": lambda: load_model("tests/data/moving_knee.toml"),
+        "branched": lambda: load_model("tests/data/branched.toml"),
+        "moving_point": _knee_moves_a_shank_point,
     }
 
 
@@ -98,4 +118,30 @@ def test_velocity_is_minus_length_rate(name):
             got = ev(v, **state(0.0)).ravel()
             assert np.isfinite(got).all()
             worst = max(worst, float(np.abs(got - fd).max()))
+            if hasattr(eq, "B_projected") and eq.B_projected is not None:
+                # eq. (10): B̄ from the moment arms equals DᵀB (a joint that only moves a
+                # path point included)
+                kw = state(0.0)
+                np.testing.assert_allclose(ev(eq.B, **kw), ev(eq.B_projected, **kw),
+                                           rtol=1e-10, atol=1e-12)
         assert worst < 1e-8, (coords, worst)  # m/s; the differences are good to ~1e-11
+
+
+def test_natural_joint_rates_are_the_angles_derivatives_off_the_constraints():
+    """Measured points (markers) put |Q − P| off the segment's length: the natural set's
+    joint rates are still the exact derivatives of its relative angles (the chain rule of
+    atan2), at arbitrary x and ẋ."""
+    model = load_model("tests/data/branched.toml")
+    eq = derive(model, "natural")
+    ev = Evaluator(eq)
+    theta = sp.Matrix([eq.frames.relative_angle(j.name) for j in model.joints])
+    chain = theta.jacobian(eq.q) * sp.Matrix(eq.qd)
+    rng = np.random.default_rng(8)
+    J = derive(model, "absolute_angles")
+    x = Evaluator(J)(natural_points(model, J), q=random_angles(model, rng),
+                     r=np.zeros(2)).ravel()
+    for _ in range(5):
+        kw = dict(q=x + rng.normal(0, 0.01, x.size), qd=rng.normal(0, 1, x.size),
+                  r=np.zeros(2), rd=np.zeros(2))
+        np.testing.assert_allclose(ev(eq.joint_rates(), **kw), ev(chain, **kw),
+                                   rtol=1e-12, atol=1e-12)

@@ -2,7 +2,7 @@
 Newton–Euler velocity terms, gravity, inverse dynamics and reactions) equal the expanded
 projections of seed 004 eq. (10)–(11) — M̄ = DᵀMD, d̄ = DᵀMγ, f̄_g = Dᵀf_g, λ* — derived
 independently from the free bodies, on random states of models with point masses, loads,
-an off-distal joint, a moving support and a moving joint centre."""
+an off-distal joint, a moving support, a moving joint centre and a branched tree."""
 
 from __future__ import annotations
 
@@ -35,6 +35,7 @@ MODELS = {
     "chain4": _chain,
     "chain3_off_distal": _off_distal,
     "moving_knee": lambda: load_model("tests/data/moving_knee.toml"),
+    "branched": lambda: load_model("tests/data/branched.toml"),  # a tree, not a chain
 }
 
 

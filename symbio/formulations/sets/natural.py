@@ -101,17 +101,16 @@ class Natural(ConstrainedFormulation):
         return UnitVectorFrames(self.model, bodies, symbols.joint_at, alg)
 
     def joint_rates(self, eq) -> Any:
-        """θ̇_J = φ̇_child − φ̇_parent with φ̇ = u × u̇ of each body's unit axis u = (Q − P)/l
-        (d/dt atan2(u_y, u_x) on |u| = 1, which the constraints keep; the support does not
-        turn)."""
-        layout, symbols = self.layout, eq.symbols
+        """θ̇_J = φ̇_child − φ̇_parent with φ̇ = (d × ḋ)/(d · d) of each body's axis d = Q − P:
+        the derivative of its angle atan2(d_y, d_x), exact also where measured points put
+        |d| off the segment's length (the support does not turn)."""
+        layout = self.layout
         rate: dict[str, Any] = {self.model.support.name: sp.Integer(0)}
         for seg in self.model.segments:
             p, q = layout.P[seg.name], layout.Q[seg.name]
-            l = symbols.segments[seg.name].l
-            u = ((eq.q[2 * q] - eq.q[2 * p]) / l, (eq.q[2 * q + 1] - eq.q[2 * p + 1]) / l)
-            ud = ((eq.qd[2 * q] - eq.qd[2 * p]) / l, (eq.qd[2 * q + 1] - eq.qd[2 * p + 1]) / l)
-            rate[seg.name] = u[0] * ud[1] - u[1] * ud[0]
+            d = (eq.q[2 * q] - eq.q[2 * p], eq.q[2 * q + 1] - eq.q[2 * p + 1])
+            dd = (eq.qd[2 * q] - eq.qd[2 * p], eq.qd[2 * q + 1] - eq.qd[2 * p + 1])
+            rate[seg.name] = (d[0] * dd[1] - d[1] * dd[0]) / (d[0] ** 2 + d[1] ** 2)
         return sp.Matrix([rate[j.child] - rate[j.parent] for j in self.model.joints])
 
     def _on_points(self, symbols: ModelSymbols, body: str, at, force, let2=None) -> Any:

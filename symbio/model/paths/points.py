@@ -59,12 +59,16 @@ class PointsPath(PathBase):
         return self.points[-1].body
 
     def crossed_joints(self, model: Model) -> list[str]:
-        """The union of the joints spanned by the straight pieces, in model order."""
+        """The union of the joints spanned by the straight pieces, and of the joints that
+        move a moving point (its angle changes the length as well), in model order."""
         crossed: list[str] = []
         for a, b in zip(self.points[:-1], self.points[1:], strict=True):
             for j in model.joints_between(a.body, b.body):
                 if j not in crossed:
                     crossed.append(j)
+        for p in self.points:
+            if p.moving is not None and p.moving.joint not in crossed:
+                crossed.append(p.moving.joint)
         order = [j.name for j in model.joints]
         return sorted(crossed, key=order.index)
 
