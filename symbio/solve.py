@@ -14,7 +14,9 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import shutil
+import stat
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator
@@ -472,6 +474,10 @@ class ResultWriter:
         self._files: dict[str, IO[bytes]] = {}
         self._pool: ThreadPoolExecutor | None = None
         self._pending: Future | None = None
+        #: each chunk's rows go to the disk while the next is formatted and solved, so
+        #: that closing the file (its fsync) has only the last one left to write
+        self._syncer: ThreadPoolExecutor | None = None
+        self._syncs: list[Future] = []
 
     @property
     def activation_path(self) -> Path:
@@ -522,8 +528,13 @@ class ResultWriter:
 
     def _write_rows(self, part: MotionSolution) -> None:
         if self.suffix == ".csv":
-            write_rows(self._files["main"], [part.time, part.status, *part.columns().values()],
+            main = self._files["main"]
+            write_rows(main, [part.time, part.status, *part.columns().values()],
                        ",", engine=self.engine)
+            main.flush()
+            if self._syncer is None:
+                self._syncer = ThreadPoolExecutor(1, thread_name_prefix="symbio-sync")
+            self._syncs.append(self._syncer.submit(_data_sync, main.fileno()))
         else:
             forces, act = _sto_columns(part)
             for rows, cols, path in (("main_rows", forces, self.path),
@@ -537,6 +548,9 @@ class ResultWriter:
         try:
             if kind is None:
                 self._wait()
+                for sync in self._syncs:  # the chunks on disk (raising what that raised)
+                    with _naming(self.path):
+                        sync.result()
         except BaseException:
             self._close_pool()
             stack.__exit__(*sys.exc_info())
@@ -559,6 +573,10 @@ class ResultWriter:
             self._pool.shutdown(wait=True)
             self._pool = None
         self._pending = None
+        if self._syncer is not None:  # no sync may outlive the file it syncs
+            self._syncer.shutdown(wait=True)
+            self._syncer = None
+        self._syncs = []
 
     def _finish(self) -> None:
         first = self._first
@@ -581,6 +599,13 @@ class ResultWriter:
         meta = {"data_file": self.path.name, **extra, **first.metadata(self.tally)}
         self._sidecar = Path(str(self.path) + ".json")
         write_text(self._sidecar, json.dumps(meta, indent=2, ensure_ascii=False) + "\n")
+
+
+def _data_sync(fd: int) -> None:
+    """The file's data to the disk (fdatasync where there is one); a device or a pipe
+    (``-o /dev/stdout``) has nothing to sync."""
+    if stat.S_ISREG(os.fstat(fd).st_mode):
+        getattr(os, "fdatasync", os.fsync)(fd)
 
 
 @contextlib.contextmanager

@@ -246,3 +246,26 @@ def test_the_polars_rows_read_back_as_the_python_rows(tmp_path, points_overhead)
     assert list(a.columns) == list(b.columns) and (a.status == b.status).all()
     np.testing.assert_array_equal(a.drop(columns="status").to_numpy(),
                                   b.drop(columns="status").to_numpy())
+
+
+def test_each_chunk_goes_to_the_disk_while_the_next_is_written(tmp_path, points_overhead,
+                                                              monkeypatch):
+    """The writer syncs every chunk's rows as it goes (the close then has only the last to
+    flush), on the file it writes; a pipe or device (-o /dev/stdout) is not synced."""
+    model, traj = points_overhead
+    parts = list(solve_chunks(model, traj, chunk_frames=100))
+    synced = []
+    real = solve_mod._data_sync
+    monkeypatch.setattr(solve_mod, "_data_sync", lambda fd: (synced.append(
+        os.fstat(fd).st_size), real(fd)))
+    with ResultWriter(tmp_path / "r.csv") as w:
+        for part in parts:
+            w.add(part)
+    assert len(synced) == len(parts) == 4
+    assert synced == sorted(synced) and synced[-1] == (tmp_path / "r.csv").stat().st_size
+    r, wfd = os.pipe()
+    try:
+        real(wfd)  # nothing to sync on a pipe: no error
+    finally:
+        os.close(r)
+        os.close(wfd)
