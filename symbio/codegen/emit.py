@@ -119,6 +119,7 @@ def _kernel_context(
     memo: dict[str, dict] | None = None,
 ) -> dict:
     k = sl.kernel
+    memo = {} if memo is None else memo  # printed lines, per target
     sizes = {a: len(s) for a, s in k.args.items()}
     sizes.setdefault("params", len(k.args.get("params", [])) if n_params is None else n_params)
     c_args, c_batch, c_call = _c_signature(k)
@@ -134,11 +135,9 @@ def _kernel_context(
         "c_arg_doc": _arg_doc(k, prefix),
         "c_batch_args": c_batch,
         "c_batch_call": c_call,
-        "c_body": c_body(sl, memo=None if memo is None else memo.setdefault("c", {})),
-        "numpy_body": numpy_body(
-            sl, memo=None if memo is None else memo.setdefault("numpy", {})),
-        "casadi_body": casadi_body(
-            sl, memo=None if memo is None else memo.setdefault("casadi", {})),
+        "c_body": c_body(sl, memo=memo.setdefault("c", {})),
+        "numpy_body": numpy_body(sl, memo=memo.setdefault("numpy", {})),
+        "casadi_body": casadi_body(sl, memo=memo.setdefault("casadi", {})),
         "py_args": ", ".join(arrays + ["params=None"]),
         "py_arg_names": ", ".join(arrays + ["params"]),
         "py_call_arrays": ", ".join(arrays + ["params"]),

@@ -212,14 +212,14 @@ def straight_line(
             head, inter_reduced = _cse(inter_exprs, temps_gen)
             if known is not None:
                 known[key] = (head, inter_reduced)
-        start = max([start, *(int(t.name[1:]) + 1 for t, _ in head)])
+        start = _next_temporary(head, start)
         tail, reduced = _cse(flat, sp.numbered_symbols("t", start=start))
         replacements = list(head) + list(tail)
         reduced_all = list(inter_reduced) + list(reduced)
     else:
         replacements, reduced_all = _cse(flat, temps_gen)
     if known is not None:
-        known[NEXT_TEMPORARY] = max([start, *(int(t.name[1:]) + 1 for t, _ in replacements)])
+        known[NEXT_TEMPORARY] = _next_temporary(replacements, start)
     reduced = reduced_all[len(inter) :]
     temporaries = {t for t, _ in replacements}
     assignments = _topological(
@@ -238,15 +238,27 @@ def straight_line(
     for n in sizes:
         outputs.append(reduced[k : k + n])
         k += n
+    return StraightLine(kernel, replacements, outputs, _local_names(kernel, replacements))
+
+
+def _next_temporary(assignments: list[tuple[sp.Symbol, sp.Expr]], start: int) -> int:
+    """The number after the last temporary t<k> of ``assignments`` (at least ``start``)."""
+    return max([start, *(int(t.name[1:]) + 1 for t, _ in assignments
+                         if t.name.startswith("t") and t.name[1:].isdigit())])
+
+
+def _local_names(kernel: Kernel, assignments: list[tuple[sp.Symbol, sp.Expr]]) -> dict:
+    """The printed name of every symbol of a program: ``<vector>_<index>`` for the
+    arguments, its own for a temporary or named intermediate."""
     names: dict[sp.Symbol, str] = {}
     for vec, syms in kernel.args.items():
         for i, s in enumerate(syms):
             if s in names:  # symbio.formulations.identifiers keeps names apart
                 raise ValueError(f"{kernel.name}: symbol {s} is both {names[s]} and {vec}_{i}")
             names[s] = f"{vec}_{i}"
-    for t, _ in replacements:
+    for t, _ in assignments:
         names[t] = t.name
-    return StraightLine(kernel, replacements, outputs, names)
+    return names
 
 
 def _composed(kernel: Kernel, substitutions, known: dict[str, StraightLine]) -> StraightLine:
@@ -281,13 +293,7 @@ def _composed(kernel: Kernel, substitutions, known: dict[str, StraightLine]) -> 
         kernel.op_count += sl.kernel.op_count
         kernel.op_count_cse += sl.kernel.op_count_cse
     outputs = [by_name[o.name] for o in kernel.outputs]
-    names: dict[sp.Symbol, str] = {}
-    for vec, syms in kernel.args.items():
-        for i, s in enumerate(syms):
-            names[s] = f"{vec}_{i}"
-    for t, _ in assignments:
-        names[t] = t.name
-    return StraightLine(kernel, assignments, outputs, names)
+    return StraightLine(kernel, assignments, outputs, _local_names(kernel, assignments))
 
 
 def _cse(exprs: list, symbols) -> tuple[list, list]:

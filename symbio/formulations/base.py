@@ -386,6 +386,19 @@ def gravity_and_loads(
     return f
 
 
+def local_point(frames: Frames, f) -> tuple:
+    """The local coordinates (ξ, η) of the point of an :class:`AppliedForce` on its body:
+    the path's own where it gives them, else from the global point."""
+    return f.local if f.local is not None else frames[f.body].local(f.at)
+
+
+def on_angle(frames: Frames, coords: Sequence):
+    """``on_angle(joint, value)`` for :func:`distribution`: a generalized force ``value``
+    on a joint's relative angle, brought to ``coords`` (its Jacobianᵀ)."""
+    return lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
+        list(coords)).T * value
+
+
 def distribution(
     model: Model, symbols: ModelSymbols, muscles, n: int, force_at, on_angle=None,
     force_at_local=None,
@@ -597,8 +610,7 @@ class Formulation(ABC):
             muscles,
             len(coords),
             lambda body, at, force: self.generalized_force(frames, coords, body, at, force),
-            lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
-                list(coords)).T * value,
+            on_angle(frames, coords),
             lambda body, at, force: self.generalized_force_local(frames, coords, body, at, force),
         )
 
@@ -705,7 +717,9 @@ class Formulation(ABC):
 
     def muscle_matrix_program(self, eq: Equations) -> tuple[Any, list]:
         """(B, intermediates) as emitted."""
-        return eq.programs.get("B", (eq.B, []))
+        if "B" in eq.programs:  # (not eq.B: a lazy field, built only when asked)
+            return eq.programs["B"]
+        return eq.B, []
 
     def velocity_terms_program(self, eq: Equations) -> tuple[Any, list]:
         """(d, intermediates) as emitted."""

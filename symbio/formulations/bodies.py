@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from symbio.formulations._sympy import sp
-from symbio.formulations.base import SupportMotion, distribution, gravity_and_loads
+from symbio.formulations.base import SupportMotion, distribution, gravity_and_loads, on_angle
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
 from symbio.geometry.frames import BodyFrame, Frames, support_frame
@@ -85,7 +85,5 @@ def body_equations(
         frames,
     )
     muscles = [m.path.geometry(model, frames, symbols.muscles[m.name].path) for m in model.muscles]
-    B = distribution(model, symbols, muscles, n, wrench,
-                     lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
-                         list(p)).T * value)
+    B = distribution(model, symbols, muscles, n, wrench, on_angle(frames, p))
     return BodyEquations(frames, M, f_g, B, muscles)

@@ -33,6 +33,7 @@ from symbio.formulations.base import (
     ProjectedEquations,
     SupportMotion,
     applied_loads,
+    local_point,
 )
 from symbio.formulations.bodies import body_coordinate_names, body_equations
 from symbio.formulations.parameters import ModelSymbols
@@ -326,7 +327,7 @@ class ProjectiveFormulation(Formulation):
                 for f in geo.forces:
                     if f.body in frames.fixed:
                         continue
-                    at = f.local if f.local is not None else frames[f.body].local(f.at)
+                    at = local_point(frames, f)
                     applied.append((f.body, at[0], at[1], A * s * f.force[0], A * s * f.force[1]))
         force: dict[str, tuple] = {}
         torque: dict[str, Any] = {}

@@ -30,6 +30,8 @@ from symbio.formulations.base import (
     applied_loads,
     distribution,
     gravity_and_loads,
+    local_point,
+    on_angle,
 )
 from symbio.formulations.parameters import ModelSymbols
 from symbio.geometry.algebra import symbolic
@@ -152,8 +154,7 @@ class Natural(ConstrainedFormulation):
         return distribution(
             self.model, symbols, muscles, len(coords),
             lambda body, at, force: at_local(body, frames[body].local(at), force),
-            lambda joint, value: sp.Matrix([frames.relative_angle(joint)]).jacobian(
-                list(coords)).T * value,
+            on_angle(frames, coords),
             at_local,
         )
 
@@ -220,9 +221,8 @@ class Natural(ConstrainedFormulation):
                 A = symbols.muscles[mus.name].A
                 for f in geo.forces:
                     if f.body == seg.name:
-                        local = f.local if f.local is not None else frames[f.body].local(f.at)
-                        f_own += A * s * self._on_points(symbols, f.body, local, f.force,
-                                                         let2)
+                        f_own += A * s * self._on_points(symbols, f.body, local_point(frames, f),
+                                                         f.force, let2)
                     j_along = model.joint(f.joint) if f.along is not None else None
                     if j_along is not None and seg.name in (j_along.parent, j_along.child):
                         # a moving point's work along its own motion, on the two segments
@@ -260,7 +260,7 @@ class Natural(ConstrainedFormulation):
         values: dict = {}  # each intermediate as an expression of x (they nest: g of w)
         for sym, expr in steps:
             values[sym] = expr.xreplace(values)
-        eq = ConstrainedEquations(
+        return ConstrainedEquations(
             model=model,
             formulation=self,
             symbols=symbols,
@@ -284,7 +284,6 @@ class Natural(ConstrainedFormulation):
             lambdas=lam,
             programs={"B": (B_named, steps), "reactions": (R_named, steps)},
         )
-        return eq
 
     # ------------------------------------------------------------------------ runtime
     def coordinates(self, trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
