@@ -11,7 +11,8 @@ once (absolute angles), then runs, ``--repeat`` times each in a fresh process:
 
 Then, in this process, the results writer alone on ``--write-frames`` solved frames
 (:class:`symbio.solve.ResultWriter`, CSV), with each row formatter available: Python's
-``repr`` and Polars (the ``fast`` extra), in µs per frame. Targets: 10⁶ frames in ≤ 10 s
+``repr`` and Polars (the ``fast`` extra), in µs per frame, into a new file and onto the
+previous run's output. Targets: 10⁶ frames in ≤ 10 s
 and ≤ 1 GB; output ≤ 1 µs per frame. Prints a table and, last, one JSON line.
 
     python benchmarks/scale.py [--frames 1000000] [--repeat 3] [--write-frames 200000]
@@ -69,16 +70,24 @@ def timed(cmd: list[str]) -> tuple[float, float]:
     return wall, kb / 1024
 
 
-def writer_speed(parts, out: Path, engine: str, repeat: int) -> float:
-    """Best µs per frame of writing ``parts`` with ``engine``."""
+def writer_speed(parts, out: Path, engine: str, repeat: int, *, replace: bool) -> float:
+    """Best µs per frame of writing ``parts`` with ``engine`` into a new file (the previous
+    run's output removed and the disk synced before the clock starts), or, ``replace``,
+    onto the previous run's output (what re-running a command does: the old file's blocks
+    are freed by the rename, which this disk's online discard makes cost some ms/100 MB)."""
     n = sum(len(p.time) for p in parts)
     best = float("inf")
-    for _ in range(repeat):
+    for k in range(repeat + replace):  # replacing: a first run leaves a file to replace
+        if not replace:
+            for f in (out, Path(f"{out}.json")):
+                f.unlink(missing_ok=True)
+        os.sync()  # earlier runs' write-back and discards done before the clock starts
         t = time.perf_counter()
         with ResultWriter(out, engine=engine) as w:
             for p in parts:
                 w.add(p)
-        best = min(best, time.perf_counter() - t)
+        if not (replace and k == 0):
+            best = min(best, time.perf_counter() - t)
     return best / n * 1e6
 
 
@@ -109,7 +118,10 @@ def main() -> None:
     first = long_motion(work / "first.mot", args.write_frames)
     parts = list(solve_chunks(model, first, kernels_dir=kernels, resample=1, output="samples"))
     engines = ["python"] + (["polars"] if tabular.polars_available() else [])
-    writes = {e: writer_speed(parts, work / "w.csv", e, args.repeat) for e in engines}
+    writes = {e: writer_speed(parts, work / "w.csv", e, args.repeat, replace=False)
+              for e in engines}
+    replacing = {e: writer_speed(parts, work / "r.csv", e, args.repeat, replace=True)
+                 for e in engines}
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, NumPy {np.__version__}")
@@ -122,12 +134,14 @@ def main() -> None:
     print(f"\nresults writer (CSV, {args.write_frames} frames, {len(parts)} chunks; best of "
           f"{args.repeat}):")
     for e, us in writes.items():
-        print(f"  rows by {e:7s} {us:6.2f} µs per frame")
+        print(f"  rows by {e:7s} {us:6.2f} µs per frame into a new file, "
+              f"{replacing[e]:6.2f} onto an existing one")
     csv_row = rows[0]
     print(f"\ntargets: 10^6 frames <= 10 s: {csv_row['best_s']:.2f} s; <= 1 GB: "
           f"{csv_row['peak_mb']:.0f} MB; output <= 1 µs/frame: "
           + ", ".join(f"{e} {us:.2f}" for e, us in writes.items()))
     print(json.dumps({"benchmark": "scale", "runs": rows, "writer_us_per_frame": writes,
+                      "writer_replacing_us_per_frame": replacing,
                       "write_frames": args.write_frames}))
 
 

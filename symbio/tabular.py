@@ -24,7 +24,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-__all__ = ["ENGINES", "format_rows", "polars_available", "write_rows"]
+__all__ = ["ENGINES", "distinct", "format_rows", "polars_available", "write_rows"]
 
 #: ``format_rows`` engines: "auto" picks Polars for long tables when it is installed
 ENGINES = ("auto", "python", "polars")
@@ -88,6 +88,41 @@ def _is_text(c) -> bool:
     return len(c) > 0 and isinstance(c[0], str)
 
 
+#: :func:`distinct` compares with each distinct string in turn up to this many, then sorts
+FEW_DISTINCT = 8
+
+
+def distinct(column: Sequence[str] | np.ndarray) -> tuple[list[str], np.ndarray]:
+    """The distinct strings of ``column`` in order of first appearance, and each row's index
+    into them (uint32): a few (statuses) by one comparison pass each, which is ten times
+    faster than sorting the rows; more than :data:`FEW_DISTINCT` by ``numpy.unique``.
+
+    >>> distinct(["optimal", "optimal", "infeasible", "optimal"])
+    (['optimal', 'infeasible'], array([0, 0, 1, 0], dtype=uint32))
+    """
+    a = np.asarray(column, dtype=str)
+    rows = np.zeros(a.shape, dtype=np.uint32)
+    words: list[str] = []
+    left = np.ones(a.shape, dtype=bool)
+    start = 0
+    while len(words) < FEW_DISTINCT:
+        ahead = np.flatnonzero(left[start:])
+        if not ahead.size:
+            return words, rows
+        start += int(ahead[0])
+        same = a == a[start]
+        rows[same] = len(words)
+        left &= ~same
+        words.append(str(a[start]))
+    if not left.any():
+        return words, rows
+    uniq, first, inverse = np.unique(a, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # by first appearance, as above
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return [str(w) for w in uniq[order]], rank[inverse].astype(np.uint32)
+
+
 def _python_rows(cols: list, sep: str, missing: str) -> str:
     finite = math.isfinite
     as_text = [
@@ -106,9 +141,8 @@ def _polars_rows(fh: BinaryIO, cols: list, sep: str, missing: str) -> None:
     series = []
     for i, c in enumerate(cols):
         if _is_text(c):  # a few distinct strings: each once, then gathered row by row
-            words, rows = np.unique(np.asarray(c, dtype=str), return_inverse=True)
-            series.append(pl.Series(f"c{i}", words.tolist(), dtype=pl.String)
-                          .gather(rows.astype(np.uint32)))
+            words, rows = distinct(c)
+            series.append(pl.Series(f"c{i}", words, dtype=pl.String).gather(rows))
         else:
             c = np.asarray(c, dtype=float)
             if not np.isfinite(c).all():  # ±inf → NaN → null, written as ``missing``

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import subprocess
@@ -289,6 +290,14 @@ def test_compile_of_an_unchanged_model_reuses_the_package(tmp_path):
     with open(model, "a") as fh:
         fh.write("# a comment\n")
     assert "wrote" in run(*own, "-q").stdout
+    # made by another generator (an edited checkout of the same version): derived again
+    assert "up to date" in run(*own).stdout
+    manifest = json.loads((tmp_path / "k2" / "manifest.json").read_text())
+    assert manifest["generator_fingerprint"].startswith(manifest["generator"].split()[1] + "+")
+    manifest["generator_fingerprint"] += "0"
+    (tmp_path / "k2" / "manifest.json").write_text(json.dumps(manifest))
+    assert "wrote" in run(*own, "-q").stdout
+    assert "up to date" in run(*own).stdout
 
 
 def test_study_takes_a_motion_file_and_p(tmp_path):

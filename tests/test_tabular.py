@@ -73,3 +73,22 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match="different lengths"):
         format_rows([np.ones(2), np.ones(3)])
     assert format_rows([np.ones(0)]) == ""
+
+
+@pytest.mark.parametrize("kinds", [1, 3, tabular.FEW_DISTINCT, tabular.FEW_DISTINCT + 1, 40])
+def test_distinct_strings_index_every_row_by_first_appearance(kinds):
+    rng = np.random.default_rng(kinds)
+    words = np.array([f"s{k}" + "x" * k for k in range(kinds)])
+    column = words[rng.integers(0, kinds, 500)]
+    got, rows = tabular.distinct(column)
+    assert rows.dtype == np.uint32 and rows.shape == column.shape
+    assert [got[k] for k in rows] == list(column)  # every row its own string
+    assert len(got) == len(set(column))  # each once
+    # in order of first appearance (dict keeps insertion order)
+    assert got == list(dict.fromkeys(column.tolist()))
+
+
+def test_distinct_of_no_rows_and_of_a_list():
+    words, rows = tabular.distinct(np.array([], dtype=str))
+    assert words == [] and rows.shape == (0,)
+    assert tabular.distinct(["b", "a", "b"])[0] == ["b", "a"]

@@ -25,7 +25,7 @@ from symbio.codegen.escape import FILTERS
 from symbio.codegen.functions import Kernel, kernels_for
 from symbio.codegen.options import C_FLAGS, TARGETS, PackageFolderError
 from symbio.codegen.printers import StraightLine, c_body, casadi_body, numpy_body, straight_line
-from symbio.codegen.sources import source_files
+from symbio.codegen.sources import generator_fingerprint, source_files
 from symbio.formulations import ModelSymbols, formulation, names
 from symbio.formulations.base import SUPPORT_INPUTS, load_input_names
 from symbio.model import Model, content_hash
@@ -256,6 +256,9 @@ def compile_model(
     files["__init__.py"] = render("package_init.py.j2")
     manifest = {
         "generator": f"symbio {__version__}",
+        # the version and the generator's sources: `symbio compile` redoes a package whose
+        # generator differs (an edited checkout), not only one of another version
+        "generator_fingerprint": generator_fingerprint(),
         "model": model.name,
         "model_hash": content_hash(model),
         "source_files": source_files(model, out) if record_sources else {},

@@ -17,7 +17,6 @@ True
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import importlib
 import importlib.util
@@ -35,6 +34,11 @@ from typing import Any
 import numpy as np
 
 from symbio import __version__
+from symbio.codegen.sources import (  # noqa: F401 (GENERATOR_PARTS, sources_digest: API)
+    GENERATOR_PARTS,
+    generator_fingerprint,
+    sources_digest,
+)
 from symbio.formulations import canonical
 from symbio.kernels.cache import (
     KEY_FILE,
@@ -160,31 +164,6 @@ def import_package(path: str | Path, fresh: bool = False) -> ModuleType:
         del sys.modules[name]
         raise
     return mod
-
-
-#: the parts of symbio whose code decides what a kernel package holds (the model reader
-#: and its paths and muscles, the geometry, the formulations, the code generator)
-GENERATOR_PARTS = ("model", "geometry", "formulations", "codegen")
-
-
-@functools.lru_cache(maxsize=1)
-def generator_fingerprint() -> str:
-    """symbio's version and a digest of the generator's own sources: a cached package is
-    reused only by the code that made it (an edited checkout, or another build of the same
-    version, compiles anew). Read once per process (about 1 ms)."""
-    return f"{__version__}+{sources_digest(Path(__file__).resolve().parent.parent)}"
-
-
-def sources_digest(root: Path) -> str:
-    """A digest of the ``.py`` and ``.j2`` files (paths and bytes) under ``root``'s
-    :data:`GENERATOR_PARTS`."""
-    h = hashlib.sha256()
-    for part in GENERATOR_PARTS:
-        for path in sorted((root / part).rglob("*")):
-            if path.suffix in (".py", ".j2") and path.is_file():
-                h.update(path.relative_to(root).as_posix().encode())
-                h.update(path.read_bytes())
-    return h.hexdigest()[:12]
 
 
 def cache_key(model: Model, coordinate_sets: Iterable[str]) -> CacheKey:
