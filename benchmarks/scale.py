@@ -7,13 +7,19 @@ once (absolute angles), then runs, ``--repeat`` times each in a fresh process:
 
 - ``symbio solve upper_limb --motion long.mot -o long.csv -q`` (stress, p = 2, the
   defaults): the whole command, start to exit, and its peak resident memory;
-- the same with ``-o long.sto`` (OpenSim's layout: forces and activations).
+- the same with ``-o long.sto`` (OpenSim's layout: forces and activations);
+- the same without ``-o`` (the summary only): the difference is what writing the results
+  adds to the command (the rows are written while the next chunk is solved).
+
+Each round runs the three once, into new files (the previous outputs removed and the disk
+synced first).
 
 Then, in this process, the results writer alone on ``--write-frames`` solved frames
 (:class:`symbio.solve.ResultWriter`, CSV), with each row formatter available: Python's
 ``repr`` and Polars (the ``fast`` extra), in µs per frame, into a new file and onto the
-previous run's output. Targets: 10⁶ frames in ≤ 10 s
-and ≤ 1 GB; output ≤ 1 µs per frame. Prints a table and, last, one JSON line.
+previous run's output, beside the disk's own cost: the same bytes written and synced.
+Targets: 10⁶ frames in ≤ 10 s and ≤ 1 GB; output ≤ 1 µs per frame.
+Prints a table and, last, one JSON line.
 
     python benchmarks/scale.py [--frames 1000000] [--repeat 3] [--write-frames 200000]
 """
@@ -91,6 +97,24 @@ def writer_speed(parts, out: Path, engine: str, repeat: int, *, replace: bool) -
     return best / n * 1e6
 
 
+def disk_floor(data: bytes, out: Path, frames: int, repeat: int) -> float:
+    """Best µs per frame of writing ``data`` (the writer's output, already formatted) into
+    a new file and syncing it: what the disk alone costs, the floor under any writer that
+    leaves its output on the disk."""
+    best = float("inf")
+    for _ in range(repeat):
+        out.unlink(missing_ok=True)
+        os.sync()
+        t = time.perf_counter()
+        with open(out, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        best = min(best, time.perf_counter() - t)
+    out.unlink()
+    return best / frames * 1e6
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1_000_000)
@@ -104,15 +128,27 @@ def main() -> None:
     subprocess.run([*symbio_command(), "compile", "upper_limb", "-o", str(kernels),
                     "--coords", "absolute_angles", "-q"], check=True,
                    stdout=subprocess.DEVNULL)
+    # each variant once per round (a drifting machine touches all alike), into new files
+    variants = {"": [], ".csv": [], ".sto": []}  # "": no output (the summary only)
+    for _ in range(args.repeat):
+        for suffix, runs in variants.items():
+            out = ["-o", str(work / f"long{suffix}")] if suffix else []
+            for old in work.glob("long*.*"):
+                if old.suffix != ".mot":
+                    old.unlink()
+            os.sync()
+            runs.append(timed([*symbio_command(), "solve", "upper_limb", "--motion",
+                               str(motion), "--kernels", str(kernels), *out, "-q"]))
     rows = []
-    for suffix in (".csv", ".sto"):
-        cmd = [*symbio_command(), "solve", "upper_limb", "--motion", str(motion),
-               "--kernels", str(kernels), "-o", str(work / f"long{suffix}"), "-q"]
-        runs = [timed(cmd) for _ in range(args.repeat)]
+    for suffix, runs in variants.items():
         walls, mems = [r[0] for r in runs], [r[1] for r in runs]
-        rows.append({"run": f"symbio solve -o long{suffix}", "frames": args.frames,
+        rows.append({"run": f"symbio solve -o long{suffix}" if suffix else
+                     "symbio solve (no output)", "frames": args.frames,
                      "best_s": min(walls), "median_s": float(np.median(walls)),
                      "peak_mb": max(mems)})
+    # what writing the results adds to the command (it overlaps the solving)
+    output_cost = {r["run"]: (r["best_s"] - rows[0]["best_s"]) / args.frames * 1e6
+                   for r in rows[1:]}
 
     model = load_model("upper_limb")
     first = long_motion(work / "first.mot", args.write_frames)
@@ -122,6 +158,8 @@ def main() -> None:
               for e in engines}
     replacing = {e: writer_speed(parts, work / "r.csv", e, args.repeat, replace=True)
                  for e in engines}
+    floor = disk_floor((work / "w.csv").read_bytes(), work / "floor.csv", args.write_frames,
+                       args.repeat)
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, NumPy {np.__version__}")
@@ -136,12 +174,20 @@ def main() -> None:
     for e, us in writes.items():
         print(f"  rows by {e:7s} {us:6.2f} µs per frame into a new file, "
               f"{replacing[e]:6.2f} onto an existing one")
-    csv_row = rows[0]
+    print(f"  the same bytes written and synced (the disk alone) {floor:6.2f} µs per frame: "
+          + ", ".join(f"{e} {us / floor:.2f}x" for e, us in writes.items() if e != "python"))
+    print("  writing added to the command (best with output - best without): "
+          + ", ".join(f"{k[len('symbio solve '):]} {us:.2f}" for k, us in output_cost.items())
+          + " µs per frame")
+    csv_row = rows[1]
     print(f"\ntargets: 10^6 frames <= 10 s: {csv_row['best_s']:.2f} s; <= 1 GB: "
-          f"{csv_row['peak_mb']:.0f} MB; output <= 1 µs/frame: "
+          f"{csv_row['peak_mb']:.0f} MB; output <= 1 µs/frame: in the command "
+          f"{output_cost[csv_row['run']]:.2f}, the writer alone "
           + ", ".join(f"{e} {us:.2f}" for e, us in writes.items()))
     print(json.dumps({"benchmark": "scale", "runs": rows, "writer_us_per_frame": writes,
                       "writer_replacing_us_per_frame": replacing,
+                      "disk_floor_us_per_frame": floor,
+                      "output_cost_in_command_us_per_frame": output_cost,
                       "write_frames": args.write_frames}))
 
 

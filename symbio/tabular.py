@@ -4,8 +4,8 @@ OpenSim ``.sto`` outputs.
 Every number is written in its shortest form that reads back to the same double
 (Python's ``repr``; the same digits from Polars' writer), a non-finite value as
 ``missing``. Long tables are formatted by `Polars <https://pola.rs>`_ when it is installed
-(``pip install "symbio[fast]"``: about 1 µs per row of 27 numbers against 17 µs in
-Python); short ones in Python, which needs no import.
+(``pip install "symbio[fast]"``: about 0.4 µs per row of 25 fields on two cores, against
+17 µs in Python); short ones in Python, which needs no import.
 
 >>> import numpy as np
 >>> print(format_rows([np.array([0.0, 0.005]), ["optimal", "infeasible"],
