@@ -86,6 +86,12 @@ def cost_label(method: Cost | PseudoInverse) -> str:
     return method.kind + ("_regularized" if method.regularization else "")
 
 
+def takes_p(cost: str) -> bool:
+    """Whether the cost named ``cost`` (as :func:`cost_label` names it) has a power p: not
+    min–max, not the pseudoinverse (their outputs state no p)."""
+    return cost != "minmax" and not cost.startswith("pseudoinverse")
+
+
 class SolveError(ValueError):
     """A request :func:`solve_motion` cannot serve (unknown cost, a cost the coordinate
     set does not support): a bad value, not a failure of the pipeline."""
@@ -143,7 +149,8 @@ class MotionSolution:
         t = tally or RunTally.of(self)
         n_ok = t.counts["optimal"]
         lines = [
-            f"{self.model}: {t.frames} frames, cost {self.cost} (p = {self.p:g}), "
+            f"{self.model}: {t.frames} frames, cost {self.cost}"
+            + (f" (p = {self.p:g})" if takes_p(self.cost) else "") + ", "
             f"{self.coords} coordinates, solver {t.solver}"
             + ("" if self.muscle_model == "ideal" else f", muscles {self.muscle_model}"),
             f"  optimal {n_ok}, infeasible {t.counts['infeasible']}, "
@@ -262,7 +269,7 @@ class MotionSolution:
             "model_hash": self.model_hash,
             "model_file": self.source,
             "cost": self.cost,
-            "p": self.p,
+            "p": self.p if takes_p(self.cost) else None,
             "muscle_model": self.muscle_model,
             "coordinates": self.coords,
             "solver": t.solver,
@@ -286,8 +293,9 @@ class MotionSolution:
         """The description of the run, one line each (notes of the .sto header);
         ``solver``: the label of the whole run when this is one of its chunks."""
         lines = [
-            f"symbio solve: model {self.model}, cost {self.cost}, p {self.p:g}, "
-            f"coordinates {self.coords}, solver {solver or self.solution.solver}"
+            f"symbio solve: model {self.model}, cost {self.cost}, "
+            + (f"p {self.p:g}, " if takes_p(self.cost) else "")
+            + f"coordinates {self.coords}, solver {solver or self.solution.solver}"
             + ("" if self.muscle_model == "ideal" else f", muscles {self.muscle_model}"),
             *(
                 [

@@ -192,3 +192,22 @@ def test_command_line_costs_are_the_solver_costs():
     assert SOLVE_COSTS == COSTS
     for name in COSTS:
         assert cost_method(name) is not None
+
+
+@pytest.mark.parametrize(("cost", "stated"), [("minmax", False), ("pseudoinverse", False),
+                                              ("stress", True)])
+def test_only_a_cost_with_a_power_states_p(tmp_path, cost, stated):
+    """Min–max and the pseudoinverse have no p: their summary, .sto header and sidecar
+    say none (they said "p = 2", the command line's default)."""
+    from symbio.motion import read_sto_table
+    from symbio.solve import solve_motion
+
+    res = solve_motion(MODEL, "synthetic", cost=cost, p=3.0 if stated else 2.0)
+    first = res.summary().splitlines()[0]
+    assert ("(p = 3)" in first) is stated and ("p =" in first) is stated
+    res.save(tmp_path / "r.sto")
+    notes = read_sto_table(tmp_path / "r.sto").meta
+    header = (tmp_path / "r.sto").read_text(encoding="utf-8").split("endheader")[0]
+    assert (", p 3," in header) is stated and ("p 2" not in header), (notes, header)
+    meta = json.loads((tmp_path / "r.sto.json").read_text(encoding="utf-8"))
+    assert meta["p"] == (3.0 if stated else None)
