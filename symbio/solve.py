@@ -406,9 +406,12 @@ class RunTally:
         """Count the frames of ``part``, the run's next chunk."""
         status = np.asarray(part.status)
         ok = status == "optimal"
-        for k in self.counts:
-            self.counts[k] += int(np.sum(status == k))
         bad = np.flatnonzero(~ok)
+        self.counts["optimal"] += len(status) - bad.size
+        others = status[bad]  # the other statuses are read only where there are any
+        for k in self.counts:
+            if k != "optimal":
+                self.counts[k] += int(np.sum(others == k))
         if bad.size:
             self.without_solution.extend(int(k) + self.frames for k in bad)
             with np.errstate(invalid="ignore"):
@@ -417,20 +420,28 @@ class RunTally:
                     self.worst_residual = float(np.fmax(self.worst_residual,
                                                         np.nanmax(worst)))
         if ok.any():
-            peak = np.max(part.force[ok], axis=0)
+            rows = ok if bad.size else slice(None)  # a copy only when some frames are out
+            peak = _column_max(part.force[rows])
             self.peak_force = peak if self.peak_force is None else np.maximum(
                 self.peak_force, peak)
             for j, r in part.reactions.items():
-                mag = float(np.max(np.hypot(r[ok, 0], r[ok, 1])))
+                x, y = r[rows, 0], r[rows, 1]
+                mag = math.sqrt(float(np.max(x * x + y * y)))  # the largest |R|
                 self.peak_reaction[j] = max(self.peak_reaction.get(j, -math.inf), mag)
             if part.reserve is not None:
-                worst_r = np.max(np.abs(part.reserve[ok]), axis=0)
+                worst_r = _column_max(np.abs(part.reserve[rows]))
                 self.peak_reserve = worst_r if self.peak_reserve is None else np.maximum(
                     self.peak_reserve, worst_r)
         info = getattr(part.solution, "info", None) or {}
         self._solutions.append(_LabelOnly(str(part.solution.solver),
                                           info.get("fallback_frames", {})))
         self.frames += len(status)
+
+
+def _column_max(x: np.ndarray) -> np.ndarray:
+    """Each column's largest value of a (K, m) array, column by column: NumPy's reduction
+    along the rows of a narrow array walks it row by row, four times slower."""
+    return np.array([c.max() for c in x.T])
 
 
 @dataclass(frozen=True)
@@ -523,10 +534,10 @@ class ResultWriter:
             if self.suffix == ".csv":
                 cols = ["time", "status", *part.columns()]
                 self._files["main"].write((",".join(cols) + "\n").encode())
-        self.tally.add(part)
         if self._pool is None:
             self._pool = ThreadPoolExecutor(1, thread_name_prefix="symbio-writer")
         self._pending = self._pool.submit(self._write_rows, part)
+        self.tally.add(part)  # while the rows are formatted
 
     def _wait(self) -> None:
         """Wait for the rows being written (raising what their writing raised)."""

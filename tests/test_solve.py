@@ -211,3 +211,38 @@ def test_only_a_cost_with_a_power_states_p(tmp_path, cost, stated):
     assert (", p 3," in header) is stated and ("p 2" not in header), (notes, header)
     meta = json.loads((tmp_path / "r.sto.json").read_text(encoding="utf-8"))
     assert meta["p"] == (3.0 if stated else None)
+
+
+def test_the_run_tally_counts_and_peaks_over_the_optimal_frames():
+    """RunTally (what a chunked run's summary says) against plain NumPy over the whole
+    solution: statuses counted, peaks over the optimal frames only, two chunks = one."""
+    from collections import Counter
+    from dataclasses import replace
+
+    from symbio.solve import RunTally, solve_motion
+
+    res = solve_motion(MODEL, "synthetic", reserve=100.0)
+    status = np.asarray(res.status).astype("<U10")
+    status[[3, 50, 51]] = "infeasible"
+    status[200] = "failed"
+    force = res.force.copy()
+    force[50] = 1e9  # a frame without a solution does not count in the peaks
+    res = replace(res, status=status, force=force)
+    ok = status == "optimal"
+    half = len(status) // 2
+    parts = [replace(res, **{k: getattr(res, k)[s] for k in (
+        "time", "status", "force", "sigma", "residual", "reserve", "theta")},
+        reactions={j: r[s] for j, r in res.reactions.items()})
+        for s in (slice(None, half), slice(half, None))]
+    for tally in (RunTally.of(res), RunTally()):
+        if not tally.frames:
+            for part in parts:
+                tally.add(part)
+        assert tally.counts == {"optimal": int(ok.sum()), **{
+            k: v for k, v in Counter(status.tolist()).items() if k != "optimal"}, "failed": 1}
+        assert tally.without_solution == [3, 50, 51, 200] and tally.frames == len(status)
+        np.testing.assert_array_equal(tally.peak_force, np.max(force[ok], axis=0))
+        np.testing.assert_array_equal(tally.peak_reserve, np.max(np.abs(res.reserve[ok]), axis=0))
+        for j, r in res.reactions.items():
+            assert tally.peak_reaction[j] == pytest.approx(
+                np.max(np.hypot(r[ok, 0], r[ok, 1])), rel=1e-15)
