@@ -30,6 +30,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -158,8 +159,9 @@ def main() -> None:
               for e in engines}
     replacing = {e: writer_speed(parts, work / "r.csv", e, args.repeat, replace=True)
                  for e in engines}
-    floor = disk_floor((work / "w.csv").read_bytes(), work / "floor.csv", args.write_frames,
-                       args.repeat)
+    floor = disk_floor((work / "w.csv").read_bytes(), work / "floor.csv",
+                       sum(len(p.time) for p in parts), args.repeat)
+    shutil.rmtree(work)  # some hundred MB of motions and results
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, NumPy {np.__version__}")

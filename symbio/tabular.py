@@ -101,6 +101,8 @@ def distinct(column: Sequence[str] | np.ndarray) -> tuple[list[str], np.ndarray]
     (['optimal', 'infeasible'], array([0, 0, 1, 0], dtype=uint32))
     """
     a = np.asarray(column, dtype=str)
+    if a.ndim != 1:
+        raise ValueError(f"a column is one-dimensional, got shape {a.shape}")
     rows = np.zeros(a.shape, dtype=np.uint32)
     words: list[str] = []
     left = np.ones(a.shape, dtype=bool)

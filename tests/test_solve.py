@@ -225,15 +225,18 @@ def test_the_run_tally_counts_and_peaks_over_the_optimal_frames():
     status = np.asarray(res.status).astype("<U10")
     status[[3, 50, 51]] = "infeasible"
     status[200] = "failed"
-    force = res.force.copy()
-    force[50] = 1e9  # a frame without a solution does not count in the peaks
-    res = replace(res, status=status, force=force)
+    force, reserve = res.force.copy(), res.reserve.copy()
+    reactions = {j: r.copy() for j, r in res.reactions.items()}
+    for x in (force, reserve, *reactions.values()):
+        x[50] = 1e9  # a frame without a solution does not count in the peaks
+    res = replace(res, status=status, force=force, reserve=reserve, reactions=reactions)
     ok = status == "optimal"
-    half = len(status) // 2
+    # two chunks with frames out, one without (300: every frame optimal)
     parts = [replace(res, **{k: getattr(res, k)[s] for k in (
         "time", "status", "force", "sigma", "residual", "reserve", "theta")},
         reactions={j: r[s] for j, r in res.reactions.items()})
-        for s in (slice(None, half), slice(half, None))]
+        for s in (slice(None, 100), slice(100, 300), slice(300, None))]
+    assert (parts[2].status == "optimal").all()
     for tally in (RunTally.of(res), RunTally()):
         if not tally.frames:
             for part in parts:

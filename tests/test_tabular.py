@@ -92,3 +92,5 @@ def test_distinct_of_no_rows_and_of_a_list():
     words, rows = tabular.distinct(np.array([], dtype=str))
     assert words == [] and rows.shape == (0,)
     assert tabular.distinct(["b", "a", "b"])[0] == ["b", "a"]
+    with pytest.raises(ValueError, match="one-dimensional"):
+        tabular.distinct(np.array([["a"], ["b"]]))
