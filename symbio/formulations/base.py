@@ -150,7 +150,7 @@ class Lazy:
         self.make = make
 
 
-@dataclass
+@dataclass(repr=False, eq=False)  # repr names, == is identity: no lazy form made
 class Equations:
     """SymPy equations of one model in one coordinate set.
 
@@ -182,6 +182,19 @@ class Equations:
     #: structured forms the derivation made on its way, kernel output → (matrix written in
     #: intermediates, their assignments): "B", "reactions"
     programs: dict[str, tuple[Any, list]] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line naming the model, the set and the sizes: it derives nothing (printing
+        the fields would make every lazy form and print matrices of thousands of terms).
+
+        >>> from symbio.model import load_model
+        >>> from symbio.formulations import derive
+        >>> derive(load_model("upper_limb"), "absolute_angles")  # doctest: +ELLIPSIS
+        <ProjectedEquations: upper_limb in absolute_angles coordinates, n = 2, 8 muscles, ...>
+        """
+        return (f"<{type(self).__name__}: {self.model.name} in {self.name} coordinates, "
+                f"n = {self.n}, {len(self.sigma)} muscles, derived in "
+                f"{self.derivation_seconds:.2f} s>")
 
     def __getattribute__(self, name: str) -> Any:
         value = object.__getattribute__(self, name)
@@ -271,7 +284,7 @@ class Equations:
         }
 
 
-@dataclass
+@dataclass(repr=False, eq=False)  # repr names, == is identity: no lazy form made
 class ProjectedEquations(Equations):
     """Minimal coordinates by the projective scheme (seed 004 §3.1): M̄ = DᵀMD,
     d̄ = DᵀMγ, f̄_g = Dᵀf_g, B̄ = DᵀB (eq. 10), with D = ∂g/∂q and γ = Ḋq̇ + η̈ (eqs. 8, 9)
@@ -292,7 +305,7 @@ class ProjectedEquations(Equations):
         return out
 
 
-@dataclass
+@dataclass(repr=False, eq=False)  # repr names, == is identity: no lazy form made
 class ConstrainedEquations(Equations):
     """Dependent coordinates: M q̈ = f_g + Bσ − Cᵀλ with Φ(q, t) = 0, C = ∂Φ/∂q, and the
     acceleration constraint C q̈ = ``constraint_rhs`` (from Φ̈ = 0)."""

@@ -38,7 +38,7 @@ from symbio.formulations.sets.natural import Natural
 __all__ = ["MatrixR", "MatrixREquations", "ProjectedNumbers"]
 
 
-@dataclass
+@dataclass(repr=False, eq=False)  # as Equations: repr names, == is identity
 class MatrixREquations(ConstrainedEquations):
     """The natural coordinates' equations with Θ(x), A = [Ĉ; Θ_x] and the acceleration
     right-hand side [c; −Θ̇_x ẋ]."""
