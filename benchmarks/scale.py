@@ -77,6 +77,14 @@ def timed(cmd: list[str]) -> tuple[float, float]:
     return wall, kb / 1024
 
 
+def cleared(*paths: Path) -> None:
+    """``paths`` removed (those that exist) and the disk synced: earlier runs' write-back
+    and discards done before a clock starts."""
+    for f in paths:
+        f.unlink(missing_ok=True)
+    os.sync()
+
+
 def writer_speed(parts, out: Path, engine: str, repeat: int, *, replace: bool) -> float:
     """Best µs per frame of writing ``parts`` with ``engine`` into a new file (the previous
     run's output removed and the disk synced before the clock starts), or, ``replace``,
@@ -85,10 +93,7 @@ def writer_speed(parts, out: Path, engine: str, repeat: int, *, replace: bool) -
     n = sum(len(p.time) for p in parts)
     best = float("inf")
     for k in range(repeat + replace):  # replacing: a first run leaves a file to replace
-        if not replace:
-            for f in (out, Path(f"{out}.json")):
-                f.unlink(missing_ok=True)
-        os.sync()  # earlier runs' write-back and discards done before the clock starts
+        cleared(*(() if replace else (out, Path(f"{out}.json"))))
         t = time.perf_counter()
         with ResultWriter(out, engine=engine) as w:
             for p in parts:
@@ -104,8 +109,7 @@ def disk_floor(data: bytes, out: Path, frames: int, repeat: int) -> float:
     leaves its output on the disk."""
     best = float("inf")
     for _ in range(repeat):
-        out.unlink(missing_ok=True)
-        os.sync()
+        cleared(out)
         t = time.perf_counter()
         with open(out, "wb") as fh:
             fh.write(data)
@@ -134,10 +138,7 @@ def main() -> None:
     for _ in range(args.repeat):
         for suffix, runs in variants.items():
             out = ["-o", str(work / f"long{suffix}")] if suffix else []
-            for old in work.glob("long*.*"):
-                if old.suffix != ".mot":
-                    old.unlink()
-            os.sync()
+            cleared(*(f for f in work.glob("long*.*") if f.suffix != ".mot"))
             runs.append(timed([*symbio_command(), "solve", "upper_limb", "--motion",
                                str(motion), "--kernels", str(kernels), *out, "-q"]))
     rows = []
